@@ -1,0 +1,39 @@
+"""Exception types. Every user-facing error is a :class:`SwarmsearchError`; the CLI prints
+its message on one line and exits with status 2."""
+
+from __future__ import annotations
+
+__all__ = ["SwarmsearchError", "ScenarioError", "OscillatorError", "IntegrationError", "did_you_mean"]
+
+
+class SwarmsearchError(ValueError):
+    """Base class of the errors a user can cause by bad input."""
+
+
+class ScenarioError(SwarmsearchError):
+    """A scenario is invalid. The message names the file and the field:
+    ``scenarios/x.toml: arena.obstacles[1].polygon: self-intersecting``.
+
+    Attributes:
+        problems: every problem found, one line each (the message joins them).
+    """
+
+    def __init__(self, message: str, problems: list[str] | None = None):
+        super().__init__(message)
+        self.problems = list(problems) if problems else [message]
+
+
+class OscillatorError(SwarmsearchError):
+    """Unknown oscillator, unknown or non-finite parameter, wrong state length."""
+
+
+class IntegrationError(SwarmsearchError):
+    """The integration produced a non-finite or overflowing state."""
+
+
+def did_you_mean(name: str, choices) -> str:
+    """``" (did you mean 'lorenz'?)"`` or ``""`` when nothing is close."""
+    import difflib
+
+    close = difflib.get_close_matches(str(name), list(choices), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
