@@ -17,7 +17,11 @@ from typing import Any, Mapping
 Point = tuple[float, float]
 Polygon = tuple[Point, ...]
 
+#: Non-chaotic baseline controllers a robot group may name instead of an oscillator.
+BASELINE_PLANNERS: tuple[str, ...] = ("random_walk", "levy", "billiard", "lawnmower")
+
 __all__ = [
+    "BASELINE_PLANNERS",
     "ArenaSpec",
     "SimSpec",
     "HeadingSpec",
