@@ -64,7 +64,7 @@ def connected_components(n_envs: int, n_robots: int, env: np.ndarray, i: np.ndar
         return np.zeros((n_envs, n_robots), dtype=np.int64)
     a = env * n_robots + i
     b = env * n_robots + j
-    adj = sp.coo_matrix((np.ones(a.size, dtype=np.int8), (a, b)), shape=(m, m)).tocsr()
+    adj = sp.coo_matrix((np.ones(a.size, dtype=np.int32), (a, b)), shape=(m, m)).tocsr()
     _, labels = csgraph.connected_components(adj, directed=False)
     return labels.astype(np.int64).reshape(n_envs, n_robots)
 
