@@ -1,0 +1,245 @@
+"""The ``swarmsearch`` command line (also ``python -m swarmsearch``).
+
+Every command turns bad input into one line on stderr and exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SwarmsearchError
+
+__all__ = ["main"]
+
+
+class UsageError(SwarmsearchError):
+    """Bad command-line usage."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2, no usage dump
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not np.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive finite number: {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
+    return value
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be non-negative: {text!r}")
+    return value
+
+
+def _param(text: str) -> tuple[str, float]:
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected k=v, got {text!r}")
+    try:
+        return key.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{key}: not a number: {value!r}") from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every sub-command."""
+    p = _Parser(prog="swarmsearch", description="Cooperative search by chaotic mobile robots.")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    sub.required = True
+
+    sub.add_parser("list", help="packaged scenarios, oscillators and planners")
+
+    v = sub.add_parser("validate", help="check scenario files; exit 2 with one line per problem")
+    v.add_argument("files", nargs="+", metavar="FILE")
+
+    r = sub.add_parser("run", help="simulate a scenario and write its trajectory and summary")
+    r.add_argument("scenario", metavar="SCENARIO", help="a packaged scenario name or a .toml file")
+    r.add_argument("--seed", type=_nonneg_int, default=0)
+    r.add_argument("--duration", type=_positive_float, default=None, help="seconds (default: the scenario's)")
+    r.add_argument("--envs", type=_positive_int, default=1, help="independent environments stepped together")
+    r.add_argument("--out", type=Path, default=None, help="output directory (default runs/<scenario>)")
+    r.add_argument("--plot", type=Path, default=None, metavar="PNG")
+    r.add_argument("--animate", type=Path, default=None, metavar="GIF")
+    r.add_argument("--record-every", type=_positive_int, default=None, metavar="K",
+                   help="record every K steps (default: at most ~4000 samples)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    c = sub.add_parser("chaos", help="Lyapunov spectrum of an oscillator and a verdict")
+    c.add_argument("oscillator", metavar="OSCILLATOR")
+    c.add_argument("--param", type=_param, action="append", default=[], metavar="k=v")
+    c.add_argument("--cells", type=_positive_int, default=None, help="cells of a coupled network (hyperchaos)")
+    c.add_argument("--dt", type=_positive_float, default=0.01)
+    c.add_argument("--transient", type=_positive_float, default=100.0, help="seconds discarded")
+    c.add_argument("--total", type=_positive_float, default=2000.0, help="seconds averaged")
+    c.add_argument("--json", action="store_true", help="print the report as JSON")
+    return p
+
+
+# ---------------------------------------------------------------------- commands
+def cmd_list(args) -> int:
+    from . import oscillators as osc
+    from .planners import planner_names
+    from .scenario import list_scenarios, load_scenario
+
+    print("scenarios:")
+    for name in list_scenarios():
+        desc = load_scenario(name).description.strip().splitlines()
+        print(f"  {name:34s} {desc[0] if desc else ''}")
+    print("oscillators:")
+    for name in osc.names():
+        print(f"  {name}")
+    print("planners:")
+    print("  " + ", ".join(planner_names()))
+    return 0
+
+
+def cmd_validate(args) -> int:
+    from .scenario import validate_file
+
+    bad = 0
+    for f in args.files:
+        problems = validate_file(f)
+        if problems:
+            bad += 1
+            for line in problems:
+                print(line, file=sys.stderr)
+        else:
+            print(f"{f}: ok")
+    return 2 if bad else 0
+
+
+def cmd_run(args) -> int:
+    from . import __version__
+    from .scenario import load_scenario
+    from .sim import Simulator
+
+    overrides = {} if args.duration is None else {"sim__duration": args.duration}
+    scenario = load_scenario(args.scenario, **overrides)
+    out = args.out or Path("runs") / scenario.name
+    out.mkdir(parents=True, exist_ok=True)
+    sim = Simulator(scenario, n_envs=args.envs, seed=args.seed)
+    steps = scenario.sim.steps
+    every = args.record_every or max(1, steps // 4000)
+    t0 = time.perf_counter()
+    traj = sim.run(steps, record_every=every, progress=not args.quiet and sys.stderr.isatty())
+    wall = time.perf_counter() - t0
+    g = sim.grid
+    np.savez_compressed(out / "trajectory.npz", t=traj.t, positions=traj.positions, headings=traj.headings,
+                        coverage=traj.coverage, found=traj.found,
+                        covered=sim.covered.reshape(sim.n_envs, g.ny, g.nx), free=g.free_mask.reshape(g.ny, g.nx),
+                        origin=g.origin, cell_size=g.cell_size)
+    summary = {
+        "scenario": scenario.name,
+        "scenario_hash": scenario.hash,
+        "source": scenario.source,
+        "seed": args.seed,
+        "n_envs": sim.n_envs,
+        "n_robots": sim.n_robots,
+        "dt": sim.dt,
+        "steps": sim.steps_done,
+        "duration": sim.time,
+        "record_every": every,
+        "coverage": sim.coverage.tolist(),
+        "coverage_mean": float(sim.coverage.mean()),
+        "covered_cells": sim.covered[:, g.free_mask].sum(axis=1).tolist(),
+        "free_cells": g.n_free,
+        "cell_size": g.cell_size,
+        "free_area": sim.arena.area,
+        "targets": sim.discovery.n_targets,
+        "found": sim.discovery.found.tolist(),
+        "time_to_find": [[None if np.isnan(v) else float(v) for v in row] for row in sim.discovery.found_time],
+        "bounces": int(sim.bounces.sum()),
+        "path_length_mean": float(sim.path_length.mean()),
+        "events": len(sim.events),
+        "wall_time_s": wall,
+        "version": __version__,
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if args.plot:
+        from .render import plot_run
+
+        args.plot.parent.mkdir(parents=True, exist_ok=True)
+        plot_run(sim, traj, args.plot)
+    if args.animate:
+        from .render import animate_run
+
+        args.animate.parent.mkdir(parents=True, exist_ok=True)
+        animate_run(sim, traj, args.animate)
+    _print_summary(summary, out)
+    return 0
+
+
+def _print_summary(s: dict, out: Path) -> None:
+    print(f"{s['scenario']}: {s['n_robots']} robot(s) x {s['n_envs']} env(s), {s['steps']} steps of "
+          f"{s['dt']:g} s = {s['duration']:g} s simulated in {s['wall_time_s']:.1f} s")
+    print(f"  coverage: {s['coverage_mean']:.1%} of {s['free_area']:.1f} m2 free space "
+          f"({s['free_cells']} cells of {s['cell_size']:g} m)")
+    if s["targets"]:
+        for e, (row, times) in enumerate(zip(s["found"], s["time_to_find"])):
+            txt = ", ".join(f"target {k}: {'t = %.1f s' % t if t is not None else 'not found'}"
+                            for k, t in enumerate(times))
+            print(f"  env {e}: {sum(row)}/{len(row)} targets found ({txt})")
+    print(f"  wall bounces: {s['bounces']}, mean path length {s['path_length_mean']:.1f} m")
+    print(f"  wrote {out / 'trajectory.npz'} and {out / 'summary.json'}")
+
+
+def cmd_chaos(args) -> int:
+    from .chaos import chaos_report, format_report
+
+    report = chaos_report(args.oscillator, dict(args.param), cells=args.cells, dt=args.dt,
+                          t_transient=args.transient, t_total=args.total)
+    print(json.dumps(report, indent=2) if args.json else format_report(report))
+    return 0
+
+
+COMMANDS = {"list": cmd_list, "validate": cmd_validate, "run": cmd_run, "chaos": cmd_chaos}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit status (0 ok, 1 some jobs failed, 2 bad input)."""
+    try:
+        args = build_parser().parse_args(argv)
+        return COMMANDS[args.command](args)
+    except SwarmsearchError as exc:
+        print(f"swarmsearch: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"swarmsearch: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("swarmsearch: interrupted", file=sys.stderr)
+        return 130
+
+
+def _one_line(exc: Exception) -> str:
+    return " ".join(str(exc).split("\n")[0].split())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

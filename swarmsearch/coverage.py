@@ -1,0 +1,108 @@
+"""Coverage grid over an arena's free space, and the reference search curves.
+
+A square grid of side ``cell_size`` covers the arena's bounding window. A cell counts when its centre
+lies in the free space; it is *covered* once its centre has been within a robot's sensor radius.
+Coverage C(t) = (1/M) Σ I(cell) over the M free cells (Volos et al.). A *visit* is one robot's
+footprint entering a cell: the number of visits per covered cell is the redundancy.
+
+Reference curves (W = 2 × sensor radius, A = free area, N robots at speed v):
+random search (Koopman) ``1 − exp(−N W v t / A)`` and the sweep limit ``min(1, N W v t / A)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+__all__ = ["CoverageGrid", "koopman", "sweep_limit"]
+
+
+class CoverageGrid:
+    """The grid, its free-cell mask, and a vectorised footprint marker.
+
+    Args:
+        free: shapely geometry of the free space.
+        bounds: ``(xmin, ymin, xmax, ymax)`` of the window.
+        cell_size: side of a cell [m].
+        max_radius: the largest sensor radius that will be marked [m].
+
+    Attributes:
+        nx, ny: cells along x and y; ``n_cells = nx * ny``; flat index ``iy * nx + ix``.
+        free_mask: ``(n_cells,)`` bool, centre in free space.
+        n_free: number of free cells (M).
+        centres: ``(n_cells, 2)`` cell centres.
+    """
+
+    def __init__(self, free, bounds: tuple[float, float, float, float], cell_size: float, max_radius: float):
+        x0, y0, x1, y1 = bounds
+        self.origin = np.array([x0, y0], dtype=float)
+        self.cell_size = float(cell_size)
+        self.nx = max(1, int(np.ceil((x1 - x0) / cell_size - 1e-9)))
+        self.ny = max(1, int(np.ceil((y1 - y0) / cell_size - 1e-9)))
+        self.n_cells = self.nx * self.ny
+        ix, iy = np.meshgrid(np.arange(self.nx), np.arange(self.ny))
+        self.centres = self.origin + (np.stack([ix.ravel(), iy.ravel()], axis=1) + 0.5) * cell_size
+        self.free_mask = shapely.contains_xy(free, self.centres[:, 0], self.centres[:, 1])
+        self.n_free = int(self.free_mask.sum())
+        reach = int(np.ceil(max_radius / cell_size)) + 1
+        ox, oy = np.meshgrid(np.arange(-reach, reach + 1), np.arange(-reach, reach + 1))
+        self.stencil = np.stack([ox.ravel(), oy.ravel()], axis=1)  # (S, 2)
+
+    def footprint(self, positions: np.ndarray, radius: np.ndarray) -> np.ndarray:
+        """Flat indices of the free cells whose centres lie within each robot's radius.
+
+        Args:
+            positions: ``(E, N, 2)``.
+            radius: ``(N,)`` sensor radii.
+
+        Returns:
+            ``(E, N, S)`` int64, ``-1`` where the stencil slot is not a covered free cell.
+        """
+        rel = (positions - self.origin) / self.cell_size               # (E, N, 2) in cell units
+        base = np.floor(rel).astype(np.int64)                           # robot's cell
+        cell = base[..., None, :] + self.stencil                        # (E, N, S, 2)
+        d = (cell + 0.5 - rel[..., None, :]) * self.cell_size
+        near = (d[..., 0] ** 2 + d[..., 1] ** 2) <= (np.asarray(radius)[None, :, None] ** 2)
+        inside = (cell[..., 0] >= 0) & (cell[..., 0] < self.nx) & (cell[..., 1] >= 0) & (cell[..., 1] < self.ny)
+        flat = cell[..., 1] * self.nx + cell[..., 0]
+        ok = near & inside
+        flat = np.where(ok, flat, 0)
+        ok &= self.free_mask[flat]
+        return np.where(ok, flat, -1)
+
+    def mark(self, covered: np.ndarray, visits: np.ndarray, footprint: np.ndarray,
+             previous: np.ndarray | None) -> None:
+        """Mark a footprint in place.
+
+        Args:
+            covered: ``(E, n_cells)`` bool, updated in place.
+            visits: ``(E, n_cells)`` int64 visit counts, updated in place.
+            footprint: ``(E, N, S)`` from :meth:`footprint`.
+            previous: the footprint of the previous step (``None`` at the start): a visit counts when a
+                cell is in a robot's footprint now and was not the step before.
+        """
+        e_count = footprint.shape[0]
+        valid = footprint >= 0
+        env = np.broadcast_to(np.arange(e_count)[:, None, None], footprint.shape)
+        covered[env[valid], footprint[valid]] = True
+        if previous is None:
+            new = valid
+        else:
+            seen = (footprint[..., :, None] == previous[..., None, :]).any(axis=-1)
+            new = valid & ~seen
+        keys = env[new] * self.n_cells + footprint[new]
+        visits += np.bincount(keys, minlength=e_count * self.n_cells).reshape(e_count, self.n_cells)
+
+    def fraction(self, covered: np.ndarray) -> np.ndarray:
+        """Covered fraction of the free cells, ``(E,)``."""
+        return covered[:, self.free_mask].sum(axis=1) / max(self.n_free, 1)
+
+
+def koopman(t: np.ndarray, n_robots: int, sensor_radius: float, speed: float, area: float) -> np.ndarray:
+    """Koopman's random-search coverage ``1 − exp(−N W v t / A)`` with W = 2 r."""
+    return 1.0 - np.exp(-n_robots * 2.0 * sensor_radius * speed * np.asarray(t, dtype=float) / area)
+
+
+def sweep_limit(t: np.ndarray, n_robots: int, sensor_radius: float, speed: float, area: float) -> np.ndarray:
+    """The perfect sweep ``min(1, N W v t / A)`` with W = 2 r."""
+    return np.minimum(1.0, n_robots * 2.0 * sensor_radius * speed * np.asarray(t, dtype=float) / area)

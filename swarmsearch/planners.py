@@ -1,0 +1,204 @@
+"""Heading controllers ("planners") behind one vectorised interface.
+
+A controller owns the internal state of one robot group, shape ``(E, Ng, d)`` (E envs, Ng robots
+of the group, d internal dimensions), advances it by one robot time step and reads a raw heading
+angle ``(E, Ng)`` off it. The simulator turns the raw angle into the heading
+``theta = sigma * gain * raw + phi`` with the robot's mirror parity ``(sigma, phi)``, so every
+controller gets mirror mapping off walls for free.
+
+Chaotic controllers integrate an oscillator (:mod:`swarmsearch.oscillators`); the baselines are
+``random_walk`` (Brownian heading), ``billiard`` (straight lines), ``levy`` (straight runs of
+power-law length with uniformly random new headings).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Callable, Mapping
+
+import numpy as np
+
+from . import integrate
+from . import oscillators as osc
+from .errors import ScenarioError
+from .heading import HeadingMap
+from .spec import RobotGroupSpec
+
+__all__ = ["Controller", "OscillatorController", "RandomWalk", "Billiard", "Levy", "make_controller",
+           "planner_names"]
+
+
+class Controller(ABC):
+    """Interface of a group's heading generator."""
+
+    #: Internal dimension d of the state array (E, Ng, d).
+    state_dim: int
+    #: Whether the raw heading is chaotic (used by reports).
+    chaotic: bool = False
+
+    @abstractmethod
+    def initial_state(self, rng: np.random.Generator, n_envs: int, count: int) -> np.ndarray:
+        """Initial internal state ``(E, Ng, d)``."""
+
+    @abstractmethod
+    def advance(self, state: np.ndarray, dt: float, rng: np.random.Generator,
+                coupling: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+        """State after one robot step of ``dt`` seconds. ``coupling(x) -> (E, Ng, d)`` adds a term
+        to the derivative (live diffusive coupling across robots)."""
+
+    @abstractmethod
+    def raw_heading(self, state: np.ndarray) -> np.ndarray:
+        """Raw heading ``(E, Ng)`` radians."""
+
+
+class OscillatorController(Controller):
+    """A chaotic oscillator per robot; a coupled network (hyperchaos) spans the group's robots.
+
+    Args:
+        system: the oscillator. For a coupled network with ``L`` cells the group has ``L`` robots and
+            robot ``j`` carries cell ``j``; the per-robot state is one cell (``cell_dim`` values).
+        heading: the embedding.
+        tableau: integrator tableau.
+        time_scale: oscillator time per robot time.
+        state: per-robot (per-cell) initial state, ``None`` for the system's default.
+        jitter: half-width of a seeded uniform perturbation added per robot.
+    """
+
+    chaotic = True
+
+    def __init__(self, system, heading: HeadingMap, tableau: integrate.Tableau, time_scale: float = 1.0,
+                 state: np.ndarray | None = None, jitter: float = 0.0, cell_dim: int | None = None):
+        self.system = system
+        self.heading = heading
+        self.tableau = tableau
+        self.time_scale = float(time_scale)
+        self.cell_dim = int(cell_dim or system.dim)
+        self.cells = system.dim // self.cell_dim
+        self.state_dim = self.cell_dim
+        init = np.asarray(system.initial, dtype=float).reshape(self.cells, self.cell_dim)
+        if state is not None:
+            state = np.asarray(state, dtype=float)
+            init = np.broadcast_to(state.reshape(-1)[-self.cell_dim:], init.shape).copy() if state.size == self.cell_dim \
+                else state.reshape(self.cells, self.cell_dim)
+            if self.cells > 1 and state.size == self.cell_dim:
+                # distinct cells: the paper's start in cell 0, small deterministic offsets elsewhere
+                init = init + 1e-3 * np.arange(self.cells)[:, None]
+        self._init = init
+        self.jitter = float(jitter)
+
+    def initial_state(self, rng, n_envs, count):
+        if self.cells > 1 and count != self.cells:
+            raise ScenarioError(f"robots: a coupled network of {self.cells} cells needs {self.cells} robots, got {count}")
+        base = np.broadcast_to(self._init if self.cells > 1 else self._init[0], (n_envs, count, self.cell_dim))
+        x = np.array(base, dtype=float)
+        if self.jitter > 0:
+            x += rng.uniform(-self.jitter, self.jitter, size=x.shape)
+        return x
+
+    def deriv(self, x: np.ndarray) -> np.ndarray:
+        """Oscillator derivative for group states ``(E, Ng, cell_dim)``."""
+        if self.cells == 1:
+            return self.system.deriv(x)
+        e = x.shape[0]
+        return self.system.deriv(x.reshape(e, -1)).reshape(x.shape)
+
+    def advance(self, state, dt, rng, coupling=None):
+        h = dt * self.time_scale
+        f = self.deriv if coupling is None else (lambda x: self.deriv(x) + coupling(x))
+        return integrate.step(f, state, h, self.tableau)
+
+    def raw_heading(self, state):
+        dx = self.deriv(state) if self.heading.mode == "velocity" else None
+        return self.heading.raw(state, dx)
+
+
+class RandomWalk(Controller):
+    """Brownian heading: d(raw) = sqrt(2 D) dW, rotational diffusion ``D`` [rad²/s] (default 1)."""
+
+    state_dim = 1
+
+    def __init__(self, diffusion: float = 1.0):
+        self.diffusion = float(diffusion)
+
+    def initial_state(self, rng, n_envs, count):
+        return rng.uniform(-np.pi, np.pi, size=(n_envs, count, 1))
+
+    def advance(self, state, dt, rng, coupling=None):
+        return state + np.sqrt(2.0 * self.diffusion * dt) * rng.standard_normal(state.shape)
+
+    def raw_heading(self, state):
+        return state[..., 0]
+
+
+class Billiard(Controller):
+    """Straight lines; only the mirror mapping turns the robot."""
+
+    state_dim = 1
+
+    def initial_state(self, rng, n_envs, count):
+        return rng.uniform(-np.pi, np.pi, size=(n_envs, count, 1))
+
+    def advance(self, state, dt, rng, coupling=None):
+        return state
+
+    def raw_heading(self, state):
+        return state[..., 0]
+
+
+class Levy(Controller):
+    """Lévy flight: straight runs whose durations follow a Pareto law P(T > t) = (t/t_min)^(-alpha),
+    each followed by a uniformly random new heading. State: (heading, time left in the run)."""
+
+    state_dim = 2
+
+    def __init__(self, alpha: float = 1.5, t_min: float = 1.0):
+        self.alpha, self.t_min = float(alpha), float(t_min)
+
+    def _runs(self, rng, shape):
+        return self.t_min * (1.0 - rng.random(shape)) ** (-1.0 / self.alpha)
+
+    def initial_state(self, rng, n_envs, count):
+        shape = (n_envs, count)
+        return np.stack([rng.uniform(-np.pi, np.pi, shape), self._runs(rng, shape)], axis=-1)
+
+    def advance(self, state, dt, rng, coupling=None):
+        heading, left = state[..., 0], state[..., 1] - dt
+        new_heading = rng.uniform(-np.pi, np.pi, heading.shape)
+        new_runs = self._runs(rng, heading.shape)
+        turn = left <= 0
+        return np.stack([np.where(turn, new_heading, heading), np.where(turn, new_runs, left)], axis=-1)
+
+    def raw_heading(self, state):
+        return state[..., 0]
+
+
+_BASELINES: Mapping[str, type[Controller]] = {"random_walk": RandomWalk, "billiard": Billiard, "levy": Levy}
+
+
+def planner_names() -> list[str]:
+    """Every name a robot group may use: the oscillators and the baselines."""
+    return sorted(set(osc.names()) | set(_BASELINES))
+
+
+def make_controller(group: RobotGroupSpec, tableau: integrate.Tableau, coupling_system=None) -> Controller:
+    """The controller of a robot group.
+
+    Args:
+        group: the group's specification.
+        tableau: integrator tableau for oscillators.
+        coupling_system: an already built coupled network for this group (hyperchaos), else ``None``.
+    """
+    name = group.oscillator
+    if name in _BASELINES:
+        try:
+            return _BASELINES[name](**dict(group.planner_params))
+        except TypeError as exc:
+            raise ScenarioError(f"robots.planner_params: {exc}") from None
+    system = coupling_system if coupling_system is not None else osc.make(name, **dict(group.params))
+    cell_dim = 3 if name == "hyperchaos" else system.dim
+    cell_proto = system
+    hmap = HeadingMap.for_system(cell_proto, group.heading.mode, group.heading.index, group.heading.indices,
+                                 cell_dim=cell_dim)
+    state = None if group.state is None else np.asarray(group.state, dtype=float)
+    return OscillatorController(system, hmap, tableau, group.heading.time_scale, state, group.state_jitter,
+                                cell_dim=cell_dim)
