@@ -12,11 +12,29 @@ from __future__ import annotations
 
 from importlib import metadata as _metadata
 
-from . import oscillators
 from .errors import IntegrationError, OscillatorError, ScenarioError, SwarmsearchError
-from .lyapunov import lyapunov_spectrum
-from .scenario import list_scenarios, load_scenario
-from .sim import Simulator, Trajectory
+
+# Public names resolved on first use, so that ``import swarmsearch`` stays light.
+_LAZY = {
+    "oscillators": ("swarmsearch.oscillators", None),
+    "lyapunov_spectrum": ("swarmsearch.lyapunov", "lyapunov_spectrum"),
+    "list_scenarios": ("swarmsearch.scenario", "list_scenarios"),
+    "load_scenario": ("swarmsearch.scenario", "load_scenario"),
+    "Simulator": ("swarmsearch.sim", "Simulator"),
+    "Trajectory": ("swarmsearch.sim", "Trajectory"),
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        module, attr = _LAZY[name]
+        mod = importlib.import_module(module)
+        value = mod if attr is None else getattr(mod, attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'swarmsearch' has no attribute {name!r}")
 
 try:
     __version__ = _metadata.version("swarmsearch")
