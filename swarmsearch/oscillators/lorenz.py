@@ -1,0 +1,71 @@
+"""The Lorenz system (paper eq. 2)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from .base import System
+
+__all__ = ["Lorenz"]
+
+
+@dataclass(frozen=True)
+class Lorenz(System):
+    """Lorenz convection model.
+
+    .. math::
+        x_1' = \\sigma (x_2 - x_1),\\quad x_2' = \\rho x_1 - x_2 - x_1 x_3,\\quad
+        x_3' = x_1 x_2 - \\beta x_3
+
+    Attributes:
+        sigma: Prandtl number.
+        rho: reduced Rayleigh number (the paper's ``r``).
+        beta: geometric factor (the paper's ``b``).
+    """
+
+    name: ClassVar[str] = "lorenz"
+    citation: ClassVar[str] = "E. N. Lorenz, Deterministic nonperiodic flow, J. Atmos. Sci. 20 (1963) 130-141"
+    heading_index: ClassVar[int] = 2
+    heading_plane: ClassVar[tuple[int, int]] = (0, 1)
+
+    sigma: float = 10.0
+    rho: float = 28.0
+    beta: float = 8.0 / 3.0
+
+    @property
+    def dim(self) -> int:
+        """3."""
+        return 3
+
+    @property
+    def initial(self) -> np.ndarray:
+        """The paper's start (0.10, 0.265, 0.27)."""
+        return np.array([0.10, 0.265, 0.27])
+
+    def deriv(self, x: np.ndarray) -> np.ndarray:
+        """Vector field, ``(..., 3) -> (..., 3)``."""
+        x = np.asarray(x, dtype=float)
+        x1, x2, x3 = x[..., 0], x[..., 1], x[..., 2]
+        out = np.empty_like(x)
+        out[..., 0] = self.sigma * (x2 - x1)
+        out[..., 1] = x1 * (self.rho - x3) - x2
+        out[..., 2] = x1 * x2 - self.beta * x3
+        return out
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        """Jacobian, ``(..., 3) -> (..., 3, 3)``."""
+        x = np.asarray(x, dtype=float)
+        x1, x2, x3 = x[..., 0], x[..., 1], x[..., 2]
+        jac = np.zeros(x.shape + (3,))
+        jac[..., 0, 0] = -self.sigma
+        jac[..., 0, 1] = self.sigma
+        jac[..., 1, 0] = self.rho - x3
+        jac[..., 1, 1] = -1.0
+        jac[..., 1, 2] = -x1
+        jac[..., 2, 0] = x2
+        jac[..., 2, 1] = x1
+        jac[..., 2, 2] = -self.beta
+        return jac

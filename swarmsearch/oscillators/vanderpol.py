@@ -1,0 +1,64 @@
+"""The Van der Pol oscillator (the field of targets and obstacles, paper eq. 13)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from .base import System
+
+__all__ = ["VanDerPol"]
+
+
+@dataclass(frozen=True)
+class VanDerPol(System):
+    """Van der Pol oscillator in its standard (Liénard-free) form.
+
+    .. math::
+        x' = y,\\quad y' = \\mu (1 - x^2) y - x
+
+    For ``mu > 0`` every orbit but the origin tends to a stable limit cycle of amplitude
+    ``max |x| ~= 2.0`` (``mu <= 2``). The paper prints the damping as ``(1 - y^2) y``;
+    the standard form is used here.
+
+    Attributes:
+        mu: nonlinear damping.
+    """
+
+    name: ClassVar[str] = "vanderpol"
+    citation: ClassVar[str] = "B. van der Pol, On relaxation-oscillations, Phil. Mag. 2 (1926) 978-992"
+    heading_index: ClassVar[int] = 0
+    heading_plane: ClassVar[tuple[int, int]] = (0, 1)
+
+    mu: float = 1.0
+
+    @property
+    def dim(self) -> int:
+        """2."""
+        return 2
+
+    @property
+    def initial(self) -> np.ndarray:
+        """(0.1, 0)."""
+        return np.array([0.1, 0.0])
+
+    def deriv(self, x: np.ndarray) -> np.ndarray:
+        """Vector field, ``(..., 2) -> (..., 2)``."""
+        x = np.asarray(x, dtype=float)
+        x1, x2 = x[..., 0], x[..., 1]
+        out = np.empty_like(x)
+        out[..., 0] = x2
+        out[..., 1] = self.mu * (1.0 - x1 * x1) * x2 - x1
+        return out
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        """Jacobian, ``(..., 2) -> (..., 2, 2)``."""
+        x = np.asarray(x, dtype=float)
+        x1, x2 = x[..., 0], x[..., 1]
+        jac = np.zeros(x.shape + (2,))
+        jac[..., 0, 1] = 1.0
+        jac[..., 1, 0] = -2.0 * self.mu * x1 * x2 - 1.0
+        jac[..., 1, 1] = self.mu * (1.0 - x1 * x1)
+        return jac
