@@ -35,6 +35,9 @@ class Controller(ABC):
     state_dim: int
     #: Whether the raw heading is chaotic (used by reports).
     chaotic: bool = False
+    #: Whether walls mirror-map the heading map (sigma, phi). A controller that plans its own path
+    #: around walls (``lawnmower``) sets this to False and its heading is the raw heading.
+    mirror: bool = True
 
     @abstractmethod
     def initial_state(self, rng: np.random.Generator, n_envs: int, count: int) -> np.ndarray:
@@ -42,13 +45,22 @@ class Controller(ABC):
 
     @abstractmethod
     def advance(self, state: np.ndarray, dt: float, rng: np.random.Generator,
-                coupling: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
-        """State after one robot step of ``dt`` seconds. ``coupling(x) -> (E, Ng, d)`` adds a term
-        to the derivative (live diffusive coupling across robots)."""
+                coupling: Callable[[np.ndarray], np.ndarray] | None = None,
+                positions: np.ndarray | None = None) -> np.ndarray:
+        """State after one robot step of ``dt`` seconds.
+
+        Args:
+            state: ``(E, Ng, d)``.
+            dt: robot time step [s].
+            rng: the simulator's controller-noise stream.
+            coupling: ``coupling(x) -> (E, Ng, d)`` adds a term to the derivative (live diffusive
+                coupling across robots).
+            positions: ``(E, Ng, 2)`` the group's robot positions after the step.
+        """
 
     @abstractmethod
-    def raw_heading(self, state: np.ndarray) -> np.ndarray:
-        """Raw heading ``(E, Ng)`` radians."""
+    def raw_heading(self, state: np.ndarray, positions: np.ndarray | None = None) -> np.ndarray:
+        """Raw heading ``(E, Ng)`` radians; ``positions`` ``(E, Ng, 2)`` for position-aware planners."""
 
 
 class OscillatorController(Controller):
@@ -102,12 +114,12 @@ class OscillatorController(Controller):
         e = x.shape[0]
         return self.system.deriv(x.reshape(e, -1)).reshape(x.shape)
 
-    def advance(self, state, dt, rng, coupling=None):
+    def advance(self, state, dt, rng, coupling=None, positions=None):
         h = dt * self.time_scale
         f = self.deriv if coupling is None else (lambda x: self.deriv(x) + coupling(x))
         return integrate.step(f, state, h, self.tableau)
 
-    def raw_heading(self, state):
+    def raw_heading(self, state, positions=None):
         dx = self.deriv(state) if self.heading.mode == "velocity" else None
         return self.heading.raw(state, dx)
 
@@ -123,10 +135,10 @@ class RandomWalk(Controller):
     def initial_state(self, rng, n_envs, count):
         return rng.uniform(-np.pi, np.pi, size=(n_envs, count, 1))
 
-    def advance(self, state, dt, rng, coupling=None):
+    def advance(self, state, dt, rng, coupling=None, positions=None):
         return state + np.sqrt(2.0 * self.diffusion * dt) * rng.standard_normal(state.shape)
 
-    def raw_heading(self, state):
+    def raw_heading(self, state, positions=None):
         return state[..., 0]
 
 
@@ -138,10 +150,10 @@ class Billiard(Controller):
     def initial_state(self, rng, n_envs, count):
         return rng.uniform(-np.pi, np.pi, size=(n_envs, count, 1))
 
-    def advance(self, state, dt, rng, coupling=None):
+    def advance(self, state, dt, rng, coupling=None, positions=None):
         return state
 
-    def raw_heading(self, state):
+    def raw_heading(self, state, positions=None):
         return state[..., 0]
 
 
@@ -161,14 +173,14 @@ class Levy(Controller):
         shape = (n_envs, count)
         return np.stack([rng.uniform(-np.pi, np.pi, shape), self._runs(rng, shape)], axis=-1)
 
-    def advance(self, state, dt, rng, coupling=None):
+    def advance(self, state, dt, rng, coupling=None, positions=None):
         heading, left = state[..., 0], state[..., 1] - dt
         new_heading = rng.uniform(-np.pi, np.pi, heading.shape)
         new_runs = self._runs(rng, heading.shape)
         turn = left <= 0
         return np.stack([np.where(turn, new_heading, heading), np.where(turn, new_runs, left)], axis=-1)
 
-    def raw_heading(self, state):
+    def raw_heading(self, state, positions=None):
         return state[..., 0]
 
 

@@ -97,6 +97,8 @@ class Simulator:
             system, live = self._coupled_system(g)
             self.controllers.append(make_controller(g, self.tableau, system))
             self._live_coupling.append(live)
+        mirror = np.concatenate([np.full(g.count, c.mirror) for g, c in zip(groups, self.controllers)])
+        self._mirror = None if mirror.all() else mirror
         self.grid = CoverageGrid(self.arena.free, self.arena.bounds, scenario.sim.cell_size,
                                  float(self.sensor_radius.max()))
         self.reset(seed)
@@ -200,7 +202,7 @@ class Simulator:
     def _compute_headings(self) -> np.ndarray:
         raw = np.empty((self.n_envs, self.n_robots))
         for sl, ctrl, x in zip(self.group_slices, self.controllers, self.states):
-            raw[:, sl] = ctrl.raw_heading(x)
+            raw[:, sl] = ctrl.raw_heading(x, self.positions[:, sl])
         return self.sigma * self.gain * raw + self.phi
 
     def step(self, n: int = 1, speed_scale: np.ndarray | None = None, turn: np.ndarray | None = None) -> None:
@@ -231,6 +233,9 @@ class Simulator:
         end = end.reshape(E, N, 2)
         p2, o2 = p2.reshape(E, N), o2.reshape(E, N)
         parity, offset = parity * p2, p2 * offset + o2
+        if self._mirror is not None:  # planners that plan around walls keep their own heading
+            parity = np.where(self._mirror, parity, 1.0)
+            offset = np.where(self._mirror, offset, 0.0)
         self.sigma = self.sigma * parity
         self.phi = parity * self.phi + offset
         self.bounces += nb.reshape(E, N)
@@ -244,7 +249,8 @@ class Simulator:
         self.discovery.observe(self)
         pairs = self.comms.last_pairs
         for gi, (sl, ctrl) in enumerate(zip(self.group_slices, self.controllers)):
-            self.states[gi] = ctrl.advance(self.states[gi], dt, self.noise_rng, self._coupling_term(gi, sl, pairs))
+            self.states[gi] = ctrl.advance(self.states[gi], dt, self.noise_rng, self._coupling_term(gi, sl, pairs),
+                                           positions=self.positions[:, sl])
         for x, ctrl in zip(self.states, self.controllers):
             if not np.isfinite(x).all():
                 name = getattr(getattr(ctrl, "system", None), "name", type(ctrl).__name__)
