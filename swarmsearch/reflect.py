@@ -1,0 +1,358 @@
+"""Mirror mapping of straight steps off polygon walls: the per-step kernel.
+
+A step from ``p`` by ``r`` is tested against one-sided wall segments (the free space lies on the
+left of every segment ``a -> a + s``). The nearest outward crossing at parameter ``t`` is the
+contact ``h = p + t r``; the rest of the step, ``(1 - t) r``, is mirrored by the reflection matrix
+of the wall's line (eq. 12, written with ``cos 2a`` and ``sin 2a`` so that the vertical case of
+eq. 11 needs no special branch), and the test repeats from ``h`` until the step is used up.
+
+Every bounce maps the heading ``theta -> 2a - theta``; over a step this accumulates to
+``phi_out = parity * phi + offset`` with ``parity = (-1)**bounces``.
+
+All work is numpy over the robots still moving; the only Python loop runs over the bounce number.
+Candidate walls come either from all ``M`` walls (brute force, small arenas) or from a uniform grid
+(broad phase): each cell holds a padded row of wall indices, and a step whose bounding box spans
+at most 2 x 2 cells is tested only against the walls of those cells.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, NamedTuple
+
+import numpy as np
+
+__all__ = [
+    "BRUTE_FORCE_MAX_EDGES",
+    "MoveResult",
+    "WallSet",
+    "mirror_move",
+    "reflection_matrix",
+]
+
+#: Arenas with at most this many walls test every wall (faster than the grid lookup there).
+BRUTE_FORCE_MAX_EDGES = 24
+
+#: Tolerances as fractions of the arena scale ``L`` (the diagonal of the walls' bounding box).
+REL_TOL = 1e-9
+REL_BACK = 1e-7
+
+
+def reflection_matrix(alpha: np.ndarray | float) -> np.ndarray:
+    """Reflection across a line through the origin with direction angle ``alpha``.
+
+    Equal to eq. 12, ``1/(1+m^2) [[1-m^2, 2m], [2m, m^2-1]]`` with ``m = tan(alpha)``, and to
+    ``[[-1, 0], [0, 1]]`` for a vertical line.
+
+    Args:
+        alpha: direction angle(s) of the line [rad], shape ``(...)``.
+
+    Returns:
+        The matrices, shape ``(..., 2, 2)``.
+    """
+    a2 = 2.0 * np.asarray(alpha, dtype=float)
+    c, s = np.cos(a2), np.sin(a2)
+    return np.stack([np.stack([c, s], -1), np.stack([s, -c], -1)], -2)
+
+
+class MoveResult(NamedTuple):
+    """Outcome of :func:`mirror_move` for a batch of ``B`` robots.
+
+    Attributes:
+        end: final positions, shape ``(B, 2)``.
+        parity: ``(-1)**bounces`` as float, shape ``(B,)``.
+        offset: heading offset ``c`` in ``phi_out = parity * phi + c``, wrapped to ``[-pi, pi)``, ``(B,)``.
+        bounces: reflections performed, ``(B,)`` int.
+        travelled: length of the polyline actually travelled, ``(B,)``.
+        stopped: the step still crossed a wall after ``max_bounces`` reflections, ``(B,)`` bool.
+        repaired: the end point failed the inside test and was replaced, ``(B,)`` bool.
+    """
+
+    end: np.ndarray
+    parity: np.ndarray
+    offset: np.ndarray
+    bounces: np.ndarray
+    travelled: np.ndarray
+    stopped: np.ndarray
+    repaired: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class WallSet:
+    """One-sided wall segments with their reflection data and an optional grid broad phase.
+
+    Attributes:
+        a: segment starts, ``(M, 2)``.
+        s: segment vectors ``b - a``, ``(M, 2)``; the free side is on the left.
+        cos2, sin2: ``cos 2a``, ``sin 2a`` of each segment's direction angle, ``(M,)``.
+        alpha2: ``2a`` [rad], ``(M,)``.
+        ext: tolerance as a fraction of each segment's length, ``(M,)``.
+        tol: how far beyond a wall's line a point still counts as touching it [m].
+        back: how far behind the start of a sub-step a contact may lie [m].
+        use_grid: whether :func:`mirror_move` uses the grid.
+        origin: lower-left corner of the grid, ``(2,)``.
+        cell: grid cell side [m].
+        shape: cells along x and y.
+        table: wall indices per cell, ``(nx * ny + 1, K)`` int, ``-1`` padded; the last row is empty.
+    """
+
+    a: np.ndarray
+    s: np.ndarray
+    cos2: np.ndarray
+    sin2: np.ndarray
+    alpha2: np.ndarray
+    ext: np.ndarray
+    tol: float
+    back: float
+    use_grid: bool
+    origin: np.ndarray
+    cell: float
+    shape: tuple[int, int]
+    table: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """Number of walls ``M``."""
+        return len(self.a)
+
+    @classmethod
+    def build(cls, edges: np.ndarray, scale: float, broad_phase: bool | None = None,
+              cells_per_edge: float = 4.0) -> "WallSet":
+        """Precompute the wall arrays and, for many walls, the grid.
+
+        Args:
+            edges: wall segments ``[a, b]``, ``(M, 2, 2)``, free side on the left of ``a -> b``;
+                zero-length segments are dropped.
+            scale: arena length scale ``L`` [m] for the tolerances.
+            broad_phase: force the grid on (``True``) or off (``False``); ``None`` picks the grid
+                when ``M > BRUTE_FORCE_MAX_EDGES``.
+            cells_per_edge: grid cells per wall (sets the cell size).
+
+        Returns:
+            The wall set.
+        """
+        edges = np.asarray(edges, dtype=float).reshape(-1, 2, 2)
+        s = edges[:, 1] - edges[:, 0]
+        length = np.hypot(s[:, 0], s[:, 1])
+        keep = length > 1e-12 * scale
+        edges, s, length = edges[keep], s[keep], length[keep]
+        a = edges[:, 0].copy()
+        l2 = length**2
+        tol = REL_TOL * scale
+        back = REL_BACK * scale
+        m = len(a)
+        use_grid = (m > BRUTE_FORCE_MAX_EDGES) if broad_phase is None else bool(broad_phase and m > 0)
+        origin, cell, shape, table = np.zeros(2), 1.0, (1, 1), np.full((2, 1), -1, dtype=np.intp)
+        if use_grid:
+            origin, cell, shape, table = _build_grid(edges, cells_per_edge, 2.0 * (back + tol))
+        return cls(
+            a=a,
+            s=s,
+            cos2=(s[:, 0] ** 2 - s[:, 1] ** 2) / l2 if m else np.zeros(0),
+            sin2=2.0 * s[:, 0] * s[:, 1] / l2 if m else np.zeros(0),
+            alpha2=2.0 * np.arctan2(s[:, 1], s[:, 0]),
+            ext=tol / length,
+            tol=tol,
+            back=back,
+            use_grid=use_grid,
+            origin=origin,
+            cell=cell,
+            shape=shape,
+            table=table,
+        )
+
+
+def _build_grid(edges: np.ndarray, cells_per_edge: float, pad: float):
+    """Uniform grid over the walls' bounding box; each cell lists the walls within ``pad`` of it."""
+    import shapely
+
+    lo = edges.reshape(-1, 2).min(axis=0) - 2 * pad
+    hi = edges.reshape(-1, 2).max(axis=0) + 2 * pad
+    span = np.maximum(hi - lo, 1e-9)
+    target = max(1.0, cells_per_edge * len(edges))
+    cell = float(np.sqrt(span[0] * span[1] / target))
+    cell = max(cell, float(span.max()) / 2048.0)
+    nx, ny = (int(v) for v in np.maximum(1, np.ceil(span / cell)))
+    ix, iy = np.meshgrid(np.arange(nx), np.arange(ny))
+    x0 = lo[0] + ix.ravel() * cell
+    y0 = lo[1] + iy.ravel() * cell
+    boxes = shapely.box(x0 - pad, y0 - pad, x0 + cell + pad, y0 + cell + pad)
+    tree = shapely.STRtree(shapely.linestrings(edges))
+    cell_idx, edge_idx = tree.query(boxes, predicate="intersects")
+    n_cells = nx * ny
+    counts = np.bincount(cell_idx, minlength=n_cells)
+    k = max(1, int(counts.max()) if len(counts) else 1)
+    order = np.lexsort((edge_idx, cell_idx))
+    cell_idx, edge_idx = cell_idx[order], edge_idx[order]
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    rank = np.arange(len(cell_idx)) - starts[cell_idx]
+    table = np.full((n_cells + 1, k), -1, dtype=np.intp)
+    table[cell_idx, rank] = edge_idx
+    return lo, cell, (nx, ny), table
+
+
+def _grid_candidates(ws: WallSet, p: np.ndarray, r: np.ndarray):
+    """Candidate walls of the cells a sub-step's bounding box touches.
+
+    Returns:
+        ``(cand (A, 4K) int, -1 padded; long (A,) bool)``: ``long`` marks sub-steps spanning more
+        than 2 cells along an axis, which must be tested against every wall.
+    """
+    nx, ny = ws.shape
+    n = np.array([nx, ny])
+    q = p + r
+    lo = (np.minimum(p, q) - ws.origin) / ws.cell
+    hi = (np.maximum(p, q) - ws.origin) / ws.cell
+    overlap = np.all((hi >= 0) & (lo < n), axis=1)
+    ilo = np.clip(np.floor(np.clip(lo, -1, n)), 0, n - 1).astype(np.intp)
+    ihi = np.clip(np.floor(np.clip(hi, -1, n)), 0, n - 1).astype(np.intp)
+    span = ihi - ilo
+    long = overlap & np.any(span > 1, axis=1)
+    empty = nx * ny
+    cells = np.empty((len(p), 4), dtype=np.intp)
+    for j, (dx, dy) in enumerate(((0, 0), (1, 0), (0, 1), (1, 1))):
+        ok = overlap & (dx <= span[:, 0]) & (dy <= span[:, 1])
+        cells[:, j] = np.where(ok, (ilo[:, 1] + dy) * nx + ilo[:, 0] + dx, empty)
+    return ws.table[cells].reshape(len(p), -1), long
+
+
+def _nearest(ws: WallSet, p: np.ndarray, r: np.ndarray, last: np.ndarray, cand: np.ndarray | None):
+    """Nearest outward wall crossing of sub-steps ``p -> p + r``.
+
+    Args:
+        p, r: sub-step starts and vectors, ``(A, 2)``.
+        last: wall just reflected from, excluded, ``(A,)`` (``-1``: none).
+        cand: candidate wall indices ``(A, C)`` (``-1`` padded) or ``None`` for all walls.
+
+    Returns:
+        ``(t (A,), wall (A,))``: contact parameter in ``[0, 1]`` and wall index, ``wall = -1``
+        (and ``t = inf``) where nothing is hit.
+    """
+    if cand is None:
+        idx = np.broadcast_to(np.arange(ws.n), (len(p), ws.n))
+        a, s, ext = ws.a[None], ws.s[None], ws.ext[None]
+        valid = idx != last[:, None]
+    else:
+        valid = (cand >= 0) & (cand != last[:, None])
+        idx = np.where(cand >= 0, cand, 0)
+        a, s, ext = ws.a[idx], ws.s[idx], ws.ext[idx]
+    qx = a[..., 0] - p[:, None, 0]
+    qy = a[..., 1] - p[:, None, 1]
+    rx, ry = r[:, None, 0], r[:, None, 1]
+    sx, sy = s[..., 0], s[..., 1]
+    denom = rx * sy - ry * sx  # > 0: moving from the free (left) side to the right side
+    tnum = qx * sy - qy * sx  # = |s| * (distance of p on the free side of the line)
+    unum = qx * ry - qy * rx
+    rlen = np.hypot(r[:, 0], r[:, 1])[:, None]
+    back = ws.back / np.maximum(rlen, 1e-300)
+    ok = (
+        valid
+        & (denom > 0)
+        & (tnum <= denom)
+        & (tnum >= -ws.tol * np.hypot(sx, sy))
+        & (tnum >= -back * denom)
+        & (unum >= -ext * denom)
+        & (unum <= (1.0 + ext) * denom)
+    )
+    t = np.where(ok, tnum, np.inf) / np.where(ok, denom, 1.0)
+    j = np.argmin(t, axis=1)
+    rows = np.arange(len(p))
+    tmin = t[rows, j]
+    wall = np.where(np.isfinite(tmin), idx[rows, j], -1)
+    return np.maximum(tmin, 0.0), wall
+
+
+def _hits(ws: WallSet, p: np.ndarray, r: np.ndarray, last: np.ndarray):
+    """:func:`_nearest` through the grid when enabled, brute force for long sub-steps."""
+    if not ws.use_grid:
+        return _nearest(ws, p, r, last, None)
+    cand, long = _grid_candidates(ws, p, r)
+    t, wall = _nearest(ws, p, r, last, cand)
+    if long.any():
+        t[long], wall[long] = _nearest(ws, p[long], r[long], last[long], None)
+    return t, wall
+
+
+def mirror_move(ws: WallSet, start: np.ndarray, delta: np.ndarray, max_bounces: int,
+                inside: Callable[[np.ndarray], np.ndarray]) -> MoveResult:
+    """Mirror-map straight steps off the walls.
+
+    Safety rule: a robot whose step still crosses a wall after ``max_bounces`` reflections stops on
+    its last sub-step, ``min(eta, d/2)`` short of that crossing (``d`` the distance to it,
+    ``eta = 1e-7 L``). Every robot that bounced is checked with ``inside``; one that fails is put
+    back ``min(eta, l/2)`` along its last completed sub-step (of length ``l``) before its last
+    contact, and if that still fails, at its start.
+
+    Args:
+        ws: the walls.
+        start: positions inside the free space, ``(B, 2)``.
+        delta: unconstrained steps, ``(B, 2)``.
+        max_bounces: reflections allowed in the step (``>= 0``).
+        inside: ``(n, 2) -> (n,)`` bool free-space test (points on a wall count as inside).
+
+    Returns:
+        A :class:`MoveResult`.
+    """
+    b = len(start)
+    end = start + delta
+    parity = np.ones(b)
+    offset = np.zeros(b)
+    bounces = np.zeros(b, dtype=np.int64)
+    travelled = np.hypot(delta[:, 0], delta[:, 1])
+    stopped = np.zeros(b, dtype=bool)
+    repaired = np.zeros(b, dtype=bool)
+    if ws.n == 0 or b == 0:
+        return MoveResult(end, parity, offset, bounces, travelled, stopped, repaired)
+    eta = ws.back
+    contact = start.copy()  # last contact point (start where none)
+    before = start.copy()  # start of the sub-step that ended at ``contact``
+    act = np.arange(b)
+    p, r = start, delta
+    last = np.full(b, -1, dtype=np.intp)
+    done_len = np.zeros(b)
+    for k in range(max_bounces + 1):
+        t, wall = _hits(ws, p, r, last)
+        hit = wall >= 0
+        if not hit.all():
+            free = ~hit
+            end[act[free]] = p[free] + r[free]
+            travelled[act[free]] = done_len[free] + np.hypot(r[free, 0], r[free, 1])
+        if not hit.any():
+            break
+        act, p, r, t, wall, done_len = act[hit], p[hit], r[hit], t[hit], wall[hit], done_len[hit]
+        rlen = np.hypot(r[:, 0], r[:, 1])
+        if k == max_bounces:
+            ts = t - np.minimum(eta / np.maximum(rlen, 1e-300), 0.5 * t)
+            end[act] = p + ts[:, None] * r
+            travelled[act] = done_len + ts * rlen
+            stopped[act] = True
+            break
+        h = p + t[:, None] * r
+        rest = (1.0 - t)[:, None] * r
+        c2, s2 = ws.cos2[wall], ws.sin2[wall]
+        r = np.stack([c2 * rest[:, 0] + s2 * rest[:, 1], s2 * rest[:, 0] - c2 * rest[:, 1]], axis=1)
+        done_len = done_len + t * rlen
+        before[act], contact[act] = p, h
+        p, last = h, wall
+        parity[act] = -parity[act]
+        offset[act] = ws.alpha2[wall] - offset[act]
+        bounces[act] += 1
+    chk = np.flatnonzero(bounces > 0)
+    if len(chk):
+        bad = chk[~inside(end[chk])]
+        if len(bad):
+            _repair(end, travelled, bad, contact, before, start, eta, inside)
+            repaired[bad] = True
+    offset = (offset + np.pi) % (2.0 * np.pi) - np.pi
+    return MoveResult(end, parity, offset, bounces, travelled, stopped, repaired)
+
+
+def _repair(end, travelled, bad, contact, before, start, eta, inside) -> None:
+    """Apply the safety rule to robots ``bad`` (in place)."""
+    seg = contact[bad] - before[bad]
+    length = np.hypot(seg[:, 0], seg[:, 1])
+    back = np.minimum(eta, 0.5 * length) / np.maximum(length, 1e-300)
+    cand = contact[bad] - back[:, None] * seg
+    ok = inside(cand) & (length > 0)
+    end[bad] = np.where(ok[:, None], cand, start[bad])
+    travelled[bad] = np.where(ok, np.hypot(*(end[bad] - start[bad]).T), 0.0)
