@@ -126,8 +126,8 @@ class Simulator:
         if seed is not None or not hasattr(self, "_seed_seq"):
             self._seed_seq = np.random.SeedSequence(seed)
             self.seed = self._seed_seq.entropy if seed is None else seed
-        init_seq, noise_seq, comms_seq = self._seed_seq.spawn(3) if not hasattr(self, "_children") else self._children
-        self._children = (init_seq, noise_seq, comms_seq)
+            self._children = tuple(self._seed_seq.spawn(3))
+        init_seq, noise_seq, comms_seq = self._children
         init_rng = np.random.Generator(np.random.PCG64(init_seq))
         self.noise_rng = np.random.Generator(np.random.PCG64(noise_seq))
         comms_rng = np.random.Generator(np.random.PCG64(comms_seq))
@@ -228,18 +228,16 @@ class Simulator:
         vel = self.discovery.field_velocity(self.positions, vel)
         start = self.positions
         target_end, parity, offset = self.discovery.confine(start, start + vel * dt)
-        end, p2, o2, nb = self.arena.move(start.reshape(-1, 2), (target_end - start).reshape(-1, 2),
-                                          self.scenario.sim.max_bounces)
-        end = end.reshape(E, N, 2)
-        p2, o2 = p2.reshape(E, N), o2.reshape(E, N)
+        moved = self.arena.move_traced(start, target_end - start, self.scenario.sim.max_bounces)
+        end, p2, o2 = moved.end, moved.parity, moved.offset
         parity, offset = parity * p2, p2 * offset + o2
         if self._mirror is not None:  # planners that plan around walls keep their own heading
             parity = np.where(self._mirror, parity, 1.0)
             offset = np.where(self._mirror, offset, 0.0)
         self.sigma = self.sigma * parity
         self.phi = parity * self.phi + offset
-        self.bounces += nb.reshape(E, N)
-        self.path_length += np.linalg.norm(end - start, axis=-1)
+        self.bounces += moved.bounces
+        self.path_length += moved.travelled
         self.positions = end
         self.time = (self.steps_done + 1) * dt
         self.steps_done += 1
@@ -249,8 +247,9 @@ class Simulator:
         self.discovery.observe(self)
         pairs = self.comms.last_pairs
         for gi, (sl, ctrl) in enumerate(zip(self.group_slices, self.controllers)):
-            self.states[gi] = ctrl.advance(self.states[gi], dt, self.noise_rng, self._coupling_term(gi, sl, pairs),
-                                           positions=self.positions[:, sl])
+            with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is reported just below
+                self.states[gi] = ctrl.advance(self.states[gi], dt, self.noise_rng, self._coupling_term(gi, sl, pairs),
+                                               positions=self.positions[:, sl])
         for x, ctrl in zip(self.states, self.controllers):
             if not np.isfinite(x).all():
                 name = getattr(getattr(ctrl, "system", None), "name", type(ctrl).__name__)
