@@ -457,9 +457,6 @@ def build_tables(c: Checker, data: Mapping[str, Any], default_name: str) -> dict
         "description": c.get_str(top, "description", "", ""),
         "arena": _arena(c, top.get("arena", {})),
         "sim": _sim(c, top.get("sim", {})),
-        "search": _search(c, top.get("search", {})),
-        "comms": _comms(c, top.get("comms", {})),
-        "coupling": _coupling(c, top.get("coupling", {})),
     }
     if "robots" in top:
         groups = c.tables(top["robots"], "robots", "robots")
@@ -470,4 +467,7 @@ def build_tables(c: Checker, data: Mapping[str, Any], default_name: str) -> dict
         if key in top:
             out[key] = tuple(_object(c, t or {}, f"{key}[{i}]", cls)
                              for i, t in enumerate(c.tables(top[key], key, key)))
+    out["search"] = _search(c, top.get("search", {}))
+    out["comms"] = _comms(c, top.get("comms", {}))
+    out["coupling"] = _coupling(c, top.get("coupling", {}))
     return out
