@@ -55,8 +55,6 @@ BLENDS = ("rising", "printed")
 GRAPHS = ("path", "ring", "complete", "comms")
 COMPONENTS = ("x", "y")
 
-_MISSING = object()
-
 
 def type_name(value: Any) -> str:
     """TOML-flavoured name of a Python value's type (for messages)."""

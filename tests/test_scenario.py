@@ -261,3 +261,14 @@ def test_hash_changes_with_content():
 def test_all_packaged_hashes_differ():
     hashes = [load_scenario(n).hash for n in list_scenarios()]
     assert len(set(hashes)) == len(hashes)
+
+
+def test_the_documented_example_is_valid():
+    import tomllib
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "scenario-format.md").read_text()
+    block = page.split("## A full example", 1)[1].split("```toml\n", 1)[1].split("```", 1)[0]
+    sc = load_scenario_dict(tomllib.loads(block), source="docs/scenario-format.md")
+    assert sc.name == "yard" and sc.n_robots == 3
+    assert [g.oscillator for g in sc.robots] == ["hyperchaos", "levy"]
