@@ -246,8 +246,8 @@ def apply_overrides(data: Mapping[str, Any], overrides: Mapping[str, Any], file:
             last = depth == len(parts) - 1
             if isinstance(cur, list):
                 if not part.isdigit() or int(part) > len(cur) or (int(part) == len(cur) and not last):
-                    problems.append(f"{file}: {field}[{part}]: override {key!r}: {field} has "
-                                    f"{len(cur)} entries (indices 0..{len(cur) - 1})")
+                    have = f"{len(cur)} entries (0..{len(cur) - 1})" if cur else "no entries"
+                    problems.append(f"{file}: {field}[{part}]: override {key!r}: {field} has {have}")
                     break
                 idx, field = int(part), f"{field}[{part}]"
                 if last:
@@ -272,13 +272,19 @@ def apply_overrides(data: Mapping[str, Any], overrides: Mapping[str, Any], file:
 
 
 def _set(container: Any, key: Any, value: Any) -> None:
-    if isinstance(container, list) and key == len(container):
-        container.append(value if value is not None else {})
+    if isinstance(container, list):
+        if value is None:
+            if key < len(container):
+                del container[key]
+        elif key == len(container):
+            container.append(value)
+        elif isinstance(value, dict) and isinstance(container[key], dict):
+            _merge(container[key], value)
+        else:
+            container[key] = value
     elif value is None:
-        if isinstance(container, dict):
-            container.pop(key, None)
-    elif isinstance(value, dict) and isinstance(container[key] if isinstance(container, list)
-                                                 else container.get(key), dict):
+        container.pop(key, None)
+    elif isinstance(value, dict) and isinstance(container.get(key), dict):
         _merge(container[key], value)
     else:
         container[key] = value

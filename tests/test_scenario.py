@@ -204,7 +204,7 @@ def test_unknown_override_key(key, field):
 def test_override_of_missing_array_entry():
     with pytest.raises(ScenarioError) as info:
         load_scenario("fig2-lorenz", robots__3__count=2)
-    assert ": robots[3]: " in str(info.value) and "1 entries" in str(info.value)
+    assert ": robots[3]: " in str(info.value) and "1 entries (0..0)" in str(info.value)
 
 
 def test_override_through_a_number():
@@ -272,3 +272,14 @@ def test_the_documented_example_is_valid():
     sc = load_scenario_dict(tomllib.loads(block), source="docs/scenario-format.md")
     assert sc.name == "yard" and sc.n_robots == 3
     assert [g.oscillator for g in sc.robots] == ["hyperchaos", "levy"]
+
+
+def test_override_removes_an_array_entry():
+    sc = load_scenario("fig10b-lorenz-hidden", targets__0=None)
+    assert [t.hidden for t in sc.targets] == [True]
+
+
+def test_override_into_an_absent_array():
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("fig2-lorenz", targets__0__radius=1.0)
+    assert ": targets[0]: " in str(info.value) and "no entries" in str(info.value)
