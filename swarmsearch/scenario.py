@@ -33,6 +33,7 @@ from .spec import BASELINE_PLANNERS, Scenario
 __all__ = [
     "SCENARIO_DIR",
     "SCENARIO_PATH_ENV",
+    "apply_overrides",
     "load_scenario",
     "load_scenario_dict",
     "list_scenarios",
