@@ -190,10 +190,15 @@ class Arena:
         Raises:
             SwarmsearchError: no room at that margin.
         """
-        x0, y0, x1, y1 = self.free.bounds
+        region = self.free
+        if margin > 0 and len(self.edges):
+            region = self.free.difference(self.walls.buffer(margin))
+        if region.is_empty or region.area <= 0:
+            raise SwarmsearchError(f"arena: cannot place {n} points at least {margin} m from the walls")
+        x0, y0, x1, y1 = region.bounds
         out = np.empty((0, 2))
-        batch = max(64, 2 * n)
-        for _ in range(200):
+        batch = max(64, int(2 * n * (x1 - x0) * (y1 - y0) / region.area))
+        for _ in range(100):
             if len(out) >= n:
                 break
             pts = rng.uniform((x0, y0), (x1, y1), size=(batch, 2))
@@ -201,7 +206,7 @@ class Arena:
             if margin > 0 and len(self.edges):
                 keep &= ~shapely.dwithin(self.walls, shapely.points(pts), margin)
             out = np.concatenate([out, pts[keep]])
-            batch = min(4 * batch, 1 << 20)
+            batch = min(2 * batch, 1 << 20)
         if len(out) < n:
             raise SwarmsearchError(f"arena: cannot place {n} points at least {margin} m from the walls")
         return out[:n]

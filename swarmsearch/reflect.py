@@ -31,7 +31,7 @@ __all__ = [
 ]
 
 #: Arenas with at most this many walls test every wall (faster than the grid lookup there).
-BRUTE_FORCE_MAX_EDGES = 24
+BRUTE_FORCE_MAX_EDGES = 12
 
 #: Tolerances as fractions of the arena scale ``L`` (the diagonal of the walls' bounding box).
 REL_TOL = 1e-9
@@ -87,13 +87,16 @@ class WallSet:
         cos2, sin2: ``cos 2a``, ``sin 2a`` of each segment's direction angle, ``(M,)``.
         alpha2: ``2a`` [rad], ``(M,)``.
         ext: tolerance as a fraction of each segment's length, ``(M,)``.
+        neg_tol: ``-tol * |s|``, ``(M,)``.
         tol: how far beyond a wall's line a point still counts as touching it [m].
         back: how far behind the start of a sub-step a contact may lie [m].
         use_grid: whether :func:`mirror_move` uses the grid.
         origin: lower-left corner of the grid, ``(2,)``.
         cell: grid cell side [m].
         shape: cells along x and y.
-        table: wall indices per cell, ``(nx * ny + 1, K)`` int, ``-1`` padded; the last row is empty.
+        cell_start: ``(nx * ny + 2,)`` int; the walls of cell ``i = iy * nx + ix`` are
+            ``cell_walls[cell_start[i]:cell_start[i + 1]]``; cell ``nx * ny`` is empty.
+        cell_walls: ``(P,)`` int.
     """
 
     a: np.ndarray
@@ -102,13 +105,15 @@ class WallSet:
     sin2: np.ndarray
     alpha2: np.ndarray
     ext: np.ndarray
+    neg_tol: np.ndarray
     tol: float
     back: float
     use_grid: bool
     origin: np.ndarray
     cell: float
     shape: tuple[int, int]
-    table: np.ndarray
+    cell_start: np.ndarray
+    cell_walls: np.ndarray
 
     @property
     def n(self) -> int:
@@ -142,9 +147,10 @@ class WallSet:
         back = REL_BACK * scale
         m = len(a)
         use_grid = (m > BRUTE_FORCE_MAX_EDGES) if broad_phase is None else bool(broad_phase and m > 0)
-        origin, cell, shape, table = np.zeros(2), 1.0, (1, 1), np.full((2, 1), -1, dtype=np.intp)
+        grid = np.zeros(2), 1.0, (1, 1), np.zeros(3, dtype=np.intp), np.zeros(0, dtype=np.intp)
         if use_grid:
-            origin, cell, shape, table = _build_grid(edges, cells_per_edge, 2.0 * (back + tol))
+            grid = _build_grid(edges, cells_per_edge, 2.0 * (back + tol))
+        origin, cell, shape, cell_start, cell_walls = grid
         return cls(
             a=a,
             s=s,
@@ -152,26 +158,34 @@ class WallSet:
             sin2=2.0 * s[:, 0] * s[:, 1] / l2 if m else np.zeros(0),
             alpha2=2.0 * np.arctan2(s[:, 1], s[:, 0]),
             ext=tol / length,
+            neg_tol=-tol * length,
             tol=tol,
             back=back,
             use_grid=use_grid,
             origin=origin,
             cell=cell,
             shape=shape,
-            table=table,
+            cell_start=cell_start,
+            cell_walls=cell_walls,
         )
 
 
 def _build_grid(edges: np.ndarray, cells_per_edge: float, pad: float):
-    """Uniform grid over the walls' bounding box; each cell lists the walls within ``pad`` of it."""
+    """Uniform grid over the walls' bounding box; each cell lists the walls within ``pad`` of it.
+
+    Returns:
+        ``(origin (2,), cell, (nx, ny), start (nx*ny + 2,), walls (P,))``: the walls of cell ``i``
+        are ``walls[start[i]:start[i + 1]]`` (cell ``nx*ny`` is an empty sentinel).
+    """
     import shapely
 
     lo = edges.reshape(-1, 2).min(axis=0) - 2 * pad
     hi = edges.reshape(-1, 2).max(axis=0) + 2 * pad
     span = np.maximum(hi - lo, 1e-9)
-    target = max(1.0, cells_per_edge * len(edges))
-    cell = float(np.sqrt(span[0] * span[1] / target))
-    cell = max(cell, float(span.max()) / 2048.0)
+    length = np.hypot(*(edges[:, 1] - edges[:, 0]).T)
+    cell = float(np.sqrt(span[0] * span[1] / max(1.0, cells_per_edge * len(edges))))
+    cell = min(cell, float(np.median(length)))
+    cell = max(cell, float(span.max()) / 1024.0)
     nx, ny = (int(v) for v in np.maximum(1, np.ceil(span / cell)))
     ix, iy = np.meshgrid(np.arange(nx), np.arange(ny))
     x0 = lo[0] + ix.ravel() * cell
@@ -179,24 +193,18 @@ def _build_grid(edges: np.ndarray, cells_per_edge: float, pad: float):
     boxes = shapely.box(x0 - pad, y0 - pad, x0 + cell + pad, y0 + cell + pad)
     tree = shapely.STRtree(shapely.linestrings(edges))
     cell_idx, edge_idx = tree.query(boxes, predicate="intersects")
-    n_cells = nx * ny
-    counts = np.bincount(cell_idx, minlength=n_cells)
-    k = max(1, int(counts.max()) if len(counts) else 1)
     order = np.lexsort((edge_idx, cell_idx))
-    cell_idx, edge_idx = cell_idx[order], edge_idx[order]
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    rank = np.arange(len(cell_idx)) - starts[cell_idx]
-    table = np.full((n_cells + 1, k), -1, dtype=np.intp)
-    table[cell_idx, rank] = edge_idx
-    return lo, cell, (nx, ny), table
+    counts = np.bincount(cell_idx, minlength=nx * ny + 1)
+    start = np.concatenate([[0], np.cumsum(counts)]).astype(np.intp)
+    return lo, cell, (nx, ny), start, edge_idx[order].astype(np.intp)
 
 
-def _grid_candidates(ws: WallSet, p: np.ndarray, r: np.ndarray):
-    """Candidate walls of the cells a sub-step's bounding box touches.
+def _grid_pairs(ws: WallSet, p: np.ndarray, r: np.ndarray):
+    """(robot, wall) candidate pairs from the cells a sub-step's bounding box touches.
 
     Returns:
-        ``(cand (A, 4K) int, -1 padded; long (A,) bool)``: ``long`` marks sub-steps spanning more
-        than 2 cells along an axis, which must be tested against every wall.
+        ``(robot (P,), wall (P,), long (A,) bool)``, pairs grouped by robot; ``long`` marks
+        sub-steps spanning more than 2 cells along an axis, which must be tested against every wall.
     """
     nx, ny = ws.shape
     n = np.array([nx, ny])
@@ -208,69 +216,84 @@ def _grid_candidates(ws: WallSet, p: np.ndarray, r: np.ndarray):
     ihi = np.clip(np.floor(np.clip(hi, -1, n)), 0, n - 1).astype(np.intp)
     span = ihi - ilo
     long = overlap & np.any(span > 1, axis=1)
-    empty = nx * ny
-    cells = np.empty((len(p), 4), dtype=np.intp)
+    short = overlap & ~long
+    cells = np.full((len(p), 4), nx * ny, dtype=np.intp)
     for j, (dx, dy) in enumerate(((0, 0), (1, 0), (0, 1), (1, 1))):
-        ok = overlap & (dx <= span[:, 0]) & (dy <= span[:, 1])
-        cells[:, j] = np.where(ok, (ilo[:, 1] + dy) * nx + ilo[:, 0] + dx, empty)
-    return ws.table[cells].reshape(len(p), -1), long
+        ok = short & (dx <= span[:, 0]) & (dy <= span[:, 1])
+        cells[ok, j] = (ilo[ok, 1] + dy) * nx + ilo[ok, 0] + dx
+    cells = cells.ravel()
+    first = ws.cell_start[cells]
+    count = ws.cell_start[cells + 1] - first
+    slot = np.repeat(np.arange(len(cells)), count)
+    rank = np.arange(len(slot)) - np.repeat(np.cumsum(count) - count, count)
+    return slot // 4, ws.cell_walls[first[slot] + rank], long
 
 
-def _nearest(ws: WallSet, p: np.ndarray, r: np.ndarray, last: np.ndarray, cand: np.ndarray | None):
-    """Nearest outward wall crossing of sub-steps ``p -> p + r``.
+def _crossing(p, r, a, s, neg_tol, ext):
+    """Contact parameter of sub-steps ``p -> p + r`` with one-sided walls ``a -> a + s`` (broadcast).
 
-    Args:
-        p, r: sub-step starts and vectors, ``(A, 2)``.
-        last: wall just reflected from, excluded, ``(A,)`` (``-1``: none).
-        cand: candidate wall indices ``(A, C)`` (``-1`` padded) or ``None`` for all walls.
+    A wall is hit when the sub-step moves from its free (left) side to the other side
+    (``r x s > 0``), crosses its line at ``t <= 1``, starts at most ``tol`` beyond the line and
+    ``back`` behind the crossing, and crosses within ``tol`` of the segment's ends.
 
     Returns:
-        ``(t (A,), wall (A,))``: contact parameter in ``[0, 1]`` and wall index, ``wall = -1``
-        (and ``t = inf``) where nothing is hit.
+        ``t`` (broadcast shape), ``inf`` where there is no hit.
     """
-    if cand is None:
-        idx = np.broadcast_to(np.arange(ws.n), (len(p), ws.n))
-        a, s, ext = ws.a[None], ws.s[None], ws.ext[None]
-        valid = idx != last[:, None]
-    else:
-        valid = (cand >= 0) & (cand != last[:, None])
-        idx = np.where(cand >= 0, cand, 0)
-        a, s, ext = ws.a[idx], ws.s[idx], ws.ext[idx]
-    qx = a[..., 0] - p[:, None, 0]
-    qy = a[..., 1] - p[:, None, 1]
-    rx, ry = r[:, None, 0], r[:, None, 1]
-    sx, sy = s[..., 0], s[..., 1]
-    denom = rx * sy - ry * sx  # > 0: moving from the free (left) side to the right side
-    tnum = qx * sy - qy * sx  # = |s| * (distance of p on the free side of the line)
+    rx, ry, sx, sy = r[..., 0], r[..., 1], s[..., 0], s[..., 1]
+    qx = a[..., 0] - p[..., 0]
+    qy = a[..., 1] - p[..., 1]
+    denom = rx * sy - ry * sx
+    tnum = qx * sy - qy * sx  # = |s| * (distance of p on the free side of the wall's line)
     unum = qx * ry - qy * rx
-    rlen = np.hypot(r[:, 0], r[:, 1])[:, None]
-    back = ws.back / np.maximum(rlen, 1e-300)
-    ok = (
-        valid
-        & (denom > 0)
-        & (tnum <= denom)
-        & (tnum >= -ws.tol * np.hypot(sx, sy))
-        & (tnum >= -back * denom)
-        & (unum >= -ext * denom)
-        & (unum <= (1.0 + ext) * denom)
-    )
-    t = np.where(ok, tnum, np.inf) / np.where(ok, denom, 1.0)
+    ok = (denom > 0) & (tnum <= denom) & (tnum >= neg_tol[0]) & (tnum >= neg_tol[1] * denom)
+    ok &= (unum >= -ext * denom) & (unum <= denom + ext * denom)
+    return np.where(ok, tnum, np.inf) / np.where(ok, denom, 1.0)
+
+
+def _brute(ws: WallSet, p: np.ndarray, r: np.ndarray, last: np.ndarray):
+    """Nearest hit against every wall: ``(t (A,), wall (A,))``, ``wall = -1`` where none."""
+    back = -ws.back / np.maximum(np.hypot(r[:, 0], r[:, 1]), 1e-300)
+    t = _crossing(p[:, None], r[:, None], ws.a[None], ws.s[None], (ws.neg_tol[None], back[:, None]), ws.ext[None])
+    rows = np.flatnonzero(last >= 0)
+    t[rows, last[rows]] = np.inf
     j = np.argmin(t, axis=1)
-    rows = np.arange(len(p))
-    tmin = t[rows, j]
-    wall = np.where(np.isfinite(tmin), idx[rows, j], -1)
-    return np.maximum(tmin, 0.0), wall
+    tmin = t[np.arange(len(p)), j]
+    return tmin, np.where(np.isfinite(tmin), j, -1)
 
 
 def _hits(ws: WallSet, p: np.ndarray, r: np.ndarray, last: np.ndarray):
-    """:func:`_nearest` through the grid when enabled, brute force for long sub-steps."""
+    """Nearest outward wall crossing of sub-steps ``p -> p + r``.
+
+    Args:
+        ws: the walls.
+        p, r: sub-step starts and vectors, ``(A, 2)``.
+        last: wall just reflected from, excluded, ``(A,)`` (``-1``: none).
+
+    Returns:
+        ``(t (A,), wall (A,))``: contact parameter in ``[0, 1]`` and wall index; ``wall = -1``
+        (and ``t = inf``) where nothing is hit.
+    """
     if not ws.use_grid:
-        return _nearest(ws, p, r, last, None)
-    cand, long = _grid_candidates(ws, p, r)
-    t, wall = _nearest(ws, p, r, last, cand)
+        t, wall = _brute(ws, p, r, last)
+        return np.maximum(t, 0.0), wall
+    t = np.full(len(p), np.inf)
+    wall = np.full(len(p), -1, dtype=np.intp)
+    robot, cand, long = _grid_pairs(ws, p, r)
+    keep = cand != last[robot]
+    robot, cand = robot[keep], cand[keep]
+    if len(robot):
+        back = -ws.back / np.maximum(np.hypot(r[robot, 0], r[robot, 1]), 1e-300)
+        tp = _crossing(p[robot], r[robot], ws.a[cand], ws.s[cand], (ws.neg_tol[cand], back), ws.ext[cand])
+        fin = np.isfinite(tp)
+        robot, cand, tp = robot[fin], cand[fin], tp[fin]
+        order = np.lexsort((tp, robot))
+        robot, cand, tp = robot[order], cand[order], tp[order]
+        first = np.ones(len(robot), dtype=bool)
+        first[1:] = robot[1:] != robot[:-1]
+        t[robot[first]], wall[robot[first]] = tp[first], cand[first]
     if long.any():
-        t[long], wall[long] = _nearest(ws, p[long], r[long], last[long], None)
-    return t, wall
+        t[long], wall[long] = _brute(ws, p[long], r[long], last[long])
+    return np.maximum(t, 0.0), wall
 
 
 def mirror_move(ws: WallSet, start: np.ndarray, delta: np.ndarray, max_bounces: int,
@@ -313,7 +336,7 @@ def mirror_move(ws: WallSet, start: np.ndarray, delta: np.ndarray, max_bounces: 
     for k in range(max_bounces + 1):
         t, wall = _hits(ws, p, r, last)
         hit = wall >= 0
-        if not hit.all():
+        if k > 0 and not hit.all():
             free = ~hit
             end[act[free]] = p[free] + r[free]
             travelled[act[free]] = done_len[free] + np.hypot(r[free, 0], r[free, 1])
