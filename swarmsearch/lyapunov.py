@@ -12,7 +12,7 @@ from .integrate import check_finite, get_tableau, integrate
 __all__ = ["lyapunov_spectrum", "kaplan_yorke_dimension", "classify", "CHAOS_TOL"]
 
 #: Default threshold above which an exponent counts as positive [1/time].
-CHAOS_TOL = 0.01
+CHAOS_TOL = 0.02
 
 
 def lyapunov_spectrum(
@@ -141,9 +141,10 @@ def classify(spectrum: Any, tol: float = CHAOS_TOL) -> str:
     Args:
         spectrum: exponents, shape ``(dim,)``.
         tol: an exponent counts as positive when it exceeds ``tol`` [1/time]. The default
-            0.01 is above the finite-time scatter of the zero exponent at ``t_total`` of a
-            few hundred to a few thousand time units, and below the weakest chaos shipped
-            (the ABC flow at (0.5, 0.25, 0.25), about 0.04).
+            0.02 is above the finite-time scatter of the zero exponent(s) at ``t_total`` of
+            a few hundred to a few thousand time units (weakly coupled cells have several
+            near-zero exponents of the order of the coupling, about 0.01 at D = 0.01), and
+            below the weakest chaos shipped (the ABC flow at (0.5, 0.25, 0.25), about 0.045).
 
     Returns:
         ``"regular"`` (none), ``"chaotic"`` (one) or ``"hyperchaotic"`` (two or more).

@@ -14,7 +14,7 @@ from .base import System
 from .coupled import Hyperchaos, diffusive_coupling
 from .hamilton import HenonHeiles
 from .lorenz import Lorenz
-from .registry import get_class, make, names, register
+from .registry import get_class, make, names, register, unregister
 from .rossler import Rossler
 from .scroll import Chua, NScroll, scroll_dh, scroll_h
 from .vanderpol import VanDerPol
@@ -24,6 +24,7 @@ __all__ = [
     "names",
     "make",
     "register",
+    "unregister",
     "get_class",
     "Lorenz",
     "Arnold",

@@ -70,7 +70,7 @@ def graph_edges(graph: Any, cells: int) -> np.ndarray:
         if graph == "path":
             g = nx.path_graph(cells)
         elif graph == "ring":
-            g = nx.cycle_graph(cells)
+            g = nx.cycle_graph(cells) if cells >= 3 else nx.path_graph(cells)
         elif graph == "complete":
             g = nx.complete_graph(cells)
         else:

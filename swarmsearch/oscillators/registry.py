@@ -15,11 +15,10 @@ from .rossler import Rossler
 from .scroll import Chua, NScroll
 from .vanderpol import VanDerPol
 
-__all__ = ["names", "make", "register", "get_class"]
+__all__ = ["names", "make", "register", "unregister", "get_class"]
 
-_REGISTRY: dict[str, type[System]] = {
-    cls.name: cls for cls in (Lorenz, Arnold, Chua, NScroll, HenonHeiles, Rossler, VanDerPol, Hyperchaos)
-}
+_BUILTIN: tuple[type[System], ...] = (Lorenz, Arnold, Chua, NScroll, HenonHeiles, Rossler, VanDerPol, Hyperchaos)
+_REGISTRY: dict[str, type[System]] = {cls.name: cls for cls in _BUILTIN}
 
 
 def names() -> list[str]:
@@ -84,6 +83,20 @@ def register(name: str, cls: type[System], *, overwrite: bool = False) -> None:
         raise OscillatorError(f"oscillator name must be a non-empty string, got {name!r}")
     if not (isinstance(cls, type) and issubclass(cls, System) and dataclasses.is_dataclass(cls)):
         raise OscillatorError(f"{name}: {cls!r} is not a dataclass subclass of swarmsearch.oscillators.System")
+    if name in _REGISTRY and _REGISTRY[name] in _BUILTIN and _REGISTRY[name] is not cls:
+        raise OscillatorError(f"oscillator {name!r} is built in and cannot be replaced")
     if name in _REGISTRY and _REGISTRY[name] is not cls and not overwrite:
         raise OscillatorError(f"oscillator {name!r} is already registered (pass overwrite=True to replace it)")
     _REGISTRY[name] = cls
+
+
+def unregister(name: str) -> None:
+    """Remove a user-registered system (built-in systems cannot be removed).
+
+    Raises:
+        OscillatorError: unknown name, or a built-in system.
+    """
+    cls = get_class(name)
+    if cls in _BUILTIN:
+        raise OscillatorError(f"oscillator {name!r} is built in and cannot be unregistered")
+    del _REGISTRY[name]

@@ -181,4 +181,4 @@ class Chua(NScroll):
         return np.array(_CHUA_START)
 
 
-_CHUA_START = (0.1, -0.1, 0.1)
+_CHUA_START = (0.0223, 0.2109, -0.5053)
