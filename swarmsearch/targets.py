@@ -136,6 +136,7 @@ def reflect_in_disk(
     r2 = radius * radius
     inside = (p[:, 0] ** 2 + p[:, 1] ** 2) <= r2 * (1.0 + _TOL) ** 2
     todo = inside & (remaining > 0)
+    bounced = np.zeros(b, dtype=bool)
     for _ in range(max_bounces):
         if not todo.any():
             break
@@ -156,6 +157,7 @@ def reflect_in_disk(
         alpha = np.arctan2(n[:, 1], n[:, 0]) + 0.5 * np.pi  # tangent direction
         offset[hit_idx] = _wrap(2.0 * alpha - offset[hit_idx])
         parity[hit_idx] = -parity[hit_idx]
+        bounced[hit_idx] = True
         remaining[hit_idx] = rem[hits] - t_exit[hits]
         p[hit_idx] = h
         done_idx = idx[~hits]
@@ -165,8 +167,10 @@ def reflect_in_disk(
     # bounded count exhausted: finish the step straight, the radial clip below keeps it inside
     left = todo
     p[left] = p[left] + remaining[left, None] * u[left]
-    p[~inside] = (end - centre)[~inside]
-    rho = np.hypot(p[:, 0], p[:, 1])
+    straight = ~inside | ~bounced  # untouched steps keep their end point exactly
+    result = np.where(straight[:, None], end, p + centre)
+    rel = result - centre
+    rho = np.hypot(rel[:, 0], rel[:, 1])
     out = rho > radius
-    p[out] = p[out] * (radius[out] * (1.0 - 1e-12) / rho[out])[:, None]
-    return p + centre, parity, offset
+    result[out] = centre[out] + rel[out] * (radius[out] * (1.0 - 1e-12) / rho[out])[:, None]
+    return result, parity, offset
