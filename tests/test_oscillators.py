@@ -127,6 +127,7 @@ def test_vanderpol_limit_cycle_amplitude():
     assert amplitude == pytest.approx(2.00, abs=0.02)
 
 
+@pytest.mark.slow
 def test_henon_heiles_energy_is_conserved_by_rk4():
     system = osc.make("hamilton")
     assert system.energy(system.initial) == pytest.approx(0.14, abs=1e-12)

@@ -199,7 +199,7 @@ class Hyperchaos(NScroll):
         xc = x.reshape(x.shape[:-1] + (self.cells, 3))
         x1, x2, x3 = xc[..., 0], xc[..., 1], xc[..., 2]
         out = np.empty_like(xc)
-        out[..., 0] = self.alpha * (x2 - scroll_h(x1, self._m, self._c))
+        out[..., 0] = self.alpha * (x2 - scroll_h(x1, self._m, self._c, self._h_knots))
         out[..., 1] = x1 - x2 + x3
         out[..., 2] = -self.beta * x2
         if self._edges.shape[0]:

@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import OscillatorError
 from .base import System, as_float_tuple, as_int
 
-__all__ = ["NScroll", "Chua", "scroll_h", "scroll_dh", "default_breakpoints"]
+__all__ = ["NScroll", "Chua", "scroll_h", "scroll_h_sum", "scroll_dh", "default_breakpoints"]
 
 #: Suykens & Vandewalle's slopes ``m_0..m_{2n-1}`` and breakpoints ``c_1..c_{2n-1}``.
 _DEFAULTS: dict[int, tuple[tuple[float, ...], tuple[float, ...]]] = {
@@ -40,38 +40,56 @@ def default_breakpoints(n: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
     return _DEFAULTS[n]
 
 
-def scroll_h(x: np.ndarray, m: np.ndarray, c: np.ndarray) -> np.ndarray:
+def _knots(m: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Segment starts ``C = (0, c_1, ..., c_{2n-1})`` and ``h(C)``."""
+    starts = np.concatenate([[0.0], c])
+    values = np.concatenate([[0.0], np.cumsum(m[:-1] * np.diff(starts))])
+    return starts, values
+
+
+def scroll_h(x: np.ndarray, m: np.ndarray, c: np.ndarray, knots: tuple | None = None) -> np.ndarray:
     """Piecewise-linear characteristic ``h(x)``.
 
-    ``h(x) = m_{2n-1} x + 1/2 sum_{i=1}^{2n-1} (m_{i-1} - m_i)(|x + c_i| - |x - c_i|)``.
+    ``h(x) = m_{2n-1} x + 1/2 sum_{i=1}^{2n-1} (m_{i-1} - m_i)(|x + c_i| - |x - c_i|)``:
+    odd, with slope ``m_k`` on ``c_k <= |x| < c_{k+1}`` (``c_0 = 0``). Evaluated segment
+    by segment (one sorted search), which equals the sum form.
 
     Args:
         x: shape ``(...)``.
         m: slopes, shape ``(2n,)``.
-        c: breakpoints, shape ``(2n - 1,)``.
+        c: breakpoints, shape ``(2n - 1,)``, increasing.
+        knots: optional precomputed ``(starts, h(starts))``, each ``(2n,)``.
 
     Returns:
         Shape ``(...)``.
     """
+    starts, values = _knots(m, c) if knots is None else knots
+    a = np.abs(x)
+    k = np.searchsorted(c, a, side="right")
+    return np.sign(x) * (values[k] + m[k] * (a - starts[k]))
+
+
+def scroll_h_sum(x: np.ndarray, m: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """``h(x)`` by the literal sum formula (a slower reference of :func:`scroll_h`)."""
     dm = m[:-1] - m[1:]
-    xe = x[..., None]
-    return m[-1] * x + 0.5 * np.sum(dm * (np.abs(xe + c) - np.abs(xe - c)), axis=-1)
+    xe = np.asarray(x, dtype=float)[..., None]
+    return m[-1] * xe[..., 0] + 0.5 * np.sum(dm * (np.abs(xe + c) - np.abs(xe - c)), axis=-1)
 
 
 def scroll_dh(x: np.ndarray, m: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Derivative ``h'(x)``: the slope ``m_k`` of the segment that contains ``x``.
+    """Derivative ``h'(x)``: the slope ``m_k`` of the segment that contains ``|x|``.
+
+    At a breakpoint the outer slope is returned.
 
     Args:
         x: shape ``(...)``.
         m: slopes, shape ``(2n,)``.
-        c: breakpoints, shape ``(2n - 1,)``.
+        c: breakpoints, shape ``(2n - 1,)``, increasing.
 
     Returns:
         Shape ``(...)``.
     """
-    dm = m[:-1] - m[1:]
-    inside = np.abs(x[..., None]) < c
-    return m[-1] + np.sum(np.where(inside, dm, 0.0), axis=-1)
+    return m[np.searchsorted(c, np.abs(x), side="right")]
 
 
 @dataclass(frozen=True)
@@ -120,6 +138,7 @@ class NScroll(System):
             raise OscillatorError(f"{self.name}: breakpoints c must be positive and increasing, got {self.c}")
         object.__setattr__(self, "_m", np.array(self.m))
         object.__setattr__(self, "_c", np.array(self.c))
+        object.__setattr__(self, "_h_knots", _knots(self._m, self._c))
 
     @property
     def dim(self) -> int:
@@ -133,14 +152,14 @@ class NScroll(System):
 
     def h(self, x: np.ndarray) -> np.ndarray:
         """The characteristic ``h(x)``, elementwise."""
-        return scroll_h(np.asarray(x, dtype=float), self._m, self._c)
+        return scroll_h(np.asarray(x, dtype=float), self._m, self._c, self._h_knots)
 
     def deriv(self, x: np.ndarray) -> np.ndarray:
         """Vector field, ``(..., 3) -> (..., 3)``."""
         x = np.asarray(x, dtype=float)
         x1, x2, x3 = x[..., 0], x[..., 1], x[..., 2]
         out = np.empty_like(x)
-        out[..., 0] = self.alpha * (x2 - scroll_h(x1, self._m, self._c))
+        out[..., 0] = self.alpha * (x2 - scroll_h(x1, self._m, self._c, self._h_knots))
         out[..., 1] = x1 - x2 + x3
         out[..., 2] = -self.beta * x2
         return out
