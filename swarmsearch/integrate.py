@@ -196,7 +196,7 @@ def step(f: Callable[[np.ndarray], np.ndarray], x: np.ndarray, dt: Any, tableau:
     return x + h * acc
 
 
-def check_finite(x: np.ndarray, *, system_name: str, dt: Any, t: float) -> None:
+def check_finite(x: np.ndarray, *, system_name: str, dt: Any, t: float, integrator: str = "the integrator") -> None:
     """Raise if any entry of ``x`` is non-finite or beyond :data:`BOUND` in magnitude.
 
     Args:
@@ -204,16 +204,17 @@ def check_finite(x: np.ndarray, *, system_name: str, dt: Any, t: float) -> None:
         system_name: for the message.
         dt: step size, for the message.
         t: time reached, for the message.
+        integrator: tableau name, for the message.
 
     Raises:
-        IntegrationError: ``"lorenz: state became non-finite at t=..., step size dt=... too large?"``.
+        IntegrationError: ``"lorenz: state became non-finite at t=3, step size dt=1 too large for rk4?"``.
     """
     with np.errstate(invalid="ignore"):
         ok = bool(np.all(np.abs(x) < BOUND))
     if not ok:
         dt_text = f"{float(dt):g}" if np.ndim(dt) == 0 else f"up to {float(np.max(dt)):g}"
         raise IntegrationError(
-            f"{system_name}: state became non-finite at t={t:g}, step size dt={dt_text} too large for the integrator?"
+            f"{system_name}: state became non-finite at t={t:g}, step size dt={dt_text} too large for {integrator}?"
         )
 
 
@@ -257,7 +258,7 @@ def integrate(
         for i in range(1, n_steps + 1):
             x = step(f, x, dt, tab)
             if i % every == 0 or i == n_steps:
-                check_finite(x, system_name=system_name, dt=dt, t=i * scale)
+                check_finite(x, system_name=system_name, dt=dt, t=i * scale, integrator=tab.name)
                 if i % every == 0:
                     out[i // every] = x
     return out

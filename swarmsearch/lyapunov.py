@@ -106,8 +106,8 @@ def lyapunov_spectrum(
             sums += np.log(np.abs(np.diagonal(r, axis1=-2, axis2=-1)))
             y[..., 1:] = q
             if block % 64 == 63 or block == n_blocks - 1:
-                check_finite(y, system_name=system.name, dt=dt, t=t_transient + (block + 1) * renorm * dt)
-                check_finite(sums, system_name=system.name, dt=dt, t=t_transient + (block + 1) * renorm * dt)
+                check_finite(y, system_name=system.name, dt=dt, t=t_transient + (block + 1) * renorm * dt, integrator=tab.name)
+                check_finite(sums, system_name=system.name, dt=dt, t=t_transient + (block + 1) * renorm * dt, integrator=tab.name)
     spectrum = sums / (n_blocks * renorm * dt)
     return -np.sort(-spectrum, axis=-1)
 

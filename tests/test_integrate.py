@@ -101,7 +101,7 @@ def test_integrate_shape_and_stride():
 
 def test_blow_up_raises_integration_error():
     lorenz = osc.make("lorenz")
-    with pytest.raises(IntegrationError, match=r"lorenz: state became non-finite at t=.*dt=1 "):
+    with pytest.raises(IntegrationError, match=r"lorenz: state became non-finite at t=.*, step size dt=1 too large for rk4\?"):
         integrate(lorenz.deriv, lorenz.initial, 1.0, 200, system_name="lorenz")
     with pytest.raises(IntegrationError):
         check_finite(np.array([1.0, np.inf]), system_name="x", dt=0.1, t=2.0)
