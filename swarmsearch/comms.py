@@ -62,11 +62,34 @@ def connected_components(n_envs: int, n_robots: int, env: np.ndarray, i: np.ndar
         raise SwarmsearchError(f"edge indices out of range for {n_envs} envs of {n_robots} robots")
     if m == 0:
         return np.zeros((n_envs, n_robots), dtype=np.int64)
+    if env.size == 0:
+        return np.arange(m, dtype=np.int64).reshape(n_envs, n_robots)
+    if n_robots <= DENSE_COMPONENTS_MAX_ROBOTS:
+        return _dense_components(n_envs, n_robots, env, i, j)
     a = env * n_robots + i
     b = env * n_robots + j
     adj = sp.coo_matrix((np.ones(a.size, dtype=np.int32), (a, b)), shape=(m, m)).tocsr()
     _, labels = csgraph.connected_components(adj, directed=False)
     return labels.astype(np.int64).reshape(n_envs, n_robots)
+
+
+#: Teams up to this size get their components by a dense transitive closure (no sparse set-up).
+DENSE_COMPONENTS_MAX_ROBOTS = 32
+
+
+def _dense_components(n_envs: int, n_robots: int, env: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Components of small graphs: label = e * N + the smallest robot index reachable."""
+    reach = np.zeros((n_envs, n_robots, n_robots), dtype=np.float32)
+    reach[env, i, j] = 1.0
+    reach[env, j, i] = 1.0
+    reach[:, np.arange(n_robots), np.arange(n_robots)] = 1.0
+    for _ in range(max(1, int(np.ceil(np.log2(n_robots))))):
+        nxt = (np.matmul(reach, reach) > 0).astype(np.float32)
+        if np.array_equal(nxt, reach):
+            break
+        reach = nxt
+    first = np.argmax(reach > 0, axis=2)
+    return (np.arange(n_envs, dtype=np.int64)[:, None] * n_robots + first).astype(np.int64)
 
 
 def spread(known: np.ndarray, labels: np.ndarray) -> np.ndarray:

@@ -64,6 +64,10 @@ def _cell_side(pos: np.ndarray, comm_range: float) -> float:
     return max(side, maxabs * 2.0**-50)
 
 
+#: Teams up to this size are paired by the dense O(E N^2) test, which is faster there.
+BRUTE_FORCE_MAX_ROBOTS = 48
+
+
 def neighbor_pairs(positions: np.ndarray, comm_range: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """All unordered pairs of robots within range of each other, in every environment.
 
@@ -88,6 +92,9 @@ def neighbor_pairs(positions: np.ndarray, comm_range: float) -> tuple[np.ndarray
     n_envs, n_robots, _ = pos.shape
     if r <= 0.0 or n_robots < 2 or n_envs == 0:
         return _empty()
+    if n_robots <= BRUTE_FORCE_MAX_ROBOTS:
+        # small teams: the dense test is cheaper than building cells (same test, same order)
+        return brute_force_pairs(pos, r)
     pts = pos.reshape(-1, 2)
     m = pts.shape[0]
     env = np.repeat(np.arange(n_envs, dtype=np.int64), n_robots)

@@ -353,3 +353,25 @@ def test_topology_large_ring_sparse_solver():
     m = topology_metrics(n, i, (i + 1) % n)
     assert m["components"] == 1
     assert m["algebraic_connectivity"] == pytest.approx(2 - 2 * np.cos(2 * np.pi / n), rel=1e-6)
+
+
+def test_dense_components_of_small_teams_equal_the_sparse_ones():
+    from swarmsearch import comms
+
+    rng = np.random.default_rng(7)
+    for n in (2, 5, 17, 32):
+        pos = rng.uniform(0, 10, size=(6, n, 2))
+        env, i, j = neighbor_pairs(pos, 2.5)
+        dense = comms._dense_components(6, n, env, i, j)
+        a = env * n + i
+        b = env * n + j
+        import scipy.sparse as sp
+        from scipy.sparse import csgraph
+
+        adj = sp.coo_matrix((np.ones(a.size), (a, b)), shape=(6 * n, 6 * n)).tocsr()
+        _, sparse = csgraph.connected_components(adj, directed=False)
+        sparse = sparse.reshape(6, n)
+        # same partition: equal labels exactly where the sparse labels are equal
+        same_dense = dense[:, :, None] == dense[:, None, :]
+        same_sparse = sparse[:, :, None] == sparse[:, None, :]
+        assert np.array_equal(same_dense, same_sparse)
