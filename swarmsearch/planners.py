@@ -8,7 +8,8 @@ controller gets mirror mapping off walls for free.
 
 Chaotic controllers integrate an oscillator (:mod:`swarmsearch.oscillators`); the baselines are
 ``random_walk`` (Brownian heading), ``billiard`` (straight lines), ``levy`` (straight runs of
-power-law length with uniformly random new headings).
+power-law length with uniformly random new headings) and ``lawnmower`` (a boustrophedon sweep of the
+free space along rows ``2 × sensor radius`` apart, split between the robots of the group).
 """
 
 from __future__ import annotations
@@ -24,8 +25,8 @@ from .errors import ScenarioError
 from .heading import HeadingMap
 from .spec import RobotGroupSpec
 
-__all__ = ["Controller", "OscillatorController", "RandomWalk", "Billiard", "Levy", "make_controller",
-           "planner_names"]
+__all__ = ["Controller", "OscillatorController", "RandomWalk", "Billiard", "Levy", "Lawnmower",
+           "lawnmower_rows", "make_controller", "planner_names"]
 
 
 class Controller(ABC):
@@ -184,7 +185,128 @@ class Levy(Controller):
         return state[..., 0]
 
 
-_BASELINES: Mapping[str, type[Controller]] = {"random_walk": RandomWalk, "billiard": Billiard, "levy": Levy}
+def lawnmower_rows(free, bounds: tuple[float, float, float, float], spacing: float,
+                   margin: float) -> list[np.ndarray]:
+    """The free intervals of the sweep rows.
+
+    Rows are horizontal lines evenly spread over the window, at most ``spacing`` apart and half a
+    spacing in from its edges. Each row is cut by the free space shrunk by ``margin``.
+
+    Args:
+        free: shapely geometry of the free space.
+        bounds: ``(xmin, ymin, xmax, ymax)`` of the window.
+        spacing: the largest distance between rows [m].
+        margin: clearance kept from walls and obstacles [m].
+
+    Returns:
+        One ``(Mk, 2, 2)`` array per row (bottom to top) of its intervals ``[[x0, y], [x1, y]]``,
+        sorted by x; ``Mk = 0`` where the row misses the free space.
+    """
+    import shapely
+
+    x0, y0, x1, y1 = bounds
+    n_rows = max(1, int(np.ceil((y1 - y0) / spacing - 1e-9)))
+    ys = y0 + (np.arange(n_rows) + 0.5) * (y1 - y0) / n_rows
+    inner = free.buffer(-margin) if margin > 0 else free
+    rows = []
+    for y in ys:
+        cut = inner.intersection(shapely.LineString([(x0 - 1.0, y), (x1 + 1.0, y)]))
+        parts = [g for g in getattr(cut, "geoms", [cut]) if g.geom_type == "LineString" and g.length > 1e-9]
+        segs = [np.sort(np.asarray(g.coords)[[0, -1], 0]) for g in parts]
+        segs.sort(key=lambda a: a[0])
+        rows.append(np.array([[[a, y], [b, y]] for a, b in segs], dtype=float).reshape(-1, 2, 2))
+    return rows
+
+
+class Lawnmower(Controller):
+    """Boustrophedon sweep: rows ``spacing`` apart (default 2 × sensor radius) over the free space,
+    alternately left to right and right to left; a row cut by obstacles is swept interval by interval.
+
+    The rows are split into contiguous blocks, one per robot of the group (robots beyond the number
+    of rows share the blocks). Each robot heads straight for its next waypoint (the ends of its
+    intervals), then sweeps its block back in reverse, and so on. A waypoint not reached within
+    ``patience × distance / speed + slack`` seconds (blocked by an obstacle, or held by a target
+    field) is skipped. Walls do not mirror-map the heading (``mirror = False``): the heading is the
+    bearing of the waypoint. State per robot: (waypoint index, time on this leg, time allowed).
+
+    Args:
+        arena: the :class:`~swarmsearch.arena.Arena`.
+        sensor_radius: r [m]; sets the default spacing 2 r and the wall clearance r / 2.
+        speed: v [m/s].
+        spacing: row spacing [m] (default 2 r).
+        patience: factor on the straight travel time of a leg before it is given up.
+        slack: seconds added to the time allowed for a leg.
+    """
+
+    state_dim = 3
+    mirror = False
+
+    def __init__(self, arena, sensor_radius: float = 0.25, speed: float = 1.0, spacing: float | None = None,
+                 patience: float = 2.0, slack: float = 5.0):
+        self.speed = float(speed)
+        self.spacing = float(2.0 * sensor_radius if spacing is None else spacing)
+        if not self.spacing > 0 or not patience > 0 or slack < 0:
+            raise ScenarioError("robots.planner_params: lawnmower needs spacing > 0, patience > 0, slack >= 0")
+        self.patience, self.slack = float(patience), float(slack)
+        rows = lawnmower_rows(arena.free, arena.bounds, self.spacing, 0.5 * float(sensor_radius))
+        self._rows = [r if k % 2 == 0 else r[::-1, ::-1] for k, r in enumerate(rows)]
+        if not any(len(r) for r in self._rows):  # free space too thin for the clearance: sweep its middle
+            self._rows = lawnmower_rows(arena.free, arena.bounds, self.spacing, 0.0)
+        x0, y0, x1, y1 = arena.bounds
+        self._first_budget = self.patience * float(np.hypot(x1 - x0, y1 - y0)) / self.speed + self.slack
+        self._plan: np.ndarray | None = None
+        self._count: np.ndarray | None = None
+
+    def _build(self, count: int) -> None:
+        blocks = np.array_split(np.arange(len(self._rows)), min(count, len(self._rows)))
+        plans = []
+        for b in blocks:
+            pts = [self._rows[k].reshape(-1, 2) for k in b]
+            p = np.concatenate(pts) if pts else np.zeros((0, 2))
+            if len(p) == 0:
+                p = np.concatenate([r.reshape(-1, 2) for r in self._rows])
+            plans.append(np.concatenate([p, p[::-1]]) if len(p) > 1 else p)
+        plans = [plans[j % len(plans)] for j in range(count)]
+        width = max(len(p) for p in plans)
+        self._count = np.array([len(p) for p in plans])
+        self._plan = np.stack([np.concatenate([p, np.repeat(p[-1:], width - len(p), 0)]) for p in plans])
+
+    def waypoints(self, robot: int, count: int) -> np.ndarray:
+        """The waypoint cycle ``(W, 2)`` of robot ``robot`` of a group of ``count``."""
+        if self._plan is None or len(self._count) != count:
+            self._build(count)
+        return self._plan[robot, : self._count[robot]].copy()
+
+    def initial_state(self, rng, n_envs, count):
+        self._build(count)
+        x = np.zeros((n_envs, count, 3))
+        x[..., 2] = self._first_budget
+        return x
+
+    def _target(self, idx: np.ndarray) -> np.ndarray:
+        return self._plan[np.arange(idx.shape[-1])[None, :], idx]
+
+    def advance(self, state, dt, rng, coupling=None, positions=None):
+        if positions is None:
+            raise ValueError("lawnmower needs the robots' positions")
+        idx = state[..., 0].astype(np.int64)
+        elapsed = state[..., 1] + dt
+        dist = np.linalg.norm(self._target(idx) - positions, axis=-1)
+        switch = (dist <= 0.5001 * self.speed * dt) | (elapsed > state[..., 2])
+        nxt = np.where(switch, (idx + 1) % self._count[None, :], idx)
+        d_next = np.linalg.norm(self._target(nxt) - positions, axis=-1)
+        budget = np.where(switch, self.patience * d_next / self.speed + self.slack, state[..., 2])
+        return np.stack([nxt.astype(float), np.where(switch, 0.0, elapsed), budget], axis=-1)
+
+    def raw_heading(self, state, positions=None):
+        if positions is None:
+            return np.zeros(state.shape[:-1])
+        d = self._target(state[..., 0].astype(np.int64)) - positions
+        return np.arctan2(d[..., 1], d[..., 0])
+
+
+_BASELINES: Mapping[str, type[Controller]] = {"random_walk": RandomWalk, "billiard": Billiard, "levy": Levy,
+                                              "lawnmower": Lawnmower}
 
 
 def planner_names() -> list[str]:
@@ -192,15 +314,28 @@ def planner_names() -> list[str]:
     return sorted(set(osc.names()) | set(_BASELINES))
 
 
-def make_controller(group: RobotGroupSpec, tableau: integrate.Tableau, coupling_system=None) -> Controller:
+def make_controller(group: RobotGroupSpec, tableau: integrate.Tableau, coupling_system=None, *,
+                    arena=None) -> Controller:
     """The controller of a robot group.
 
     Args:
         group: the group's specification.
         tableau: integrator tableau for oscillators.
         coupling_system: an already built coupled network for this group (hyperchaos), else ``None``.
+        arena: the :class:`~swarmsearch.arena.Arena`, needed by planners that plan over the free space
+            (``lawnmower``).
+
+    Raises:
+        ScenarioError: bad planner parameters, or ``lawnmower`` without an arena.
     """
     name = group.oscillator
+    if name == "lawnmower":
+        if arena is None:
+            raise ScenarioError("robots.oscillator: lawnmower needs the arena (make_controller(..., arena=...))")
+        try:
+            return Lawnmower(arena, group.sensor_radius, group.speed, **dict(group.planner_params))
+        except TypeError as exc:
+            raise ScenarioError(f"robots.planner_params: {exc}") from None
     if name in _BASELINES:
         try:
             return _BASELINES[name](**dict(group.planner_params))
