@@ -95,7 +95,7 @@ class Simulator:
         self._live_coupling: list[tuple[np.ndarray, float, int] | None] = []
         for g in groups:
             system, live = self._coupled_system(g)
-            self.controllers.append(make_controller(g, self.tableau, system))
+            self.controllers.append(make_controller(g, self.tableau, system, arena=self.arena))
             self._live_coupling.append(live)
         mirror = np.concatenate([np.full(g.count, c.mirror) for g, c in zip(groups, self.controllers)])
         self._mirror = None if mirror.all() else mirror
