@@ -27,7 +27,9 @@ Disks = tuple[tuple[float, float, float], ...]
 def _obstacles(spec: ArenaSpec, extra_disks: Disks = ()) -> list:
     """The obstacle polygons of ``spec`` plus the extra disks, as shapely polygons."""
     holes = [Polygon(p) for p in spec.obstacles]
-    holes += [Point(cx, cy).buffer(r, quad_segs=CIRCLE_RESOLUTION) for cx, cy, r in (*spec.circles, *extra_disks)]
+    # circumscribed polygons: the disk lies inside its polygon, so no free point is inside the disk
+    grow = 1.0 / np.cos(np.pi / (4 * CIRCLE_RESOLUTION))
+    holes += [Point(cx, cy).buffer(r * grow, quad_segs=CIRCLE_RESOLUTION) for cx, cy, r in (*spec.circles, *extra_disks)]
     return holes
 
 
@@ -136,6 +138,12 @@ class Arena:
         if not spec.unbounded and spec.boundary is None:
             raise ScenarioError("arena.boundary: required unless unbounded = true")
         try:
+            rings = [("arena.boundary", spec.boundary)] if not spec.unbounded else []
+            rings += [(f"arena.obstacles[{i}]", p) for i, p in enumerate(spec.obstacles)]
+            for field, ring in rings:
+                poly = Polygon(ring)
+                if not poly.is_valid or poly.area <= 0:
+                    raise ScenarioError(f"{field}: invalid polygon ({shapely.is_valid_reason(poly)})")
             free = free_space(spec, extra_disks)
             holes = _obstacles(spec, extra_disks)
             obstacles = shapely.union_all(holes) if holes else shapely.Polygon()

@@ -29,8 +29,11 @@ def line_reflection(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     dx, dy = float(b[0] - a[0]), float(b[1] - a[1])
     if dx == 0.0:
         return np.array([[-1.0, 0.0], [0.0, 1.0]])
-    m = dy / dx
-    return np.array([[1.0 - m * m, 2.0 * m], [2.0 * m, m * m - 1.0]]) / (1.0 + m * m)
+    if abs(dy) <= abs(dx):
+        m = dy / dx
+        return np.array([[1.0 - m * m, 2.0 * m], [2.0 * m, m * m - 1.0]]) / (1.0 + m * m)
+    k = dx / dy  # steep line: eq. 12 with numerator and denominator divided by m^2, k = 1/m
+    return np.array([[k * k - 1.0, 2.0 * k], [2.0 * k, 1.0 - k * k]]) / (k * k + 1.0)
 
 
 def _segments(walls) -> np.ndarray:
@@ -41,7 +44,8 @@ def _segments(walls) -> np.ndarray:
     for line in shapely.get_parts(walls):
         xy = shapely.get_coordinates(line)
         segs.extend(zip(xy[:-1], xy[1:]))
-    return np.array(segs, dtype=float).reshape(-1, 2, 2)
+    segs = np.array(segs, dtype=float).reshape(-1, 2, 2)
+    return segs[np.any(segs[:, 0] != segs[:, 1], axis=1)]
 
 
 def _point_segment_distance(p: np.ndarray, segs: np.ndarray) -> np.ndarray:
