@@ -58,7 +58,8 @@ def test_free_space_and_arena_attributes():
     spec = ArenaSpec(boundary=SQUARE, obstacles=(((4, 4), (6, 4), (6, 6), (4, 6)),), circles=((2.0, 8.0, 1.0),))
     free = free_space(spec)
     arena = Arena.from_spec(spec)
-    disk_area = 4 * CIRCLE_RESOLUTION * 0.5 * math.sin(2 * math.pi / (4 * CIRCLE_RESOLUTION))
+    n_sides = 4 * CIRCLE_RESOLUTION
+    disk_area = n_sides * math.tan(math.pi / n_sides)  # polygon circumscribing the unit disk
     assert arena.area == pytest.approx(100.0 - 4.0 - disk_area, rel=1e-12)
     assert free.area == pytest.approx(arena.area, rel=1e-12)
     assert arena.bounds == (0.0, 0.0, 10.0, 10.0)
