@@ -11,8 +11,8 @@ Every bounce maps the heading ``theta -> 2a - theta``; over a step this accumula
 
 All work is numpy over the robots still moving; the only Python loop runs over the bounce number.
 Candidate walls come either from all ``M`` walls (brute force, small arenas) or from a uniform grid
-(broad phase): each cell holds a padded row of wall indices, and a step whose bounding box spans
-at most 2 x 2 cells is tested only against the walls of those cells.
+(broad phase): each cell lists its walls (CSR arrays), and a step whose bounding box spans at most
+2 x 2 cells is tested only against the walls of those cells.
 """
 
 from __future__ import annotations
