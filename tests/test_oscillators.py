@@ -120,6 +120,15 @@ def test_scroll_characteristic_is_piecewise_linear_with_the_given_slopes():
         assert system.h(-b) == pytest.approx(-system.h(b))  # odd
 
 
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_scroll_characteristic_equals_the_sum_formula(n):
+    from swarmsearch.oscillators.scroll import scroll_h_sum
+
+    system = osc.make("nscroll", n=n)
+    x = np.linspace(-30.0, 30.0, 20001)
+    np.testing.assert_allclose(system.h(x), scroll_h_sum(x, np.array(system.m), np.array(system.c)), atol=1e-13)
+
+
 def test_vanderpol_limit_cycle_amplitude():
     system = osc.make("vanderpol")
     traj = integrate(system.deriv, system.initial, 0.01, 10_000)
