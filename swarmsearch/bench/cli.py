@@ -1,0 +1,182 @@
+"""``swarmsearch bench``: arguments and the command.
+
+Exit status: 0 every job ok, 1 some job failed (its row says why), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+from pathlib import Path
+
+from ..errors import SwarmsearchError
+from .executors import EXECUTORS, execute
+from .jobs import Job
+from .store import Journal, atomic_write, row_key, write_csv
+from .suite import SuiteError, build_jobs
+
+__all__ = ["add_arguments", "cmd_bench", "run_bench"]
+
+
+def _csv_of(kind, name: str):
+    def parse(text: str):
+        items = [s.strip() for s in text.split(",") if s.strip()]
+        if not items:
+            raise argparse.ArgumentTypeError(f"{name}: expected a comma-separated list")
+        try:
+            values = [kind(s) for s in items]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name}: not a list of {kind.__name__}: {text!r}") from None
+        if kind is int and any(v < 1 for v in values):
+            raise argparse.ArgumentTypeError(f"{name}: team sizes must be at least 1: {text!r}")
+        return values
+    return parse
+
+
+def _pos(kind):
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        if not v > 0 or v != v or v == float("inf"):
+            raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
+        return v
+    return parse
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``bench`` sub-command's arguments."""
+    p.add_argument("targets", nargs="+", metavar="SUITE|SCENARIO",
+                   help="suite names (benchmarks/suites) or files, scenario names or files")
+    p.add_argument("--planners", type=_csv_of(str, "--planners"), default=None, metavar="a,b",
+                   help="planners for every robot group (default: the suite's, else the scenario's own)")
+    p.add_argument("--robots", type=_csv_of(int, "--robots"), default=None, metavar="1,4,8",
+                   help="team sizes: the first group's settings with N robots started at random")
+    p.add_argument("--seeds", type=_pos(int), default=None, metavar="N", help="seeds per configuration")
+    p.add_argument("--duration", type=_pos(float), default=None, metavar="T", help="simulated seconds per run")
+    p.add_argument("--executor", choices=EXECUTORS, default="process")
+    p.add_argument("--scheduler", default=None, metavar="ADDR", help="dask scheduler / ray cluster address")
+    p.add_argument("--workers", type=_pos(int), default=None, metavar="K", help="workers (default: one per core)")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR", help="results directory (default runs/bench-<name>)")
+    p.add_argument("--resume", action="store_true", help="run only the jobs missing from DIR")
+    p.add_argument("--max-jobs", type=_pos(int), default=None, metavar="N",
+                   help="run at most N of the missing jobs now (finish later with --resume)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def cmd_bench(args) -> int:
+    """The command function (see :func:`run_bench`)."""
+    if args.scheduler and args.executor not in ("dask", "ray"):
+        raise SuiteError("--scheduler: needs --executor dask or ray")
+    return run_bench(args.targets, planners=args.planners, robots=args.robots, seeds=args.seeds,
+                     duration=args.duration, executor=args.executor, scheduler=args.scheduler,
+                     workers=args.workers, out=args.out, resume=args.resume, max_jobs=args.max_jobs,
+                     plots=not args.no_plots, progress=not args.quiet and sys.stderr.isatty(),
+                     argv=sys.argv)
+
+
+def _check_resumable(jobs: list[Job], rows: dict, out: Path) -> None:
+    for j in jobs:
+        r = rows.get(j.key)
+        if r is None:
+            continue
+        if r.get("duration") != j.duration or r.get("seed_value") != j.seed or \
+                (r.get("scenario_hash") is not None and r["scenario_hash"] != j.variant().hash):
+            raise SwarmsearchError(f"{out}: row {'/'.join(map(str, j.key))} was made with other settings "
+                                   f"(scenario, duration or suite); use another --out")
+
+
+def run_bench(targets: list[str], *, planners=None, robots=None, seeds=None, duration=None,
+              executor: str = "process", scheduler=None, workers=None, out: Path | None = None,
+              resume: bool = False, max_jobs: int | None = None, plots: bool = True, progress: bool = False,
+              argv=None) -> int:
+    """Run a benchmark and write ``results.csv``, ``results.json``, ``report.md`` and figures.
+
+    Returns:
+        0 when every job is ok, 1 when some job failed.
+    """
+    jobs, suites = build_jobs(list(targets), planners, robots, seeds, duration)
+    if not jobs:
+        raise SuiteError("nothing to run")
+    name = suites[0].name if suites else jobs[0].scenario.name
+    out = Path(out) if out is not None else Path("runs") / f"bench-{name}"
+    journal = Journal(out, resume)
+    _check_resumable(jobs, journal.rows, out)
+    todo = [j for j in jobs if journal.rows.get(j.key, {}).get("status") != "ok"]
+    if max_jobs is not None:
+        todo = todo[:max_jobs]
+    wanted = [j.key for j in jobs]
+    bar = _bar(len(todo)) if progress and todo else None
+
+    def finished(row: dict) -> None:
+        journal.append(row)
+        write_csv(out / "results.csv", [journal.rows[k] for k in wanted if k in journal.rows])
+        if bar is not None:
+            bar.update(1)
+
+    try:
+        execute(todo, finished, executor=executor, workers=workers, scheduler=scheduler)
+    finally:
+        if bar is not None:
+            bar.close()
+    rows = [journal.rows[k] for k in wanted if k in journal.rows]
+    write_csv(out / "results.csv", rows)
+    _write_json(out / "results.json", rows, jobs, suites, executor, argv)
+    from .report import write_report
+
+    write_report(out, rows, jobs, suites, figures=plots)
+    missing = len(wanted) - len(rows)
+    failed = [r for r in rows if r.get("status") != "ok"]
+    print(f"bench: {len(rows)}/{len(wanted)} rows in {out / 'results.csv'}"
+          + (f", {len(failed)} failed" if failed else "") + (f", {missing} still to run (--resume)" if missing else ""))
+    for r in failed[:5]:
+        print(f"  failed: {'/'.join(str(r[k]) for k in ('scenario', 'planner', 'robots', 'seed'))}: {r['error']}",
+              file=sys.stderr)
+    return 1 if failed else 0
+
+
+def _versions() -> dict:
+    from importlib import metadata
+
+    out = {"python": platform.python_version()}
+    for pkg in ("swarmsearch", "numpy", "scipy", "shapely", "networkx", "matplotlib", "dask", "distributed", "ray"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            pass
+    return out
+
+
+def _write_json(path: Path, rows: list[dict], jobs: list[Job], suites, executor: str, argv) -> None:
+    scen = {}
+    for j in jobs:
+        scen.setdefault(j.scenario.name, {"hash": j.scenario.hash, "source": j.scenario.source,
+                                          "variants": {}})
+    runs = []
+    for r in rows:
+        r2 = {k: v for k, v in r.items() if k not in ("visits", "free")}
+        runs.append(r2)
+        if r.get("scenario_hash"):
+            scen[r["scenario"]]["variants"][f"{r['planner']}/{r['robots']}"] = r["scenario_hash"]
+    doc = {
+        "suites": [{"name": s.name, "source": s.source, "description": s.description} for s in suites],
+        "command": list(argv) if argv else None,
+        "executor": executor,
+        "versions": _versions(),
+        "scenarios": scen,
+        "seeds": {"/".join(map(str, row_key(r))): r.get("seed_value") for r in rows},
+        "runs": runs,
+    }
+    atomic_write(path, json.dumps(doc, indent=1) + "\n")
+
+
+def _bar(total: int):
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover
+        return None
+    return tqdm(total=total, unit="job", leave=False, mininterval=0.5)

@@ -1,0 +1,221 @@
+"""One benchmark job: a scenario variant (planner, team size), one seed, its metrics.
+
+A job's seed comes from its identity alone (suite, scenario, planner, robots, seed index) through
+:class:`numpy.random.SeedSequence`, so every executor gives the same numbers.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import time
+import traceback
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..errors import SwarmsearchError, did_you_mean
+from ..spec import HeadingSpec, Scenario
+from . import metrics as mx
+
+__all__ = ["Job", "COLUMNS", "KEY", "derive_seed", "with_planner", "with_robots", "own_planner",
+           "run_job", "CURVE_POINTS"]
+
+#: Identity columns of a row, then the metrics.
+KEY: tuple[str, ...] = ("scenario", "planner", "robots", "seed")
+COLUMNS: tuple[str, ...] = KEY + (
+    "coverage", "t50", "t90", "t99", "targets_found", "t_first_target", "t_all_targets", "t_all_known",
+    "redundancy", "uniformity", "entropy_rate", "path_length", "wall_time", "koopman_t90", "sweep_t90",
+    "status", "error")
+#: Points of the recorded coverage curve C(t).
+CURVE_POINTS = 200
+#: Side of the entropy rate's coarse cells, in sensor radii (4 r: two footprint widths).
+COARSE_RADII = 4.0
+
+
+def derive_seed(suite: str, scenario: str, planner: str, robots: int, seed_index: int) -> int:
+    """The simulator seed of a job: a 64-bit draw of a SeedSequence whose entropy is the sha256 of
+    ``"suite|scenario|planner|robots|seed_index"``."""
+    ident = f"{suite}|{scenario}|{planner}|{int(robots)}|{int(seed_index)}".encode()
+    entropy = int.from_bytes(hashlib.sha256(ident).digest()[:16], "big")
+    return int(np.random.SeedSequence(entropy).generate_state(1, np.uint64)[0])
+
+
+def _check_planner(name: str) -> None:
+    from ..planners import planner_names
+
+    if name not in planner_names():
+        raise SwarmsearchError(f"unknown planner {name!r}{did_you_mean(name, planner_names())}; "
+                               f"expected one of {', '.join(planner_names())}")
+
+
+def own_planner(scenario: Scenario) -> str:
+    """The planner name of a scenario as written: its groups' oscillators joined by ``+``."""
+    return "+".join(dict.fromkeys(g.oscillator for g in scenario.robots))
+
+
+def with_planner(scenario: Scenario, name: str) -> Scenario:
+    """Every robot group driven by planner ``name``.
+
+    A group already using ``name`` keeps its settings; the others get ``oscillator = name`` with the
+    system's default parameters, state and heading embedding (``HeadingSpec()``) and no planner
+    parameters. Hyperchaos groups are coupled as the scenario's ``[coupling]`` says.
+
+    Raises:
+        SwarmsearchError: unknown planner name.
+    """
+    _check_planner(name)
+    groups = tuple(g if g.oscillator == name else
+                   replace(g, oscillator=name, params={}, state=None, heading=HeadingSpec(), planner_params={})
+                   for g in scenario.robots)
+    return replace(scenario, robots=groups)
+
+
+def with_robots(scenario: Scenario, count: int) -> Scenario:
+    """A team of ``count`` robots: the first group's settings with ``count`` robots started at random
+    free points; other groups are dropped. A group of several robots whose ``state_jitter`` is 0 gets
+    ``1e-3`` so that their oscillators start apart."""
+    if count < 1:
+        raise SwarmsearchError(f"robots: team size must be at least 1, got {count}")
+    g = scenario.robots[0]
+    jitter = g.state_jitter if (g.state_jitter > 0 or count == 1) else 1e-3
+    return replace(scenario, robots=(replace(g, count=int(count), start="random", state_jitter=jitter),))
+
+
+@dataclass(frozen=True)
+class Job:
+    """A benchmark job.
+
+    Attributes:
+        suite: suite name ("" for scenarios named directly).
+        scenario: the base scenario.
+        planner: planner name, ``None`` for the scenario's own controllers.
+        robots: team size, ``None`` for the scenario's own team.
+        seed_index: 0, 1, ...
+        duration: simulated seconds.
+        keep_visits: whether the row keeps its visit grid (for heatmaps).
+    """
+
+    suite: str
+    scenario: Scenario
+    planner: str | None
+    robots: int | None
+    seed_index: int
+    duration: float
+    keep_visits: bool = False
+
+    def variant(self) -> Scenario:
+        """The scenario actually run."""
+        s = self.scenario
+        if self.robots is not None:
+            s = with_robots(s, self.robots)
+        if self.planner is not None:
+            s = with_planner(s, self.planner)
+        return replace(s, sim=replace(s.sim, duration=float(self.duration)))
+
+    @property
+    def planner_name(self) -> str:
+        return self.planner if self.planner is not None else own_planner(self.scenario)
+
+    @property
+    def team(self) -> int:
+        return int(self.robots) if self.robots is not None else self.scenario.n_robots
+
+    @property
+    def key(self) -> tuple[str, str, int, int]:
+        """``(scenario, planner, robots, seed)`` of its row."""
+        return (self.scenario.name, self.planner_name, self.team, int(self.seed_index))
+
+    @property
+    def seed(self) -> int:
+        return derive_seed(self.suite, self.scenario.name, self.planner_name, self.team, self.seed_index)
+
+
+def _num(x: float) -> float | None:
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def measure(sim, steps: int) -> dict:
+    """Step a one-env simulator ``steps`` times and compute the metrics of :mod:`.metrics`.
+
+    Returns:
+        A dict with the metric columns and ``curve_t``, ``curve`` (``CURVE_POINTS + 1`` samples),
+        ``visits`` ``(ny, nx)`` and ``free`` masks.
+    """
+    g = sim.grid
+    coarse = COARSE_RADII * float(np.mean(sim.sensor_radius))
+    cov = np.empty(steps + 1)
+    cells = np.empty((steps + 1, sim.n_robots), dtype=np.int64)
+    cov[0] = sim.coverage[0]
+    cells[0] = mx.coarse_cells(sim.positions[0], sim.arena.bounds, coarse)
+    for k in range(1, steps + 1):
+        sim.step()
+        cov[k] = sim.coverage[0]
+        cells[k] = mx.coarse_cells(sim.positions[0], sim.arena.bounds, coarse)
+    t = np.arange(steps + 1) * sim.dt
+    free = g.free_mask
+    visits = sim.visits[0]
+    d = sim.discovery
+    ft, kt = d.found_time[0], d.all_known_time[0]
+    rate = mx.reference_rate(sim.sensor_radius, sim.speed)
+    area = sim.arena.area
+    pick = np.unique(np.round(np.linspace(0, steps, CURVE_POINTS + 1)).astype(int))
+    return {
+        "coverage": float(cov[-1]),
+        "t50": mx.threshold_time(t, cov, 0.5), "t90": mx.threshold_time(t, cov, 0.9),
+        "t99": mx.threshold_time(t, cov, 0.99),
+        "targets_found": int(d.found[0].sum()),
+        "t_first_target": float(np.nanmin(ft)) if d.found[0].any() else float("nan"),
+        "t_all_targets": float(ft.max()) if d.n_targets and d.found[0].all() else float("nan"),
+        "t_all_known": float(kt.max()) if d.n_targets and np.isfinite(kt).all() else float("nan"),
+        "redundancy": mx.redundancy(visits[free], sim.covered[0][free]),
+        "uniformity": mx.uniformity(visits[free]),
+        "entropy_rate": mx.entropy_rate(cells),
+        "path_length": float(sim.path_length[0].sum()),
+        "koopman_t90": mx.koopman_time(0.9, rate, area),
+        "sweep_t90": mx.sweep_time(0.9, rate, area),
+        "curve_t": t[pick].tolist(), "curve": cov[pick].tolist(),
+        "rate": rate, "area": area, "n_targets": int(d.n_targets),
+        "visits": visits.reshape(g.ny, g.nx), "free": free.reshape(g.ny, g.nx),
+        "bounds": list(sim.arena.bounds), "cell_size": g.cell_size,
+    }
+
+
+def run_job(job: Job) -> dict:
+    """Run one job; never raises for a failing simulation.
+
+    Returns:
+        The row: the :data:`COLUMNS` (times NaN → ``None``), ``status`` ``"ok"`` or ``"failed"`` with
+        a one-line ``error``; plus ``curve_t``, ``curve``, ``scenario_hash``, ``seed_value``,
+        ``duration``, ``suite``, and ``visits`` / ``free`` (lists) when ``job.keep_visits``.
+    """
+    from ..sim import Simulator
+
+    scenario, planner, robots, seed_index = job.key
+    row: dict = {"scenario": scenario, "planner": planner, "robots": robots, "seed": seed_index}
+    extra = {"suite": job.suite, "duration": float(job.duration), "seed_value": job.seed}
+    t0 = time.perf_counter()
+    try:
+        variant = job.variant()
+        extra["scenario_hash"] = variant.hash
+        sim = Simulator(variant, n_envs=1, seed=job.seed)
+        m = measure(sim, int(round(job.duration / variant.sim.dt)))
+    except Exception as exc:  # a failing job is a result, not a crash of the benchmark
+        row.update({c: None for c in COLUMNS if c not in row})
+        msg = " ".join(f"{type(exc).__name__}: {exc}".split())
+        tb = traceback.extract_tb(exc.__traceback__)
+        where = f" [{tb[-1].filename.rsplit('/', 1)[-1]}:{tb[-1].lineno}]" if tb else ""
+        row.update(status="failed", error=msg + where, wall_time=time.perf_counter() - t0)
+        row.update(extra, curve_t=[], curve=[])
+        return row
+    visits, free = m.pop("visits"), m.pop("free")
+    for k in ("coverage", "t50", "t90", "t99", "t_first_target", "t_all_targets", "t_all_known", "redundancy",
+              "uniformity", "entropy_rate", "path_length", "koopman_t90", "sweep_t90"):
+        m[k] = _num(m[k])
+    row.update(m)
+    row.update(status="ok", error="", wall_time=time.perf_counter() - t0)
+    row.update(extra)
+    if job.keep_visits:
+        row["visits"] = visits.tolist()
+        row["free"] = free.astype(int).tolist()
+    return row

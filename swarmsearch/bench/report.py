@@ -1,0 +1,113 @@
+"""``report.md``: one table per scenario, mean and 95 % interval per planner, team size and metric.
+
+The interval is Student's ``mean ± t(0.975, n − 1) s / sqrt(n)`` over the seeds whose value exists
+(a time that was never reached has no value; the count reached is shown as ``k/n``). Each row also
+gives the two reference times to 90 % coverage (Koopman's random search and the sweep limit).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from .store import atomic_write
+
+__all__ = ["summarise", "mean_ci", "write_report", "TABLE_METRICS"]
+
+#: (column, header, format) of the report tables.
+TABLE_METRICS: tuple[tuple[str, str, str], ...] = (
+    ("coverage", "coverage", "{:.3f}"), ("t50", "t50 [s]", "{:.1f}"), ("t90", "t90 [s]", "{:.1f}"),
+    ("t99", "t99 [s]", "{:.1f}"), ("targets_found", "targets", "{:.2f}"),
+    ("t_first_target", "t first [s]", "{:.1f}"), ("t_all_targets", "t all [s]", "{:.1f}"),
+    ("t_all_known", "t known [s]", "{:.1f}"), ("redundancy", "redundancy", "{:.2f}"),
+    ("uniformity", "uniformity", "{:.3f}"), ("entropy_rate", "entropy [bit]", "{:.2f}"),
+    ("path_length", "path [m]", "{:.0f}"),
+)
+
+
+def mean_ci(values: list) -> tuple[float, float, int]:
+    """``(mean, half-width of the 95 % interval, n)`` of the finite values (NaN when none)."""
+    from scipy import stats
+
+    v = np.array([x for x in values if x is not None and math.isfinite(x)], dtype=float)
+    if v.size == 0:
+        return float("nan"), float("nan"), 0
+    if v.size == 1:
+        return float(v[0]), float("nan"), 1
+    half = float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
+    return float(v.mean()), half, int(v.size)
+
+
+def summarise(rows: list[dict]) -> dict:
+    """``{scenario: {(planner, robots): {metric: (mean, half, n_with_value, n_ok), ...}}}`` over ok rows."""
+    groups: dict = defaultdict(lambda: defaultdict(list))
+    for r in rows:
+        if r.get("status") == "ok":
+            groups[r["scenario"]][(r["planner"], r["robots"])].append(r)
+    out: dict = {}
+    for scen, by in groups.items():
+        out[scen] = {}
+        for key, rs in by.items():
+            stats = {m: (*mean_ci([r.get(m) for r in rs]), len(rs)) for m, _, _ in TABLE_METRICS}
+            for m in ("koopman_t90", "sweep_t90"):
+                stats[m] = (*mean_ci([r.get(m) for r in rs]), len(rs))
+            out[scen][key] = stats
+    return out
+
+
+def _cell(stat, fmt: str, always_count: bool = False) -> str:
+    mean, half, n, total = stat
+    if n == 0:
+        return "–"
+    txt = fmt.format(mean) + ("" if not math.isfinite(half) else f" ± {fmt.format(half)}")
+    return txt + (f" ({n}/{total})" if n < total or always_count else "")
+
+
+def write_report(out: Path, rows: list[dict], jobs, suites, figures: bool = True) -> Path:
+    """Write ``out/report.md`` (and the figures, when matplotlib is there) and return its path."""
+    summary = summarise(rows)
+    figs: dict = {}
+    if figures:
+        try:
+            from .plots import make_figures
+        except ImportError:  # pragma: no cover - matplotlib is in the plot extra
+            figs = {}
+        else:
+            figs = make_figures(out, rows)
+    n_failed = sum(r.get("status") != "ok" for r in rows)
+    lines = ["# Benchmark report", ""]
+    for s in suites:
+        lines += [f"Suite **{s.name}**" + (f": {s.description.strip()}" if s.description else ""), ""]
+    durations = sorted({j.duration for j in jobs})
+    lines += [f"{len(rows)} of {len(jobs)} runs recorded ({n_failed} failed); simulated "
+              f"{', '.join(f'{d:g}' for d in durations)} s per run. Cells: mean ± 95 % interval over the "
+              "seeds; `(k/n)`: only k of the n runs reached that event. Reference times to 90 % coverage: "
+              "Koopman's random search `A ln10 / (N W v)` and the sweep `0.9 A / (N W v)`, W = 2 r.", ""]
+    for scen in dict.fromkeys(j.scenario.name for j in jobs):
+        lines += [f"## {scen}", ""]
+        by = summary.get(scen, {})
+        if not by:
+            lines += ["No finished run.", ""]
+            continue
+        head = ["planner", "robots"] + [h for _, h, _ in TABLE_METRICS] + ["Koopman t90 [s]", "sweep t90 [s]"]
+        lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for (planner, robots), st in sorted(by.items(), key=lambda kv: (kv[0][1], kv[0][0])):
+            cells = [planner, str(robots)] + [_cell(st[m], f) for m, _, f in TABLE_METRICS]
+            cells += [f"{st['koopman_t90'][0]:.1f}", f"{st['sweep_t90'][0]:.1f}"]
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+        for title, path in figs.get(scen, []):
+            lines += [f"![{title}]({path})", ""]
+    failed = [r for r in rows if r.get("status") != "ok"]
+    if failed:
+        lines += ["## Failed runs", "", "| scenario | planner | robots | seed | error |", "|---|---|---|---|---|"]
+        for r in failed:
+            err = str(r.get("error", "")).replace("|", "\\|")
+            lines.append(f"| {r['scenario']} | {r['planner']} | {r['robots']} | {r['seed']} | {err} |")
+        lines.append("")
+    path = Path(out) / "report.md"
+    atomic_write(path, "\n".join(lines))
+    return path

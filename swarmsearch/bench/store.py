@@ -1,0 +1,117 @@
+"""The results journal and the files rewritten from it.
+
+Every finished job appends one JSON line to ``DIR/journal.jsonl`` (flushed and fsynced), so an
+interrupted run loses no finished row. ``results.csv`` and ``results.json`` are rewritten from the
+rows through a temporary file and :func:`os.replace`, so they are never half written. A torn last
+line (a process killed while writing) is ignored on reading.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from pathlib import Path
+
+from ..errors import SwarmsearchError
+from .jobs import COLUMNS, KEY
+
+__all__ = ["Journal", "row_key", "atomic_write", "write_csv", "format_value"]
+
+
+def row_key(row: dict) -> tuple:
+    """``(scenario, planner, robots, seed)`` of a row."""
+    return tuple(row[k] for k in KEY)
+
+
+def atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` via a temporary file in the same directory and ``os.replace``."""
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    with open(tmp, "w", newline="") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def format_value(v) -> str:
+    """CSV text of a value: empty for None / NaN, ``repr``-exact floats."""
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return ""
+    return repr(v) if isinstance(v, float) else str(v)
+
+
+def write_csv(path: Path, rows: list[dict]) -> None:
+    """Rewrite ``results.csv`` (the :data:`~swarmsearch.bench.jobs.COLUMNS`) atomically."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(COLUMNS)
+    for r in rows:
+        w.writerow([format_value(r.get(c)) for c in COLUMNS])
+    atomic_write(path, buf.getvalue())
+
+
+class Journal:
+    """Append-only JSON-lines record of finished jobs in ``out``.
+
+    Args:
+        out: the results directory (created).
+        resume: read the rows already there; without it an existing non-empty journal is an error.
+
+    Raises:
+        SwarmsearchError: results exist and ``resume`` is false.
+    """
+
+    NAME = "journal.jsonl"
+
+    def __init__(self, out: Path, resume: bool):
+        self.out = Path(out)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.path = self.out / self.NAME
+        self.rows: dict[tuple, dict] = {}
+        if self.path.exists() and self.path.stat().st_size > 0:
+            if not resume:
+                raise SwarmsearchError(f"{self.out}: holds results already; pass --resume to complete them "
+                                       f"or choose another --out")
+            self.rows = self.read(self.path)
+            self._heal()
+
+    @staticmethod
+    def read(path: Path) -> dict[tuple, dict]:
+        """Rows by key (the last line of a key wins); a torn line is skipped."""
+        rows: dict[tuple, dict] = {}
+        with open(path) as fh:
+            for line in fh:
+                try:
+                    row = json.loads(line)
+                except json.JSONDecodeError:
+                    continue
+                if isinstance(row, dict) and all(k in row for k in KEY):
+                    rows[row_key(row)] = row
+        return rows
+
+    def _heal(self) -> None:
+        """End a torn last line so the next append starts on a line of its own."""
+        with open(self.path, "rb+") as fh:
+            fh.seek(0, os.SEEK_END)
+            if fh.tell():
+                fh.seek(-1, os.SEEK_END)
+                if fh.read(1) != b"\n":
+                    fh.write(b"\n")
+
+    def append(self, row: dict) -> None:
+        """Record a finished row durably."""
+        line = json.dumps(row, allow_nan=False, default=_plain)
+        with open(self.path, "a") as fh:
+            fh.write(line + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        self.rows[row_key(row)] = row
+
+
+def _plain(v):
+    if hasattr(v, "tolist"):
+        return v.tolist()
+    raise TypeError(f"not JSON-able: {type(v).__name__}")
