@@ -98,6 +98,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--transient", type=_positive_float, default=100.0, help="seconds discarded")
     c.add_argument("--total", type=_positive_float, default=2000.0, help="seconds averaged")
     c.add_argument("--json", action="store_true", help="print the report as JSON")
+
+    from .bench.cli import add_arguments as _bench_arguments
+
+    _bench_arguments(sub.add_parser("bench", help="benchmark planners on suites or scenarios"))
     return p
 
 
@@ -218,7 +222,13 @@ def cmd_chaos(args) -> int:
     return 0
 
 
-COMMANDS = {"list": cmd_list, "validate": cmd_validate, "run": cmd_run, "chaos": cmd_chaos}
+def cmd_bench(args) -> int:
+    from .bench.cli import cmd_bench as _cmd_bench
+
+    return _cmd_bench(args)
+
+
+COMMANDS = {"list": cmd_list, "validate": cmd_validate, "run": cmd_run, "chaos": cmd_chaos, "bench": cmd_bench}
 
 
 def main(argv: list[str] | None = None) -> int:
