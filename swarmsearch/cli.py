@@ -57,14 +57,15 @@ def _nonneg_int(text: str) -> int:
     return value
 
 
-def _param(text: str) -> tuple[str, float]:
+def _param(text: str) -> tuple[str, float | str]:
+    """``k=v``: a number where ``v`` parses as one, else the string (``coupling=x``, ``graph=ring``)."""
     key, sep, value = text.partition("=")
-    if not sep or not key:
+    if not sep or not key.strip() or not value.strip():
         raise argparse.ArgumentTypeError(f"expected k=v, got {text!r}")
     try:
         return key.strip(), float(value)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{key}: not a number: {value!r}") from None
+        return key.strip(), value.strip()
 
 
 def build_parser() -> argparse.ArgumentParser:

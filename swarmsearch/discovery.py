@@ -55,8 +55,12 @@ class Discovery:
         self.radii = np.array([o.radius for o in objs], dtype=float)
         self.influence = np.array([o.influence for o in objs], dtype=float)
         self.mu = np.array([o.mu for o in objs], dtype=float)
+        # the field is scaled so that its whole limit cycle lies within the object's radius
+        self.field_radii = np.array([r * tg.cycle_amplitude() / tg.cycle_max_radius(m)
+                                     for r, m in zip(self.radii, self.mu)], dtype=float)
         self.stable = np.array([True] * len(tgts) + [False] * len(obs))
         self.has_field = np.array([o.field == "vdp" for o in objs], dtype=bool)
+        self.blend = tuple(o.blend for o in objs)
         self.hidden = np.array([o.hidden for o in objs], dtype=bool)
         self.sensor_radius = np.asarray(sensor_radius, dtype=float)
         self.found = np.zeros((E, self.n_targets), dtype=bool)
@@ -80,8 +84,8 @@ class Discovery:
         """Velocities ``(E, N, 2)`` blended with the VDP fields in range (eqs. 13–17)."""
         if not self.has_field.any():
             return velocity
-        return tg.field_velocity(positions, velocity, self.centres, self.radii, self.influence, self.mu,
-                                 self.stable, self.active(), blend="rising" if self.search.blend == "rising" else "printed")
+        return tg.field_velocity(positions, velocity, self.centres, self.field_radii, self.influence, self.mu,
+                                 self.stable, self.active(), blend=self.blend)
 
     def confine(self, start: np.ndarray, end: np.ndarray):
         """Mirror-map searching robots inside their search disks.
@@ -93,8 +97,13 @@ class Discovery:
         offset = np.zeros(end.shape[:2])
         if not self.searching.any():
             return end, parity, offset
-        s = self.searching
-        centre = self.centres[self.search_target[s]]
+        # only robots inside their disk are mirrored (one pushed out by a wall walks back freely)
+        centre_all = self.centres[np.maximum(self.search_target, 0)]
+        inside = np.linalg.norm(start - centre_all, axis=-1) <= self.search.radius
+        s = self.searching & inside
+        if not s.any():
+            return end, parity, offset
+        centre = centre_all[s]
         radius = np.full(centre.shape[0], self.search.radius)
         e2, p, o = tg.reflect_in_disk(start[s], end[s], centre, radius)
         end = end.copy()

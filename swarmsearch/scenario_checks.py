@@ -41,9 +41,9 @@ KEYS: dict[str, tuple[str, ...]] = {
     "robots": ("count", "oscillator", "params", "state", "state_jitter", "heading", "speed",
                "sensor_radius", "start", "planner_params"),
     "heading": ("mode", "index", "indices", "gain", "offset", "time_scale"),
-    "targets": ("position", "radius", "influence", "hidden", "field", "mu"),
-    "vdp_obstacles": ("position", "radius", "influence", "hidden", "field", "mu"),
-    "search": ("radius", "dwell", "on_found", "blend"),
+    "targets": ("position", "radius", "influence", "hidden", "field", "mu", "blend"),
+    "vdp_obstacles": ("position", "radius", "influence", "hidden", "field", "mu", "blend"),
+    "search": ("radius", "dwell", "on_found"),
     "comms": ("range", "latency", "drop", "share_coverage"),
     "coupling": ("graph", "component", "strength"),
 }
@@ -51,7 +51,7 @@ KEYS: dict[str, tuple[str, ...]] = {
 HEADING_MODES = ("state", "phase", "velocity")
 FIELDS = ("vdp", "none")
 ON_FOUND = ("stay", "dwell", "release")
-BLENDS = ("rising", "printed")
+BLENDS = ("rising", "edge", "force", "printed")
 GRAPHS = ("path", "ring", "complete", "comms")
 COMPONENTS = ("x", "y")
 
@@ -380,6 +380,7 @@ def _object(c: Checker, t: dict, field: str, cls: type) -> Any:
         hidden=c.get_bool(t, "hidden", field, d.hidden),
         field=c.get_str(t, "field", field, d.field, FIELDS),
         mu=c.get_number(t, "mu", field, d.mu, gt=0.0),
+        blend=c.get_str(t, "blend", field, d.blend, BLENDS),
     )
 
 
@@ -390,7 +391,6 @@ def _search(c: Checker, raw: dict) -> SearchSpec:
         radius=c.get_number(t, "radius", "search", d.radius, gt=0.0),
         dwell=c.get_number(t, "dwell", "search", d.dwell, ge=0.0),
         on_found=c.get_str(t, "on_found", "search", d.on_found, ON_FOUND),
-        blend=c.get_str(t, "blend", "search", d.blend, BLENDS),
     )
 
 

@@ -139,7 +139,11 @@ class RobotGroupSpec:
 
 @dataclass(frozen=True)
 class TargetSpec:
-    """A target: found when a robot comes within ``radius``; a VDP field inside ``influence``."""
+    """A target: found when a robot comes within ``radius``; a VDP field inside ``influence``.
+
+    ``blend`` is the field's weight in eq. 17 (:func:`swarmsearch.vdp_field.blend_weight`):
+    ``rising`` (1 at the centre, 0 at the influence radius), ``edge``, ``force`` or ``printed``.
+    """
 
     position: Point
     radius: float = 0.5
@@ -147,18 +151,24 @@ class TargetSpec:
     hidden: bool = False
     field: str = "vdp"
     mu: float = 1.0
+    blend: str = "rising"
 
 
 @dataclass(frozen=True)
 class VdpObstacleSpec:
-    """A disk obstacle (hard wall at ``radius``) with a repelling VDP field inside ``influence``."""
+    """A disk obstacle (hard wall at ``radius``) with a repelling VDP field inside ``influence``.
+
+    Defaults that make the time-reversed field a fence: a weakly damped cycle (``mu = 0.1``, nearly
+    a rotation, so the field turns a robot along the wall) with the ``edge`` weight (1 at the wall).
+    """
 
     position: Point
     radius: float = 1.0
     influence: float = 2.5
     hidden: bool = False
     field: str = "vdp"
-    mu: float = 1.0
+    mu: float = 0.1
+    blend: str = "edge"
 
 
 @dataclass(frozen=True)
@@ -168,7 +178,6 @@ class SearchSpec:
     radius: float = 2.0
     dwell: float = 30.0
     on_found: str = "dwell"
-    blend: str = "rising"
 
 
 @dataclass(frozen=True)

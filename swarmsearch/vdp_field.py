@@ -11,11 +11,15 @@ All functions are pure and vectorised over leading axes; the simulator calls the
 
 from __future__ import annotations
 
+from functools import lru_cache
+from typing import Sequence
+
 import numpy as np
 
 from .errors import SwarmsearchError, did_you_mean
 
 __all__ = [
+    "cycle_max_radius",
     "FORMS",
     "BLENDS",
     "SCALES",
@@ -59,6 +63,45 @@ def cycle_amplitude(form: str = "standard") -> float:
     """
     _check("field form", form, FORMS)
     return 2.0 if form == "standard" else 2.0 / np.sqrt(3.0)
+
+
+@lru_cache(maxsize=256)
+def cycle_max_radius(mu: float, form: str = "standard") -> float:
+    """Largest distance from the centre reached on the unscaled limit cycle, max |u| (numerical).
+
+    The Van der Pol cycle is not a circle: for mu = 1 it reaches |x| = 2 but |u| ≈ 2.67 (along the
+    velocity axis). The simulator scales each object's field by ``R · A / max|u|`` so that the whole
+    cycle lies within the object's radius R: a robot captured on a target's cycle is within its
+    detection radius, and an obstacle's (unstable) cycle lies inside its hard wall, so everywhere
+    outside the wall the time-reversed field pushes outward.
+
+    Args:
+        mu: VDP damping (> 0).
+        form: ``"standard"`` or ``"printed"``.
+
+    Returns:
+        max |u| over one period of the settled cycle.
+    """
+    _check("field form", form, FORMS)
+    mu = float(mu)
+
+    def f(u):
+        x, y = u
+        if form == "standard":
+            return np.array([y, mu * (1.0 - x * x) * y - x])
+        return np.array([y, mu * (1.0 - y * y) * y - x])
+
+    u = np.array([cycle_amplitude(form), 0.0])
+    h = 4e-3 if mu < 5 else 4e-3 * 5 / mu
+    period = 2 * np.pi + 2.0 * mu * 2.0  # generous: more than one period for mu up to ~10
+    best = 0.0
+    for phase in (0, 1):
+        for _ in range(int((25.0 if phase == 0 else period) / h)):
+            k1 = f(u); k2 = f(u + 0.5 * h * k1); k3 = f(u + 0.5 * h * k2); k4 = f(u + h * k3)  # noqa: E702
+            u = u + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+            if phase == 1:
+                best = max(best, float(np.hypot(*u)))
+    return best
 
 
 def vdp_direction(
@@ -165,7 +208,7 @@ def field_velocity(
     stable: np.ndarray,
     active: np.ndarray,
     *,
-    blend: str = "rising",
+    blend: str | Sequence[str] = "rising",
     form: str = "standard",
     scale: str = "full",
 ) -> np.ndarray:
@@ -188,14 +231,15 @@ def field_velocity(
         mu: VDP damping, shape (K,).
         stable: True for targets, False for obstacles, shape (K,).
         active: which objects act on which robot, shape (E, N, K) bool.
-        blend: weight mode, see :func:`blend_weight`.
+        blend: weight mode, see :func:`blend_weight`, or one mode per object (K,).
         form: field form, see :func:`vdp_direction`.
         scale: ``"full"`` or ``"half"`` (eq. 16's I/2).
 
     Returns:
         The new velocities, shape (E, N, 2), each of the robot's own speed.
     """
-    _check("blend mode", blend, BLENDS)
+    for mode in ([blend] if isinstance(blend, str) else blend):
+        _check("blend mode", mode, BLENDS)
     _check("field form", form, FORMS)
     _check("field scale", scale, tuple(SCALES))
     positions = np.asarray(positions, dtype=float)
@@ -211,7 +255,15 @@ def field_velocity(
     unit = field / np.where(length > _EPS, length, 1.0)[..., None]
     unit = np.where((length > _EPS)[..., None], unit, 0.0)
     v_field = unit * (speed[..., None, None] * SCALES[scale])
-    w = blend_weight(dist, influence, blend, radius=radii)
+    if isinstance(blend, str):
+        w = blend_weight(dist, influence, blend, radius=radii)
+    else:  # one mode per object
+        modes = np.asarray(blend)
+        w = np.zeros_like(dist)
+        for mode in np.unique(modes):
+            k = modes == mode
+            w[..., k] = blend_weight(dist[..., k], np.asarray(influence, float)[k], str(mode),
+                                     radius=np.asarray(radii, float)[k])
     in_range = np.asarray(active, dtype=bool) & (dist < np.asarray(influence, dtype=float))
     w = np.where(in_range, w, 0.0)[..., None]
     mixed = (1.0 - w) * velocity[..., None, :] + w * v_field  # (E, N, K, 2)
