@@ -18,6 +18,7 @@ from abc import ABC, abstractmethod
 from typing import Callable, Mapping
 
 import numpy as np
+from shapely import prepare as shapely_prepare
 
 from . import integrate
 from . import oscillators as osc
@@ -223,7 +224,8 @@ class Lawnmower(Controller):
     alternately left to right and right to left; a row cut by obstacles is swept interval by interval.
 
     The rows are split into contiguous blocks, one per robot of the group (robots beyond the number
-    of rows share the blocks). Each robot heads straight for its next waypoint (the ends of its
+    of rows share the blocks). Within a block the intervals are chained greedily: from the end of one
+    to the nearest end of another in straight-line sight. Each robot heads straight for its next waypoint (the ends of its
     intervals), then sweeps its block back in reverse, and so on. A waypoint not reached within
     ``patience × distance / speed + slack`` seconds (blocked by an obstacle, or held by a target
     field) is skipped. Walls do not mirror-map the heading (``mirror = False``): the heading is the
@@ -252,19 +254,48 @@ class Lawnmower(Controller):
         self._rows = [r if k % 2 == 0 else r[::-1, ::-1] for k, r in enumerate(rows)]
         if not any(len(r) for r in self._rows):  # free space too thin for the clearance: sweep its middle
             self._rows = lawnmower_rows(arena.free, arena.bounds, self.spacing, 0.0)
+        self._free = arena.free.buffer(1e-6)
+        shapely_prepare(self._free)
         x0, y0, x1, y1 = arena.bounds
         self._first_budget = self.patience * float(np.hypot(x1 - x0, y1 - y0)) / self.speed + self.slack
         self._plan: np.ndarray | None = None
         self._count: np.ndarray | None = None
 
+    def _order(self, segs: list[np.ndarray]) -> np.ndarray:
+        """Waypoints ``(W, 2)`` through the intervals ``segs`` (each ``(2, 2)``, in sweep order): from
+        the end of one interval to the nearest free end of another that it can see in a straight line
+        (falling back to the nearest), so a row cut by an obstacle is finished region by region."""
+        import shapely
+
+        if not segs:
+            return np.zeros((0, 2))
+        todo = list(range(1, len(segs)))
+        out = [segs[0][0], segs[0][1]]
+        p = segs[0][1]
+        while todo:
+            ends = np.array([[segs[i][0], segs[i][1]] for i in todo])            # (T, 2, 2)
+            d = np.linalg.norm(ends - p, axis=-1)                               # (T, 2)
+            order = np.argsort(d, axis=None)[:8]
+            pick = int(order[0])
+            for o in order:
+                k, e = divmod(int(o), 2)
+                if d[k, e] < 1e-9 or self._free.covers(shapely.LineString([p, ends[k, e]])):
+                    pick = int(o)
+                    break
+            k, e = divmod(pick, 2)
+            seg = ends[k] if e == 0 else ends[k][::-1]
+            out += [seg[0], seg[1]]
+            p = seg[1]
+            todo.pop(k)
+        return np.array(out)
+
     def _build(self, count: int) -> None:
         blocks = np.array_split(np.arange(len(self._rows)), min(count, len(self._rows)))
         plans = []
         for b in blocks:
-            pts = [self._rows[k].reshape(-1, 2) for k in b]
-            p = np.concatenate(pts) if pts else np.zeros((0, 2))
+            p = self._order([seg for k in b for seg in self._rows[k]])
             if len(p) == 0:
-                p = np.concatenate([r.reshape(-1, 2) for r in self._rows])
+                p = self._order([seg for r in self._rows for seg in r])
             plans.append(np.concatenate([p, p[::-1]]) if len(p) > 1 else p)
         plans = [plans[j % len(plans)] for j in range(count)]
         width = max(len(p) for p in plans)
