@@ -125,6 +125,8 @@ class SwarmSearchParallelEnv(ParallelEnv):
                                     for a in self.possible_agents}
         self._action_spaces = {a: spaces.Box(np.array([0.0, -1.0], np.float32), np.array([1.0, 1.0], np.float32),
                                              dtype=np.float32) for a in self.possible_agents}
+        self.observation_spaces = self._observation_spaces  # the same cached objects, for tools reading the dicts
+        self.action_spaces = self._action_spaces
         self.state_space = spaces.Box(np.tile(self._obs.low, n), np.tile(self._obs.high, n), dtype=np.float32)
         step_time = self.sim.dt * self.substeps
         self.metadata = {**type(self).metadata, "render_fps": max(1, int(round(1.0 / step_time)))}
@@ -263,8 +265,10 @@ class SwarmSearchParallelEnv(ParallelEnv):
 
         from .render import draw_arena, draw_targets
 
+        interactive = matplotlib.get_backend().lower() not in _NON_INTERACTIVE
         if self._figure is None or not plt.fignum_exists(self._figure.number):
-            plt.ion()
+            if interactive:  # pragma: no cover - needs a display
+                plt.ion()
             self._figure = plt.figure("swarmsearch", figsize=(6, 6))
         fig = self._figure
         fig.clf()
@@ -281,10 +285,10 @@ class SwarmSearchParallelEnv(ParallelEnv):
                 ax.plot(tail[:, n, 0], tail[:, n, 1], lw=0.6, color="tab:gray", zorder=2)
         ax.scatter(p[:, 0], p[:, 1], s=14, c="tab:red", edgecolors="black", zorder=6)
         ax.set_title(f"t = {sim.time:.1f} s  coverage {sim.coverage[0]:.1%}", fontsize=8)
-        if matplotlib.get_backend().lower() in _NON_INTERACTIVE:
-            fig.canvas.draw()
-        else:  # pragma: no cover - needs a display
+        if interactive:  # pragma: no cover - needs a display
             plt.pause(1.0 / self.metadata["render_fps"])
+        else:
+            fig.canvas.draw()
 
     def close(self) -> None:
         """Close the human-mode window, if one was opened."""
