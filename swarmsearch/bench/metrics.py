@@ -106,7 +106,7 @@ def entropy_rate(cells: np.ndarray) -> float:
     first = np.zeros(n_tri.size, dtype=np.int64)
     first[tri_idx] = ctx_idx
     p = n_tri / n_tri.sum()
-    return float(-np.sum(p * np.log2(n_tri / n_ctx[first])))
+    return float(max(0.0, -np.sum(p * np.log2(n_tri / n_ctx[first]))))
 
 
 def reference_rate(sensor_radius: np.ndarray, speed: np.ndarray) -> float:
