@@ -111,7 +111,7 @@ class Discovery:
         return end, parity, offset
 
     # ------------------------------------------------------------------ per step, after the move
-    def observe(self, sim, first: bool = False) -> None:
+    def observe(self, sim) -> None:
         """Detect, sense, start and end searches, spread knowledge; append events."""
         t = sim.time
         pos = sim.positions
@@ -132,13 +132,10 @@ class Discovery:
             new = within & ~self.known
             if new.any():
                 self._on_detect(t, new, pos)
-        if self.n_shared and not first:
-            shared = np.concatenate([self.known, self.sensed], axis=-1)
-            shared = sim.comms.update(pos, shared)
-            self.known = shared[..., : self.n_targets]
-            self.sensed = shared[..., self.n_targets:]
-        elif self.n_shared == 0 and not first:
-            sim.comms.update(pos, np.zeros(pos.shape[:2] + (0,), dtype=bool))
+        shared = np.concatenate([self.known, self.sensed], axis=-1)
+        shared = sim.comms.update(pos, shared)
+        self.known = shared[..., : self.n_targets]
+        self.sensed = shared[..., self.n_targets:]
         if self.n_targets:
             everyone = self.known.all(axis=1) & np.isnan(self.all_known_time)
             for e, k in zip(*np.nonzero(everyone)):

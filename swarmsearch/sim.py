@@ -23,7 +23,7 @@ import numpy as np
 from . import integrate
 from . import oscillators as osc
 from .arena import Arena
-from .comms import CommsState
+from .comms import CommsState, spread
 from .coverage import CoverageGrid
 from .discovery import Discovery
 from .errors import IntegrationError
@@ -69,6 +69,9 @@ class Simulator:
         sigma, phi: ``(E, N)`` mirror parity of each robot's heading map.
         covered: ``(E, n_cells)`` bool coverage grid; ``visits`` ``(E, n_cells)`` visit counts.
         path_length: ``(E, N)`` distance travelled [m].
+        robot_map: ``(E, N, n_cells)`` bool, the coverage map each robot knows of — its own footprints
+            merged over its communication component every step — when ``[comms] share_coverage`` is
+            on, else ``None`` (then only the team map ``covered`` exists).
     """
 
     def __init__(self, scenario: Scenario, n_envs: int = 1, seed: int | None = None):
@@ -151,10 +154,14 @@ class Simulator:
         self.visits = np.zeros((E, self.grid.n_cells), dtype=np.int64)
         self._footprint = self.grid.footprint(self.positions, self.sensor_radius)
         self.grid.mark(self.covered, self.visits, self._footprint, None)
+        self.robot_map = None
+        if self.scenario.comms.share_coverage:
+            self.robot_map = np.zeros((E, N, self.grid.n_cells), dtype=bool)
+            self._mark_robot_maps()
         self.discovery = Discovery(self.scenario, E, N, self.sensor_radius)
         c = self.scenario.comms
         self.comms = CommsState(E, N, self.discovery.n_shared, c.range, c.latency, c.drop, comms_rng)
-        self.discovery.observe(self, first=True)
+        self.discovery.observe(self)
         self._headings = self._compute_headings()
 
     # ------------------------------------------------------------------ properties
@@ -245,6 +252,10 @@ class Simulator:
         self._footprint = self.grid.footprint(self.positions, self.sensor_radius)
         self.grid.mark(self.covered, self.visits, self._footprint, previous)
         self.discovery.observe(self)
+        if self.robot_map is not None:
+            self._mark_robot_maps()
+            if self.comms.last_labels is not None:
+                self.robot_map = spread(self.robot_map, self.comms.last_labels)
         pairs = self.comms.last_pairs
         for gi, (sl, ctrl) in enumerate(zip(self.group_slices, self.controllers)):
             with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is reported just below
@@ -256,6 +267,13 @@ class Simulator:
                 raise IntegrationError(f"{name}: state became non-finite at t={self.time:g} s; "
                                        f"dt={dt:g} (time_scale included) is too large for {self.tableau.name}")
         self._headings = self._compute_headings()
+
+    def _mark_robot_maps(self) -> None:
+        """Each robot marks its own footprint on its own coverage map."""
+        fp = self._footprint
+        valid = fp >= 0
+        e, n, _ = np.nonzero(valid)
+        self.robot_map[e, n, fp[valid]] = True
 
     def _coupling_term(self, gi: int, sl: slice, pairs):
         live = self._live_coupling[gi]
