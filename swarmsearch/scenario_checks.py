@@ -39,7 +39,7 @@ KEYS: dict[str, tuple[str, ...]] = {
     "arena": ("boundary", "obstacles", "circles", "unbounded", "extent"),
     "sim": ("dt", "duration", "cell_size", "integrator", "max_bounces"),
     "robots": ("count", "oscillator", "params", "state", "state_jitter", "heading", "speed",
-               "sensor_radius", "start", "planner_params"),
+               "sensor_radius", "start", "planner_params", "coverage_bias", "bias_lookahead", "bias_angle"),
     "heading": ("mode", "index", "indices", "gain", "offset", "time_scale"),
     "targets": ("position", "radius", "influence", "hidden", "field", "mu", "blend"),
     "vdp_obstacles": ("position", "radius", "influence", "hidden", "field", "mu", "blend"),
@@ -359,6 +359,9 @@ def _robot(c: Checker, t: dict, field: str) -> RobotGroupSpec:
         start=start,
         planner_params=(_params(c, t["planner_params"], join(field, "planner_params"))
                         if "planner_params" in t else {}),
+        coverage_bias=c.get_number(t, "coverage_bias", field, d.coverage_bias, ge=0.0),
+        bias_lookahead=c.get_number(t, "bias_lookahead", field, d.bias_lookahead, gt=0.0),
+        bias_angle=c.get_number(t, "bias_angle", field, d.bias_angle, gt=0.0, lt=3.1416),
     )
 
 

@@ -29,6 +29,7 @@ from .discovery import Discovery
 from .errors import IntegrationError
 from .planners import Controller, make_controller
 from .spec import Scenario
+from .steering import coverage_bias_turn
 
 __all__ = ["Simulator", "Trajectory"]
 
@@ -69,9 +70,10 @@ class Simulator:
         sigma, phi: ``(E, N)`` mirror parity of each robot's heading map.
         covered: ``(E, n_cells)`` bool coverage grid; ``visits`` ``(E, n_cells)`` visit counts.
         path_length: ``(E, N)`` distance travelled [m].
-        robot_map: ``(E, N, n_cells)`` bool, the coverage map each robot knows of — its own footprints
-            merged over its communication component every step — when ``[comms] share_coverage`` is
-            on, else ``None`` (then only the team map ``covered`` exists).
+        robot_map: ``(E, N, n_cells)`` bool, the coverage map each robot knows of — its own footprints,
+            merged over its communication component every step when ``[comms] share_coverage`` is
+            on — kept when maps are shared or a group uses ``coverage_bias``, else ``None`` (then only
+            the team map ``covered`` exists).
     """
 
     def __init__(self, scenario: Scenario, n_envs: int = 1, seed: int | None = None):
@@ -94,6 +96,10 @@ class Simulator:
         self.speed = np.concatenate([np.full(g.count, g.speed, float) for g in groups])
         self.gain = np.concatenate([np.full(g.count, g.heading.gain, float) for g in groups])
         self.sensor_radius = np.concatenate([np.full(g.count, g.sensor_radius, float) for g in groups])
+        self.bias_gain = np.concatenate([np.full(g.count, g.coverage_bias, float) for g in groups])
+        self.bias_lookahead = np.concatenate([np.full(g.count, g.bias_lookahead, float) for g in groups])
+        self.bias_angle = np.concatenate([np.full(g.count, g.bias_angle, float) for g in groups])
+        self._biased = bool(self.bias_gain.any())
         self.controllers: list[Controller] = []
         self._live_coupling: list[tuple[np.ndarray, float, int] | None] = []
         for g in groups:
@@ -155,7 +161,7 @@ class Simulator:
         self._footprint = self.grid.footprint(self.positions, self.sensor_radius)
         self.grid.mark(self.covered, self.visits, self._footprint, None)
         self.robot_map = None
-        if self.scenario.comms.share_coverage:
+        if self.scenario.comms.share_coverage or self._biased:
             self.robot_map = np.zeros((E, N, self.grid.n_cells), dtype=bool)
             self._mark_robot_maps()
         self.discovery = Discovery(self.scenario, E, N, self.sensor_radius)
@@ -226,6 +232,10 @@ class Simulator:
     def _step_once(self, speed_scale, turn) -> None:
         dt = self.dt
         E, N = self.n_envs, self.n_robots
+        if self._biased:
+            bias = coverage_bias_turn(self.grid, self.robot_map, self.positions, self._headings, self.bias_gain,
+                                      self.bias_lookahead, self.bias_angle)
+            turn = bias if turn is None else turn + bias
         if turn is not None:
             self.phi = self.phi + turn * dt
             self._headings = self._compute_headings()
@@ -254,7 +264,7 @@ class Simulator:
         self.discovery.observe(self)
         if self.robot_map is not None:
             self._mark_robot_maps()
-            if self.comms.last_labels is not None:
+            if self.scenario.comms.share_coverage and self.comms.last_labels is not None:
                 self.robot_map = spread(self.robot_map, self.comms.last_labels)
         pairs = self.comms.last_pairs
         for gi, (sl, ctrl) in enumerate(zip(self.group_slices, self.controllers)):

@@ -123,6 +123,11 @@ class RobotGroupSpec:
         sensor_radius: coverage and detection footprint [m].
         start: list of ``count`` start points, or ``"random"`` (seeded, in free space).
         planner_params: extra parameters of a baseline planner.
+        coverage_bias: team strategy "bias away from covered ground": a turn rate [rad/s] added to
+            the heading offset phi toward uncovered cells of the robot's own coverage map (merged
+            over the communication graph when ``[comms] share_coverage``); 0 disables it.
+        bias_lookahead: how far ahead the map is probed [m].
+        bias_angle: half-angle between the left and right probes [rad].
     """
 
     count: int = 1
@@ -135,6 +140,9 @@ class RobotGroupSpec:
     sensor_radius: float = 0.25
     start: tuple[Point, ...] | str = "random"
     planner_params: Mapping[str, float] = field(default_factory=dict)
+    coverage_bias: float = 0.0
+    bias_lookahead: float = 1.0
+    bias_angle: float = 0.8
 
 
 @dataclass(frozen=True)
