@@ -44,9 +44,21 @@ class CoverageGrid:
         self.centres = self.origin + (np.stack([ix.ravel(), iy.ravel()], axis=1) + 0.5) * cell_size
         self.free_mask = shapely.contains_xy(free, self.centres[:, 0], self.centres[:, 1])
         self.n_free = int(self.free_mask.sum())
-        reach = int(np.ceil(max_radius / cell_size)) + 1
+        # a cell centre within r of a point of cell (0, 0) is at most floor(r / cell + 1/2) cells away
+        # (the 1e-6 keeps the slots at exactly that distance: rounding can never drop a cell)
+        reach = int(np.floor(max_radius / cell_size + 0.5 + 1e-6))
         ox, oy = np.meshgrid(np.arange(-reach, reach + 1), np.arange(-reach, reach + 1))
         self.stencil = np.stack([ox.ravel(), oy.ravel()], axis=1)  # (S, 2)
+        self._reach = reach
+        self._offsets = np.arange(-reach, reach + 1)
+        # a padded copy of the grid (2 reach + 1 cells each side) mapping to flat free-cell
+        # indices, -1 outside the grid or off the free space: no bounds tests per step
+        self._pad = pad = 2 * reach + 1
+        self._pnx = self.nx + 2 * pad
+        padded = np.full((self.ny + 2 * pad, self._pnx), -1, dtype=np.int64)
+        padded[pad:pad + self.ny, pad:pad + self.nx] = np.where(
+            self.free_mask, np.arange(self.n_cells), -1).reshape(self.ny, self.nx)
+        self._padded = padded.ravel()
 
     def footprint(self, positions: np.ndarray, radius: np.ndarray) -> np.ndarray:
         """Flat indices of the free cells whose centres lie within each robot's radius.
@@ -60,15 +72,19 @@ class CoverageGrid:
         """
         rel = (positions - self.origin) / self.cell_size               # (E, N, 2) in cell units
         base = np.floor(rel).astype(np.int64)                           # robot's cell
-        cell = base[..., None, :] + self.stencil                        # (E, N, S, 2)
-        d = (cell + 0.5 - rel[..., None, :]) * self.cell_size
-        near = (d[..., 0] ** 2 + d[..., 1] ** 2) <= (np.asarray(radius)[None, :, None] ** 2)
-        inside = (cell[..., 0] >= 0) & (cell[..., 0] < self.nx) & (cell[..., 1] >= 0) & (cell[..., 1] < self.ny)
-        flat = cell[..., 1] * self.nx + cell[..., 0]
-        ok = near & inside
-        flat = np.where(ok, flat, 0)
-        ok &= self.free_mask[flat]
-        return np.where(ok, flat, -1)
+        off = self._offsets                                             # (W,)
+        r2 = (np.asarray(radius, dtype=float) ** 2)[:, None, None]      # (N, 1, 1)
+        dx = ((base[..., 0, None] + off) + 0.5 - rel[..., 0, None]) * self.cell_size   # (E, N, W)
+        dy = ((base[..., 1, None] + off) + 0.5 - rel[..., 1, None]) * self.cell_size
+        near = (dy[..., :, None] ** 2 + dx[..., None, :] ** 2) <= r2    # (E, N, W, W), rows of y
+        # robots far off the grid are clipped to a cell whose whole stencil is off it, as theirs is
+        lo, pad = -(self._reach + 1), self._pad
+        bx = np.clip(base[..., 0], lo, self.nx - 1 - lo) + pad
+        by = np.clip(base[..., 1], lo, self.ny - 1 - lo) + pad
+        origin = by * self._pnx + bx                                    # (E, N)
+        flat = self._padded[origin[..., None, None] + (off[:, None] * self._pnx + off[None, :])]
+        flat = np.where(near, flat, -1)
+        return flat.reshape(flat.shape[:2] + (-1,))
 
     def mark(self, covered: np.ndarray, visits: np.ndarray, footprint: np.ndarray,
              previous: np.ndarray | None) -> None:
@@ -79,19 +95,28 @@ class CoverageGrid:
             visits: ``(E, n_cells)`` int64 visit counts, updated in place.
             footprint: ``(E, N, S)`` from :meth:`footprint`.
             previous: the footprint of the previous step (``None`` at the start): a visit counts when a
-                cell is in a robot's footprint now and was not the step before.
+                cell is in a robot's footprint now and was not the step before. Its cells are taken
+                as marked already (marks are chained step after step), so only the robots whose
+                footprint changed are looked at.
         """
         e_count = footprint.shape[0]
-        valid = footprint >= 0
-        env = np.broadcast_to(np.arange(e_count)[:, None, None], footprint.shape)
-        covered[env[valid], footprint[valid]] = True
         if previous is None:
-            new = valid
-        else:
-            seen = (footprint[..., :, None] == previous[..., None, :]).any(axis=-1)
-            new = valid & ~seen
-        keys = env[new] * self.n_cells + footprint[new]
-        visits += np.bincount(keys, minlength=e_count * self.n_cells).reshape(e_count, self.n_cells)
+            valid = footprint >= 0
+            env = np.broadcast_to(np.arange(e_count)[:, None, None], footprint.shape)
+            covered[env[valid], footprint[valid]] = True
+            np.add.at(visits, (env[valid], footprint[valid]), 1)
+            return
+        # Only robots whose footprint changed can cover or visit anything new: the cells of an
+        # unchanged footprint were marked when it was entered.
+        e, n = np.nonzero((footprint != previous).any(axis=-1))
+        if not len(e):
+            return
+        now, before = footprint[e, n], previous[e, n]                       # (R, S)
+        new = (now >= 0) & ~(now[:, :, None] == before[:, None, :]).any(axis=-1)
+        rows = np.broadcast_to(e[:, None], now.shape)[new]
+        cells = now[new]
+        covered[rows, cells] = True
+        np.add.at(visits, (rows, cells), 1)
 
     def fraction(self, covered: np.ndarray) -> np.ndarray:
         """Covered fraction of the free cells, ``(E,)``."""
