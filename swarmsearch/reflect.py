@@ -97,6 +97,9 @@ class WallSet:
         cell_start: ``(nx * ny + 2,)`` int; the walls of cell ``i = iy * nx + ix`` are
             ``cell_walls[cell_start[i]:cell_start[i + 1]]``; cell ``nx * ny`` is empty.
         cell_walls: ``(P,)`` int.
+        clear_origin, clear_cell, clear_shape: a second, coarse grid over the walls' bounding box.
+        clear: ``(nx * ny,)`` bool, no wall within reach of the cell: a step that starts and ends in
+            a clear cell stays in it and hits nothing, so it is not tested at all.
     """
 
     a: np.ndarray
@@ -114,6 +117,10 @@ class WallSet:
     shape: tuple[int, int]
     cell_start: np.ndarray
     cell_walls: np.ndarray
+    clear_origin: np.ndarray
+    clear_cell: float
+    clear_shape: tuple[int, int]
+    clear: np.ndarray
 
     @property
     def n(self) -> int:
@@ -151,6 +158,7 @@ class WallSet:
         if use_grid:
             grid = _build_grid(edges, cells_per_edge, 2.0 * (back + tol))
         origin, cell, shape, cell_start, cell_walls = grid
+        clear = _build_clear(edges, 2.0 * (back + tol)) if m else (np.zeros(2), 1.0, (1, 1), np.zeros(1, bool))
         return cls(
             a=a,
             s=s,
@@ -167,7 +175,44 @@ class WallSet:
             shape=shape,
             cell_start=cell_start,
             cell_walls=cell_walls,
+            clear_origin=clear[0],
+            clear_cell=clear[1],
+            clear_shape=clear[2],
+            clear=clear[3],
         )
+
+
+#: Cells of the clear-space grid along its longer side.
+CLEAR_CELLS = 128
+
+
+def _build_clear(edges: np.ndarray, pad: float):
+    """The clear-space grid: ``(origin (2,), cell, (nx, ny), clear (nx * ny,) bool)``."""
+    import shapely
+
+    lo = edges.reshape(-1, 2).min(axis=0) - 2 * pad
+    hi = edges.reshape(-1, 2).max(axis=0) + 2 * pad
+    cell = float(np.max(hi - lo)) / CLEAR_CELLS
+    nx, ny = (int(v) for v in np.maximum(1, np.ceil((hi - lo) / cell)))
+    ix, iy = np.meshgrid(np.arange(nx), np.arange(ny))
+    x0 = lo[0] + ix.ravel() * cell
+    y0 = lo[1] + iy.ravel() * cell
+    boxes = shapely.box(x0 - pad, y0 - pad, x0 + cell + pad, y0 + cell + pad)
+    tree = shapely.STRtree(shapely.linestrings(edges))
+    cell_idx, _ = tree.query(boxes, predicate="intersects")
+    clear = np.ones(nx * ny, dtype=bool)
+    clear[cell_idx] = False
+    return lo, cell, (nx, ny), clear
+
+
+def _needs_test(ws: WallSet, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """Indices of the steps that do not stay inside one clear cell, ``(A,)``."""
+    nx, ny = ws.clear_shape
+    a = np.floor((start - ws.clear_origin) / ws.clear_cell)
+    b = np.floor((end - ws.clear_origin) / ws.clear_cell)
+    same = (a[:, 0] == b[:, 0]) & (a[:, 1] == b[:, 1]) & (a[:, 0] >= 0) & (a[:, 0] < nx) & (a[:, 1] >= 0) & (a[:, 1] < ny)
+    idx = np.where(same, a[:, 1] * nx + a[:, 0], 0).astype(np.intp)
+    return np.flatnonzero(~(same & ws.clear[idx]))
 
 
 def _build_grid(edges: np.ndarray, cells_per_edge: float, pad: float):
@@ -329,11 +374,13 @@ def mirror_move(ws: WallSet, start: np.ndarray, delta: np.ndarray, max_bounces: 
     eta = ws.back
     contact = start.copy()  # last contact point (start where none)
     before = start.copy()  # start of the sub-step that ended at ``contact``
-    act = np.arange(b)
-    p, r = start, delta
-    last = np.full(b, -1, dtype=np.intp)
-    done_len = np.zeros(b)
+    act = _needs_test(ws, start, end)
+    p, r = start[act], delta[act]
+    last = np.full(len(act), -1, dtype=np.intp)
+    done_len = np.zeros(len(act))
     for k in range(max_bounces + 1):
+        if not len(p):
+            break
         t, wall = _hits(ws, p, r, last)
         hit = wall >= 0
         if k > 0 and not hit.all():
