@@ -103,6 +103,24 @@ def build_parser() -> argparse.ArgumentParser:
     from .bench.cli import add_arguments as _bench_arguments
 
     _bench_arguments(sub.add_parser("bench", help="benchmark planners on suites or scenarios"))
+
+    t = sub.add_parser("tune", help="tune a chaotic planner's knobs for a scenario (chaos enforced)")
+    t.add_argument("scenario", metavar="SCENARIO")
+    t.add_argument("--planner", required=True, help="an oscillator name")
+    t.add_argument("--budget", type=_positive_int, default=16, help="candidates to try")
+    t.add_argument("--seeds", type=_positive_int, default=3, help="runs per candidate")
+    t.add_argument("--robots", type=_positive_int, default=None, help="team size (default: the scenario's)")
+    t.add_argument("--duration", type=_positive_float, default=None, help="seconds per run")
+    t.add_argument("--dt", type=_positive_float, default=None, help="step size (validated like the scenario's)")
+    t.add_argument("--objective", choices=("t90", "targets"), default="t90")
+    t.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the candidate draws")
+    t.add_argument("--param", type=_param, action="append", default=[], metavar="k=v",
+                   help="oscillator parameter (repeatable)")
+    t.add_argument("--executor", default="process", help="serial | process | dask | ray")
+    t.add_argument("--workers", type=_positive_int, default=None)
+    t.add_argument("--scheduler", default=None, help="dask scheduler or ray address")
+    t.add_argument("--name", default=None, help="preset name (default <planner>-<scenario>)")
+    t.add_argument("--out", type=Path, default=None, help="preset file (default runs/tune/<name>.toml)")
     return p
 
 
@@ -229,7 +247,28 @@ def cmd_bench(args) -> int:
     return _cmd_bench(args)
 
 
-COMMANDS = {"list": cmd_list, "validate": cmd_validate, "run": cmd_run, "chaos": cmd_chaos, "bench": cmd_bench}
+def cmd_tune(args) -> int:
+    from .scenario import load_scenario
+    from .tune import format_table, tune, write_preset
+
+    scenario = load_scenario(args.scenario, **({} if args.dt is None else {"sim__dt": args.dt}))
+    result = tune(scenario, args.planner, budget=args.budget, seeds=args.seeds, robots=args.robots,
+                  duration=args.duration, objective=args.objective, seed=args.seed, params=dict(args.param),
+                  executor=args.executor, workers=args.workers, scheduler=args.scheduler, name=args.name)
+    print(format_table(result))
+    if result.best is None:
+        print("tune: no candidate satisfied the chaos constraint", file=sys.stderr)
+        return 1
+    out = args.out or Path("runs") / "tune" / f"{result.best.name}.toml"
+    command = "swarmsearch tune " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["tune"] else "swarmsearch tune"
+    write_preset(result, out, command)
+    print(f"best: {result.best.description}")
+    print(f"wrote {out}")
+    return 0
+
+
+COMMANDS = {"list": cmd_list, "validate": cmd_validate, "run": cmd_run, "chaos": cmd_chaos, "bench": cmd_bench,
+            "tune": cmd_tune}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -43,10 +43,12 @@ def derive_seed(suite: str, scenario: str, planner: str, robots: int, seed_index
 
 def _check_planner(name: str) -> None:
     from ..planners import planner_names
+    from ..presets import list_presets
 
-    if name not in planner_names():
-        raise SwarmsearchError(f"unknown planner {name!r}{did_you_mean(name, planner_names())}; "
-                               f"expected one of {', '.join(planner_names())}")
+    names = planner_names() + list_presets()
+    if name not in names and not name.endswith(".toml"):
+        raise SwarmsearchError(f"unknown planner {name!r}{did_you_mean(name, names)}; "
+                               f"expected one of {', '.join(names)} or a preset file")
 
 
 def own_planner(scenario: Scenario) -> str:
@@ -55,7 +57,7 @@ def own_planner(scenario: Scenario) -> str:
 
 
 def with_planner(scenario: Scenario, name: str) -> Scenario:
-    """Every robot group driven by planner ``name``.
+    """Every robot group driven by planner ``name`` (a planner, or a preset of :mod:`swarmsearch.presets`).
 
     A group already using ``name`` keeps its settings; the others get ``oscillator = name`` with the
     system's default parameters, state and heading embedding (``HeadingSpec()``) and no planner
@@ -65,6 +67,12 @@ def with_planner(scenario: Scenario, name: str) -> Scenario:
         SwarmsearchError: unknown planner name.
     """
     _check_planner(name)
+    from ..planners import planner_names
+
+    if name not in planner_names():  # a tuned preset (a packaged name or a .toml path)
+        from ..presets import apply_preset, load_preset
+
+        return apply_preset(scenario, load_preset(name))
     groups = tuple(g if g.oscillator == name else
                    replace(g, oscillator=name, params={}, state=None, heading=HeadingSpec(), planner_params={})
                    for g in scenario.robots)

@@ -1,0 +1,234 @@
+"""``swarmsearch tune``: search a chaotic planner's knobs for a scenario, keeping only chaotic settings.
+
+Knobs: the oscillator's ``time_scale`` (how fast the oscillator runs against the robot), the heading
+``gain`` and ``mode`` (state / phase / velocity), and the team strategy ``coverage_bias``
+(:mod:`swarmsearch.steering`). Candidates are drawn from a generator seeded by ``--seed`` (the first
+is the planner's defaults), so a tuning run is deterministic; each is scored by the benchmark's own
+metrics over ``--seeds`` runs with common random numbers (the same job seeds for every candidate):
+the median time to 90 % coverage (``t90``) or to all targets (``targets``).
+
+Chaos constraint: the driving oscillator's largest Lyapunov exponent λ1 is measured (Benettin/QR,
+:func:`swarmsearch.lyapunov.lyapunov_spectrum`) and must be clearly positive, λ1 > 0.02, and in robot
+time the run must last at least ten Lyapunov times, ``λ1 · time_scale · duration ≥ 10``, so that the
+path is unpredictable over the mission. Candidates that fail are reported and never run.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+from dataclasses import dataclass, replace
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from . import oscillators as osc
+from .bench.executors import execute
+from .bench.jobs import Job, with_robots
+from .errors import SwarmsearchError
+from .heading import HEADING_MODES
+from .presets import Preset, apply_preset, preset_toml
+from .spec import HeadingSpec, Scenario
+
+__all__ = ["Candidate", "TuneResult", "candidates", "chaos_rate", "tune", "MIN_LAMBDA", "MIN_LYAPUNOV_TIMES"]
+
+#: Largest Lyapunov exponent (oscillator time) below which a system counts as not chaotic.
+MIN_LAMBDA = 0.02
+#: Lyapunov times the run must span, λ1 · time_scale · duration.
+MIN_LYAPUNOV_TIMES = 10.0
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One setting of the knobs."""
+
+    time_scale: float
+    gain: float
+    mode: str
+    coverage_bias: float
+
+    def heading(self) -> HeadingSpec:
+        return HeadingSpec(mode=self.mode, gain=self.gain, time_scale=self.time_scale)
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """Outcome of :func:`tune`.
+
+    Attributes:
+        best: the winning preset (``None`` when no candidate was chaotic).
+        rows: one dict per candidate (knobs, ``lambda1``, ``lyapunov_times``, ``chaotic``, ``score``,
+            ``t90``, ``t_all_targets``, ``coverage``, ``entropy_rate``, ``reached``), best first.
+        lambda1: the oscillator's measured λ1 (oscillator time).
+    """
+
+    best: Preset | None
+    rows: list[dict]
+    lambda1: float
+
+
+@lru_cache(maxsize=64)
+def _lambda1(name: str, params: tuple) -> float:
+    from .lyapunov import lyapunov_spectrum
+
+    system = osc.make(name, **dict(params))
+    return float(lyapunov_spectrum(system, dt=0.01, t_transient=50.0, t_total=400.0, n_exponents=1)[0])
+
+
+def chaos_rate(name: str, params: dict) -> float:
+    """Measured λ1 of an oscillator in its own time [1/s] (cached)."""
+    return _lambda1(name, tuple(sorted(params.items())))
+
+
+def candidates(budget: int, rng: np.random.Generator, modes=HEADING_MODES) -> list[Candidate]:
+    """``budget`` distinct candidates: the defaults first, then seeded random draws."""
+    out = [Candidate(1.0, 1.0, "state", 0.0)]
+    seen = set(out)
+    tries = 0
+    while len(out) < budget and tries < 100 * budget:
+        tries += 1
+        c = Candidate(time_scale=float(np.round(10 ** rng.uniform(-2.5, 0.3), 4)),
+                      gain=float(np.round(2 ** rng.uniform(-2, 1.5), 3)),
+                      mode=str(rng.choice(list(modes))),
+                      coverage_bias=float(rng.choice([0.0, 0.0, 2.0, 5.0, 10.0])))
+        if c not in seen:
+            seen.add(c)
+            out.append(c)
+    return out
+
+
+def _preset(name: str, oscillator: str, params: dict, c: Candidate, description: str) -> Preset:
+    return Preset(name=name, oscillator=oscillator, description=description, params=dict(params),
+                  heading=c.heading(), coverage_bias=c.coverage_bias)
+
+
+def tune(scenario: Scenario, planner: str, *, budget: int = 16, seeds: int = 3, robots: int | None = None,
+         duration: float | None = None, objective: str = "t90", seed: int = 0, params: dict | None = None,
+         executor: str = "serial", workers: int | None = None, scheduler: str | None = None,
+         name: str | None = None, on_progress=None) -> TuneResult:
+    """Tune ``planner``'s knobs on ``scenario``.
+
+    Args:
+        scenario: the world.
+        planner: an oscillator name.
+        budget: number of candidates.
+        seeds: runs per candidate.
+        robots: team size (default: the scenario's).
+        duration: simulated seconds per run (default: the scenario's).
+        objective: ``"t90"`` or ``"targets"``.
+        seed: seed of the candidate draws.
+        params: oscillator parameters (default: the system's).
+        executor, workers, scheduler: as for ``swarmsearch bench``.
+        name: name of the resulting preset (default ``<planner>-<scenario>``).
+        on_progress: called with each finished row.
+
+    Raises:
+        SwarmsearchError: unknown planner, bad objective, budget or seeds < 1.
+    """
+    if planner not in osc.names():
+        from .errors import did_you_mean
+
+        raise SwarmsearchError(f"tune: --planner must be an oscillator{did_you_mean(planner, osc.names())}; "
+                               f"got {planner!r}")
+    if objective not in ("t90", "targets"):
+        raise SwarmsearchError(f"tune: --objective must be t90 or targets, got {objective!r}")
+    if objective == "targets" and not scenario.targets:
+        raise SwarmsearchError(f"tune: {scenario.name} has no targets; use --objective t90")
+    if budget < 1 or seeds < 1:
+        raise SwarmsearchError("tune: --budget and --seeds must be at least 1")
+    params = dict(params or {})
+    duration = float(duration if duration is not None else scenario.sim.duration)
+    base = with_robots(scenario, robots) if robots is not None else scenario
+    lam = chaos_rate(planner, params)
+    cands = candidates(budget, np.random.default_rng(seed))
+    rows: list[dict] = []
+    jobs: list[Job] = []
+    by_hash: dict[str, dict] = {}
+    for c in cands:
+        times = lam * c.time_scale * duration
+        row = {"time_scale": c.time_scale, "gain": c.gain, "mode": c.mode, "coverage_bias": c.coverage_bias,
+               "lambda1": lam, "lyapunov_times": times,
+               "chaotic": bool(lam > MIN_LAMBDA and times >= MIN_LYAPUNOV_TIMES), "runs": []}
+        rows.append(row)
+        if not row["chaotic"]:
+            continue
+        variant = apply_preset(base, _preset("candidate", planner, params, c, ""))
+        new = [Job("tune", variant, None, None, s, duration) for s in range(seeds)]
+        by_hash[new[0].variant().hash] = row
+        jobs += new
+
+    def finished(r: dict) -> None:
+        if r.get("scenario_hash") in by_hash:  # a row whose worker died carries no hash: it counts as lost
+            by_hash[r["scenario_hash"]]["runs"].append(r)
+        if on_progress is not None:
+            on_progress(r)
+
+    execute(jobs, finished, executor=executor, workers=workers, scheduler=scheduler)
+    for row in rows:
+        _score(row, objective, duration)
+    rows.sort(key=lambda r: (not r["chaotic"], r["score"], -np.nan_to_num(r["coverage"], nan=-1.0)))
+    best_row = next((r for r in rows if r["chaotic"]), None)
+    best = None
+    if best_row is not None:
+        c = Candidate(best_row["time_scale"], best_row["gain"], best_row["mode"], best_row["coverage_bias"])
+        desc = (f"Tuned for {scenario.name} ({base.n_robots} robots, {duration:g} s, {seeds} seeds, budget "
+                f"{budget}, seed {seed}, objective {objective}): median t90 {_fmt(best_row['t90'])} s, "
+                f"median time to all targets {_fmt(best_row['t_all_targets'])} s, mean coverage "
+                f"{best_row['coverage']:.3f}, entropy rate {best_row['entropy_rate']:.3f} bits; "
+                f"lambda1 {lam:.3f} 1/s x time_scale {c.time_scale:g} = {lam * c.time_scale:.4f} 1/s of robot time.")
+        best = _preset(name or f"{planner}-{scenario.name}", planner, params, c, desc)
+    return TuneResult(best, rows, lam)
+
+
+def _median(values) -> float:
+    vals = [v for v in values if v is not None and math.isfinite(v)]
+    return statistics.median(vals) if vals else math.nan
+
+
+def _score(row: dict, objective: str, duration: float) -> None:
+    runs = [r for r in row["runs"] if r.get("status") == "ok"]
+    key = "t90" if objective == "t90" else "t_all_targets"
+    penalty = 2.0 * duration  # not reached within the run
+    vals = [r[key] if r.get(key) is not None else penalty for r in runs]
+    row["reached"] = sum(r.get(key) is not None for r in runs)
+    row["score"] = statistics.median(vals) if vals else math.inf
+    row["t90"] = _median(r.get("t90") for r in runs)
+    row["t_all_targets"] = _median(r.get("t_all_targets") for r in runs)
+    row["coverage"] = float(np.mean([r["coverage"] for r in runs])) if runs else math.nan
+    row["entropy_rate"] = float(np.mean([r["entropy_rate"] for r in runs])) if runs else math.nan
+    row["failed"] = len(row["runs"]) - len(runs)
+    del row["runs"]
+
+
+def _fmt(v: float) -> str:
+    return "—" if v is None or not math.isfinite(v) else f"{v:.0f}"
+
+
+def format_table(result: TuneResult, top: int = 10) -> str:
+    """A few human lines: the best candidates and the rejected ones."""
+    lines = [f"lambda1 = {result.lambda1:.3f} 1/s (oscillator time); chaos needs lambda1 > {MIN_LAMBDA} and "
+             f"lambda1 * time_scale * duration >= {MIN_LYAPUNOV_TIMES:g}",
+             f"{'time_scale':>10} {'gain':>6} {'mode':>8} {'bias':>5} {'Ly-times':>8} {'score':>7} {'t90':>6} "
+             f"{'t_all':>6} {'cov':>5} {'H':>5}"]
+    for r in result.rows[:top]:
+        if not r["chaotic"]:
+            continue
+        lines.append(f"{r['time_scale']:>10g} {r['gain']:>6g} {r['mode']:>8} {r['coverage_bias']:>5g} "
+                     f"{r['lyapunov_times']:>8.0f} {r['score']:>7.0f} {_fmt(r['t90']):>6} {_fmt(r['t_all_targets']):>6} "
+                     f"{r['coverage']:>5.2f} {r['entropy_rate']:>5.2f}")
+    rejected = sum(not r["chaotic"] for r in result.rows)
+    if rejected:
+        lines.append(f"{rejected} candidate(s) rejected by the chaos constraint (not run)")
+    return "\n".join(lines)
+
+
+def write_preset(result: TuneResult, path: Path, command: str) -> Path:
+    """Write the best preset as TOML (with the command that made it in its description)."""
+    if result.best is None:
+        raise SwarmsearchError("tune: no candidate satisfied the chaos constraint; nothing to write")
+    preset = replace(result.best, description=result.best.description + f" Made by: {command}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(preset_toml(preset))
+    return path
