@@ -178,6 +178,8 @@ class CommsState:
     Attributes:
         last_pairs: (env, i, j), each (P,), the graph of the last update after drops.
         last_labels: (E, N) component labels of the last update (or None before any update).
+            With ``comm_range <= 0`` the graph is empty (``last_pairs`` holds no edge) and the
+            labels are the read-only singletons ``arange(E * N)``; no graph work is done.
         n_components: (E,) number of components per env at the last update.
     """
 
@@ -203,6 +205,7 @@ class CommsState:
         self.last_pairs: tuple[np.ndarray, np.ndarray, np.ndarray] = (z, z.copy(), z.copy())
         self.last_labels: np.ndarray | None = None
         self.n_components = np.full(self.n_envs, self.n_robots, dtype=np.int64)
+        self._singletons: np.ndarray | None = None
 
     def reset(self) -> None:
         """Forget every message in transit and the last graph (the rng is left as it is)."""
@@ -242,12 +245,23 @@ class CommsState:
         if known.shape != e_n + (self.n_targets,):
             raise SwarmsearchError(
                 f"known must have shape {e_n + (self.n_targets,)}, got {known.shape}")
+        if self.comm_range <= 0.0:
+            # no links: every robot is its own component and spreading is the identity
+            if self._singletons is None:
+                self._singletons = np.arange(self.n_envs * self.n_robots, dtype=np.int64).reshape(e_n)
+                self._singletons.flags.writeable = False
+            self.last_labels = self._singletons
+            self.n_components = np.full(self.n_envs, self.n_robots, dtype=np.int64)
+            return self._deliver(known, known.copy())
         env, i, j = self.graph(positions)
         labels = connected_components(self.n_envs, self.n_robots, env, i, j)
         self.last_pairs = (env, i, j)
         self.last_labels = labels
         self.n_components = _components_per_env(labels, self.n_envs, self.n_robots)
-        shared = spread(known, labels)
+        return self._deliver(known, spread(known, labels))
+
+    def _deliver(self, known: np.ndarray, shared: np.ndarray) -> np.ndarray:
+        """Post this step's component knowledge and return what arrives now (latency rule)."""
         if self.latency == 0:
             return shared
         self._queue.append(shared)
