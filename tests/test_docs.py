@@ -92,10 +92,10 @@ def _commands(text: str) -> list[str]:
         for line in block.splitlines():
             line = line.strip().removeprefix("$ ")
             for part in re.split(r"&&|;", line):
-                part = part.split(" #", 1)[0].strip()
+                part = " ".join(part.split(" #", 1)[0].split())
                 if part.startswith(("swarmsearch ", "python -m swarmsearch ")) or part in ("swarmsearch",):
                     found.append(part)
-    found += _INLINE.findall(_FENCE.sub("", text))
+    found += [" ".join(c.split()) for c in _INLINE.findall(_FENCE.sub("", text))]
     return found
 
 
@@ -113,7 +113,7 @@ def test_the_docs_quote_commands():
 def test_command_parser_of_this_test_finds_blocks_and_inline_code():
     text = ("Run `swarmsearch chaos lorenz` now.\n\n```bash\n$ swarmsearch list  # all\n"
             "pip install x && swarmsearch run fig2-lorenz \\\n  --seed 1\nimport swarmsearch as ss\n```\n")
-    assert _commands(text) == ["swarmsearch list", "swarmsearch run fig2-lorenz   --seed 1", "swarmsearch chaos lorenz"]
+    assert _commands(text) == ["swarmsearch list", "swarmsearch run fig2-lorenz --seed 1", "swarmsearch chaos lorenz"]
 
 
 def _check_command(cmd: str) -> None:
