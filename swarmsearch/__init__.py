@@ -58,14 +58,14 @@ __all__ = [
 
 
 def parallel_env(**kwargs):
-    """The PettingZoo ``ParallelEnv`` of a scenario (see :mod:`swarmsearch.env`)."""
-    from .env import parallel_env as _parallel_env
+    """The PettingZoo ``ParallelEnv`` of a scenario (see :mod:`swarmsearch.environment`)."""
+    from .environment import parallel_env as _parallel_env
 
     return _parallel_env(**kwargs)
 
 
 def env(**kwargs):
     """The PettingZoo AEC env of a scenario (``parallel_to_aec`` of :func:`parallel_env`)."""
-    from .env import env as _env
+    from .environment import env as _env
 
     return _env(**kwargs)

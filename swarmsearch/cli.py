@@ -15,7 +15,7 @@ import numpy as np
 
 from .errors import SwarmsearchError
 
-__all__ = ["main"]
+__all__ = ["build_parser", "main"]
 
 
 class UsageError(SwarmsearchError):

@@ -18,13 +18,7 @@ __all__ = ["draw_arena", "draw_targets", "plot_run", "animate_run", "frame_rgb"]
 
 
 def _plt():
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
-        try:
-            matplotlib.use("Agg", force=False)
-        except Exception:  # pragma: no cover
-            pass
+    """pyplot, leaving the backend as the user (or matplotlib's headless default, Agg) chose it."""
     import matplotlib.pyplot as plt
 
     return plt

@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import swarmsearch as ss  # noqa: E402
-from swarmsearch.env import SwarmSearchParallelEnv  # noqa: E402
+from swarmsearch.environment import SwarmSearchParallelEnv  # noqa: E402
 from swarmsearch.errors import SwarmsearchError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -164,11 +164,11 @@ def check_env(env_or_scenario: Any, n_steps: int = 200, seed: int = 0, **env_kwa
     """PettingZoo API tests, determinism and invariants of an environment.
 
     Args:
-        env_or_scenario: a :class:`~swarmsearch.env.SwarmSearchParallelEnv` (or any PettingZoo
+        env_or_scenario: a :class:`~swarmsearch.environment.SwarmSearchParallelEnv` (or any PettingZoo
             ``ParallelEnv``), a Scenario, a packaged scenario name or a ``.toml`` path.
         n_steps: env steps per test run (``max_cycles`` of the API tests).
         seed: base seed of the determinism runs.
-        **env_kwargs: passed to :func:`swarmsearch.env.parallel_env` when a scenario is given
+        **env_kwargs: passed to :func:`swarmsearch.environment.parallel_env` when a scenario is given
             (``substeps``, overrides such as ``sim__dt=0.05``, ...).
 
     Raises:
@@ -178,7 +178,7 @@ def check_env(env_or_scenario: Any, n_steps: int = 200, seed: int = 0, **env_kwa
     from pettingzoo.test import api_test, parallel_api_test
     from pettingzoo.utils.conversions import parallel_to_aec
 
-    from ..env import parallel_env
+    from ..environment import parallel_env
 
     n_steps = int(n_steps)
     if n_steps < 1:

@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import collections
 import os
-import sys
-import types
 from typing import Any
 
 import numpy as np
@@ -315,13 +313,3 @@ def env(scenario: Scenario | str | os.PathLike = "fig6-lorenz-walls", max_cycles
     return parallel_to_aec(parallel_env(scenario, max_cycles=max_cycles, render_mode=render_mode,
                                         substeps=substeps, seed=seed, **kwargs))
 
-
-class _CallableModule(types.ModuleType):
-    """Importing ``swarmsearch.env`` binds the package attribute ``env`` to this module, shadowing the
-    package-level function ``swarmsearch.env(...)``; calling the module therefore calls :func:`env`."""
-
-    def __call__(self, *args: Any, **kwargs: Any):
-        return env(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule
