@@ -324,3 +324,15 @@ def test_evaluate_policy_example_runs():
     for ln in lines:
         coverage = float(ln.split()[1].rstrip("%")) / 100
         assert 0.0 < coverage < 1.0
+
+
+def test_package_level_env_functions_survive_importing_the_module():
+    import swarmsearch as ss
+    import swarmsearch.environment  # noqa: F401
+
+    aec = ss.env(scenario="fig2-lorenz", max_cycles=3)
+    aec.reset(seed=0)
+    assert aec.agents == ["robot_0"]
+    par = ss.parallel_env(scenario="fig2-lorenz", max_cycles=3)
+    obs, _ = par.reset(seed=0)
+    assert set(obs) == {"robot_0"}
