@@ -35,7 +35,7 @@ __all__ = ["PRESET_DIR", "Preset", "list_presets", "load_preset", "apply_preset"
 PRESET_DIR = pathlib.Path(__file__).resolve().parents[1] / "presets"
 
 _HEADING_KEYS = ("mode", "index", "indices", "gain", "offset", "time_scale")
-_PLANNER_KEYS = ("oscillator", "params", "heading", "coverage_bias", "bias_lookahead", "bias_angle")
+_PLANNER_KEYS = ("oscillator", "params", "heading", "state_jitter", "coverage_bias", "bias_lookahead", "bias_angle")
 _COMMS_KEYS = ("range", "share_coverage")
 
 
@@ -49,6 +49,8 @@ class Preset:
         oscillator: the driving system.
         params: its parameters by name.
         heading: the embedding.
+        state_jitter: per-robot perturbation of the system's default start (oscillator units; small,
+            so that a conservative system keeps its energy shell).
         coverage_bias, bias_lookahead, bias_angle: the coverage-bias strategy.
         comms: entries merged into the scenario's ``[comms]`` (``range``, ``share_coverage``).
     """
@@ -58,6 +60,7 @@ class Preset:
     description: str = ""
     params: Mapping[str, float] = field(default_factory=dict)
     heading: HeadingSpec = field(default_factory=HeadingSpec)
+    state_jitter: float = 1e-3
     coverage_bias: float = 0.0
     bias_lookahead: float = 1.0
     bias_angle: float = 0.8
@@ -130,7 +133,8 @@ def load_preset(name_or_path: str | os.PathLike) -> Preset:
         osc.make(name, **params)
     except Exception as exc:  # the oscillator's own message names the parameter
         bad("planner.params", str(exc))
-    numbers = {k: planner.get(k, d) for k, d in (("coverage_bias", 0.0), ("bias_lookahead", 1.0), ("bias_angle", 0.8))}
+    numbers = {k: planner.get(k, d) for k, d in (("state_jitter", 1e-3), ("coverage_bias", 0.0),
+                                                  ("bias_lookahead", 1.0), ("bias_angle", 0.8))}
     for k, v in numbers.items():
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
             bad(f"planner.{k}", f"must be a finite number >= 0, got {v!r}")
@@ -151,6 +155,7 @@ def load_preset(name_or_path: str | os.PathLike) -> Preset:
 def apply_preset(scenario: Scenario, preset: Preset) -> Scenario:
     """Every robot group of ``scenario`` driven by ``preset`` (see the module docstring)."""
     groups = tuple(replace(g, oscillator=preset.oscillator, params=dict(preset.params), state=None,
+                           state_jitter=preset.state_jitter if g.count > 1 else 0.0,
                            heading=preset.heading, planner_params={}, coverage_bias=preset.coverage_bias,
                            bias_lookahead=preset.bias_lookahead, bias_angle=preset.bias_angle)
                    for g in scenario.robots)
@@ -176,7 +181,8 @@ def preset_toml(preset: Preset) -> str:
     lines = [f"name = {value(preset.name)}",
              'description = """' + preset.description.replace('"""', "'''") + '"""', "", "[planner]",
              f"oscillator = {value(preset.oscillator)}", f"params = {table(preset.params)}",
-             f"heading = {table(h)}", f"coverage_bias = {value(preset.coverage_bias)}",
+             f"heading = {table(h)}", f"state_jitter = {value(preset.state_jitter)}",
+             f"coverage_bias = {value(preset.coverage_bias)}",
              f"bias_lookahead = {value(preset.bias_lookahead)}", f"bias_angle = {value(preset.bias_angle)}"]
     if preset.comms:
         lines += ["", "[comms]"] + [f"{k} = {value(v)}" for k, v in preset.comms.items()]

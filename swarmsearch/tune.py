@@ -156,6 +156,7 @@ def tune(scenario: Scenario, planner: str, *, budget: int = 16, seeds: int = 3, 
         variant = apply_preset(base, _preset("candidate", planner, params, c, ""))
         new = [Job("tune", variant, None, None, s, duration) for s in range(seeds)]
         by_hash[new[0].variant().hash] = row
+        row["expected"] = len(new)
         jobs += new
 
     def finished(r: dict) -> None:
@@ -168,7 +169,8 @@ def tune(scenario: Scenario, planner: str, *, budget: int = 16, seeds: int = 3, 
     for row in rows:
         _score(row, objective, duration)
     rows.sort(key=lambda r: (not r["chaotic"], r["score"], -np.nan_to_num(r["coverage"], nan=-1.0)))
-    best_row = next((r for r in rows if r["chaotic"]), None)
+    # eligible: chaotic, and every run of it finished (a setting that blows up is no setting)
+    best_row = next((r for r in rows if r["chaotic"] and r["failed"] == 0 and math.isfinite(r["score"])), None)
     best = None
     if best_row is not None:
         c = Candidate(best_row["time_scale"], best_row["gain"], best_row["mode"], best_row["coverage_bias"])
@@ -197,7 +199,8 @@ def _score(row: dict, objective: str, duration: float) -> None:
     row["t_all_targets"] = _median(r.get("t_all_targets") for r in runs)
     row["coverage"] = float(np.mean([r["coverage"] for r in runs])) if runs else math.nan
     row["entropy_rate"] = float(np.mean([r["entropy_rate"] for r in runs])) if runs else math.nan
-    row["failed"] = len(row["runs"]) - len(runs)
+    # failed or lost (a worker died and no row came back) runs; 0 for candidates never run
+    row["failed"] = row.pop("expected", 0) - len(runs)
     del row["runs"]
 
 

@@ -73,3 +73,18 @@ def test_bad_tune_input(capsys):
     assert "did you mean 'lorenz'" in capsys.readouterr().err
     assert main(["tune", "open-square", "--planner", "lorenz", "--objective", "targets"]) == 2
     assert main(["tune", "open-square", "--planner", "lorenz", "--budget", "0"]) == 2
+
+
+def test_a_setting_whose_runs_fail_is_never_chosen():
+    # at dt = 0.5 the fast settings blow up (a failed run); slow time scales survive
+    from dataclasses import replace
+
+    sc = load_scenario("open-square", sim__dt=0.05, robots__0__count=2)
+    sc = replace(sc, sim=replace(sc.sim, dt=0.5))
+    r = tune(sc, "lorenz", budget=4, seeds=1, duration=100.0, executor="serial")
+    failed = [row for row in r.rows if row["failed"]]
+    assert failed and all(math.isinf(row["score"]) for row in failed)
+    assert r.best is not None
+    chosen = next(row for row in r.rows if row["time_scale"] == r.best.heading.time_scale
+                  and row["mode"] == r.best.heading.mode and row["gain"] == r.best.heading.gain)
+    assert chosen["failed"] == 0 and chosen["chaotic"]
