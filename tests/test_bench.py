@@ -296,3 +296,16 @@ def test_with_planner_and_with_robots():
     assert np.isfinite(sim.positions).all()
     with pytest.raises(SwarmsearchError, match="did you mean"):
         with_planner(sc, "bilard")
+
+
+def test_a_suite_may_set_the_step_size(tmp_path):
+    from swarmsearch.bench.suite import SuiteError, build_jobs, load_suite
+
+    good = tmp_path / "s.toml"
+    good.write_text('scenarios = ["open-square"]\nplanners = ["billiard"]\nseeds = 1\nduration = 10.0\ndt = 0.05\n')
+    jobs, _ = build_jobs([str(good)])
+    assert jobs[0].variant().sim.dt == 0.05 and jobs[0].variant().sim.steps == 200
+    bad = tmp_path / "b.toml"
+    bad.write_text('scenarios = ["open-square"]\ndt = -1\n')
+    with pytest.raises(SuiteError, match="dt"):
+        load_suite(str(bad))

@@ -9,6 +9,7 @@ A suite file::
     robots = [1, 4]                     # optional, default: each scenario's own team
     seeds = 3                           # optional, default 3
     duration = 120.0                    # optional, default: each scenario's [sim] duration
+    dt = 0.05                           # optional, default: each scenario's [sim] dt (validated as there)
 
 Unknown keys are errors. Packaged suites are the ``*.toml`` files of :data:`SUITE_DIR`.
 """
@@ -29,7 +30,7 @@ __all__ = ["SUITE_DIR", "Suite", "SuiteError", "list_suites", "load_suite", "bui
 SUITE_DIR: Path = Path(__file__).resolve().parents[2] / "benchmarks" / "suites"
 #: Seeds per configuration when neither the suite nor ``--seeds`` says.
 DEFAULT_SEEDS = 3
-_KEYS = {"name", "description", "scenarios", "planners", "robots", "seeds", "duration"}
+_KEYS = {"name", "description", "scenarios", "planners", "robots", "seeds", "duration", "dt"}
 
 
 class SuiteError(SwarmsearchError):
@@ -48,6 +49,7 @@ class Suite:
     duration: float | None = None
     description: str = ""
     source: str | None = None
+    dt: float | None = None
 
 
 def list_suites() -> list[str]:
@@ -112,13 +114,17 @@ def load_suite(name_or_path: str) -> Suite:
     duration = data.get("duration")
     if duration is not None and (isinstance(duration, bool) or not isinstance(duration, (int, float)) or duration <= 0):
         raise SuiteError(f"{where}: duration: expected a positive number of seconds")
+    dt = data.get("dt")
+    if dt is not None and (isinstance(dt, bool) or not isinstance(dt, (int, float)) or not dt > 0):
+        raise SuiteError(f"{where}: dt: expected a positive number of seconds")
     name = data.get("name", path.stem)
     if not isinstance(name, str) or not name:
         raise SuiteError(f"{where}: name: expected a non-empty string")
     return Suite(name=name, scenarios=scenarios, planners=strings("planners"),
                  robots=tuple(robots) if robots else None, seeds=seeds,
                  duration=float(duration) if duration is not None else None,
-                 description=str(data.get("description", "")), source=str(path))
+                 description=str(data.get("description", "")), source=str(path),
+                 dt=float(dt) if dt is not None else None)
 
 
 def build_jobs(targets: list[str], planners: list[str] | None = None, robots: list[int] | None = None,
@@ -157,7 +163,7 @@ def build_jobs(targets: list[str], planners: list[str] | None = None, robots: li
         r_list = robots or (list(suite.robots) if suite and suite.robots else [None])
         n_seeds = seeds or (suite.seeds if suite and suite.seeds else DEFAULT_SEEDS)
         for name in names:
-            scenario = load_scenario(name)
+            scenario = load_scenario(name, **({"sim__dt": suite.dt} if suite and suite.dt else {}))
             for p in p_list:
                 if p is not None:
                     with_planner(scenario, p)  # unknown names fail before anything runs
