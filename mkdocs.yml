@@ -32,4 +32,5 @@ nav:
       - Simulator: simulator.md
       - PettingZoo environment: environment.md
       - Benchmarks: benchmarks.md
+      - Performance: performance.md
   - Contributing: contributing.md
