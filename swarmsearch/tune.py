@@ -1,8 +1,8 @@
 """``swarmsearch tune``: search a chaotic planner's knobs for a scenario, keeping only chaotic settings.
 
 Knobs: the oscillator's ``time_scale`` (how fast the oscillator runs against the robot), the heading
-``gain`` and ``mode`` (state / phase / velocity), and the team strategy ``coverage_bias``
-(:mod:`swarmsearch.steering`). Candidates are drawn from a generator seeded by ``--seed`` (the first
+``gain`` and ``mode`` (state / phase / velocity), and the team strategy ``coverage_bias`` with its
+``bias_lookahead`` (:mod:`swarmsearch.steering`). Candidates are drawn from a generator seeded by ``--seed`` (the first
 is the planner's defaults), so a tuning run is deterministic; each is scored by the benchmark's own
 metrics over ``--seeds`` runs with common random numbers (the same job seeds for every candidate):
 the median time to 90 % coverage (``t90``) or to all targets (``targets``).
@@ -47,6 +47,7 @@ class Candidate:
     gain: float
     mode: str
     coverage_bias: float
+    bias_lookahead: float = 1.0
 
     def heading(self) -> HeadingSpec:
         return HeadingSpec(mode=self.mode, gain=self.gain, time_scale=self.time_scale)
@@ -88,10 +89,12 @@ def candidates(budget: int, rng: np.random.Generator, modes=HEADING_MODES) -> li
     tries = 0
     while len(out) < budget and tries < 100 * budget:
         tries += 1
+        bias = float(rng.choice([0.0, 0.0, 2.0, 5.0, 10.0]))
+        look = float(rng.choice([0.5, 1.0, 2.0]))
         c = Candidate(time_scale=float(np.round(10 ** rng.uniform(-2.5, 0.3), 4)),
                       gain=float(np.round(2 ** rng.uniform(-2, 1.5), 3)),
                       mode=str(rng.choice(list(modes))),
-                      coverage_bias=float(rng.choice([0.0, 0.0, 2.0, 5.0, 10.0])))
+                      coverage_bias=bias, bias_lookahead=look if bias > 0 else 1.0)
         if c not in seen:
             seen.add(c)
             out.append(c)
@@ -100,7 +103,7 @@ def candidates(budget: int, rng: np.random.Generator, modes=HEADING_MODES) -> li
 
 def _preset(name: str, oscillator: str, params: dict, c: Candidate, description: str) -> Preset:
     return Preset(name=name, oscillator=oscillator, description=description, params=dict(params),
-                  heading=c.heading(), coverage_bias=c.coverage_bias)
+                  heading=c.heading(), coverage_bias=c.coverage_bias, bias_lookahead=c.bias_lookahead)
 
 
 def tune(scenario: Scenario, planner: str, *, budget: int = 16, seeds: int = 3, robots: int | None = None,
@@ -148,7 +151,7 @@ def tune(scenario: Scenario, planner: str, *, budget: int = 16, seeds: int = 3, 
     for c in cands:
         times = lam * c.time_scale * duration
         row = {"time_scale": c.time_scale, "gain": c.gain, "mode": c.mode, "coverage_bias": c.coverage_bias,
-               "lambda1": lam, "lyapunov_times": times,
+               "bias_lookahead": c.bias_lookahead, "lambda1": lam, "lyapunov_times": times,
                "chaotic": bool(lam > MIN_LAMBDA and times >= MIN_LYAPUNOV_TIMES), "runs": []}
         rows.append(row)
         if not row["chaotic"]:
@@ -173,7 +176,8 @@ def tune(scenario: Scenario, planner: str, *, budget: int = 16, seeds: int = 3, 
     best_row = next((r for r in rows if r["chaotic"] and r["failed"] == 0 and math.isfinite(r["score"])), None)
     best = None
     if best_row is not None:
-        c = Candidate(best_row["time_scale"], best_row["gain"], best_row["mode"], best_row["coverage_bias"])
+        c = Candidate(best_row["time_scale"], best_row["gain"], best_row["mode"], best_row["coverage_bias"],
+                      best_row["bias_lookahead"])
         desc = (f"Tuned for {scenario.name} ({base.n_robots} robots, {duration:g} s, {seeds} seeds, budget "
                 f"{budget}, seed {seed}, objective {objective}): median t90 {_fmt(best_row['t90'])} s, "
                 f"median time to all targets {_fmt(best_row['t_all_targets'])} s, mean coverage "
@@ -212,12 +216,13 @@ def format_table(result: TuneResult, top: int = 10) -> str:
     """A few human lines: the best candidates and the rejected ones."""
     lines = [f"lambda1 = {result.lambda1:.3f} 1/s (oscillator time); chaos needs lambda1 > {MIN_LAMBDA} and "
              f"lambda1 * time_scale * duration >= {MIN_LYAPUNOV_TIMES:g}",
-             f"{'time_scale':>10} {'gain':>6} {'mode':>8} {'bias':>5} {'Ly-times':>8} {'score':>7} {'t90':>6} "
+             f"{'time_scale':>10} {'gain':>6} {'mode':>8} {'bias':>5} {'look':>5} {'Ly-times':>8} {'score':>7} {'t90':>6} "
              f"{'t_all':>6} {'cov':>5} {'H':>5}"]
     for r in result.rows[:top]:
         if not r["chaotic"]:
             continue
         lines.append(f"{r['time_scale']:>10g} {r['gain']:>6g} {r['mode']:>8} {r['coverage_bias']:>5g} "
+                     f"{r['bias_lookahead']:>5g} "
                      f"{r['lyapunov_times']:>8.0f} {r['score']:>7.0f} {_fmt(r['t90']):>6} {_fmt(r['t_all_targets']):>6} "
                      f"{r['coverage']:>5.2f} {r['entropy_rate']:>5.2f}")
     rejected = sum(not r["chaotic"] for r in result.rows)

@@ -76,12 +76,12 @@ def test_bad_tune_input(capsys):
 
 
 def test_a_setting_whose_runs_fail_is_never_chosen():
-    # at dt = 0.5 the fast settings blow up (a failed run); slow time scales survive
+    # at dt = 0.3 the fast settings blow up (a failed run); slow time scales survive
     from dataclasses import replace
 
     sc = load_scenario("open-square", sim__dt=0.05, robots__0__count=2)
-    sc = replace(sc, sim=replace(sc.sim, dt=0.5))
-    r = tune(sc, "lorenz", budget=4, seeds=1, duration=100.0, executor="serial")
+    sc = replace(sc, sim=replace(sc.sim, dt=0.3))
+    r = tune(sc, "lorenz", budget=5, seeds=1, duration=200.0, executor="serial")
     failed = [row for row in r.rows if row["failed"]]
     assert failed and all(math.isinf(row["score"]) for row in failed)
     assert r.best is not None
