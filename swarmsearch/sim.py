@@ -16,6 +16,8 @@ at the start of the step); its length is exactly ``v dt`` and is preserved by th
 
 from __future__ import annotations
 
+import importlib.util
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,12 +28,40 @@ from .arena import Arena
 from .comms import CommsState, spread
 from .coverage import CoverageGrid
 from .discovery import Discovery
-from .errors import IntegrationError
+from .errors import IntegrationError, SwarmsearchError, did_you_mean
 from .planners import Controller, make_controller
 from .spec import Scenario
 from .steering import coverage_bias_turn
 
-__all__ = ["Simulator", "Trajectory"]
+__all__ = ["BACKENDS", "Simulator", "Trajectory", "resolve_backend"]
+
+#: Step backends: ``numpy`` (the default, the same bits everywhere), ``numba`` (compiled, the ``fast``
+#: extra) and ``auto`` (numba when it is installed).
+BACKENDS = ("numpy", "numba", "auto")
+
+
+def resolve_backend(backend: str | None = None) -> str:
+    """The backend a simulator runs on: ``"numpy"`` or ``"numba"``.
+
+    Args:
+        backend: one of :data:`BACKENDS`; ``None`` reads the environment variable
+            ``SWARMSEARCH_BACKEND`` (default ``"numpy"``).
+
+    Raises:
+        SwarmsearchError: unknown name, or ``"numba"`` without numba installed.
+    """
+    source = "backend"
+    if backend is None:
+        backend, source = os.environ.get("SWARMSEARCH_BACKEND", "").strip() or "numpy", "SWARMSEARCH_BACKEND"
+    if backend not in BACKENDS:
+        raise SwarmsearchError(f"{source}: unknown backend {backend!r}{did_you_mean(str(backend), BACKENDS)}; "
+                               f"choose from {', '.join(BACKENDS)}")
+    has_numba = importlib.util.find_spec("numba") is not None
+    if backend == "auto":
+        return "numba" if has_numba else "numpy"
+    if backend == "numba" and not has_numba:
+        raise SwarmsearchError(f"{source}: backend 'numba' needs numba (pip install 'swarmsearch[fast]')")
+    return backend
 
 
 @dataclass(frozen=True)
@@ -62,8 +92,11 @@ class Simulator:
         seed: seed of the one generator of this simulator (``None``: fresh entropy). Independent streams
             are spawned from it for initial conditions, controller noise and communication, so adding
             draws to one does not shift the others.
+        backend: ``"numpy"`` (default), ``"numba"`` or ``"auto"`` (see :func:`resolve_backend`); the
+            compiled step does the same work and agrees with numpy to rounding.
 
     Attributes:
+        backend: the backend in use, ``"numpy"`` or ``"numba"``.
         time: current time [s].
         steps_done: number of steps taken.
         positions: ``(E, N, 2)`` robot positions [m].
@@ -76,7 +109,9 @@ class Simulator:
             the team map ``covered`` exists).
     """
 
-    def __init__(self, scenario: Scenario, n_envs: int = 1, seed: int | None = None):
+    def __init__(self, scenario: Scenario, n_envs: int = 1, seed: int | None = None,
+                 backend: str | None = None):
+        self.backend = resolve_backend(backend)
         self.scenario = scenario
         self.n_envs = int(n_envs)
         if self.n_envs < 1:
@@ -110,6 +145,11 @@ class Simulator:
         self._mirror = None if mirror.all() else mirror
         self.grid = CoverageGrid(self.arena.free, self.arena.bounds, scenario.sim.cell_size,
                                  float(self.sensor_radius.max()))
+        self._compiled = None
+        if self.backend == "numba":
+            from ._compiled import CompiledStep
+
+            self._compiled = CompiledStep(self)
         self.reset(seed)
 
     # ------------------------------------------------------------------ setup
@@ -226,8 +266,9 @@ class Simulator:
             speed_scale: optional ``(E, N)`` factor in [0, 1] on each robot's speed (RL actions).
             turn: optional ``(E, N)`` heading-offset rate [rad/s] added to phi (RL actions).
         """
+        once = self._step_once if self._compiled is None else self._step_once_compiled
         for _ in range(int(n)):
-            self._step_once(speed_scale, turn)
+            once(speed_scale, turn)
 
     def _step_once(self, speed_scale, turn) -> None:
         dt = self.dt
@@ -277,6 +318,92 @@ class Simulator:
                 raise IntegrationError(f"{name}: state became non-finite at t={self.time:g} s; "
                                        f"dt={dt:g} (time_scale included) is too large for {self.tableau.name}")
         self._headings = self._compute_headings()
+
+    def _step_once_compiled(self, speed_scale, turn) -> None:
+        """:meth:`_step_once` with the move, reflection, coverage and oscillators in one compiled call."""
+        from ._compiled import cover_kernel, step_kernel
+        from .reflect import _repair
+
+        cs = self._compiled
+        dt = self.dt
+        E, N = self.n_envs, self.n_robots
+        cs.pack(self)
+        if self._biased:
+            bias = coverage_bias_turn(self.grid, self.robot_map, self.positions, self._headings, self.bias_gain,
+                                      self.bias_lookahead, self.bias_angle)
+            turn = bias if turn is None else turn + bias
+        disc = self.discovery
+        bent = bool(disc.has_field.any() or disc.searching.any())
+        kernel_turn = turn is not None and cs.all_compiled and not bent
+        if turn is not None and not kernel_turn:
+            self.phi = self.phi + turn * dt
+            self._headings = self._compute_headings()
+        start = self.positions
+        cpar, coff, delta = cs.ones, cs.zeros, cs.no_delta
+        if bent:
+            theta = self._headings
+            speed = self.speed if speed_scale is None else self.speed * speed_scale
+            vel = np.stack([np.cos(theta), np.sin(theta)], axis=-1) * np.broadcast_to(speed, (E, N))[..., None]
+            vel = disc.field_velocity(start, vel)
+            target_end, cpar, coff = disc.confine(start, start + vel * dt)
+            delta = np.ascontiguousarray(target_end - start)
+        scale = cs.ones if speed_scale is None else _as_en(speed_scale, E, N)
+        turn_in = _as_en(turn, E, N) if kernel_turn else cs.zeros
+        flags_in = np.array([speed_scale is not None, kernel_turn, bent, cs.rk4], dtype=np.int64)
+        end = np.empty((E, N, 2))
+        sigma, phi, theta, travelled = np.empty((E, N)), np.empty((E, N)), np.empty((E, N)), np.empty((E, N))
+        contact, before = np.empty((E, N, 2)), np.empty((E, N, 2))
+        nbs = np.zeros((E, N), dtype=np.int64)
+        fp_new = np.empty_like(self._footprint)
+        x_out = np.empty_like(cs.x)
+        flags = cs.flags_out
+        flags[:] = 0
+        step_kernel(start, self._headings, self.sigma, self.phi, self.speed, scale, turn_in, delta, cpar, coff,
+                    cs.mirror, flags_in, dt, int(self.scenario.sim.max_bounces), cs.walls, cs.wi, cs.wf,
+                    cs.cell_start, cs.cell_walls, cs.clear, cs.gf, cs.gi, cs.r2, cs.padded, cs.offsets,
+                    self.covered, self.visits, self._footprint, fp_new, cs.rgroup, cs.gtab, cs.gpar, cs.gh,
+                    self.gain, cs.x, x_out, cs.A, cs.b, end, sigma, phi, theta, nbs, self.path_length,
+                    travelled, contact, before, flags)
+        if flags[0]:
+            raise SwarmsearchError("Arena.move: non-finite start or delta")
+        self.bounces += nbs
+        if flags[1]:  # the safety rule for robots that bounced, then their coverage
+            idx = np.flatnonzero(nbs.reshape(-1))
+            flat_end, flat_trav = end.reshape(-1, 2), travelled.reshape(-1)
+            bad = idx[~self.arena.contains(flat_end[idx])]
+            if len(bad):
+                _repair(flat_end, flat_trav, bad, contact.reshape(-1, 2), before.reshape(-1, 2),
+                        np.reshape(start, (-1, 2)), self.arena._ws.back, self.arena.contains)
+            e, n = np.divmod(idx, N)
+            cover_kernel(e, n, end, self.path_length, travelled, cs.gf, cs.gi, cs.r2, cs.padded, cs.offsets,
+                         self.covered, self.visits, self._footprint, fp_new)
+        self.sigma, self.phi, self.positions = sigma, phi, end
+        self.time = (self.steps_done + 1) * dt
+        self.steps_done += 1
+        self._footprint = fp_new
+        disc.observe(self)
+        if self.robot_map is not None:
+            self._mark_robot_maps()
+            if self.scenario.comms.share_coverage and self.comms.last_labels is not None:
+                self.robot_map = spread(self.robot_map, self.comms.last_labels)
+        cs.adopt(self, x_out)
+        pairs = self.comms.last_pairs
+        for gi, (sl, ctrl) in enumerate(zip(self.group_slices, self.controllers)):
+            if cs.compiled[gi]:
+                continue
+            with np.errstate(over="ignore", invalid="ignore"):
+                self.states[gi] = ctrl.advance(self.states[gi], dt, self.noise_rng, self._coupling_term(gi, sl, pairs),
+                                               positions=self.positions[:, sl])
+        for gi, (sl, x, ctrl) in enumerate(zip(self.group_slices, self.states, self.controllers)):
+            ok = flags[2 + cs.rgroup[sl.start]] if cs.compiled[gi] else np.isfinite(x).all()
+            if not ok:
+                name = getattr(getattr(ctrl, "system", None), "name", type(ctrl).__name__)
+                raise IntegrationError(f"{name}: state became non-finite at t={self.time:g} s; "
+                                       f"dt={dt:g} (time_scale included) is too large for {self.tableau.name}")
+            if not cs.compiled[gi]:
+                theta[:, sl] = self.sigma[:, sl] * self.gain[sl] * ctrl.raw_heading(x, self.positions[:, sl]) \
+                    + self.phi[:, sl]
+        self._headings = theta
 
     def _mark_robot_maps(self) -> None:
         """Each robot marks its own footprint on its own coverage map."""
@@ -338,6 +465,11 @@ class Simulator:
         if bar is not None:
             bar.close()
         return Trajectory(t, pos, head, cov, found)
+
+
+def _as_en(values, n_envs: int, n_robots: int) -> np.ndarray:
+    """A per-robot action as a contiguous ``(E, N)`` float array."""
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(values, dtype=float), (n_envs, n_robots)))
 
 
 def _progress(total: int):
