@@ -217,11 +217,10 @@ def _cover(e, n, px, py, gf, gi, r2, padded, offsets, covered, visits, fp_prev, 
             visits[e, c] += 1
 
 
-@njit(cache=True, error_model="numpy")
 def step_kernel(pos, theta, sigma, phi, speed, scale, turn, delta, cpar, coff, mirror, flags_in,
                 dt, max_bounces, walls, wi, wf, cell_start, cell_walls, clear,
                 gf, gi, r2, padded, offsets, covered, visits, fp_prev, fp_new,
-                rgroup, gtab, gpar, gh, gain, x_in, x_out, A, b,
+                rgroup, gtab, gpar, gh, gain, x_in, x_out, A, b, klit,
                 end, sigma_out, phi_out, theta_out, nbs, path_length, travelled, contact, before, flags_out):
     """One step of every robot (see the module docstring), in place on the outputs.
 
@@ -241,7 +240,8 @@ def step_kernel(pos, theta, sigma, phi, speed, scale, turn, delta, cpar, coff, m
         rgroup: ``(N,)`` compiled group of each robot (-1: the caller advances it);
             gtab: ``(G, 7)`` kind, dim, mode, index, plane i, plane j, robot start; gpar: ``(G, P)``;
             gh: ``(G,)`` oscillator step; gain: ``(N,)``; x_in, x_out: ``(E, N, D)`` packed states;
-            A, b: the Runge-Kutta tableau.
+            A, b: the Runge-Kutta tableau; klit: the one oscillator kind of every compiled group (the
+            kernel is compiled for it), or -1 for a mix.
         end, sigma_out, phi_out, theta_out: outputs; nbs: ``(E, N)`` bounces of this step;
             path_length: added to in place (only for robots that did not bounce); travelled, contact,
             before: ``(E, N)``,
@@ -249,6 +249,22 @@ def step_kernel(pos, theta, sigma, phi, speed, scale, turn, delta, cpar, coff, m
         flags_out: ``(2 + G,)`` int: non-finite step, robots that bounced, then per group 1 where its
             states stayed finite.
     """
+    args = (pos, theta, sigma, phi, speed, scale, turn, delta, cpar, coff, mirror, flags_in,
+            dt, max_bounces, walls, wi, wf, cell_start, cell_walls, clear,
+            gf, gi, r2, padded, offsets, covered, visits, fp_prev, fp_new,
+            rgroup, gtab, gpar, gh, gain, x_in, x_out, A, b,
+            end, sigma_out, phi_out, theta_out, nbs, path_length, travelled, contact, before, flags_out)
+    _KERNELS[klit](args)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _step_impl(args, klit):
+    """The body of :func:`step_kernel` for oscillator kind ``klit`` (a constant in each caller)."""
+    (pos, theta, sigma, phi, speed, scale, turn, delta, cpar, coff, mirror, flags_in,
+     dt, max_bounces, walls, wi, wf, cell_start, cell_walls, clear,
+     gf, gi, r2, padded, offsets, covered, visits, fp_prev, fp_new,
+     rgroup, gtab, gpar, gh, gain, x_in, x_out, A, b,
+     end, sigma_out, phi_out, theta_out, nbs, path_length, travelled, contact, before, flags_out) = args
     E, N = pos.shape[0], pos.shape[1]
     G = gtab.shape[0]
     use_scale, use_turn, use_delta, rk4 = flags_in[0], flags_in[1], flags_in[2], flags_in[3]
@@ -269,7 +285,7 @@ def step_kernel(pos, theta, sigma, phi, speed, scale, turn, delta, cpar, coff, m
                 if use_turn:
                     ph = ph + turn[e, n] * dt
                     g = rgroup[n]
-                    kind = gtab[g, 0]
+                    kind = klit if klit >= 0 else gtab[g, 0]
                     raw = _raw(kind, gpar, g, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], x_in, e, n, tmp)
                     th = sigma[e, n] * gain[n] * raw + ph
                 pre[e, n] = ph
@@ -354,7 +370,7 @@ def step_kernel(pos, theta, sigma, phi, speed, scale, turn, delta, cpar, coff, m
             g = rgroup[n]
             if g >= 0:
                 sg, ph = sigma_out[e, n], phi_out[e, n]
-                kind, d = gtab[g, 0], gtab[g, 1]
+                kind, d = (klit if klit >= 0 else gtab[g, 0]), gtab[g, 1]
                 if rk4:
                     _rk4_step(kind, gpar, g, gh[g], A, b, x_in, x_out, e, n)
                 else:
@@ -365,6 +381,40 @@ def step_kernel(pos, theta, sigma, phi, speed, scale, turn, delta, cpar, coff, m
                 raw = _raw(kind, gpar, g, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], x_out, e, n, tmp)
                 theta_out[e, n] = sg * gain[n] * raw + ph
     flags_out[1] = n_bounced
+
+
+@njit(cache=True, error_model="numpy")
+def _step_mixed(args):
+    _step_impl(args, -1)
+
+
+@njit(cache=True, error_model="numpy")
+def _step_lorenz(args):
+    _step_impl(args, 0)
+
+
+@njit(cache=True, error_model="numpy")
+def _step_arnold(args):
+    _step_impl(args, 1)
+
+
+@njit(cache=True, error_model="numpy")
+def _step_rossler(args):
+    _step_impl(args, 2)
+
+
+@njit(cache=True, error_model="numpy")
+def _step_nscroll(args):
+    _step_impl(args, 3)
+
+
+@njit(cache=True, error_model="numpy")
+def _step_hamilton(args):
+    _step_impl(args, 4)
+
+
+#: The kernel compiled for each oscillator kind (``-1``: any mix, read per group).
+_KERNELS = {-1: _step_mixed, 0: _step_lorenz, 1: _step_arnold, 2: _step_rossler, 3: _step_nscroll, 4: _step_hamilton}
 
 
 @njit(cache=True, error_model="numpy")
@@ -432,6 +482,8 @@ class CompiledStep:
             pars.append(_params(name, system))
             steps.append(sim.dt * ctrl.time_scale)
         self.compiled = np.array(compiled, dtype=bool)
+        kinds = {r[0] for r in rows}
+        self.klit = kinds.pop() if len(kinds) == 1 else -1
         self.all_compiled = bool(self.compiled.all())
         width = max([len(p) for p in pars] + [1])
         self.gtab = np.array(rows, dtype=np.int64).reshape(-1, 7)

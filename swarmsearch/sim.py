@@ -362,7 +362,7 @@ class Simulator:
                     cs.mirror, flags_in, dt, int(self.scenario.sim.max_bounces), cs.walls, cs.wi, cs.wf,
                     cs.cell_start, cs.cell_walls, cs.clear, cs.gf, cs.gi, cs.r2, cs.padded, cs.offsets,
                     self.covered, self.visits, self._footprint, fp_new, cs.rgroup, cs.gtab, cs.gpar, cs.gh,
-                    self.gain, cs.x, x_out, cs.A, cs.b, end, sigma, phi, theta, nbs, self.path_length,
+                    self.gain, cs.x, x_out, cs.A, cs.b, cs.klit, end, sigma, phi, theta, nbs, self.path_length,
                     travelled, contact, before, flags)
         if flags[0]:
             raise SwarmsearchError("Arena.move: non-finite start or delta")
