@@ -139,6 +139,11 @@ def cmd_list(args) -> int:
         print(f"  {name}")
     print("planners:")
     print("  " + ", ".join(planner_names()))
+    from .presets import list_presets, load_preset
+
+    print("presets (tuned planners, usable as --planners):")
+    for name in list_presets():
+        print(f"  {name:34s} {load_preset(name).description.split(':')[0]}")
     return 0
 
 
