@@ -32,5 +32,6 @@ nav:
       - Simulator: simulator.md
       - PettingZoo environment: environment.md
       - Benchmarks: benchmarks.md
+      - Chaotic search tuning: search-tuning.md
       - Performance: performance.md
   - Contributing: contributing.md
