@@ -221,7 +221,7 @@ def step_kernel(pos, theta, sigma, phi, speed, scale, turn, delta, cpar, coff, m
                 dt, max_bounces, walls, wi, wf, cell_start, cell_walls, clear,
                 gf, gi, r2, padded, offsets, covered, visits, fp_prev, fp_new,
                 rgroup, gtab, gpar, gh, gain, x_in, x_out, A, b, klit,
-                end, sigma_out, phi_out, theta_out, nbs, path_length, travelled, contact, before, flags_out):
+                end, sigma_out, phi_out, theta_out, nbs, bounces, path_length, travelled, contact, before, flags_out):
     """One step of every robot (see the module docstring), in place on the outputs.
 
     Args:
@@ -242,8 +242,8 @@ def step_kernel(pos, theta, sigma, phi, speed, scale, turn, delta, cpar, coff, m
             gh: ``(G,)`` oscillator step; gain: ``(N,)``; x_in, x_out: ``(E, N, D)`` packed states;
             A, b: the Runge-Kutta tableau; klit: the one oscillator kind of every compiled group (the
             kernel is compiled for it), or -1 for a mix.
-        end, sigma_out, phi_out, theta_out: outputs; nbs: ``(E, N)`` bounces of this step;
-            path_length: added to in place (only for robots that did not bounce); travelled, contact,
+        end, sigma_out, phi_out, theta_out: outputs; nbs: ``(E, N)`` bounces of this step, also added
+            to ``bounces`` in place; path_length: added to in place (only for robots that did not bounce); travelled, contact,
             before: ``(E, N)``,
             ``(E, N, 2)`` per-robot move data for the safety rule.
         flags_out: ``(2 + G,)`` int: non-finite step, robots that bounced, then per group 1 where its
@@ -253,7 +253,7 @@ def step_kernel(pos, theta, sigma, phi, speed, scale, turn, delta, cpar, coff, m
             dt, max_bounces, walls, wi, wf, cell_start, cell_walls, clear,
             gf, gi, r2, padded, offsets, covered, visits, fp_prev, fp_new,
             rgroup, gtab, gpar, gh, gain, x_in, x_out, A, b,
-            end, sigma_out, phi_out, theta_out, nbs, path_length, travelled, contact, before, flags_out)
+            end, sigma_out, phi_out, theta_out, nbs, bounces, path_length, travelled, contact, before, flags_out)
     _KERNELS[klit](args)
 
 
@@ -264,7 +264,7 @@ def _step_impl(args, klit):
      dt, max_bounces, walls, wi, wf, cell_start, cell_walls, clear,
      gf, gi, r2, padded, offsets, covered, visits, fp_prev, fp_new,
      rgroup, gtab, gpar, gh, gain, x_in, x_out, A, b,
-     end, sigma_out, phi_out, theta_out, nbs, path_length, travelled, contact, before, flags_out) = args
+     end, sigma_out, phi_out, theta_out, nbs, bounces, path_length, travelled, contact, before, flags_out) = args
     E, N = pos.shape[0], pos.shape[1]
     G = gtab.shape[0]
     use_scale, use_turn, use_delta, rk4 = flags_in[0], flags_in[1], flags_in[2], flags_in[3]
@@ -352,6 +352,7 @@ def _step_impl(args, klit):
             end[e, n, 0], end[e, n, 1] = ex, ey
             travelled[e, n] = trav
             nbs[e, n] = nb
+            bounces[e, n] += nb
             p2 = par
             parity = cpar[e, n] * p2
             offset = p2 * coff[e, n] + off
@@ -491,6 +492,8 @@ class CompiledStep:
         self.gh = np.array(steps, dtype=float)
         self.dim = 4
         self.flags_out = np.zeros(2 + len(rows), dtype=np.int64)
+        self.flags_in = np.array([0, 0, 0, int(self.rk4)], dtype=np.int64)
+        self.discovery, self.has_field = None, False
         self._views: list = []
         self.x = np.zeros((0, 0, self.dim))
 

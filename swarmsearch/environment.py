@@ -129,6 +129,10 @@ class SwarmSearchParallelEnv(ParallelEnv):
         step_time = self.sim.dt * self.substeps
         self.metadata = {**type(self).metadata, "render_fps": max(1, int(round(1.0 / step_time)))}
         self._cell_area = self.sim.grid.cell_size**2
+        self._free_mask = self.sim.grid.free_mask
+        self._actions = np.empty((n, 2))
+        self._neutral = np.array([1.0, 0.0])
+        self._act_low, self._act_high = np.array([0.0, -1.0]), np.array([1.0, 1.0])
         self._tail: collections.deque = collections.deque(maxlen=max(int(tail), 1))
         self._figure = None
         self._cycles = 0
@@ -202,9 +206,34 @@ class SwarmSearchParallelEnv(ParallelEnv):
 
     def _action_arrays(self, actions: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """``(speed scale (1, N), turn rate (1, N) [rad/s])`` from an action dict."""
-        n = self.sim.n_robots
-        a = np.tile(np.array([1.0, 0.0]), (n, 1))
-        for agent, act in (actions or {}).items():
+        a = self._actions
+        a[:] = self._neutral
+        if actions:
+            rows, values = [], []
+            for agent, act in actions.items():
+                if act is None:
+                    continue
+                i = self._index.get(agent)
+                if i is None:
+                    return self._action_arrays_checked(actions)
+                rows.append(i)
+                values.append(act)
+            if rows:
+                try:
+                    v = np.asarray(values, dtype=float)
+                except (TypeError, ValueError):
+                    v = None
+                if v is None or v.shape != (len(rows), 2) or not np.isfinite(v).all():
+                    return self._action_arrays_checked(actions)
+                a[rows] = v
+        np.clip(a, self._act_low, self._act_high, out=a)
+        return a[None, :, 0], a[None, :, 1] * self.max_turn_rate
+
+    def _action_arrays_checked(self, actions: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_action_arrays` agent by agent, raising on the first bad entry."""
+        a = self._actions
+        a[:] = self._neutral
+        for agent, act in actions.items():
             if act is None:
                 continue
             i = self._index[self._check_agent(agent)]
@@ -214,17 +243,20 @@ class SwarmSearchParallelEnv(ParallelEnv):
             if not np.isfinite(v).all():
                 raise SwarmsearchError(f"action of {agent} is not finite: {v.tolist()}")
             a[i] = v
-        a = np.clip(a, [0.0, -1.0], [1.0, 1.0])
+        np.clip(a, self._act_low, self._act_high, out=a)
         return a[None, :, 0], a[None, :, 1] * self.max_turn_rate
 
     def _covered_cells(self) -> int:
-        return int(self.sim.covered[0, self.sim.grid.free_mask].sum())
+        return int(np.count_nonzero(self.sim.covered[0] & self._free_mask))
 
     def _observations(self) -> dict[str, np.ndarray]:
-        return {a: self._current[self._index[a]].copy() for a in self.agents}
+        rows = self._current.copy()  # one fresh array per step; each agent gets its own row
+        index = self._index
+        return {a: rows[index[a]] for a in self.agents}
 
     def _infos(self) -> dict[str, dict]:
-        info = {"coverage": float(self.sim.coverage[0]), "covered_area": self._n_covered * self._cell_area,
+        n_free = max(self.sim.grid.n_free, 1)
+        info = {"coverage": self._n_covered / n_free, "covered_area": self._n_covered * self._cell_area,
                 "targets_found": self._n_found, "time": float(self.sim.time), "cycle": self._cycles}
         return {a: dict(info) for a in self.agents}
 

@@ -92,6 +92,21 @@ class ObservationBuilder:
         k = sim.discovery.n_targets
         self._target_centres = sim.discovery.centres[:k]
         self._target_on_map = ~sim.discovery.hidden[:k]
+        # the patch lookup: a padded copy of the grid mapping cells to flat free-cell indices (-1 outside
+        # the grid or off the free space), and the stencil as flat offsets into it
+        g = sim.grid
+        self._pad = pad = 2 * h + 1
+        self._pnx = g.nx + 2 * pad
+        padded = np.full((g.ny + 2 * pad, self._pnx), -1, dtype=np.int64)
+        padded[pad:pad + g.ny, pad:pad + g.nx] = np.where(g.free_mask, np.arange(g.n_cells), -1).reshape(g.ny, g.nx)
+        self._padded = padded.ravel()
+        self._stencil_flat = self._stencil[:, 1] * self._pnx + self._stencil[:, 0]          # (P²,)
+        self._clip = np.array([g.nx - 1 + h + 1, g.ny - 1 + h + 1], dtype=np.int64)
+        self._pos0 = self.slices["position"].start
+        self._osc0 = self.slices["oscillator"].start
+        self._search = self.slices["searching"].start
+        self._patch_sl = self.slices["patch"]
+        self._nb = self.slices["neighbours"].start
 
     def build(self, sim: "Simulator") -> np.ndarray:
         """The observations of all robots.
@@ -100,24 +115,28 @@ class ObservationBuilder:
             sim: the simulator the builder was made for, in its current state.
 
         Returns:
-            ``(E, N, D)`` float32.
+            ``(E, N, D)`` float32, a new array.
         """
         E, N = sim.n_envs, sim.n_robots
-        out = np.zeros((E, N, self.size), dtype=np.float64)
+        out = np.zeros((E, N, self.size), dtype=np.float32)  # float64 values are rounded on assignment
         pos = sim.positions
         norm = 2.0 * (pos - self._lo) / self._span - 1.0
-        out[..., self.slices["position"]] = norm if self._unbounded else np.clip(norm, -1.0, 1.0)
+        p0 = self._pos0
+        out[..., p0:p0 + 2] = norm if self._unbounded else np.clip(norm, -1.0, 1.0)
         theta = sim.headings
-        out[..., self.slices["heading"]] = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
-        osc = out[..., self.slices["oscillator"]]
+        out[..., p0 + 2] = np.cos(theta)
+        out[..., p0 + 3] = np.sin(theta)
+        o0 = self._osc0
         for sl, x in zip(sim.group_slices, sim.states):
             w = min(x.shape[-1], _OSC_WIDTH)
-            osc[:, sl, :w] = np.tanh(x[..., :w] / self.state_scale)
-        out[..., self.slices["searching"]] = sim.discovery.searching[..., None]
-        out[..., self.slices["target_offset"]], out[..., self.slices["target_flag"]] = self._nearest_target(sim)
-        out[..., self.slices["patch"]] = self._patch(sim)
-        out[..., self.slices["neighbours"]] = self._neighbours(sim)[..., None]
-        return out.astype(np.float32)
+            out[:, sl, o0:o0 + w] = np.tanh(x[..., :w] / self.state_scale)
+        out[..., self._search] = sim.discovery.searching
+        if len(self._target_centres):
+            out[..., self.slices["target_offset"]], out[..., self.slices["target_flag"]] = self._nearest_target(sim)
+        out[..., self._patch_sl] = self._patch(sim)
+        if N > 1 and sim.scenario.comms.range > 0:
+            out[..., self._nb] = self._neighbours(sim)
+        return out
 
     def _nearest_target(self, sim: "Simulator") -> tuple[np.ndarray, np.ndarray]:
         """``((E, N, 2) offsets, (E, N, 1) flags)``."""
@@ -134,15 +153,15 @@ class ObservationBuilder:
         return offset, any_[..., None].astype(float)
 
     def _patch(self, sim: "Simulator") -> np.ndarray:
-        """``(E, N, P²)`` coverage patch, 1 for covered, blocked or outside cells."""
+        """``(E, N, P²)`` bool coverage patch, True for covered, blocked or outside cells."""
         g = sim.grid
         base = np.floor((sim.positions - g.origin) / g.cell_size).astype(np.int64)   # (E, N, 2)
-        cell = base[..., None, :] + self._stencil                                    # (E, N, P², 2)
-        inside = (cell[..., 0] >= 0) & (cell[..., 0] < g.nx) & (cell[..., 1] >= 0) & (cell[..., 1] < g.ny)
-        flat = np.where(inside, cell[..., 1] * g.nx + cell[..., 0], 0)
+        # robots far off the grid are clipped to a cell whose whole patch is off it, as theirs is
+        np.clip(base, -(self._pad - self.patch // 2), self._clip, out=base)
+        origin = (base[..., 1] + self._pad) * self._pnx + base[..., 0] + self._pad     # (E, N)
+        flat = self._padded[origin[..., None] + self._stencil_flat]                   # (E, N, P²)
         env = np.arange(sim.n_envs)[:, None, None]
-        open_ = inside & g.free_mask[flat] & ~sim.covered[env, flat]
-        return (~open_).astype(float)
+        return (flat < 0) | sim.covered[env, flat]
 
     def _neighbours(self, sim: "Simulator") -> np.ndarray:
         """``(E, N)`` fraction of the other robots within communication range."""

@@ -333,7 +333,9 @@ class Simulator:
                                       self.bias_lookahead, self.bias_angle)
             turn = bias if turn is None else turn + bias
         disc = self.discovery
-        bent = bool(disc.has_field.any() or disc.searching.any())
+        if cs.discovery is not disc:
+            cs.discovery, cs.has_field = disc, bool(disc.has_field.any())
+        bent = cs.has_field or bool(disc.searching.any())
         kernel_turn = turn is not None and cs.all_compiled and not bent
         if turn is not None and not kernel_turn:
             self.phi = self.phi + turn * dt
@@ -349,11 +351,12 @@ class Simulator:
             delta = np.ascontiguousarray(target_end - start)
         scale = cs.ones if speed_scale is None else _as_en(speed_scale, E, N)
         turn_in = _as_en(turn, E, N) if kernel_turn else cs.zeros
-        flags_in = np.array([speed_scale is not None, kernel_turn, bent, cs.rk4], dtype=np.int64)
+        flags_in = cs.flags_in
+        flags_in[0], flags_in[1], flags_in[2] = speed_scale is not None, kernel_turn, bent
         end = np.empty((E, N, 2))
         sigma, phi, theta, travelled = np.empty((E, N)), np.empty((E, N)), np.empty((E, N)), np.empty((E, N))
         contact, before = np.empty((E, N, 2)), np.empty((E, N, 2))
-        nbs = np.zeros((E, N), dtype=np.int64)
+        nbs = np.empty((E, N), dtype=np.int64)
         fp_new = np.empty_like(self._footprint)
         x_out = np.empty_like(cs.x)
         flags = cs.flags_out
@@ -362,11 +365,11 @@ class Simulator:
                     cs.mirror, flags_in, dt, int(self.scenario.sim.max_bounces), cs.walls, cs.wi, cs.wf,
                     cs.cell_start, cs.cell_walls, cs.clear, cs.gf, cs.gi, cs.r2, cs.padded, cs.offsets,
                     self.covered, self.visits, self._footprint, fp_new, cs.rgroup, cs.gtab, cs.gpar, cs.gh,
-                    self.gain, cs.x, x_out, cs.A, cs.b, cs.klit, end, sigma, phi, theta, nbs, self.path_length,
+                    self.gain, cs.x, x_out, cs.A, cs.b, cs.klit, end, sigma, phi, theta, nbs, self.bounces,
+                    self.path_length,
                     travelled, contact, before, flags)
         if flags[0]:
             raise SwarmsearchError("Arena.move: non-finite start or delta")
-        self.bounces += nbs
         if flags[1]:  # the safety rule for robots that bounced, then their coverage
             idx = np.flatnonzero(nbs.reshape(-1))
             flat_end, flat_trav = end.reshape(-1, 2), travelled.reshape(-1)
@@ -469,6 +472,8 @@ class Simulator:
 
 def _as_en(values, n_envs: int, n_robots: int) -> np.ndarray:
     """A per-robot action as a contiguous ``(E, N)`` float array."""
+    if isinstance(values, np.ndarray) and values.shape == (n_envs, n_robots) and values.dtype == np.float64:
+        return np.ascontiguousarray(values)
     return np.ascontiguousarray(np.broadcast_to(np.asarray(values, dtype=float), (n_envs, n_robots)))
 
 
