@@ -226,7 +226,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
                 if v is None or v.shape != (len(rows), 2) or not np.isfinite(v).all():
                     return self._action_arrays_checked(actions)
                 a[rows] = v
-        np.clip(a, self._act_low, self._act_high, out=a)
+        np.minimum(np.maximum(a, self._act_low, out=a), self._act_high, out=a)
         return a[None, :, 0], a[None, :, 1] * self.max_turn_rate
 
     def _action_arrays_checked(self, actions: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:

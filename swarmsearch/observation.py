@@ -107,6 +107,12 @@ class ObservationBuilder:
         self._search = self.slices["searching"].start
         self._patch_sl = self.slices["patch"]
         self._nb = self.slices["neighbours"].start
+        self._clip_lo = np.full(2, -(pad - h), dtype=np.int64)
+        self._kernel = None
+        if getattr(sim, "backend", "numpy") == "numba":
+            from ._compiled import observation_kernel
+
+            self._kernel = observation_kernel
 
     def build(self, sim: "Simulator") -> np.ndarray:
         """The observations of all robots.
@@ -120,12 +126,19 @@ class ObservationBuilder:
         E, N = sim.n_envs, sim.n_robots
         out = np.zeros((E, N, self.size), dtype=np.float32)  # float64 values are rounded on assignment
         pos = sim.positions
-        norm = 2.0 * (pos - self._lo) / self._span - 1.0
         p0 = self._pos0
-        out[..., p0:p0 + 2] = norm if self._unbounded else np.clip(norm, -1.0, 1.0)
-        theta = sim.headings
-        out[..., p0 + 2] = np.cos(theta)
-        out[..., p0 + 3] = np.sin(theta)
+        if self._kernel is not None:
+            g = sim.grid
+            self._kernel(pos, sim.headings, self._lo, self._span, not self._unbounded,
+                         np.array([g.origin[0], g.origin[1], g.cell_size]), self._padded, self._pnx, self._pad,
+                         self._clip_lo, self._clip, self._stencil_flat, sim.covered, out, p0, self._patch_sl.start)
+        else:
+            norm = 2.0 * (pos - self._lo) / self._span - 1.0
+            out[..., p0:p0 + 2] = norm if self._unbounded else np.clip(norm, -1.0, 1.0)
+            theta = sim.headings
+            out[..., p0 + 2] = np.cos(theta)
+            out[..., p0 + 3] = np.sin(theta)
+            out[..., self._patch_sl] = self._patch(sim)
         o0 = self._osc0
         for sl, x in zip(sim.group_slices, sim.states):
             w = min(x.shape[-1], _OSC_WIDTH)
@@ -133,7 +146,6 @@ class ObservationBuilder:
         out[..., self._search] = sim.discovery.searching
         if len(self._target_centres):
             out[..., self.slices["target_offset"]], out[..., self.slices["target_flag"]] = self._nearest_target(sim)
-        out[..., self._patch_sl] = self._patch(sim)
         if N > 1 and sim.scenario.comms.range > 0:
             out[..., self._nb] = self._neighbours(sim)
         return out
