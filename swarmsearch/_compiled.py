@@ -512,6 +512,7 @@ class CompiledStep:
             pars.append(_params(name, system))
             steps.append(sim.dt * ctrl.time_scale)
         self.compiled = np.array(compiled, dtype=bool)
+        self._compiled_groups = [i for i, ok in enumerate(compiled) if ok]
         kinds = {r[0] for r in rows}
         self.klit = kinds.pop() if len(kinds) == 1 else -1
         self.all_compiled = bool(self.compiled.all())
@@ -529,12 +530,17 @@ class CompiledStep:
     def pack(self, sim) -> None:
         """Gather the compiled groups' states into one ``(E, N, 4)`` buffer and make ``sim.states``
         views of it (states set from outside since the last step are taken over)."""
-        stale = len(self._views) != len(sim.states) or any(
-            ok and v is not x for ok, v, x in zip(self.compiled, self._views, sim.states))
-        if not stale and self.x.shape[:2] == (sim.n_envs, sim.n_robots):
-            return
+        views, states = self._views, sim.states
+        if len(views) == len(states) and self.x.shape[:2] == (sim.n_envs, sim.n_robots):
+            for gi_ in self._compiled_groups:
+                if views[gi_] is not states[gi_]:
+                    break
+            else:
+                return
         shape = (sim.n_envs, sim.n_robots)
         self.ones, self.zeros, self.no_delta = np.ones(shape), np.zeros(shape), np.zeros(shape + (2,))
+        self.travelled, self.nbs = np.zeros(shape), np.zeros(shape, dtype=np.int64)
+        self.contact, self.before = np.zeros(shape + (2,)), np.zeros(shape + (2,))
         self.x = np.zeros((sim.n_envs, sim.n_robots, self.dim))
         self._views = list(sim.states)
         for gi_, (ok, sl) in enumerate(zip(self.compiled, sim.group_slices)):

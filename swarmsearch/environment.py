@@ -209,23 +209,19 @@ class SwarmSearchParallelEnv(ParallelEnv):
         a = self._actions
         a[:] = self._neutral
         if actions:
-            rows, values = [], []
-            for agent, act in actions.items():
-                if act is None:
-                    continue
-                i = self._index.get(agent)
-                if i is None:
-                    return self._action_arrays_checked(actions)
-                rows.append(i)
-                values.append(act)
-            if rows:
-                try:
-                    v = np.asarray(values, dtype=float)
-                except (TypeError, ValueError):
-                    v = None
-                if v is None or v.shape != (len(rows), 2) or not np.isfinite(v).all():
-                    return self._action_arrays_checked(actions)
-                a[rows] = v
+            index = self._index
+            try:
+                for agent, act in actions.items():
+                    if act is None:
+                        continue
+                    i = index.get(agent)
+                    if i is None or type(act) is not np.ndarray or act.size != 2:
+                        return self._action_arrays_checked(actions)
+                    a[i] = act.reshape(2)
+            except (TypeError, ValueError):
+                return self._action_arrays_checked(actions)
+            if not np.isfinite(a).all():
+                return self._action_arrays_checked(actions)
         np.minimum(np.maximum(a, self._act_low, out=a), self._act_high, out=a)
         return a[None, :, 0], a[None, :, 1] * self.max_turn_rate
 

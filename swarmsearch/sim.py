@@ -354,9 +354,8 @@ class Simulator:
         flags_in = cs.flags_in
         flags_in[0], flags_in[1], flags_in[2] = speed_scale is not None, kernel_turn, bent
         end = np.empty((E, N, 2))
-        sigma, phi, theta, travelled = np.empty((E, N)), np.empty((E, N)), np.empty((E, N)), np.empty((E, N))
-        contact, before = np.empty((E, N, 2)), np.empty((E, N, 2))
-        nbs = np.empty((E, N), dtype=np.int64)
+        sigma, phi, theta = np.empty((E, N)), np.empty((E, N)), np.empty((E, N))
+        travelled, contact, before, nbs = cs.travelled, cs.contact, cs.before, cs.nbs  # scratch
         fp_new = np.empty_like(self._footprint)
         x_out = np.empty_like(cs.x)
         flags = cs.flags_out
