@@ -5,8 +5,11 @@ no communication), random actions drawn up front. The peer: ``mpe2.simple_spread
 ``N = 8`` and continuous actions (``pettingzoo.mpe`` when mpe2 is missing). Episodes are
 truncated by ``max_cycles`` and reset outside the timed loop.
 
+The swarmsearch env is measured on both simulator backends (``SWARMSEARCH_BACKEND``; numba when it
+is installed); ``ratio`` is the numba backend's when there is one, ``ratio_numpy`` the numpy one's.
+
 Usage: ``python benchmarks/perf_env.py [--steps 2000]``; ``--profile`` prints a pyinstrument
-profile of the swarmsearch env instead.
+profile of the swarmsearch env instead (on the backend ``SWARMSEARCH_BACKEND`` names).
 """
 
 from __future__ import annotations
@@ -44,8 +47,11 @@ def _rate(env, steps: int, actions) -> float:
     return best
 
 
-def swarmsearch_env(max_cycles: int = 100_000):
-    """The 8-robot swarmsearch ParallelEnv of this benchmark."""
+def swarmsearch_env(max_cycles: int = 100_000, backend: str | None = None):
+    """The 8-robot swarmsearch ParallelEnv of this benchmark (``backend``: the simulator's, by
+    ``SWARMSEARCH_BACKEND``; ``None`` leaves the variable as it is)."""
+    if backend is not None:
+        os.environ["SWARMSEARCH_BACKEND"] = backend
     return ss.parallel_env(scenario=pc.square_scenario(8), max_cycles=max_cycles, substeps=1)
 
 
@@ -88,13 +94,22 @@ def main() -> None:
         prof.stop()
         print(prof.output_text(unicode=False, color=False))
         return
-    mpe, which = mpe_env()
-    ours_rate = _rate(ours, a.steps, act)
-    peer_rate = _rate(mpe, a.steps, _actions_for(mpe, a.steps))
-    print(json.dumps({"machine": pc.machine(), "peer": f"{which} simple_spread_v3 N=8 continuous",
-                      "swarmsearch_env_steps_per_s": ours_rate, "mpe_env_steps_per_s": peer_rate,
-                      "ratio": ours_rate / peer_rate}, indent=1))
+    from swarmsearch.sim import resolve_backend
 
+    backends = ["numpy"] + (["numba"] if resolve_backend("auto") == "numba" else [])
+    rates = {}
+    for backend in backends:
+        env = swarmsearch_env(backend=backend)
+        rates[backend] = _rate(env, a.steps, _actions_for(env, a.steps))
+    mpe, which = mpe_env()
+    peer_rate = _rate(mpe, a.steps, _actions_for(mpe, a.steps))
+    out = {"machine": pc.machine(), "peer": f"{which} simple_spread_v3 N=8 continuous"}
+    for backend, rate in rates.items():
+        out[f"swarmsearch_{backend}_env_steps_per_s"] = rate
+    out["mpe_env_steps_per_s"] = peer_rate
+    out["ratio_numpy"] = rates["numpy"] / peer_rate
+    out["ratio"] = rates[backends[-1]] / peer_rate
+    print(json.dumps(out, indent=1))
 
 if __name__ == "__main__":
     main()

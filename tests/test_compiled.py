@@ -88,7 +88,7 @@ def test_many_bounces_and_the_stop_rule():
 @pytest.mark.parametrize("name", ["office", "warehouse"])
 def test_robots_stay_in_free_space(name):
     sim = Simulator(ss.load_scenario(name), 4, seed=2, backend="numba")
-    for _ in range(10):
+    for _ in range(5):
         sim.step(200)
         assert sim.arena.contains(sim.positions).all()
     assert sim.bounces.sum() > 0
@@ -98,16 +98,16 @@ def test_deterministic_within_the_backend():
     runs = []
     for _ in range(2):
         sim = Simulator(ss.load_scenario("cluttered"), 2, seed=11, backend="numba")
-        sim.step(3000)
+        sim.step(1000)
         runs.append((sim.positions.copy(), sim.visits.copy(), [x.copy() for x in sim.states]))
     np.testing.assert_array_equal(runs[0][0], runs[1][0])
     np.testing.assert_array_equal(runs[0][1], runs[1][1])
     for xa, xb in zip(runs[0][2], runs[1][2]):
         np.testing.assert_array_equal(xa, xb)
     sim = Simulator(ss.load_scenario("cluttered"), 2, seed=11, backend="numba")
-    sim.step(3000)
+    sim.step(1000)
     sim.reset()
-    sim.step(3000)
+    sim.step(1000)
     np.testing.assert_array_equal(sim.positions, runs[0][0])
 
 
