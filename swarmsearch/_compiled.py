@@ -513,8 +513,17 @@ class CompiledStep:
             steps.append(sim.dt * ctrl.time_scale)
         self.compiled = np.array(compiled, dtype=bool)
         self._compiled_groups = [i for i, ok in enumerate(compiled) if ok]
+        self.compiled_list = list(compiled)
+        #: index into ``flags_out`` of each compiled group's finite flag
+        self.flag_slot = [2 + int(self.rgroup[sl.start]) if ok else -1 for ok, sl in zip(compiled, sim.group_slices)]
+        from .reflect import _repair
+
+        self.repair = _repair
+        self.cover_kernel = cover_kernel
         kinds = {r[0] for r in rows}
         self.klit = kinds.pop() if len(kinds) == 1 else -1
+        #: the kernel for these groups, called with the argument tuple of :func:`step_kernel` (no ``klit``)
+        self.kernel = _KERNELS[self.klit]
         self.all_compiled = bool(self.compiled.all())
         width = max([len(p) for p in pars] + [1])
         self.gtab = np.array(rows, dtype=np.int64).reshape(-1, 7)

@@ -186,7 +186,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
         speed, turn = self._action_arrays(actions)
         self.sim.step(self.substeps, speed_scale=speed, turn=turn)
         self._cycles += 1
-        covered, found = self._covered_cells(), int(self.sim.discovery.found[0].sum())
+        covered, found = self._covered_cells(), int(np.count_nonzero(self.sim.discovery.found[0]))
         reward = (covered - self._n_covered) * self._cell_area + (found - self._n_found) * self.find_reward
         self._n_covered, self._n_found = covered, found
         self._tail.append(self.sim.positions[0].copy())

@@ -108,6 +108,7 @@ class ObservationBuilder:
         self._patch_sl = self.slices["patch"]
         self._nb = self.slices["neighbours"].start
         self._clip_lo = np.full(2, -(pad - h), dtype=np.int64)
+        self._grid = np.array([g.origin[0], g.origin[1], g.cell_size], dtype=float)
         self._kernel = None
         if getattr(sim, "backend", "numpy") == "numba":
             from ._compiled import observation_kernel
@@ -128,10 +129,9 @@ class ObservationBuilder:
         pos = sim.positions
         p0 = self._pos0
         if self._kernel is not None:
-            g = sim.grid
-            self._kernel(pos, sim.headings, self._lo, self._span, not self._unbounded,
-                         np.array([g.origin[0], g.origin[1], g.cell_size]), self._padded, self._pnx, self._pad,
-                         self._clip_lo, self._clip, self._stencil_flat, sim.covered, out, p0, self._patch_sl.start)
+            self._kernel(pos, sim.headings, self._lo, self._span, not self._unbounded, self._grid, self._padded,
+                         self._pnx, self._pad, self._clip_lo, self._clip, self._stencil_flat, sim.covered, out, p0,
+                         self._patch_sl.start)
         else:
             norm = 2.0 * (pos - self._lo) / self._span - 1.0
             out[..., p0:p0 + 2] = norm if self._unbounded else np.clip(norm, -1.0, 1.0)

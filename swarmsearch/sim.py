@@ -321,9 +321,6 @@ class Simulator:
 
     def _step_once_compiled(self, speed_scale, turn) -> None:
         """:meth:`_step_once` with the move, reflection, coverage and oscillators in one compiled call."""
-        from ._compiled import cover_kernel, step_kernel
-        from .reflect import _repair
-
         cs = self._compiled
         dt = self.dt
         E, N = self.n_envs, self.n_robots
@@ -360,13 +357,12 @@ class Simulator:
         x_out = np.empty_like(cs.x)
         flags = cs.flags_out
         flags[:] = 0
-        step_kernel(start, self._headings, self.sigma, self.phi, self.speed, scale, turn_in, delta, cpar, coff,
+        cs.kernel((start, self._headings, self.sigma, self.phi, self.speed, scale, turn_in, delta, cpar, coff,
                     cs.mirror, flags_in, dt, int(self.scenario.sim.max_bounces), cs.walls, cs.wi, cs.wf,
                     cs.cell_start, cs.cell_walls, cs.clear, cs.gf, cs.gi, cs.r2, cs.padded, cs.offsets,
                     self.covered, self.visits, self._footprint, fp_new, cs.rgroup, cs.gtab, cs.gpar, cs.gh,
-                    self.gain, cs.x, x_out, cs.A, cs.b, cs.klit, end, sigma, phi, theta, nbs, self.bounces,
-                    self.path_length,
-                    travelled, contact, before, flags)
+                    self.gain, cs.x, x_out, cs.A, cs.b, end, sigma, phi, theta, nbs, self.bounces,
+                    self.path_length, travelled, contact, before, flags))
         if flags[0]:
             raise SwarmsearchError("Arena.move: non-finite start or delta")
         if flags[1]:  # the safety rule for robots that bounced, then their coverage
@@ -374,10 +370,10 @@ class Simulator:
             flat_end, flat_trav = end.reshape(-1, 2), travelled.reshape(-1)
             bad = idx[~self.arena.contains(flat_end[idx])]
             if len(bad):
-                _repair(flat_end, flat_trav, bad, contact.reshape(-1, 2), before.reshape(-1, 2),
+                cs.repair(flat_end, flat_trav, bad, contact.reshape(-1, 2), before.reshape(-1, 2),
                         np.reshape(start, (-1, 2)), self.arena._ws.back, self.arena.contains)
             e, n = np.divmod(idx, N)
-            cover_kernel(e, n, end, self.path_length, travelled, cs.gf, cs.gi, cs.r2, cs.padded, cs.offsets,
+            cs.cover_kernel(e, n, end, self.path_length, travelled, cs.gf, cs.gi, cs.r2, cs.padded, cs.offsets,
                          self.covered, self.visits, self._footprint, fp_new)
         self.sigma, self.phi, self.positions = sigma, phi, end
         self.time = (self.steps_done + 1) * dt
@@ -390,19 +386,20 @@ class Simulator:
                 self.robot_map = spread(self.robot_map, self.comms.last_labels)
         cs.adopt(self, x_out)
         pairs = self.comms.last_pairs
+        compiled = cs.compiled_list
         for gi, (sl, ctrl) in enumerate(zip(self.group_slices, self.controllers)):
-            if cs.compiled[gi]:
+            if compiled[gi]:
                 continue
             with np.errstate(over="ignore", invalid="ignore"):
                 self.states[gi] = ctrl.advance(self.states[gi], dt, self.noise_rng, self._coupling_term(gi, sl, pairs),
                                                positions=self.positions[:, sl])
         for gi, (sl, x, ctrl) in enumerate(zip(self.group_slices, self.states, self.controllers)):
-            ok = flags[2 + cs.rgroup[sl.start]] if cs.compiled[gi] else np.isfinite(x).all()
+            ok = flags[cs.flag_slot[gi]] if compiled[gi] else np.isfinite(x).all()
             if not ok:
                 name = getattr(getattr(ctrl, "system", None), "name", type(ctrl).__name__)
                 raise IntegrationError(f"{name}: state became non-finite at t={self.time:g} s; "
                                        f"dt={dt:g} (time_scale included) is too large for {self.tableau.name}")
-            if not cs.compiled[gi]:
+            if not compiled[gi]:
                 theta[:, sl] = self.sigma[:, sl] * self.gain[sl] * ctrl.raw_heading(x, self.positions[:, sl]) \
                     + self.phi[:, sl]
         self._headings = theta
