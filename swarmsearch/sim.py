@@ -147,7 +147,7 @@ class Simulator:
                                  float(self.sensor_radius.max()))
         self._compiled = None
         if self.backend == "numba":
-            from ._compiled import CompiledStep
+            from ._compiled_step import CompiledStep
 
             self._compiled = CompiledStep(self)
         self.reset(seed)
