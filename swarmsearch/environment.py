@@ -76,6 +76,8 @@ class SwarmSearchParallelEnv(ParallelEnv):
         patch: side of the local coverage patch in the observation (odd).
         tail: recent positions kept for rendering (env steps).
         render_size: side of an ``rgb_array`` frame [px].
+        backend: the simulator's step backend, ``"numpy"`` | ``"numba"`` | ``"auto"`` (``None``: the
+            ``SWARMSEARCH_BACKEND`` environment variable, else numpy).
         **overrides: scenario overrides, e.g. ``sim__dt=0.05``, ``robots__0__count=4``.
 
     Attributes:
@@ -91,7 +93,8 @@ class SwarmSearchParallelEnv(ParallelEnv):
     def __init__(self, scenario: Scenario | str | os.PathLike, max_cycles: int | None = None,
                  render_mode: str | None = None, substeps: int = 1, seed: int | None = None,
                  max_turn_rate: float = 1.0, find_reward: float = 10.0, state_scale: float = 10.0,
-                 patch: int = 5, tail: int = 50, render_size: int = 480, **overrides: Any):
+                 patch: int = 5, tail: int = 50, render_size: int = 480, backend: str | None = None,
+                 **overrides: Any):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise SwarmsearchError(f"render_mode {render_mode!r} is not one of None, 'human', 'rgb_array'"
                                    f"{did_you_mean(render_mode, self.metadata['render_modes'])}")
@@ -113,7 +116,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
         self.max_turn_rate = float(max_turn_rate)
         self.find_reward = float(find_reward)
         self.render_size = int(render_size)
-        self.sim = Simulator(self.scenario, n_envs=1, seed=seed)
+        self.sim = Simulator(self.scenario, n_envs=1, seed=seed, backend=backend)
         self._obs = ObservationBuilder(self.sim, state_scale=state_scale, patch=patch)
         n = self.sim.n_robots
         self.possible_agents = [f"robot_{i}" for i in range(n)]
