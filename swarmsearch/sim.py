@@ -436,13 +436,17 @@ class Simulator:
 
     # ------------------------------------------------------------------ recording
     def run(self, n_steps: int, record_every: int = 1, progress: bool = False) -> Trajectory:
-        """Step ``n_steps`` times, sampling every ``record_every`` steps (the start included).
+        """Step exactly ``n_steps`` times, sampling the start, every ``record_every`` steps, and the
+        last step (also when ``n_steps`` is not a multiple of ``record_every``).
 
         Returns:
             The :class:`Trajectory` of the samples.
         """
         n_steps, record_every = int(n_steps), max(1, int(record_every))
-        samples = n_steps // record_every + 1
+        chunks = [record_every] * (n_steps // record_every)
+        if n_steps % record_every:
+            chunks.append(n_steps % record_every)
+        samples = len(chunks) + 1
         E, N = self.n_envs, self.n_robots
         K = self.discovery.n_targets
         t = np.empty(samples)
@@ -456,8 +460,8 @@ class Simulator:
             t[s], pos[s], head[s], cov[s], found[s] = self.time, self.positions, self.headings, self.coverage, self.discovery.found
 
         record(0)
-        for s in range(1, samples):
-            self.step(record_every)
+        for s, chunk in enumerate(chunks, start=1):
+            self.step(chunk)
             record(s)
             if bar is not None:
                 bar.update(1)

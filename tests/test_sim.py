@@ -120,6 +120,13 @@ def test_run_records_samples():
     assert np.all(np.diff(traj.coverage, axis=0) >= 0)
 
 
+def test_run_steps_exactly_n_steps_when_not_a_multiple_of_the_sampling():
+    sim = ss.Simulator(square_scenario(), seed=0)
+    traj = sim.run(103, record_every=10)
+    assert sim.steps_done == 103
+    assert traj.t.shape == (12,) and traj.t[-1] == pytest.approx(1.03) and traj.t[-2] == pytest.approx(1.0)
+
+
 def test_coverage_equals_the_grid_recomputed_from_the_trajectory():
     sim = ss.Simulator(square_scenario(count=2), n_envs=2, seed=4)
     traj = sim.run(400, record_every=1)
