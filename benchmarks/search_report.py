@@ -1,5 +1,5 @@
 """The chaotic-search results report: T90 against Koopman, time to all targets, redundancy and
-unpredictability per planner, team size and arena, from the results.csv of bench runs.
+unpredictability per planner, team size and arena, from the results.json of bench runs.
 
     python benchmarks/search_report.py docs/results/search-solo docs/results/search-team \
         docs/results/search-sharing --out docs/results/search
@@ -12,25 +12,26 @@ is reported with the count that did; its median T90 counts the others as not rea
 from __future__ import annotations
 
 import argparse
-import csv
+import json
 import math
 import statistics
 from collections import defaultdict
 from pathlib import Path
 
 
-def _f(v: str) -> float:
+def _f(v) -> float:
     return float(v) if v not in ("", None) else math.nan
 
 
 def load(dirs: list[Path]) -> list[dict]:
+    """The ok runs of ``results.json`` of each bench directory (with their duration and target count)."""
     rows = []
     for d in dirs:
-        with open(Path(d) / "results.csv") as f:
-            for r in csv.DictReader(f):
-                if r["status"] == "ok":
-                    r["source"] = Path(d).name
-                    rows.append(r)
+        for r in json.loads((Path(d) / "results.json").read_text())["runs"]:
+            if r["status"] == "ok":
+                r = {k: ("" if v is None else v) for k, v in r.items() if k not in ("curve", "curve_t")}
+                r["source"] = Path(d).name
+                rows.append(r)
     return rows
 
 
@@ -48,13 +49,13 @@ def summarise(rows: list[dict]) -> dict:
         groups[(r["scenario"], int(r["robots"]), r["planner"], r["source"])].append(r)
     out = {}
     for key, rs in groups.items():
-        horizon = max(_f(r["path_length"]) / max(int(r["robots"]), 1) for r in rs)  # v = 1 m/s: seconds
+        horizon = max(float(r["duration"]) for r in rs)
         t90, n90 = median_reached([_f(r["t90"]) for r in rs], horizon)
         tall, nall = median_reached([_f(r["t_all_targets"]) for r in rs], horizon)
         koop = _f(rs[0]["koopman_t90"])
         out[key] = {
             "n": len(rs), "t90": t90, "n90": n90, "ratio": t90 / koop if n90 else math.nan, "koopman": koop,
-            "t_all": tall, "n_all": nall, "targets": any(r["targets_found"] not in ("", "0") or r["t_all_targets"] for r in rs),
+            "t_all": tall, "n_all": nall, "targets": any(int(r["n_targets"] or 0) > 0 for r in rs),
             "redundancy": statistics.mean(_f(r["redundancy"]) for r in rs),
             "entropy": statistics.mean(_f(r["entropy_rate"]) for r in rs),
             "coverage": statistics.mean(_f(r["coverage"]) for r in rs), "horizon": horizon,
