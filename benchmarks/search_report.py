@@ -36,11 +36,11 @@ def load(dirs: list[Path]) -> list[dict]:
 
 
 def median_reached(values: list[float], horizon: float) -> tuple[float, int]:
-    """Median with not-reached runs counted as beyond the horizon; and how many reached."""
+    """Median with not-reached runs counted as beyond the horizon (inf); and how many reached."""
     reached = [v for v in values if math.isfinite(v)]
     filled = sorted(v if math.isfinite(v) else math.inf for v in values)
     med = statistics.median(filled) if filled else math.nan
-    return (med if math.isfinite(med) else horizon), len(reached)
+    return med, len(reached)
 
 
 def summarise(rows: list[dict]) -> dict:
@@ -54,7 +54,7 @@ def summarise(rows: list[dict]) -> dict:
         tall, nall = median_reached([_f(r["t_all_targets"]) for r in rs], horizon)
         koop = _f(rs[0]["koopman_t90"])
         out[key] = {
-            "n": len(rs), "t90": t90, "n90": n90, "ratio": t90 / koop if n90 else math.nan, "koopman": koop,
+            "n": len(rs), "t90": t90, "n90": n90, "ratio": t90 / koop if math.isfinite(t90) else math.nan, "koopman": koop,
             "t_all": tall, "n_all": nall, "targets": any(int(r["n_targets"] or 0) > 0 for r in rs),
             "redundancy": statistics.mean(_f(r["redundancy"]) for r in rs),
             "entropy": statistics.mean(_f(r["entropy_rate"]) for r in rs),
@@ -64,8 +64,8 @@ def summarise(rows: list[dict]) -> dict:
 
 
 def _t(v: float, n: int, total: int, horizon: float) -> str:
-    if n == 0:
-        return f"> {horizon:.0f}"
+    if not math.isfinite(v):  # the median run never got there
+        return f"> {horizon:.0f}" + (f" ({n}/{total})" if n else "")
     s = f"{v:.0f}"
     return s if n == total else f"{s} ({n}/{total})"
 
