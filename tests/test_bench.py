@@ -309,3 +309,18 @@ def test_a_suite_may_set_the_step_size(tmp_path):
     bad.write_text('scenarios = ["open-square"]\ndt = -1\n')
     with pytest.raises(SuiteError, match="dt"):
         load_suite(str(bad))
+
+
+def test_rows_record_the_communication_topology_over_time():
+    from swarmsearch.bench.jobs import Job, run_job
+    from swarmsearch.scenario import load_scenario
+
+    base = load_scenario("open-square", sim__dt=0.05)
+    linked = load_scenario("open-square", sim__dt=0.05, comms={"range": 100.0})
+    apart = run_job(Job("", base, "billiard", 4, 0, 20.0))
+    together = run_job(Job("", linked, "billiard", 4, 0, 20.0))
+    assert apart["components"] == 4 and apart["connectivity"] == 0
+    assert together["components"] == 1
+    # a complete graph of 4 nodes has algebraic connectivity 4
+    assert together["connectivity"] == pytest.approx(4.0)
+    assert len(together["components_curve"]) == len(together["curve"])

@@ -26,7 +26,7 @@ KEY: tuple[str, ...] = ("scenario", "planner", "robots", "seed")
 COLUMNS: tuple[str, ...] = KEY + (
     "coverage", "t50", "t90", "t99", "targets_found", "t_first_target", "t_all_targets", "t_all_known",
     "redundancy", "uniformity", "entropy_rate", "path_length", "wall_time", "koopman_t90", "sweep_t90",
-    "status", "error")
+    "components", "connectivity", "status", "error")
 #: Points of the recorded coverage curve C(t).
 CURVE_POINTS = 200
 #: Side of the entropy rate's coarse cells, in sensor radii (4 r: two footprint widths).
@@ -143,12 +143,25 @@ def _num(x: float) -> float | None:
     return None if x is None or not math.isfinite(x) else float(x)
 
 
+def _topology(sim) -> dict:
+    """Components and algebraic connectivity of env 0's communication graph at this step."""
+    from ..comms import topology_metrics
+
+    if sim.scenario.comms.range <= 0:
+        return {"components": sim.n_robots, "largest_component": 1, "algebraic_connectivity": 0.0}
+    env, i, j = sim.comms.last_pairs
+    sel = env == 0
+    return topology_metrics(sim.n_robots, i[sel], j[sel])
+
+
 def measure(sim, steps: int) -> dict:
     """Step a one-env simulator ``steps`` times and compute the metrics of :mod:`.metrics`.
 
     Returns:
         A dict with the metric columns and ``curve_t``, ``curve`` (``CURVE_POINTS + 1`` samples),
-        ``visits`` ``(ny, nx)`` and ``free`` masks.
+        ``components_curve`` and ``connectivity_curve`` (the communication graph's components and
+        algebraic connectivity at the same times; ``components`` and ``connectivity`` are their
+        means), ``visits`` ``(ny, nx)`` and ``free`` masks.
     """
     g = sim.grid
     coarse = COARSE_RADII * float(np.mean(sim.sensor_radius))
@@ -156,10 +169,15 @@ def measure(sim, steps: int) -> dict:
     cells = np.empty((steps + 1, sim.n_robots), dtype=np.int64)
     cov[0] = sim.coverage[0]
     cells[0] = mx.coarse_cells(sim.positions[0], sim.arena.bounds, coarse)
+    pick = np.unique(np.round(np.linspace(0, steps, CURVE_POINTS + 1)).astype(int))
+    topo_at = set(pick.tolist())
+    topo: list[dict] = [_topology(sim)] if 0 in topo_at else []
     for k in range(1, steps + 1):
         sim.step()
         cov[k] = sim.coverage[0]
         cells[k] = mx.coarse_cells(sim.positions[0], sim.arena.bounds, coarse)
+        if k in topo_at:
+            topo.append(_topology(sim))
     t = np.arange(steps + 1) * sim.dt
     free = g.free_mask
     visits = sim.visits[0]
@@ -167,7 +185,6 @@ def measure(sim, steps: int) -> dict:
     ft, kt = d.found_time[0], d.all_known_time[0]
     rate = mx.reference_rate(sim.sensor_radius, sim.speed)
     area = sim.arena.area
-    pick = np.unique(np.round(np.linspace(0, steps, CURVE_POINTS + 1)).astype(int))
     return {
         "coverage": float(cov[-1]),
         "t50": mx.threshold_time(t, cov, 0.5), "t90": mx.threshold_time(t, cov, 0.9),
@@ -182,7 +199,11 @@ def measure(sim, steps: int) -> dict:
         "path_length": float(sim.path_length[0].sum()),
         "koopman_t90": mx.koopman_time(0.9, rate, area),
         "sweep_t90": mx.sweep_time(0.9, rate, area),
+        "components": float(np.mean([m["components"] for m in topo])),
+        "connectivity": float(np.mean([m["algebraic_connectivity"] for m in topo])),
         "curve_t": t[pick].tolist(), "curve": cov[pick].tolist(),
+        "components_curve": [m["components"] for m in topo],
+        "connectivity_curve": [m["algebraic_connectivity"] for m in topo],
         "rate": rate, "area": area, "n_targets": int(d.n_targets),
         "visits": visits.reshape(g.ny, g.nx), "free": free.reshape(g.ny, g.nx),
         "bounds": list(sim.arena.bounds), "cell_size": g.cell_size,
@@ -218,7 +239,7 @@ def run_job(job: Job) -> dict:
         return row
     visits, free = m.pop("visits"), m.pop("free")
     for k in ("coverage", "t50", "t90", "t99", "t_first_target", "t_all_targets", "t_all_known", "redundancy",
-              "uniformity", "entropy_rate", "path_length", "koopman_t90", "sweep_t90"):
+              "uniformity", "entropy_rate", "path_length", "koopman_t90", "sweep_t90", "components", "connectivity"):
         m[k] = _num(m[k])
     row.update(m)
     row.update(status="ok", error="", wall_time=time.perf_counter() - t0)
