@@ -113,6 +113,8 @@ class Discovery:
     # ------------------------------------------------------------------ per step, after the move
     def observe(self, sim) -> None:
         """Detect, sense, start and end searches, spread knowledge; append events."""
+        if self.n_shared == 0 and sim.comms.comm_range <= 0:
+            return  # nothing to find and nobody to talk to (the graph stays empty)
         t = sim.time
         pos = sim.positions
         if self.search.on_found == "dwell":
