@@ -120,6 +120,10 @@ class Arena:
         pts = np.concatenate([self.edges.reshape(-1, 2), np.reshape(self.bounds, (2, 2))])
         self.scale = float(max(1.0, np.hypot(*(pts.max(axis=0) - pts.min(axis=0)))))
         self._ws = WallSet.build(self.edges, self.scale, broad_phase=broad_phase)
+        self._edge_start = self.edges[:, 0, :].copy()
+        self._edge_dir = self.edges[:, 1, :] - self.edges[:, 0, :]
+        self._edge_inv_len2 = 1.0 / np.maximum((self._edge_dir ** 2).sum(-1), 1e-300)
+        self._near2 = (1e-9 * self.scale) ** 2
 
     @classmethod
     def from_spec(cls, spec: ArenaSpec, extra_disks: Disks = (), *, broad_phase: bool | None = None) -> "Arena":
@@ -184,6 +188,42 @@ class Arena:
             return ~shapely.contains_xy(self._obstacles, x, y)
         return shapely.intersects_xy(self.free_prepared, x, y)
 
+    def contains_fast(self, points: np.ndarray) -> np.ndarray:
+        """:meth:`contains` in numpy, for the per-step safety rule of the mirror mapping.
+
+        The even-odd crossing number of a ray toward +x over the wall segments decides (for a
+        bounded arena an odd count is inside the free space; for an unbounded one it is inside an
+        obstacle); points within ``1e-9 · scale`` of a wall, where floating point could disagree
+        with shapely's exact predicates, are passed to :meth:`contains`.
+
+        Args:
+            points: ``(B, 2)``.
+
+        Returns:
+            ``(B,)`` bool, equal to ``contains(points)``.
+        """
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        if pts.shape[0] == 0 or len(self.edges) == 0:
+            return self.contains(pts)
+        chunk = max(1, 200_000 // len(self.edges))  # bounded memory: at most ~2e5 point-edge pairs at once
+        if pts.shape[0] > chunk:
+            return np.concatenate([self.contains_fast(pts[k:k + chunk]) for k in range(0, pts.shape[0], chunk)])
+        a, d = self._edge_start, self._edge_dir
+        rel = pts[:, None, :] - a[None]                                   # (B, M, 2)
+        t = np.clip((rel * d).sum(-1) * self._edge_inv_len2, 0.0, 1.0)
+        gap = rel - t[..., None] * d
+        near = ((gap * gap).sum(-1) <= self._near2).any(axis=1)
+        py = pts[:, 1:2]
+        y1, y2 = a[:, 1], a[:, 1] + d[:, 1]
+        spans = (y1 > py) != (y2 > py)
+        dy = np.where(d[:, 1] == 0.0, 1.0, d[:, 1])
+        x_cross = a[:, 0] + (py - y1) * d[:, 0] / dy
+        odd = (spans & (pts[:, 0:1] < x_cross)).sum(axis=1) % 2 == 1
+        inside = ~odd if self.unbounded else odd
+        if near.any():
+            inside[near] = self.contains(pts[near])
+        return inside
+
     def sample_free(self, rng: np.random.Generator, n: int, margin: float = 0.0) -> np.ndarray:
         """Uniform points in the free space (inside the window), at least ``margin`` from any wall.
 
@@ -239,7 +279,7 @@ class Arena:
         if not (np.isfinite(start).all() and np.isfinite(delta).all()):
             raise SwarmsearchError("Arena.move: non-finite start or delta")
         lead = start.shape[:-1]
-        res = mirror_move(self._ws, start.reshape(-1, 2), delta.reshape(-1, 2), int(max_bounces), self.contains)
+        res = mirror_move(self._ws, start.reshape(-1, 2), delta.reshape(-1, 2), int(max_bounces), self.contains_fast)
         return MoveResult(*(v.reshape(lead + v.shape[1:]) for v in res))
 
     def move(self, start: np.ndarray, delta: np.ndarray, max_bounces: int = 8

@@ -368,10 +368,10 @@ class Simulator:
         if flags[1]:  # the safety rule for robots that bounced, then their coverage
             idx = np.flatnonzero(nbs.reshape(-1))
             flat_end, flat_trav = end.reshape(-1, 2), travelled.reshape(-1)
-            bad = idx[~self.arena.contains(flat_end[idx])]
+            bad = idx[~self.arena.contains_fast(flat_end[idx])]
             if len(bad):
                 cs.repair(flat_end, flat_trav, bad, contact.reshape(-1, 2), before.reshape(-1, 2),
-                        np.reshape(start, (-1, 2)), self.arena._ws.back, self.arena.contains)
+                        np.reshape(start, (-1, 2)), self.arena._ws.back, self.arena.contains_fast)
             e, n = np.divmod(idx, N)
             cs.cover_kernel(e, n, end, self.path_length, travelled, cs.gf, cs.gi, cs.r2, cs.padded, cs.offsets,
                          self.covered, self.visits, self._footprint, fp_new)

@@ -297,3 +297,21 @@ def test_broad_phase_matches_brute_force(unbounded):
     np.testing.assert_allclose(_wrap(a.offset - b.offset), 0.0, atol=1e-12)
     assert (a.bounces > 0).sum() > 500 and (a.bounces > 2).sum() > 50
     assert grid.contains(a.end).all()
+
+
+def test_numpy_inside_test_equals_shapely_on_every_packaged_arena():
+    import swarmsearch as ss
+    from swarmsearch.sim import Simulator
+
+    rng = np.random.default_rng(0)
+    for name in ss.list_scenarios():
+        arena = Simulator(ss.load_scenario(name)).arena
+        x0, y0, x1, y1 = arena.bounds
+        pad = 0.1 * max(x1 - x0, y1 - y0)
+        pts = rng.uniform([x0 - pad, y0 - pad], [x1 + pad, y1 + pad], size=(4000, 2))
+        a = arena.edges[:, 0]
+        b = arena.edges[:, 1]
+        u = rng.random((len(a), 1))
+        on_walls = np.concatenate([a, b, a + u * (b - a)])          # vertices and points on edges
+        for p in (pts, on_walls):
+            assert np.array_equal(arena.contains_fast(p), arena.contains(p)), name
