@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from .errors import SwarmsearchError
-from .integrate import check_finite, get_tableau, integrate
+from .integrate import check_finite, get_tableau, integrate, step
 
 __all__ = ["lyapunov_spectrum", "kaplan_yorke_dimension", "classify", "CHAOS_TOL"]
 
@@ -83,25 +83,11 @@ def lyapunov_spectrum(
         out[..., 1:] = jacobian(xs) @ state[..., 1:]
         return out
 
-    rows = tab._rows
-    weights = [(i, float(bi)) for i, bi in enumerate(tab.b) if bi != 0.0]
     sums = np.zeros(lead + (k,))
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         for block in range(n_blocks):
             for _ in range(renorm):
-                ks: list[np.ndarray] = []
-                for row in rows:
-                    if row:
-                        inc = row[0][1] * ks[row[0][0]]
-                        for j, aij in row[1:]:
-                            inc = inc + aij * ks[j]
-                        ks.append(field(y + dt * inc))
-                    else:
-                        ks.append(field(y))
-                acc = weights[0][1] * ks[weights[0][0]]
-                for i, bi in weights[1:]:
-                    acc = acc + bi * ks[i]
-                y = y + dt * acc
+                y = step(field, y, dt, tab)
             q, r = np.linalg.qr(y[..., 1:])
             sums += np.log(np.abs(np.diagonal(r, axis1=-2, axis2=-1)))
             y[..., 1:] = q
