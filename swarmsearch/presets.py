@@ -102,27 +102,28 @@ def load_preset(name_or_path: str | os.PathLike) -> Preset:
     def bad(where: str, what: str):
         raise ScenarioError(f"{f}: {where}: {what}")
 
-    for key in data:
-        if key not in ("name", "description", "planner", "comms"):
-            bad(key, "unknown key")
-    planner = data.get("planner")
-    if not isinstance(planner, dict):
-        bad("planner", "required table")
-    for key in planner:
-        if key not in _PLANNER_KEYS:
-            bad(f"planner.{key}", f"unknown key{did_you_mean(key, _PLANNER_KEYS)}")
-    heading = planner.get("heading", {})
-    if not isinstance(heading, dict):
-        bad("planner.heading", "must be a table")
-    for key in heading:
-        if key not in _HEADING_KEYS:
-            bad(f"planner.heading.{key}", f"unknown key{did_you_mean(key, _HEADING_KEYS)}")
-    comms = data.get("comms", {})
-    if not isinstance(comms, dict):
-        bad("comms", "must be a table")
-    for key in comms:
-        if key not in _COMMS_KEYS:
-            bad(f"comms.{key}", f"unknown key{did_you_mean(key, _COMMS_KEYS)}")
+    def table(value: Any, where: str, allowed: tuple[str, ...], required: bool = False) -> dict:
+        if value is None and not required:
+            return {}
+        if not isinstance(value, dict):
+            bad(where, "required table" if required else "must be a table")
+        for key in value:
+            if key not in allowed:
+                bad(f"{where}.{key}" if where else key, f"unknown key{did_you_mean(key, allowed)}")
+        return value
+
+    table(data, "", ("name", "description", "planner", "comms"), required=True)
+    planner = table(data.get("planner"), "planner", _PLANNER_KEYS, required=True)
+    heading = table(planner.get("heading"), "planner.heading", _HEADING_KEYS)
+    comms = table(data.get("comms"), "comms", _COMMS_KEYS)
+    from .heading import HEADING_MODES
+
+    if heading.get("mode", "state") not in HEADING_MODES:
+        bad("planner.heading.mode", f"unknown mode {heading['mode']!r}; expected one of {', '.join(HEADING_MODES)}")
+    for key in ("gain", "offset", "time_scale"):
+        v = heading.get(key, 1.0)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            bad(f"planner.heading.{key}", f"must be a finite number, got {v!r}")
     from . import oscillators as osc
 
     name = planner.get("oscillator")

@@ -34,6 +34,9 @@ def test_preset_text_round_trips(tmp_path):
     ('[planner]\noscillator = "lorenz"\nheading = { time_scale = 0.0 }\n', "planner.heading.time_scale"),
     ('[planner]\noscillator = "lorenz"\nparams = { sigma = "x" }\n', "planner.params"),
     ('name = "x"\n', "planner"),
+    ('[planner]\noscillator = "lorenz"\nheading = { mode = "spin" }\n', "planner.heading.mode"),
+    ('[planner]\noscillator = "lorenz"\nheading = { gain = "big" }\n', "planner.heading.gain"),
+    ('wat = 1\n[planner]\noscillator = "lorenz"\n', "wat"),
 ])
 def test_bad_preset_files(tmp_path, text, field):
     path = tmp_path / "bad.toml"
