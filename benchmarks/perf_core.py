@@ -22,7 +22,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import perf_common as pc  # noqa: E402
 
 import swarmsearch as ss  # noqa: E402
-from swarmsearch.sim import resolve_backend  # noqa: E402
+from swarmsearch.sim.simulator import resolve_backend  # noqa: E402
 
 
 def core_rate(n_envs: int, n_robots: int, steps: int, backend: str = "numpy") -> float:

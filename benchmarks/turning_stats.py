@@ -20,9 +20,9 @@ import json
 
 import numpy as np
 
-from swarmsearch import oscillators as osc
-from swarmsearch.integrate import RK4, integrate
-from swarmsearch.heading import HeadingMap
+from swarmsearch.dynamics import oscillators as osc
+from swarmsearch.dynamics.integrate import RK4, integrate
+from swarmsearch.team.heading import HeadingMap
 
 
 def run_lengths(theta: np.ndarray, step: float) -> float:

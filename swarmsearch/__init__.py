@@ -16,12 +16,12 @@ from .errors import IntegrationError, OscillatorError, ScenarioError, Swarmsearc
 
 # Public names resolved on first use, so that ``import swarmsearch`` stays light.
 _LAZY = {
-    "oscillators": ("swarmsearch.oscillators", None),
-    "lyapunov_spectrum": ("swarmsearch.lyapunov", "lyapunov_spectrum"),
-    "list_scenarios": ("swarmsearch.scenario", "list_scenarios"),
-    "load_scenario": ("swarmsearch.scenario", "load_scenario"),
-    "Simulator": ("swarmsearch.sim", "Simulator"),
-    "Trajectory": ("swarmsearch.sim", "Trajectory"),
+    "oscillators": ("swarmsearch.dynamics.oscillators", None),
+    "lyapunov_spectrum": ("swarmsearch.dynamics.lyapunov", "lyapunov_spectrum"),
+    "list_scenarios": ("swarmsearch.config.scenario", "list_scenarios"),
+    "load_scenario": ("swarmsearch.config.scenario", "load_scenario"),
+    "Simulator": ("swarmsearch.sim.simulator", "Simulator"),
+    "Trajectory": ("swarmsearch.sim.simulator", "Trajectory"),
 }
 
 
@@ -58,14 +58,14 @@ __all__ = [
 
 
 def parallel_env(**kwargs):
-    """The PettingZoo ``ParallelEnv`` of a scenario (see :mod:`swarmsearch.environment`)."""
-    from .environment import parallel_env as _parallel_env
+    """The PettingZoo ``ParallelEnv`` of a scenario (see :mod:`swarmsearch.environment.parallel`)."""
+    from .environment.parallel import parallel_env as _parallel_env
 
     return _parallel_env(**kwargs)
 
 
 def env(**kwargs):
     """The PettingZoo AEC env of a scenario (``parallel_to_aec`` of :func:`parallel_env`)."""
-    from .environment import env as _env
+    from .environment.parallel import env as _env
 
     return _env(**kwargs)

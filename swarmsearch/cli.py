@@ -126,9 +126,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 # ---------------------------------------------------------------------- commands
 def cmd_list(args) -> int:
-    from . import oscillators as osc
-    from .planners import planner_names
-    from .scenario import list_scenarios, load_scenario
+    from .dynamics import oscillators as osc
+    from .team.planners import planner_names
+    from .config.scenario import list_scenarios, load_scenario
 
     print("scenarios:")
     for name in list_scenarios():
@@ -139,7 +139,7 @@ def cmd_list(args) -> int:
         print(f"  {name}")
     print("planners:")
     print("  " + ", ".join(planner_names()))
-    from .presets import list_presets, load_preset
+    from .config.presets import list_presets, load_preset
 
     print("presets (tuned planners, usable as --planners):")
     for name in list_presets():
@@ -148,7 +148,7 @@ def cmd_list(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from .scenario import validate_file
+    from .config.scenario import validate_file
 
     bad = 0
     for f in args.files:
@@ -164,8 +164,8 @@ def cmd_validate(args) -> int:
 
 def cmd_run(args) -> int:
     from . import __version__
-    from .scenario import load_scenario
-    from .sim import Simulator
+    from .config.scenario import load_scenario
+    from .sim.simulator import Simulator
 
     overrides = {} if args.duration is None else {"sim__duration": args.duration}
     scenario = load_scenario(args.scenario, **overrides)
@@ -210,12 +210,12 @@ def cmd_run(args) -> int:
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if args.plot:
-        from .render import plot_run
+        from .environment.render import plot_run
 
         args.plot.parent.mkdir(parents=True, exist_ok=True)
         plot_run(sim, traj, args.plot)
     if args.animate:
-        from .render import animate_run
+        from .environment.render import animate_run
 
         args.animate.parent.mkdir(parents=True, exist_ok=True)
         animate_run(sim, traj, args.animate)
@@ -238,7 +238,7 @@ def _print_summary(s: dict, out: Path) -> None:
 
 
 def cmd_chaos(args) -> int:
-    from .chaos import chaos_report, format_report
+    from .dynamics.chaos import chaos_report, format_report
 
     report = chaos_report(args.oscillator, dict(args.param), cells=args.cells, dt=args.dt,
                           t_transient=args.transient, t_total=args.total)
@@ -253,7 +253,7 @@ def cmd_bench(args) -> int:
 
 
 def cmd_tune(args) -> int:
-    from .scenario import load_scenario
+    from .config.scenario import load_scenario
     from .tune import format_table, tune, write_preset
 
     scenario = load_scenario(args.scenario, **({} if args.dt is None else {"sim__dt": args.dt}))

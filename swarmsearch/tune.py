@@ -2,13 +2,13 @@
 
 Knobs: the oscillator's ``time_scale`` (how fast the oscillator runs against the robot), the heading
 ``gain`` and ``mode`` (state / phase / velocity), and the team strategy ``coverage_bias`` with its
-``bias_lookahead`` (:mod:`swarmsearch.steering`). Candidates are drawn from a generator seeded by ``--seed`` (the first
+``bias_lookahead`` (:mod:`swarmsearch.team.steering`). Candidates are drawn from a generator seeded by ``--seed`` (the first
 is the planner's defaults), so a tuning run is deterministic; each is scored by the benchmark's own
 metrics over ``--seeds`` runs with common random numbers (the same job seeds for every candidate):
 the median time to 90 % coverage (``t90``) or to all targets (``targets``).
 
 Chaos constraint: the driving oscillator's largest Lyapunov exponent λ1 is measured (Benettin/QR,
-:func:`swarmsearch.lyapunov.lyapunov_spectrum`) and must be clearly positive, λ1 > 0.02, and in robot
+:func:`swarmsearch.dynamics.lyapunov.lyapunov_spectrum`) and must be clearly positive, λ1 > 0.02, and in robot
 time the run must last at least ten Lyapunov times, ``λ1 · time_scale · duration ≥ 10``, so that the
 path is unpredictable over the mission. Candidates that fail are reported and never run.
 """
@@ -23,13 +23,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import oscillators as osc
+from .dynamics import oscillators as osc
 from .bench.executors import execute
 from .bench.jobs import Job, with_robots
 from .errors import SwarmsearchError
-from .heading import HEADING_MODES
-from .presets import Preset, apply_preset, preset_toml
-from .spec import HeadingSpec, Scenario
+from .team.heading import HEADING_MODES
+from .config.presets import Preset, apply_preset, preset_toml
+from .schema.spec import HeadingSpec, Scenario
 
 __all__ = ["Candidate", "TuneResult", "candidates", "chaos_rate", "tune", "MIN_LAMBDA", "MIN_LYAPUNOV_TIMES"]
 
@@ -71,7 +71,7 @@ class TuneResult:
 
 @lru_cache(maxsize=64)
 def _lambda1(name: str, params: tuple) -> float:
-    from .lyapunov import lyapunov_spectrum
+    from .dynamics.lyapunov import lyapunov_spectrum
 
     system = osc.make(name, **dict(params))
     return float(lyapunov_spectrum(system, dt=0.01, t_transient=50.0, t_total=400.0, n_exponents=1)[0])

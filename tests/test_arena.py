@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 import shapely
 
-from swarmsearch.arena import CIRCLE_RESOLUTION, Arena, free_space
+from swarmsearch.world.arena import CIRCLE_RESOLUTION, Arena, free_space
 from swarmsearch.errors import ScenarioError, SwarmsearchError
-from swarmsearch.geometry_reference import line_reflection, reference_move
-from swarmsearch.reflect import BRUTE_FORCE_MAX_EDGES, reflection_matrix
-from swarmsearch.spec import ArenaSpec
+from oracles.geometry_reference import line_reflection, reference_move
+from swarmsearch.world.reflect import BRUTE_FORCE_MAX_EDGES, reflection_matrix
+from swarmsearch.schema.spec import ArenaSpec
 
 SQUARE = ((0.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0))
 
@@ -301,7 +301,7 @@ def test_broad_phase_matches_brute_force(unbounded):
 
 def test_numpy_inside_test_equals_shapely_on_every_packaged_arena():
     import swarmsearch as ss
-    from swarmsearch.sim import Simulator
+    from swarmsearch.sim.simulator import Simulator
 
     rng = np.random.default_rng(0)
     for name in ss.list_scenarios():

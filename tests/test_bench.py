@@ -19,10 +19,10 @@ from swarmsearch.bench import build_jobs, derive_seed, run_job, with_planner, wi
 from swarmsearch.bench import metrics as mx
 from swarmsearch.bench.jobs import COLUMNS, Job
 from swarmsearch.cli import main
-from swarmsearch.coverage import koopman
+from swarmsearch.world.coverage import koopman
 from swarmsearch.errors import SwarmsearchError
-from swarmsearch.scenario import load_scenario
-from swarmsearch.sim import Simulator
+from swarmsearch.config.scenario import load_scenario
+from swarmsearch.sim.simulator import Simulator
 
 SCENARIO = """
 name = "tiny"
@@ -313,7 +313,7 @@ def test_a_suite_may_set_the_step_size(tmp_path):
 
 def test_rows_record_the_communication_topology_over_time():
     from swarmsearch.bench.jobs import Job, run_job
-    from swarmsearch.scenario import load_scenario
+    from swarmsearch.config.scenario import load_scenario
 
     base = load_scenario("open-square", sim__dt=0.05)
     linked = load_scenario("open-square", sim__dt=0.05, comms={"range": 100.0})

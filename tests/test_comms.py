@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swarmsearch.comms import (
+from swarmsearch.team.comms import (
     CommsState,
     comm_graph,
     connected_components,
@@ -19,7 +19,7 @@ from swarmsearch.comms import (
     topology_metrics,
 )
 from swarmsearch.errors import SwarmsearchError
-from swarmsearch.neighbors import brute_force_pairs
+from swarmsearch.team.neighbors import brute_force_pairs
 
 
 def _same(a, b):
@@ -356,7 +356,7 @@ def test_topology_large_ring_sparse_solver():
 
 
 def test_dense_components_of_small_teams_equal_the_sparse_ones():
-    from swarmsearch import comms
+    from swarmsearch.team import comms
 
     rng = np.random.default_rng(7)
     for n in (2, 5, 17, 32):

@@ -10,9 +10,9 @@ import pytest
 
 import swarmsearch as ss
 from swarmsearch.errors import SwarmsearchError
-from swarmsearch.observation import ObservationBuilder
-from swarmsearch.scenario import load_scenario_dict
-from swarmsearch.sim import Simulator, resolve_backend
+from swarmsearch.environment.observation import ObservationBuilder
+from swarmsearch.config.scenario import load_scenario_dict
+from swarmsearch.sim.simulator import Simulator, resolve_backend
 
 pytest.importorskip("numba")
 
@@ -166,7 +166,7 @@ def test_importing_swarmsearch_does_not_import_numba():
 def test_numba_backend_without_numba_is_a_clear_error():
     code = ("import sys; sys.modules['numba'] = None\n"
             "import importlib.util as u; u.find_spec = lambda name, *a: None if name == 'numba' else None\n"
-            "from swarmsearch.sim import resolve_backend\n"
+            "from swarmsearch.sim.simulator import resolve_backend\n"
             "from swarmsearch.errors import SwarmsearchError\n"
             "assert resolve_backend('auto') == 'numpy'\n"
             "try:\n    resolve_backend('numba')\nexcept SwarmsearchError as e:\n    print(e)\n")

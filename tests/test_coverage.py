@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from shapely.geometry import Polygon, box
 
-from swarmsearch.coverage import CoverageGrid, koopman, sweep_limit
+from swarmsearch.world.coverage import CoverageGrid, koopman, sweep_limit
 
 
 def brute_footprint(grid, positions, radius):

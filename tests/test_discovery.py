@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import swarmsearch as ss
-from swarmsearch.scenario import load_scenario_dict
+from swarmsearch.config.scenario import load_scenario_dict
 
 
 def world(targets=(), vdp_obstacles=(), search=None, robots=None, size=10.0, dt=0.01, comms=None):

@@ -12,11 +12,11 @@ import sys
 
 import pytest
 
-from swarmsearch import oscillators as osc
+from swarmsearch.dynamics import oscillators as osc
 from swarmsearch.bench import list_suites
 from swarmsearch.cli import build_parser
 from swarmsearch.errors import SwarmsearchError
-from swarmsearch.scenario import list_scenarios
+from swarmsearch.config.scenario import list_scenarios
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"

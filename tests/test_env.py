@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import swarmsearch as ss  # noqa: E402
-from swarmsearch.environment import SwarmSearchParallelEnv  # noqa: E402
+from swarmsearch.environment.parallel import SwarmSearchParallelEnv  # noqa: E402
 from swarmsearch.errors import SwarmsearchError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -305,7 +305,7 @@ def test_bad_actions_raise_clear_errors():
 
 
 def test_overrides_need_a_file_for_scenarios_built_in_code():
-    from swarmsearch.scenario import load_scenario_dict
+    from swarmsearch.config.scenario import load_scenario_dict
 
     s = load_scenario_dict({"name": "box", "arena": {"boundary": [[0, 0], [4, 0], [4, 4], [0, 4]]},
                             "robots": [{"count": 1, "start": [[2.0, 2.0]]}]})
@@ -328,7 +328,7 @@ def test_evaluate_policy_example_runs():
 
 def test_package_level_env_functions_survive_importing_the_module():
     import swarmsearch as ss
-    import swarmsearch.environment  # noqa: F401
+    import swarmsearch.environment.parallel  # noqa: F401
 
     aec = ss.env(scenario="fig2-lorenz", max_cycles=3)
     aec.reset(seed=0)

@@ -12,7 +12,7 @@ import pytest
 from pettingzoo.test import api_test, parallel_api_test
 
 import swarmsearch as ss
-from swarmsearch.environment import SwarmSearchParallelEnv
+from swarmsearch.environment.parallel import SwarmSearchParallelEnv
 from swarmsearch.testing import check_determinism, check_env, check_scenario, check_simulator_invariants
 
 SCENARIOS = ss.list_scenarios()

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from swarmsearch import oscillators as osc
+from swarmsearch.dynamics import oscillators as osc
 from swarmsearch.errors import IntegrationError, SwarmsearchError
-from swarmsearch.integrate import RK4, TABLEAUX, Tableau, check_finite, get_tableau, integrate, max_stable_dt, step
+from swarmsearch.dynamics.integrate import RK4, TABLEAUX, Tableau, check_finite, get_tableau, integrate, max_stable_dt, step
 
 REQUIRED = ("euler", "heun", "midpoint", "rk4", "rk38")
 

@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from swarmsearch import oscillators as osc
-from swarmsearch.chaos import chaos_report, format_report
+from swarmsearch.dynamics import oscillators as osc
+from swarmsearch.dynamics.chaos import chaos_report, format_report
 from swarmsearch.errors import IntegrationError, OscillatorError, SwarmsearchError
-from swarmsearch.lyapunov import classify, kaplan_yorke_dimension, lyapunov_spectrum
+from swarmsearch.dynamics.lyapunov import classify, kaplan_yorke_dimension, lyapunov_spectrum
 
 
 def ensemble(system: osc.System, n: int = 4, spread: float = 1e-3, seed: int = 0) -> np.ndarray:

@@ -12,9 +12,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swarmsearch import oscillators as osc
+from swarmsearch.dynamics import oscillators as osc
 from swarmsearch.errors import OscillatorError
-from swarmsearch.integrate import integrate
+from swarmsearch.dynamics.integrate import integrate
 
 #: (name, params, typical state scale) of every system checked numerically.
 CASES = [
@@ -122,7 +122,7 @@ def test_scroll_characteristic_is_piecewise_linear_with_the_given_slopes():
 
 @pytest.mark.parametrize("n", [1, 2, 3])
 def test_scroll_characteristic_equals_the_sum_formula(n):
-    from swarmsearch.oscillators.scroll import scroll_h_sum
+    from swarmsearch.dynamics.oscillators.scroll import scroll_h_sum
 
     system = osc.make("nscroll", n=n)
     x = np.linspace(-30.0, 30.0, 20001)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import swarmsearch as ss
-from swarmsearch.scenario import scenario_path, validate_file
+from swarmsearch.config.scenario import scenario_path, validate_file
 
 
 @pytest.mark.parametrize("name", ss.list_scenarios())

@@ -9,11 +9,11 @@ import pytest
 from scipy import stats
 
 from swarmsearch import Simulator
-from swarmsearch.coverage import koopman, sweep_limit
+from swarmsearch.world.coverage import koopman, sweep_limit
 from swarmsearch.errors import ScenarioError
-from swarmsearch.planners import Levy, RandomWalk, make_controller, planner_names
-from swarmsearch.scenario import load_scenario_dict
-from swarmsearch import integrate
+from swarmsearch.team.planners import Levy, RandomWalk, make_controller, planner_names
+from swarmsearch.config.scenario import load_scenario_dict
+from swarmsearch.dynamics import integrate
 
 
 def square(side: float, count: int, planner: str = "lawnmower", obstacles=(), r: float = 0.5):

@@ -3,8 +3,8 @@
 import pytest
 
 from swarmsearch.errors import ScenarioError
-from swarmsearch.presets import apply_preset, list_presets, load_preset, preset_toml
-from swarmsearch.scenario import load_scenario
+from swarmsearch.config.presets import apply_preset, list_presets, load_preset, preset_toml
+from swarmsearch.config.scenario import load_scenario
 from swarmsearch.tune import MIN_LAMBDA, MIN_LYAPUNOV_TIMES, chaos_rate
 
 

@@ -13,9 +13,9 @@ import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from swarmsearch.arena import Arena, free_space
-from swarmsearch.geometry_reference import reference_move
-from swarmsearch.spec import ArenaSpec
+from swarmsearch.world.arena import Arena, free_space
+from oracles.geometry_reference import reference_move
+from swarmsearch.schema.spec import ArenaSpec
 
 ROBOTS = 1000
 STEPS = 50

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from shapely.geometry import Point
 
-from swarmsearch.arena import free_space
+from swarmsearch.world.arena import free_space
 from swarmsearch.errors import ScenarioError
-from swarmsearch.scenario import (
+from swarmsearch.config.scenario import (
     SCENARIO_DIR,
     list_scenarios,
     load_scenario,
@@ -19,7 +19,7 @@ from swarmsearch.scenario import (
     scenario_path,
     validate_file,
 )
-from swarmsearch.spec import RobotGroupSpec, Scenario
+from swarmsearch.schema.spec import RobotGroupSpec, Scenario
 
 PAPER = [
     "fig2-lorenz", "fig3-hamilton", "fig4-hyperchaos",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from swarmsearch.errors import ScenarioError
-from swarmsearch.scenario import load_scenario, validate_file
+from swarmsearch.config.scenario import load_scenario, validate_file
 
 BASE = """\
 name = "t"

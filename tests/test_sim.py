@@ -7,7 +7,7 @@ import pytest
 
 import swarmsearch as ss
 from swarmsearch.errors import IntegrationError
-from swarmsearch.spec import ArenaSpec, HeadingSpec, RobotGroupSpec, Scenario, SimSpec
+from swarmsearch.schema.spec import ArenaSpec, HeadingSpec, RobotGroupSpec, Scenario, SimSpec
 
 SQUARE = ((0.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0))
 

@@ -4,8 +4,8 @@ import numpy as np
 from shapely.geometry import box
 
 import swarmsearch as ss
-from swarmsearch.coverage import CoverageGrid
-from swarmsearch.steering import coverage_bias_turn
+from swarmsearch.world.coverage import CoverageGrid
+from swarmsearch.team.steering import coverage_bias_turn
 
 
 def test_turn_rule_toward_the_uncovered_side():

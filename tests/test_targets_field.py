@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmsearch.errors import SwarmsearchError
-from swarmsearch.targets import (
+from swarmsearch.targets.search import (
     blend_weight,
     check_on_found,
     detect,

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import swarmsearch as ss
-from swarmsearch import oscillators as osc
-from swarmsearch.lyapunov import lyapunov_spectrum
-from swarmsearch.scenario import load_scenario_dict
+from swarmsearch.dynamics import oscillators as osc
+from swarmsearch.dynamics.lyapunov import lyapunov_spectrum
+from swarmsearch.config.scenario import load_scenario_dict
 
 
 def team(count=6, comms=None, targets=(), robots=None, size=20.0, coupling=None, dt=0.01, duration=50.0):

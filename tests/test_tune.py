@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from swarmsearch.cli import main
-from swarmsearch.presets import apply_preset, load_preset
-from swarmsearch.scenario import load_scenario
+from swarmsearch.config.presets import apply_preset, load_preset
+from swarmsearch.config.scenario import load_scenario
 from swarmsearch.tune import MIN_LYAPUNOV_TIMES, candidates, chaos_rate, tune
 
 

@@ -13,7 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from swarmsearch.targets import blend_weight, vdp_direction  # noqa: E402
+from swarmsearch.targets.search import blend_weight, vdp_direction  # noqa: E402
 
 
 def _cycle(radius: float, mu: float) -> np.ndarray:

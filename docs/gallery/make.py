@@ -7,7 +7,7 @@ Every picture of the gallery page is written by this script::
     python docs/gallery/make.py --quick --out /tmp/gallery   # a short horizon, for a smoke test
 
 Each figure is one packaged scenario run with :func:`swarmsearch.load_scenario`,
-:class:`swarmsearch.Simulator` and :func:`swarmsearch.render.plot_run`, the same path as
+:class:`swarmsearch.Simulator` and :func:`swarmsearch.environment.render.plot_run`, the same path as
 ``swarmsearch run SCENARIO --plot PNG`` (seed 0, at most ~4000 recorded samples).
 """
 
@@ -62,7 +62,7 @@ def make_figure(scenario: str, out: pathlib.Path, *, duration_scale: float = 1.0
     import matplotlib.pyplot as plt
 
     import swarmsearch as ss
-    from swarmsearch.render import plot_run
+    from swarmsearch.environment.render import plot_run
 
     if not duration_scale > 0:
         raise ss.SwarmsearchError(f"duration scale must be > 0, got {duration_scale!r}")

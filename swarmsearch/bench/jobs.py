@@ -15,7 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import SwarmsearchError, did_you_mean
-from ..spec import HeadingSpec, Scenario
+from ..schema.spec import HeadingSpec, Scenario
 from . import metrics as mx
 
 __all__ = ["Job", "COLUMNS", "KEY", "derive_seed", "with_planner", "with_robots", "own_planner",
@@ -42,8 +42,8 @@ def derive_seed(suite: str, scenario: str, planner: str, robots: int, seed_index
 
 
 def _check_planner(name: str) -> None:
-    from ..planners import planner_names
-    from ..presets import list_presets
+    from ..team.planners import planner_names
+    from ..config.presets import list_presets
 
     names = planner_names() + list_presets()
     if name not in names and not name.endswith(".toml"):
@@ -57,7 +57,7 @@ def own_planner(scenario: Scenario) -> str:
 
 
 def with_planner(scenario: Scenario, name: str) -> Scenario:
-    """Every robot group driven by planner ``name`` (a planner, or a preset of :mod:`swarmsearch.presets`).
+    """Every robot group driven by planner ``name`` (a planner, or a preset of :mod:`swarmsearch.config.presets`).
 
     A group already using ``name`` keeps its settings; the others get ``oscillator = name`` with the
     system's default parameters, state and heading embedding (``HeadingSpec()``) and no planner
@@ -67,10 +67,10 @@ def with_planner(scenario: Scenario, name: str) -> Scenario:
         SwarmsearchError: unknown planner name.
     """
     _check_planner(name)
-    from ..planners import planner_names
+    from ..team.planners import planner_names
 
     if name not in planner_names():  # a tuned preset (a packaged name or a .toml path)
-        from ..presets import apply_preset, load_preset
+        from ..config.presets import apply_preset, load_preset
 
         return apply_preset(scenario, load_preset(name))
     groups = tuple(g if g.oscillator == name else
@@ -145,7 +145,7 @@ def _num(x: float) -> float | None:
 
 def _topology(sim) -> dict:
     """Components and algebraic connectivity of env 0's communication graph at this step."""
-    from ..comms import topology_metrics
+    from ..team.comms import topology_metrics
 
     if sim.scenario.comms.range <= 0:
         return {"components": sim.n_robots, "largest_component": 1, "algebraic_connectivity": 0.0}
@@ -218,7 +218,7 @@ def run_job(job: Job) -> dict:
         a one-line ``error``; plus ``curve_t``, ``curve``, ``scenario_hash``, ``seed_value``,
         ``duration``, ``suite``, and ``visits`` / ``free`` (lists) when ``job.keep_visits``.
     """
-    from ..sim import Simulator
+    from ..sim.simulator import Simulator
 
     scenario, planner, robots, seed_index = job.key
     row: dict = {"scenario": scenario, "planner": planner, "robots": robots, "seed": seed_index}

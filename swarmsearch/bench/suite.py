@@ -141,7 +141,7 @@ def build_jobs(targets: list[str], planners: list[str] | None = None, robots: li
     Raises:
         SuiteError: bad suites; ScenarioError: bad scenarios; SwarmsearchError: unknown planners.
     """
-    from ..scenario import load_scenario
+    from ..config.scenario import load_scenario
     from .jobs import with_planner
 
     groups: list[tuple[str, list[str], Suite | None]] = []

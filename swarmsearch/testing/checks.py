@@ -38,7 +38,7 @@ def check_simulator_invariants(sim, previous_covered: np.ndarray | None = None,
     """Assert the invariants of a simulator's current state.
 
     Args:
-        sim: a :class:`~swarmsearch.sim.Simulator`.
+        sim: a :class:`~swarmsearch.sim.simulator.Simulator`.
         previous_covered: ``(E, n_cells)`` covered cells at an earlier step (``None``: not checked).
         previous_found: ``(E, K)`` found targets at an earlier step (``None``: not checked).
         where: label used in the messages.
@@ -63,7 +63,7 @@ def check_simulator_invariants(sim, previous_covered: np.ndarray | None = None,
 
 def _seed_matters(scenario) -> bool:
     """Whether anything in the scenario is drawn from the generator."""
-    from ..spec import BASELINE_PLANNERS
+    from ..schema.spec import BASELINE_PLANNERS
 
     groups = scenario.robots
     return (any(isinstance(g.start, str) or g.state_jitter > 0 or g.oscillator in BASELINE_PLANNERS for g in groups)
@@ -164,7 +164,7 @@ def check_env(env_or_scenario: Any, n_steps: int = 200, seed: int = 0, **env_kwa
     """PettingZoo API tests, determinism and invariants of an environment.
 
     Args:
-        env_or_scenario: a :class:`~swarmsearch.environment.SwarmSearchParallelEnv` (or any PettingZoo
+        env_or_scenario: a :class:`~swarmsearch.environment.parallel.SwarmSearchParallelEnv` (or any PettingZoo
             ``ParallelEnv``), a Scenario, a packaged scenario name or a ``.toml`` path.
         n_steps: env steps per test run (``max_cycles`` of the API tests).
         seed: base seed of the determinism runs.
@@ -178,7 +178,7 @@ def check_env(env_or_scenario: Any, n_steps: int = 200, seed: int = 0, **env_kwa
     from pettingzoo.test import api_test, parallel_api_test
     from pettingzoo.utils.conversions import parallel_to_aec
 
-    from ..environment import parallel_env
+    from ..environment.parallel import parallel_env
 
     n_steps = int(n_steps)
     if n_steps < 1:
@@ -226,8 +226,8 @@ def check_scenario(path: str | os.PathLike, n_steps: int = 200, seed: int = 0, n
         AssertionError: every validation problem (one per line), or the first failing check.
     """
     from ..errors import SwarmsearchError
-    from ..scenario import load_scenario, validate_file
-    from ..sim import Simulator
+    from ..config.scenario import load_scenario, validate_file
+    from ..sim.simulator import Simulator
 
     label = os.fspath(path)
     problems = validate_file(path)

@@ -1,0 +1,1 @@
+"""Layer 6 — configuration files: loading and checking scenarios, presets (needs world and dynamics)."""

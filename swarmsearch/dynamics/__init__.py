@@ -1,0 +1,1 @@
+"""Layer 2 — dynamics: oscillators, Runge–Kutta tableaux, Lyapunov spectra and the chaos report."""

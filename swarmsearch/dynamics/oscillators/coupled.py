@@ -1,0 +1,224 @@
+"""Hyperchaos: n-double-scroll cells coupled diffusively over a graph (paper eqs. 5, 6)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import networkx as nx
+import numpy as np
+
+from ...errors import OscillatorError
+from .base import as_float, as_int
+from .scroll import NScroll, scroll_dh, scroll_h
+
+__all__ = ["Hyperchaos", "diffusive_coupling", "graph_edges", "laplacian"]
+
+_GRAPHS = ("path", "ring", "complete")
+
+
+def diffusive_coupling(x_cells: np.ndarray, edges: np.ndarray, weights: Any = 1.0, strength: Any = 1.0) -> np.ndarray:
+    """Diffusive coupling on the x-components: ``D * sum_{l in N(j)} w_jl (x_l - x_j)``.
+
+    Every undirected edge ``(i, j)`` contributes ``w (x_j - x_i)`` to cell ``i`` and
+    ``w (x_i - x_j)`` to cell ``j``; the total over all cells is zero.
+
+    Args:
+        x_cells: cell states, shape ``(..., L, 3)`` (only ``[..., 0]`` is read).
+        edges: undirected edges, int array of shape ``(M, 2)``, each edge listed once.
+        weights: per-edge weights broadcastable to ``(..., M)`` (1 = edge live, 0 = not).
+        strength: D, a float or an array broadcastable to the output ``(..., L)``.
+
+    Returns:
+        The coupling term of each cell, shape ``(..., L)`` (broadcast over the leading
+        axes of ``x_cells`` and ``weights``).
+    """
+    u = np.asarray(x_cells, dtype=float)[..., 0]
+    edges = np.asarray(edges, dtype=np.intp).reshape(-1, 2)
+    n_cells, n_edges = u.shape[-1], edges.shape[0]
+    w = np.asarray(weights, dtype=float)
+    lead = np.broadcast_shapes(u.shape[:-1], w.shape[:-1] if w.ndim else ())
+    if n_edges == 0:
+        return np.zeros(lead + (n_cells,)) * strength
+    u = np.broadcast_to(u, lead + (n_cells,))
+    i, j = edges[:, 0], edges[:, 1]
+    flux = np.broadcast_to(w, lead + (n_edges,)) * (u[..., j] - u[..., i])
+    n_rows = int(np.prod(lead, dtype=np.int64))
+    base = (np.arange(n_rows) * n_cells)[:, None]
+    flux = flux.reshape(n_rows, n_edges).ravel()
+    size = n_rows * n_cells
+    out = np.bincount((base + i).ravel(), weights=flux, minlength=size)
+    out -= np.bincount((base + j).ravel(), weights=flux, minlength=size)
+    return out.reshape(lead + (n_cells,)) * strength
+
+
+def graph_edges(graph: Any, cells: int) -> np.ndarray:
+    """Edge array of a named graph, a networkx graph or an edge list over ``cells`` nodes.
+
+    Args:
+        graph: ``"path"`` | ``"ring"`` | ``"complete"`` | ``networkx.Graph`` with nodes in
+            ``range(cells)`` | iterable of ``(i, j)`` pairs.
+        cells: number of nodes L.
+
+    Returns:
+        Sorted unique undirected edges ``i < j``, int array ``(M, 2)``.
+
+    Raises:
+        OscillatorError: unknown graph name, a node out of range or a self-loop.
+    """
+    if isinstance(graph, str):
+        if graph == "path":
+            g = nx.path_graph(cells)
+        elif graph == "ring":
+            g = nx.cycle_graph(cells) if cells >= 3 else nx.path_graph(cells)
+        elif graph == "complete":
+            g = nx.complete_graph(cells)
+        else:
+            from ...errors import did_you_mean
+
+            raise OscillatorError(
+                f"hyperchaos: unknown graph {graph!r}{did_you_mean(graph, _GRAPHS)}; "
+                f"use {', '.join(_GRAPHS)}, a networkx graph or an edge list"
+            )
+        pairs = list(g.edges())
+    elif isinstance(graph, nx.Graph):
+        pairs = list(graph.edges())
+    else:
+        try:
+            pairs = [tuple(e) for e in graph]
+        except TypeError:
+            raise OscillatorError(f"hyperchaos: graph must be a name, a networkx graph or an edge list, got {graph!r}") from None
+    clean = set()
+    for pair in pairs:
+        if len(pair) != 2:
+            raise OscillatorError(f"hyperchaos: edge {pair!r} must be a pair (i, j)")
+        a, b = (as_int("hyperchaos", "graph node", v, 0) for v in pair)
+        if a >= cells or b >= cells:
+            raise OscillatorError(f"hyperchaos: edge ({a}, {b}) names a cell outside 0..{cells - 1}")
+        if a == b:
+            raise OscillatorError(f"hyperchaos: self-loop ({a}, {a}) in the coupling graph")
+        clean.add((min(a, b), max(a, b)))
+    return np.array(sorted(clean), dtype=np.intp).reshape(-1, 2)
+
+
+def laplacian(edges: np.ndarray, cells: int) -> np.ndarray:
+    """Graph Laplacian ``deg - adjacency`` of an unweighted edge array, shape ``(L, L)``."""
+    lap = np.zeros((cells, cells))
+    i, j = edges[:, 0], edges[:, 1]
+    np.add.at(lap, (i, j), -1.0)
+    np.add.at(lap, (j, i), -1.0)
+    lap[np.diag_indices(cells)] = -lap.sum(axis=1)
+    return lap
+
+
+@dataclass(frozen=True)
+class Hyperchaos(NScroll):
+    """L n-double-scroll cells coupled diffusively on x, cell-major state ``(..., L, 3)``.
+
+    .. math::
+        x_j' = \\alpha (y_j - h(x_j)) + [\\text{x-coupling}]\\, D \\sum_{l \\in N(j)} (x_l - x_j)
+
+    .. math::
+        y_j' = x_j - y_j + z_j + [\\text{y-coupling}]\\, D \\sum_{l \\in N(j)} (x_l - x_j),
+        \\quad z_j' = -\\beta y_j
+
+    The paper's chain term ``x_{j-1} - 2 x_j + x_{j+1}`` is the path graph's Laplacian;
+    any graph may be used. The term equals ``-D * laplacian @ x``.
+
+    Attributes:
+        cells: number of cells L (>= 1); the state has ``3 L`` components.
+        coupling: ``"x"`` (added to x') or ``"y"`` (added to y').
+        strength: D.
+        graph: ``"path"`` | ``"ring"`` | ``"complete"`` | ``networkx.Graph`` | edge list.
+        alpha, beta, n, m, c: the n-double-scroll parameters of every cell.
+    """
+
+    name: ClassVar[str] = "hyperchaos"
+    citation: ClassVar[str] = (
+        "J. A. K. Suykens, N-double scroll hypercubes in 1-D CNNs, Int. J. Bifurcation and Chaos "
+        "7(8) (1997) 1873-1885; M. Itoh et al., Chaos synchronization in coupled Chua circuits, "
+        "IEICE NLP 92-51 (1992)"
+    )
+    heading_index: ClassVar[int] = 0
+    heading_plane: ClassVar[tuple[int, int]] = (0, 1)
+
+    cells: int = 2
+    coupling: str = "y"
+    strength: float = 0.01
+    graph: Any = "path"
+    alpha: float = 9.0
+    beta: float = 12.787
+    n: int = 1
+    m: tuple[float, ...] | None = None
+    c: tuple[float, ...] | None = None
+
+    def _validate(self) -> None:
+        super()._validate()
+        cells = as_int(self.name, "cells", self.cells, 1)
+        object.__setattr__(self, "cells", cells)
+        object.__setattr__(self, "strength", as_float(self.name, "strength", self.strength))
+        if self.coupling not in ("x", "y"):
+            raise OscillatorError(f"hyperchaos: coupling must be 'x' or 'y', got {self.coupling!r}")
+        if not isinstance(self.graph, (str, nx.Graph)):
+            try:
+                object.__setattr__(self, "graph", tuple(tuple(e) for e in self.graph))
+            except TypeError:
+                raise OscillatorError(f"hyperchaos: graph must be a name, a networkx graph or an edge list, got {self.graph!r}") from None
+        edges = graph_edges(self.graph, cells)
+        edges.setflags(write=False)
+        lap = laplacian(edges, cells)
+        lap.setflags(write=False)
+        object.__setattr__(self, "_edges", edges)
+        object.__setattr__(self, "_lap", lap)
+        object.__setattr__(self, "_k", 0 if self.coupling == "x" else 1)
+
+    @property
+    def dim(self) -> int:
+        """``3 * cells``."""
+        return 3 * self.cells
+
+    @property
+    def edges(self) -> np.ndarray:
+        """Undirected coupling edges ``i < j``, int array ``(M, 2)`` (read-only)."""
+        return self._edges
+
+    @property
+    def laplacian(self) -> np.ndarray:
+        """Graph Laplacian ``(L, L)`` of the coupling graph (read-only)."""
+        return self._lap
+
+    @property
+    def initial(self) -> np.ndarray:
+        """Cell j starts at ``(0.1, -0.1, 0.1) + 1e-3 * j`` so that cells are not synchronised."""
+        j = np.arange(self.cells, dtype=float)[:, None]
+        return (np.array([0.1, -0.1, 0.1]) + 1e-3 * j).reshape(-1)
+
+    def deriv(self, x: np.ndarray) -> np.ndarray:
+        """Vector field, ``(..., 3 L) -> (..., 3 L)``."""
+        x = np.asarray(x, dtype=float)
+        xc = x.reshape(x.shape[:-1] + (self.cells, 3))
+        x1, x2, x3 = xc[..., 0], xc[..., 1], xc[..., 2]
+        out = np.empty_like(xc)
+        out[..., 0] = self.alpha * (x2 - scroll_h(x1, self._m, self._c, self._h_knots))
+        out[..., 1] = x1 - x2 + x3
+        out[..., 2] = -self.beta * x2
+        if self._edges.shape[0]:
+            out[..., self._k] -= self.strength * (x1 @ self._lap)
+        return out.reshape(x.shape)
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        """Jacobian, ``(..., 3 L) -> (..., 3 L, 3 L)``: block-diagonal cells plus ``-D * laplacian``."""
+        x = np.asarray(x, dtype=float)
+        lead, cells = x.shape[:-1], self.cells
+        xc = x.reshape(lead + (cells, 3))
+        blocks = np.zeros(lead + (cells, 3, 3))
+        blocks[..., 0, 0] = -self.alpha * scroll_dh(xc[..., 0], self._m, self._c)
+        blocks[..., 0, 1] = self.alpha
+        blocks[..., 1, 0] = 1.0
+        blocks[..., 1, 1] = -1.0
+        blocks[..., 1, 2] = 1.0
+        blocks[..., 2, 1] = -self.beta
+        eye = np.eye(cells)
+        jac = blocks[..., :, :, None, :] * eye[:, None, :, None]
+        jac[..., :, self._k, :, 0] -= self.strength * self._lap
+        return jac.reshape(lead + (3 * cells, 3 * cells))

@@ -1,0 +1,185 @@
+"""Per-robot observation vectors built from a :class:`~swarmsearch.sim.simulator.Simulator`'s state.
+
+One robot's float32 vector, ``P`` the patch side, length ``D = 13 + P²`` (38 for the default P = 5):
+
+- ``[0:2]`` x, y: position normalised to the arena window, ``2 (x - x0) / (x1 - x0) - 1``, in [-1, 1]
+  (unbounded arenas: not clipped, and the Box is open there);
+- ``[2:4]`` cos θ, sin θ: the heading;
+- ``[4:8]`` ``tanh(x_i / state_scale)`` of the first up to 4 components of the robot's controller
+  state, zero-padded;
+- ``[8]`` 1 while the robot is in concentric search around a found target, else 0;
+- ``[9:11]`` dx, dy to the nearest target on the map (not hidden) that this robot does not know to be
+  found, divided by the window's width and height, clipped to [-1, 1]; 0 when there is none;
+- ``[11]`` 1 when there is such a target, else 0;
+- ``[12:12+P²]`` the team's coverage map in the P × P cells centred on the robot's cell, row by row
+  from the lowest y, each row by increasing x: 1 covered, 0 not yet; cells outside the grid or not in
+  free space count as covered (1);
+- ``[12+P²]`` robots within communication range, divided by N - 1 (0 for a single robot).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import SwarmsearchError
+from ..team.neighbors import neighbor_pairs
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..sim.simulator import Simulator
+
+__all__ = ["ObservationBuilder", "FIELDS"]
+
+#: ``(name, width)`` of the observation fields in order; ``patch`` has width P².
+FIELDS: tuple[tuple[str, int | None], ...] = (
+    ("position", 2),
+    ("heading", 2),
+    ("oscillator", 4),
+    ("searching", 1),
+    ("target_offset", 2),
+    ("target_flag", 1),
+    ("patch", None),
+    ("neighbours", 1),
+)
+
+_OSC_WIDTH = 4
+
+
+class ObservationBuilder:
+    """Builds the observations of every robot of every env of a simulator at once.
+
+    Args:
+        sim: the simulator (its arena, grid, scenario and robot count fix the layout).
+        state_scale: divisor inside ``tanh`` for the oscillator entries (> 0).
+        patch: side P of the local coverage patch, odd and >= 1.
+
+    Attributes:
+        size: D, the length of one robot's vector.
+        slices: ``{field name: slice}`` into the vector.
+        low, high: ``(D,)`` float32 bounds of the observation Box.
+    """
+
+    def __init__(self, sim: "Simulator", state_scale: float = 10.0, patch: int = 5):
+        state_scale = float(state_scale)
+        if not np.isfinite(state_scale) or state_scale <= 0:
+            raise SwarmsearchError(f"state_scale must be a positive number, got {state_scale}")
+        if int(patch) != patch or patch < 1 or patch % 2 == 0:
+            raise SwarmsearchError(f"patch must be an odd whole number >= 1, got {patch!r}")
+        self.state_scale = state_scale
+        self.patch = int(patch)
+        self.slices: dict[str, slice] = {}
+        start = 0
+        for name, width in FIELDS:
+            w = self.patch**2 if width is None else width
+            self.slices[name] = slice(start, start + w)
+            start += w
+        self.size = start
+        x0, y0, x1, y1 = sim.arena.bounds
+        self._lo = np.array([x0, y0], dtype=float)
+        self._span = np.array([x1 - x0, y1 - y0], dtype=float)
+        self._unbounded = bool(sim.arena.unbounded)
+        self.low = np.zeros(self.size, dtype=np.float32)
+        self.high = np.ones(self.size, dtype=np.float32)
+        for name in ("position", "heading", "oscillator", "target_offset"):
+            self.low[self.slices[name]] = -1.0
+        if self._unbounded:
+            self.low[self.slices["position"]] = -np.inf
+            self.high[self.slices["position"]] = np.inf
+        h = self.patch // 2
+        ox, oy = np.meshgrid(np.arange(-h, h + 1), np.arange(-h, h + 1))
+        self._stencil = np.stack([ox.ravel(), oy.ravel()], axis=1)  # (P², 2), rows of increasing y
+        k = sim.discovery.n_targets
+        self._target_centres = sim.discovery.centres[:k]
+        self._target_on_map = ~sim.discovery.hidden[:k]
+        # the patch lookup: a padded copy of the grid mapping cells to flat free-cell indices (-1 outside
+        # the grid or off the free space), and the stencil as flat offsets into it
+        g = sim.grid
+        self._pad = pad = 2 * h + 1
+        self._pnx = g.nx + 2 * pad
+        padded = np.full((g.ny + 2 * pad, self._pnx), -1, dtype=np.int64)
+        padded[pad:pad + g.ny, pad:pad + g.nx] = np.where(g.free_mask, np.arange(g.n_cells), -1).reshape(g.ny, g.nx)
+        self._padded = padded.ravel()
+        self._stencil_flat = self._stencil[:, 1] * self._pnx + self._stencil[:, 0]          # (P²,)
+        self._clip = np.array([g.nx - 1 + h + 1, g.ny - 1 + h + 1], dtype=np.int64)
+        self._pos0 = self.slices["position"].start
+        self._osc0 = self.slices["oscillator"].start
+        self._search = self.slices["searching"].start
+        self._patch_sl = self.slices["patch"]
+        self._nb = self.slices["neighbours"].start
+        self._clip_lo = np.full(2, -(pad - h), dtype=np.int64)
+        self._grid = np.array([g.origin[0], g.origin[1], g.cell_size], dtype=float)
+        self._kernel = None
+        if getattr(sim, "backend", "numpy") == "numba":
+            from ..sim.kernels import observation_kernel
+
+            self._kernel = observation_kernel
+
+    def build(self, sim: "Simulator") -> np.ndarray:
+        """The observations of all robots.
+
+        Args:
+            sim: the simulator the builder was made for, in its current state.
+
+        Returns:
+            ``(E, N, D)`` float32, a new array.
+        """
+        E, N = sim.n_envs, sim.n_robots
+        out = np.zeros((E, N, self.size), dtype=np.float32)  # float64 values are rounded on assignment
+        pos = sim.positions
+        p0 = self._pos0
+        if self._kernel is not None:
+            self._kernel(pos, sim.headings, self._lo, self._span, not self._unbounded, self._grid, self._padded,
+                         self._pnx, self._pad, self._clip_lo, self._clip, self._stencil_flat, sim.covered, out, p0,
+                         self._patch_sl.start)
+        else:
+            norm = 2.0 * (pos - self._lo) / self._span - 1.0
+            out[..., p0:p0 + 2] = norm if self._unbounded else np.clip(norm, -1.0, 1.0)
+            theta = sim.headings
+            out[..., p0 + 2] = np.cos(theta)
+            out[..., p0 + 3] = np.sin(theta)
+            out[..., self._patch_sl] = self._patch(sim)
+        o0 = self._osc0
+        for sl, x in zip(sim.group_slices, sim.states):
+            w = min(x.shape[-1], _OSC_WIDTH)
+            out[:, sl, o0:o0 + w] = np.tanh(x[..., :w] / self.state_scale)
+        out[..., self._search] = sim.discovery.searching
+        if len(self._target_centres):
+            out[..., self.slices["target_offset"]], out[..., self.slices["target_flag"]] = self._nearest_target(sim)
+        if N > 1 and sim.scenario.comms.range > 0:
+            out[..., self._nb] = self._neighbours(sim)
+        return out
+
+    def _nearest_target(self, sim: "Simulator") -> tuple[np.ndarray, np.ndarray]:
+        """``((E, N, 2) offsets, (E, N, 1) flags)``."""
+        E, N = sim.n_envs, sim.n_robots
+        if len(self._target_centres) == 0:
+            return np.zeros((E, N, 2)), np.zeros((E, N, 1))
+        rel = self._target_centres[None, None] - sim.positions[:, :, None, :]   # (E, N, K, 2)
+        candidate = self._target_on_map[None, None] & ~sim.discovery.known       # (E, N, K)
+        dist = np.where(candidate, np.hypot(rel[..., 0], rel[..., 1]), np.inf)
+        k = dist.argmin(axis=-1)                                                # (E, N)
+        any_ = candidate.any(axis=-1)
+        nearest = np.take_along_axis(rel, k[..., None, None], axis=2)[:, :, 0]   # (E, N, 2)
+        offset = np.where(any_[..., None], np.clip(nearest / self._span, -1.0, 1.0), 0.0)
+        return offset, any_[..., None].astype(float)
+
+    def _patch(self, sim: "Simulator") -> np.ndarray:
+        """``(E, N, P²)`` bool coverage patch, True for covered, blocked or outside cells."""
+        g = sim.grid
+        base = np.floor((sim.positions - g.origin) / g.cell_size).astype(np.int64)   # (E, N, 2)
+        # robots far off the grid are clipped to a cell whose whole patch is off it, as theirs is
+        np.clip(base, -(self._pad - self.patch // 2), self._clip, out=base)
+        origin = (base[..., 1] + self._pad) * self._pnx + base[..., 0] + self._pad     # (E, N)
+        flat = self._padded[origin[..., None] + self._stencil_flat]                   # (E, N, P²)
+        env = np.arange(sim.n_envs)[:, None, None]
+        return (flat < 0) | sim.covered[env, flat]
+
+    def _neighbours(self, sim: "Simulator") -> np.ndarray:
+        """``(E, N)`` fraction of the other robots within communication range."""
+        E, N = sim.n_envs, sim.n_robots
+        if N < 2:
+            return np.zeros((E, N))
+        env, i, j = neighbor_pairs(sim.positions, sim.scenario.comms.range)
+        counts = np.bincount(np.concatenate([env * N + i, env * N + j]), minlength=E * N)
+        return counts.reshape(E, N) / (N - 1)

@@ -1,0 +1,346 @@
+"""PettingZoo environment over the batched :class:`~swarmsearch.sim.simulator.Simulator` (one env, N robots).
+
+The environment is a thin adapter: every physical step is ``Simulator.step``; the policy only
+modulates the chaotic controller through a speed scale and a heading-offset rate.
+
+- Agents ``robot_0 … robot_{N-1}``, all alive for the whole episode.
+- Observation: a float32 Box per robot, laid out in :mod:`swarmsearch.environment.observation`.
+- Action: float32 Box ``low = (0, -1)``, ``high = (1, 1)``: ``(speed scale, turn)``; the robot moves
+  at ``speed scale × v`` and its heading offset phi changes at ``turn × max_turn_rate`` rad/s.
+  Actions are clipped to the box; a missing agent's action (or ``None``) is the neutral ``(1, 0)``,
+  which reproduces the pure chaotic robot bit for bit.
+- Reward (shared by the team): the newly covered free area [m²] since the last step plus
+  ``find_reward`` per target found for the first time.
+- Terminations: all ``True`` once every target is found (scenarios with targets only);
+  truncations: all ``True`` after ``max_cycles`` steps; then ``agents`` becomes ``[]``.
+- Seeding (Gymnasium convention): ``reset(seed=s)`` reseeds; ``reset()`` replays the current seed.
+"""
+
+from __future__ import annotations
+
+import collections
+import os
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from ..errors import SwarmsearchError, did_you_mean
+from .observation import ObservationBuilder
+from ..sim.simulator import Simulator
+from ..schema.spec import Scenario
+
+__all__ = ["SwarmSearchParallelEnv", "parallel_env", "env", "resolve_scenario"]
+
+_NON_INTERACTIVE = ("agg", "pdf", "ps", "svg", "pgf", "cairo", "template")
+
+
+def resolve_scenario(scenario: Scenario | str | os.PathLike, **overrides: Any) -> Scenario:
+    """A :class:`~swarmsearch.schema.spec.Scenario` from an object, a packaged name or a path.
+
+    Args:
+        scenario: the scenario, or what :func:`swarmsearch.load_scenario` accepts.
+        **overrides: double-underscore overrides (``sim__dt=0.05``); with a Scenario object they are
+            applied to the file it came from.
+
+    Raises:
+        ScenarioError: the file or an override is invalid.
+        SwarmsearchError: overrides given with a Scenario built in code.
+    """
+    from ..config.scenario import load_scenario
+
+    if isinstance(scenario, Scenario):
+        if not overrides:
+            return scenario
+        if scenario.source is None:
+            raise SwarmsearchError("overrides need a scenario name or file; this Scenario was built in code")
+        return load_scenario(scenario.source, **overrides)
+    if not isinstance(scenario, (str, os.PathLike)):
+        raise SwarmsearchError(f"scenario must be a Scenario, a packaged name or a path, got {type(scenario).__name__}")
+    return load_scenario(scenario, **overrides)
+
+
+class SwarmSearchParallelEnv(ParallelEnv):
+    """The team of a scenario as a PettingZoo ``ParallelEnv``.
+
+    Args:
+        scenario: a Scenario, a packaged scenario name or a ``.toml`` path.
+        max_cycles: episode length in env steps (``None``: the scenario's duration).
+        render_mode: ``None``, ``"rgb_array"`` or ``"human"``.
+        substeps: simulator steps of ``dt`` per env step (the action is held over them).
+        seed: seed of the simulator's generator (``None``: fresh entropy).
+        max_turn_rate: heading-offset rate at ``turn = ±1`` [rad/s].
+        find_reward: team reward per newly found target.
+        state_scale: divisor inside ``tanh`` for the oscillator entries of the observation.
+        patch: side of the local coverage patch in the observation (odd).
+        tail: recent positions kept for rendering (env steps).
+        render_size: side of an ``rgb_array`` frame [px].
+        backend: the simulator's step backend, ``"numpy"`` | ``"numba"`` | ``"auto"`` (``None``: the
+            ``SWARMSEARCH_BACKEND`` environment variable, else numpy).
+        **overrides: scenario overrides, e.g. ``sim__dt=0.05``, ``robots__0__count=4``.
+
+    Attributes:
+        sim: the :class:`~swarmsearch.sim.simulator.Simulator` (``n_envs = 1``).
+        scenario: the resolved scenario.
+        possible_agents, agents: agent names.
+        state_space: Box of :meth:`state` (all robots' observations concatenated, agent order).
+    """
+
+    metadata = {"name": "swarmsearch_v0", "render_modes": ["human", "rgb_array"], "is_parallelizable": True,
+                "render_fps": 100}
+
+    def __init__(self, scenario: Scenario | str | os.PathLike, max_cycles: int | None = None,
+                 render_mode: str | None = None, substeps: int = 1, seed: int | None = None,
+                 max_turn_rate: float = 1.0, find_reward: float = 10.0, state_scale: float = 10.0,
+                 patch: int = 5, tail: int = 50, render_size: int = 480, backend: str | None = None,
+                 **overrides: Any):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise SwarmsearchError(f"render_mode {render_mode!r} is not one of None, 'human', 'rgb_array'"
+                                   f"{did_you_mean(render_mode, self.metadata['render_modes'])}")
+        if int(substeps) != substeps or substeps < 1:
+            raise SwarmsearchError(f"substeps must be a whole number >= 1, got {substeps!r}")
+        for name, value in (("max_turn_rate", max_turn_rate), ("find_reward", find_reward)):
+            if not np.isfinite(float(value)):
+                raise SwarmsearchError(f"{name} must be finite, got {value!r}")
+        if int(tail) != tail or tail < 0:
+            raise SwarmsearchError(f"tail must be a whole number >= 0, got {tail!r}")
+        self.scenario = resolve_scenario(scenario, **overrides)
+        self.substeps = int(substeps)
+        if max_cycles is None:
+            max_cycles = max(1, self.scenario.sim.steps // self.substeps)
+        if int(max_cycles) != max_cycles or max_cycles < 1:
+            raise SwarmsearchError(f"max_cycles must be a whole number >= 1, got {max_cycles!r}")
+        self.max_cycles = int(max_cycles)
+        self.render_mode = render_mode
+        self.max_turn_rate = float(max_turn_rate)
+        self.find_reward = float(find_reward)
+        self.render_size = int(render_size)
+        self.sim = Simulator(self.scenario, n_envs=1, seed=seed, backend=backend)
+        self._obs = ObservationBuilder(self.sim, state_scale=state_scale, patch=patch)
+        n = self.sim.n_robots
+        self.possible_agents = [f"robot_{i}" for i in range(n)]
+        self.agents: list[str] = []
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        self._observation_spaces = {a: spaces.Box(self._obs.low, self._obs.high, dtype=np.float32)
+                                    for a in self.possible_agents}
+        self._action_spaces = {a: spaces.Box(np.array([0.0, -1.0], np.float32), np.array([1.0, 1.0], np.float32),
+                                             dtype=np.float32) for a in self.possible_agents}
+        self.observation_spaces = self._observation_spaces  # the same cached objects, for tools reading the dicts
+        self.action_spaces = self._action_spaces
+        self.state_space = spaces.Box(np.tile(self._obs.low, n), np.tile(self._obs.high, n), dtype=np.float32)
+        step_time = self.sim.dt * self.substeps
+        self.metadata = {**type(self).metadata, "render_fps": max(1, int(round(1.0 / step_time)))}
+        self._cell_area = self.sim.grid.cell_size**2
+        self._free_mask = self.sim.grid.free_mask
+        self._actions = np.empty((n, 2))
+        self._neutral = np.array([1.0, 0.0])
+        self._act_low, self._act_high = np.array([0.0, -1.0]), np.array([1.0, 1.0])
+        self._tail: collections.deque = collections.deque(maxlen=max(int(tail), 1))
+        self._figure = None
+        self._cycles = 0
+        self._current = self._obs.build(self.sim)[0]
+        self._n_covered = self._covered_cells()
+        self._n_found = int(self.sim.discovery.found[0].sum())
+
+    # ------------------------------------------------------------------ spaces
+    def observation_space(self, agent: str) -> spaces.Box:
+        """The (cached) observation Box of an agent."""
+        return self._observation_spaces[self._check_agent(agent)]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        """The (cached) action Box of an agent: ``(speed scale in [0, 1], turn in [-1, 1])``."""
+        return self._action_spaces[self._check_agent(agent)]
+
+    def _check_agent(self, agent: str) -> str:
+        if agent not in self._index:
+            raise SwarmsearchError(f"unknown agent {agent!r}{did_you_mean(agent, self.possible_agents)}")
+        return agent
+
+    # ------------------------------------------------------------------ episode
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start an episode. ``seed`` reseeds the simulator; ``None`` replays the current seed.
+
+        Returns:
+            ``(observations, infos)``: dicts keyed by agent.
+        """
+        self.sim.reset(seed)
+        self.agents = list(self.possible_agents)
+        self._cycles = 0
+        self._n_covered = self._covered_cells()
+        self._n_found = int(self.sim.discovery.found[0].sum())
+        self._tail.clear()
+        self._tail.append(self.sim.positions[0].copy())
+        self._current = self._obs.build(self.sim)[0]
+        return self._observations(), self._infos()
+
+    def step(self, actions: dict[str, Any]):
+        """Advance ``substeps`` simulator steps with the given actions.
+
+        Args:
+            actions: ``{agent: (speed scale, turn)}``; missing agents (or ``None``) act neutrally.
+
+        Returns:
+            ``(observations, rewards, terminations, truncations, infos)``, fresh dicts keyed by the
+            agents alive during this step.
+        """
+        if not self.agents:
+            raise SwarmsearchError("step() after the episode ended; call reset() first")
+        speed, turn = self._action_arrays(actions)
+        self.sim.step(self.substeps, speed_scale=speed, turn=turn)
+        self._cycles += 1
+        covered, found = self._covered_cells(), int(np.count_nonzero(self.sim.discovery.found[0]))
+        reward = (covered - self._n_covered) * self._cell_area + (found - self._n_found) * self.find_reward
+        self._n_covered, self._n_found = covered, found
+        self._tail.append(self.sim.positions[0].copy())
+        self._current = self._obs.build(self.sim)[0]
+        done = bool(self.sim.discovery.n_targets > 0 and found == self.sim.discovery.n_targets)
+        cut = self._cycles >= self.max_cycles
+        agents = self.agents
+        obs, infos = self._observations(), self._infos()
+        rewards = {a: float(reward) for a in agents}
+        terminations = {a: done for a in agents}
+        truncations = {a: cut for a in agents}
+        if done or cut:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return obs, rewards, terminations, truncations, infos
+
+    def _action_arrays(self, actions: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+        """``(speed scale (1, N), turn rate (1, N) [rad/s])`` from an action dict."""
+        a = self._actions
+        a[:] = self._neutral
+        if actions:
+            index = self._index
+            try:
+                for agent, act in actions.items():
+                    if act is None:
+                        continue
+                    i = index.get(agent)
+                    if i is None or type(act) is not np.ndarray or act.size != 2:
+                        return self._action_arrays_checked(actions)
+                    a[i] = act.reshape(2)
+            except (TypeError, ValueError):
+                return self._action_arrays_checked(actions)
+            if not np.isfinite(a).all():
+                return self._action_arrays_checked(actions)
+        np.minimum(np.maximum(a, self._act_low, out=a), self._act_high, out=a)
+        return a[None, :, 0], a[None, :, 1] * self.max_turn_rate
+
+    def _action_arrays_checked(self, actions: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_action_arrays` agent by agent, raising on the first bad entry."""
+        a = self._actions
+        a[:] = self._neutral
+        for agent, act in actions.items():
+            if act is None:
+                continue
+            i = self._index[self._check_agent(agent)]
+            v = np.asarray(act, dtype=float).reshape(-1)
+            if v.shape != (2,):
+                raise SwarmsearchError(f"action of {agent} must have 2 entries (speed scale, turn), got {v.size}")
+            if not np.isfinite(v).all():
+                raise SwarmsearchError(f"action of {agent} is not finite: {v.tolist()}")
+            a[i] = v
+        np.clip(a, self._act_low, self._act_high, out=a)
+        return a[None, :, 0], a[None, :, 1] * self.max_turn_rate
+
+    def _covered_cells(self) -> int:
+        return int(np.count_nonzero(self.sim.covered[0] & self._free_mask))
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        rows = self._current.copy()  # one fresh array per step; each agent gets its own row
+        index = self._index
+        return {a: rows[index[a]] for a in self.agents}
+
+    def _infos(self) -> dict[str, dict]:
+        n_free = max(self.sim.grid.n_free, 1)
+        info = {"coverage": self._n_covered / n_free, "covered_area": self._n_covered * self._cell_area,
+                "targets_found": self._n_found, "time": float(self.sim.time), "cycle": self._cycles}
+        return {a: dict(info) for a in self.agents}
+
+    def observe(self, agent: str) -> np.ndarray:
+        """The current observation of one agent (a copy)."""
+        return self._current[self._index[self._check_agent(agent)]].copy()
+
+    def state(self) -> np.ndarray:
+        """The global state: every robot's observation concatenated in agent order, ``(N * D,)`` float32."""
+        return self._current.reshape(-1).copy()
+
+    # ------------------------------------------------------------------ rendering
+    def render(self, _ignored: Any = None):
+        """Draw the current state.
+
+        ``rgb_array``: returns an ``(H, W, 3)`` uint8 frame (arena, coverage, targets, comm links, a
+        tail of recent positions). ``human``: draws into a matplotlib window (opened on the first
+        call, never at construction). Any positional argument is ignored.
+        """
+        if self.render_mode is None:
+            from gymnasium import logger
+
+            logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        tail = np.stack(self._tail) if len(self._tail) > 1 else None
+        if self.render_mode == "rgb_array":
+            from .render import frame_rgb
+
+            return frame_rgb(self.sim, env=0, size=self.render_size, tail=tail)
+        self._render_human(tail)
+        return None
+
+    def _render_human(self, tail: np.ndarray | None) -> None:
+        import matplotlib
+        import matplotlib.pyplot as plt
+
+        from .render import draw_arena, draw_targets
+
+        interactive = matplotlib.get_backend().lower() not in _NON_INTERACTIVE
+        if self._figure is None or not plt.fignum_exists(self._figure.number):
+            if interactive:  # pragma: no cover - needs a display
+                plt.ion()
+            self._figure = plt.figure("swarmsearch", figsize=(6, 6))
+        fig = self._figure
+        fig.clf()
+        ax = fig.add_subplot(1, 1, 1)
+        sim = self.sim
+        draw_arena(ax, sim, coverage=True, env=0)
+        draw_targets(ax, sim, 0)
+        e, i, j = sim.comms.last_pairs
+        p = sim.positions[0]
+        for a, b in zip(i[e == 0], j[e == 0]):
+            ax.plot(*np.stack([p[a], p[b]]).T, color="tab:purple", lw=0.7, alpha=0.7, zorder=5)
+        if tail is not None:
+            for n in range(sim.n_robots):
+                ax.plot(tail[:, n, 0], tail[:, n, 1], lw=0.6, color="tab:gray", zorder=2)
+        ax.scatter(p[:, 0], p[:, 1], s=14, c="tab:red", edgecolors="black", zorder=6)
+        ax.set_title(f"t = {sim.time:.1f} s  coverage {sim.coverage[0]:.1%}", fontsize=8)
+        if interactive:  # pragma: no cover - needs a display
+            plt.pause(1.0 / self.metadata["render_fps"])
+        else:
+            fig.canvas.draw()
+
+    def close(self) -> None:
+        """Close the human-mode window, if one was opened."""
+        if self._figure is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._figure)
+            self._figure = None
+
+
+def parallel_env(scenario: Scenario | str | os.PathLike = "fig6-lorenz-walls", max_cycles: int | None = None,
+                 render_mode: str | None = None, substeps: int = 1, seed: int | None = None,
+                 **kwargs: Any) -> SwarmSearchParallelEnv:
+    """The PettingZoo ``ParallelEnv`` of a scenario (arguments of :class:`SwarmSearchParallelEnv`)."""
+    return SwarmSearchParallelEnv(scenario, max_cycles=max_cycles, render_mode=render_mode, substeps=substeps,
+                                  seed=seed, **kwargs)
+
+
+def env(scenario: Scenario | str | os.PathLike = "fig6-lorenz-walls", max_cycles: int | None = None,
+        render_mode: str | None = None, substeps: int = 1, seed: int | None = None, **kwargs: Any):
+    """The AEC env of a scenario: ``parallel_to_aec`` of :func:`parallel_env` (order-enforcing wrapped)."""
+    from pettingzoo.utils.conversions import parallel_to_aec
+
+    return parallel_to_aec(parallel_env(scenario, max_cycles=max_cycles, render_mode=render_mode,
+                                        substeps=substeps, seed=seed, **kwargs))
+

@@ -1,0 +1,177 @@
+"""Matplotlib pictures of arenas, trajectories, coverage, targets and the communication graph.
+
+Everything draws onto an ``Axes`` with the Agg backend unless the caller chose another; nothing opens
+a window unless ``show`` is asked for. Style: the paper's figures — the robot's path as a thin line,
+walls and obstacles black, targets with their detection disk, influence radius and search circle.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..sim.simulator import Simulator, Trajectory
+
+__all__ = ["draw_arena", "draw_targets", "plot_run", "animate_run", "frame_rgb"]
+
+
+def _plt():
+    """pyplot, leaving the backend as the user (or matplotlib's headless default, Agg) chose it."""
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def draw_arena(ax, sim: "Simulator", coverage: bool = True, env: int = 0) -> None:
+    """Walls, obstacles and (optionally) the covered cells of one env."""
+    from matplotlib.patches import Polygon as MplPolygon
+
+    arena = sim.arena
+    x0, y0, x1, y1 = arena.bounds
+    if coverage:
+        g = sim.grid
+        img = np.where(g.free_mask, sim.covered[env].astype(float), np.nan).reshape(g.ny, g.nx)
+        ax.imshow(img, origin="lower", extent=(g.origin[0], g.origin[0] + g.nx * g.cell_size,
+                                                g.origin[1], g.origin[1] + g.ny * g.cell_size),
+                  cmap="Greens", vmin=0, vmax=3, alpha=0.6, interpolation="nearest", zorder=0)
+    geoms = getattr(arena.free, "geoms", [arena.free])
+    for poly in geoms:
+        if not arena.unbounded:
+            ax.plot(*poly.exterior.xy, color="black", lw=1.5, zorder=3)
+        for ring in poly.interiors:
+            ax.add_patch(MplPolygon(np.asarray(ring.coords), closed=True, facecolor="0.35",
+                                    edgecolor="black", lw=1.0, zorder=3))
+    if arena.unbounded:
+        for poly in geoms:
+            ext = np.asarray(poly.exterior.coords)
+            # obstacles touching the window edge appear as notches of the exterior; draw the window faintly
+            ax.plot(ext[:, 0], ext[:, 1], color="0.7", lw=0.5, ls=":", zorder=1)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+
+
+def draw_targets(ax, sim: "Simulator", env: int = 0) -> None:
+    """Targets (found: filled), VDP obstacles, influence radii and search circles."""
+    from matplotlib.patches import Circle
+
+    d = sim.discovery
+    for k in range(d.n_targets + d.n_obstacles):
+        c, r, infl = d.centres[k], d.radii[k], d.influence[k]
+        is_target = k < d.n_targets
+        colour = "tab:red" if is_target else "tab:blue"
+        hidden = d.hidden[k]
+        filled = is_target and d.found[env, k]
+        ax.add_patch(Circle(c, r, facecolor=colour if filled or not is_target else "none", edgecolor=colour,
+                            lw=1.5, ls="--" if hidden else "-", alpha=0.9, zorder=4))
+        ax.add_patch(Circle(c, infl, facecolor="none", edgecolor=colour, lw=0.6, ls=":", zorder=4))
+        if is_target and sim.scenario.search.on_found != "release":
+            ax.add_patch(Circle(c, sim.scenario.search.radius, facecolor="none", edgecolor="tab:orange",
+                                lw=0.8, ls="-.", zorder=4))
+
+
+def _draw_links(ax, sim: "Simulator", env: int) -> None:
+    pairs = getattr(sim.comms, "last_pairs", None)
+    if pairs is None:
+        return
+    e, i, j = pairs
+    sel = e == env
+    p = sim.positions[env]
+    for a, b in zip(i[sel], j[sel]):
+        ax.plot(*np.stack([p[a], p[b]]).T, color="tab:purple", lw=0.7, alpha=0.7, zorder=5)
+
+
+def plot_run(sim: "Simulator", traj: "Trajectory | None", path=None, env: int = 0, title: str | None = None,
+             links: bool = False):
+    """The paper-style figure of a run: arena, coverage, trajectories, targets, robots.
+
+    Args:
+        sim: the simulator after the run (its coverage and discovery state are drawn).
+        traj: recorded trajectory (``None``: robots only).
+        path: PNG path to save; ``None`` returns the figure.
+        env: which env to draw.
+        title: figure title (default: the scenario name).
+        links: draw the communication links of the last step.
+    """
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 6.4), dpi=110)
+    draw_arena(ax, sim, coverage=True, env=env)
+    draw_targets(ax, sim, env)
+    colours = plt.cm.tab10(np.arange(sim.n_robots) % 10)
+    if traj is not None:
+        for n in range(sim.n_robots):
+            ax.plot(traj.positions[:, env, n, 0], traj.positions[:, env, n, 1], lw=0.6, color=colours[n], zorder=2)
+    if links:
+        _draw_links(ax, sim, env)
+    ax.scatter(sim.positions[env, :, 0], sim.positions[env, :, 1], s=18, c=colours, edgecolors="black", zorder=6)
+    if sim.arena.unbounded and traj is not None:
+        p = traj.positions[:, env].reshape(-1, 2)
+        lo, hi = p.min(axis=0), p.max(axis=0)
+        pad = 0.05 * (hi - lo).max() + 0.5
+        x0, y0, x1, y1 = sim.arena.bounds
+        ax.set_xlim(min(x0, lo[0] - pad), max(x1, hi[0] + pad))
+        ax.set_ylim(min(y0, lo[1] - pad), max(y1, hi[1] + pad))
+    ax.set_title(title or f"{sim.scenario.name}  t = {sim.time:.0f} s  coverage {sim.coverage[env]:.1%}", fontsize=10)
+    fig.tight_layout()
+    if path is None:
+        return fig
+    fig.savefig(path)
+    plt.close(fig)
+    return None
+
+
+def frame_rgb(sim: "Simulator", env: int = 0, size: int = 480, tail: np.ndarray | None = None) -> np.ndarray:
+    """One frame of the current state as an ``(H, W, 3)`` uint8 array (for ``render_mode="rgb_array"``).
+
+    Args:
+        sim: the simulator.
+        env: which env.
+        size: width and height in pixels.
+        tail: optional recent positions ``(T, N, 2)`` drawn as paths.
+    """
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(size / 100, size / 100), dpi=100)
+    draw_arena(ax, sim, coverage=True, env=env)
+    draw_targets(ax, sim, env)
+    _draw_links(ax, sim, env)
+    if tail is not None and len(tail) > 1:
+        for n in range(sim.n_robots):
+            ax.plot(tail[:, n, 0], tail[:, n, 1], lw=0.6, color="tab:gray", zorder=2)
+    ax.scatter(sim.positions[env, :, 0], sim.positions[env, :, 1], s=14, c="tab:red", edgecolors="black", zorder=6)
+    ax.set_title(f"t = {sim.time:.1f} s  coverage {sim.coverage[env]:.1%}", fontsize=8)
+    fig.tight_layout()
+    fig.canvas.draw()
+    img = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    plt.close(fig)
+    return img
+
+
+def animate_run(sim: "Simulator", traj: "Trajectory", path, env: int = 0, frames: int = 120, fps: int = 15) -> None:
+    """A GIF of the robots moving along the recorded trajectory (the coverage shown is the final one)."""
+    plt = _plt()
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    fig, ax = plt.subplots(figsize=(5, 5), dpi=80)
+    draw_arena(ax, sim, coverage=False, env=env)
+    draw_targets(ax, sim, env)
+    T = traj.positions.shape[0]
+    idx = np.unique(np.linspace(0, T - 1, min(frames, T)).astype(int))
+    lines = [ax.plot([], [], lw=0.6)[0] for _ in range(sim.n_robots)]
+    dots = ax.scatter(traj.positions[0, env, :, 0], traj.positions[0, env, :, 1], s=16, c="tab:red", zorder=6)
+    title = ax.set_title("")
+
+    def update(f):
+        s = idx[f]
+        for n, line in enumerate(lines):
+            line.set_data(traj.positions[: s + 1, env, n, 0], traj.positions[: s + 1, env, n, 1])
+        dots.set_offsets(traj.positions[s, env])
+        title.set_text(f"t = {traj.t[s]:.1f} s")
+        return (*lines, dots, title)
+
+    anim = FuncAnimation(fig, update, frames=len(idx), blit=False)
+    anim.save(path, writer=PillowWriter(fps=fps))
+    plt.close(fig)

@@ -1,0 +1,1 @@
+"""Layer 4 — targets: Van der Pol fields, detection, concentric search, discovery records."""

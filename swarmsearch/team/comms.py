@@ -1,0 +1,347 @@
+"""Range-limited communication graph and multi-hop knowledge spreading.
+
+Per step the simulator calls :class:`CommsState.update` (or the functions below directly):
+
+1. :func:`neighbor_pairs` builds the unit-disk graph of every environment by a cell list
+   (no N x N work);
+2. each edge is dropped independently with probability ``drop`` (a seeded stream);
+3. :func:`connected_components` labels the components of all environments at once;
+4. :func:`spread` ORs the knowledge (found targets, or coverage cells) over each component, so
+   a message floods a whole component in one step (multi-hop).
+
+With a latency of L steps, what a component knows at step t is delivered to its members at step
+t + L (see :class:`CommsState`). networkx is used only at analysis time
+(:func:`comm_graph`, :func:`topology_metrics`), never per step.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse import csgraph
+
+from ..errors import SwarmsearchError
+from .neighbors import neighbor_pairs
+
+__all__ = [
+    "neighbor_pairs",
+    "connected_components",
+    "spread",
+    "drop_edges",
+    "CommsState",
+    "comm_graph",
+    "topology_metrics",
+]
+
+
+def connected_components(n_envs: int, n_robots: int, env: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Connected components of the graphs of all environments at once.
+
+    The E graphs are treated as one block-diagonal sparse graph over E * N nodes, so component
+    ids are unique across environments. A robot with no edge is its own component.
+
+    Args:
+        n_envs: E.
+        n_robots: N.
+        env, i, j: (P,) int edge list (from :func:`neighbor_pairs`); 0 <= i, j < N.
+
+    Returns:
+        (E, N) int64 labels in 0 .. C-1 (C components over all envs).
+    """
+    n_envs, n_robots = int(n_envs), int(n_robots)
+    m = n_envs * n_robots
+    env = np.asarray(env, dtype=np.int64)
+    i = np.asarray(i, dtype=np.int64)
+    j = np.asarray(j, dtype=np.int64)
+    if not (env.shape == i.shape == j.shape and env.ndim == 1):
+        raise SwarmsearchError("env, i, j must be 1-D arrays of the same length")
+    if env.size and (env.min() < 0 or env.max() >= n_envs or min(i.min(), j.min()) < 0
+                     or max(i.max(), j.max()) >= n_robots):
+        raise SwarmsearchError(f"edge indices out of range for {n_envs} envs of {n_robots} robots")
+    if m == 0:
+        return np.zeros((n_envs, n_robots), dtype=np.int64)
+    if env.size == 0:
+        return np.arange(m, dtype=np.int64).reshape(n_envs, n_robots)
+    if n_robots <= DENSE_COMPONENTS_MAX_ROBOTS:
+        return _dense_components(n_envs, n_robots, env, i, j)
+    a = env * n_robots + i
+    b = env * n_robots + j
+    adj = sp.coo_matrix((np.ones(a.size, dtype=np.int32), (a, b)), shape=(m, m)).tocsr()
+    _, labels = csgraph.connected_components(adj, directed=False)
+    return labels.astype(np.int64).reshape(n_envs, n_robots)
+
+
+#: Teams up to this size get their components by a dense transitive closure (no sparse set-up).
+DENSE_COMPONENTS_MAX_ROBOTS = 32
+
+
+def _dense_components(n_envs: int, n_robots: int, env: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Components of small graphs: label = e * N + the smallest robot index reachable."""
+    reach = np.zeros((n_envs, n_robots, n_robots), dtype=np.float32)
+    reach[env, i, j] = 1.0
+    reach[env, j, i] = 1.0
+    reach[:, np.arange(n_robots), np.arange(n_robots)] = 1.0
+    for _ in range(max(1, int(np.ceil(np.log2(n_robots))))):
+        nxt = (np.matmul(reach, reach) > 0).astype(np.float32)
+        if np.array_equal(nxt, reach):
+            break
+        reach = nxt
+    first = np.argmax(reach > 0, axis=2)
+    return (np.arange(n_envs, dtype=np.int64)[:, None] * n_robots + first).astype(np.int64)
+
+
+def spread(known: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """OR of the knowledge over each connected component (everyone hears everyone, multi-hop).
+
+    Args:
+        known: (E, N, ...) bool, e.g. (E, N, K) found targets or (E, N, G) coverage cells.
+        labels: (E, N) int component ids, unique across envs (any integers).
+
+    Returns:
+        (E, N, ...) bool: ``out[e, n] = OR of known[e', n'] over all (e', n') with the same label``.
+    """
+    known = np.asarray(known, dtype=bool)
+    labels = np.asarray(labels)
+    if known.ndim < 2 or known.shape[:2] != labels.shape:
+        raise SwarmsearchError(
+            f"known has shape {known.shape}, labels {labels.shape}: the first two axes must match")
+    m = labels.size
+    flat = known.reshape(m, -1)
+    if m == 0 or flat.shape[1] == 0:
+        return known.copy()
+    lab = labels.reshape(m)
+    order = np.argsort(lab, kind="stable")
+    slab = lab[order]
+    bounds = np.flatnonzero(np.r_[True, slab[1:] != slab[:-1]])
+    group = np.logical_or.reduceat(flat[order], bounds, axis=0)
+    sizes = np.diff(np.r_[bounds, m])
+    out = np.empty_like(flat)
+    out[order] = np.repeat(group, sizes, axis=0)
+    return out.reshape(known.shape)
+
+
+def drop_edges(env: np.ndarray, i: np.ndarray, j: np.ndarray, drop: float,
+               rng: np.random.Generator | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Remove each edge independently with probability ``drop``.
+
+    One uniform draw per edge, in the edge order given (sorted by (env, i, j) from
+    :func:`neighbor_pairs`), so the result is fixed by the rng state. ``drop == 0`` draws nothing.
+
+    Args:
+        env, i, j: (P,) int edge list.
+        drop: probability in [0, 1].
+        rng: the generator to draw from; required when ``drop > 0``.
+
+    Returns:
+        (env, i, j) of the surviving edges, each (P',).
+    """
+    drop = _check_drop(drop)
+    if drop == 0.0 or len(env) == 0:
+        return env, i, j
+    if rng is None:
+        raise SwarmsearchError("link drops need an rng (np.random.Generator)")
+    keep = rng.random(len(env)) >= drop
+    return env[keep], i[keep], j[keep]
+
+
+def _check_drop(drop: float) -> float:
+    drop = float(drop)
+    if not 0.0 <= drop <= 1.0:
+        raise SwarmsearchError(f"drop must be a probability in [0, 1], got {drop}")
+    return drop
+
+
+class CommsState:
+    """Communication state of a batch of environments: latency queue, link drops, last graph.
+
+    Rule for latency ``L`` (steps). At update t the graph G_t is built from the positions (and
+    thinned by drops), and each robot's component knowledge ``S_t = spread(known_t, G_t)`` is
+    posted. The update returns ``known_t OR S_{t-L}``: a robot always keeps what it knew, and
+    what its component of step t knew reaches it at step t + L, wherever it is by then. A find
+    made at step t (present in ``known_t``) is therefore known by every robot of the finder's
+    component of step t at step t + L, multi-hop included; it spreads further from there (one
+    component flood per step, each delivered L steps later). For ``L = 0`` the update is simply
+    ``spread(known_t, G_t)``. Before L updates have happened, nothing has been delivered.
+
+    Args:
+        n_envs: E.
+        n_robots: N.
+        n_targets: K, the size of the last axis of ``known``.
+        comm_range: disk radius (m); ``<= 0`` means no links, ``inf`` links everyone.
+        latency: L >= 0 steps.
+        drop: probability that a given link is absent at a given step.
+        rng: generator for the drops (the simulator passes a dedicated stream); needed when
+            ``drop > 0``.
+
+    Attributes:
+        last_pairs: (env, i, j), each (P,), the graph of the last update after drops.
+        last_labels: (E, N) component labels of the last update (or None before any update).
+            With ``comm_range <= 0`` the graph is empty (``last_pairs`` holds no edge) and the
+            labels are the read-only singletons ``arange(E * N)``; no graph work is done.
+        n_components: (E,) number of components per env at the last update.
+    """
+
+    def __init__(self, n_envs: int, n_robots: int, n_targets: int, comm_range: float,
+                 latency: int = 0, drop: float = 0.0, rng: np.random.Generator | None = None):
+        self.n_envs = int(n_envs)
+        self.n_robots = int(n_robots)
+        self.n_targets = int(n_targets)
+        if min(self.n_envs, self.n_robots, self.n_targets) < 0:
+            raise SwarmsearchError("n_envs, n_robots and n_targets must be >= 0")
+        self.comm_range = float(comm_range)
+        if np.isnan(self.comm_range):
+            raise SwarmsearchError("comm_range is NaN")
+        if int(latency) != latency or latency < 0:
+            raise SwarmsearchError(f"latency must be a whole number of steps >= 0, got {latency}")
+        self.latency = int(latency)
+        self.drop = _check_drop(drop)
+        if self.drop > 0.0 and rng is None:
+            raise SwarmsearchError("link drops (drop > 0) need an rng (np.random.Generator)")
+        self.rng = rng
+        self._queue: deque[np.ndarray] = deque()
+        z = np.zeros(0, dtype=np.int64)
+        self.last_pairs: tuple[np.ndarray, np.ndarray, np.ndarray] = (z, z.copy(), z.copy())
+        self.last_labels: np.ndarray | None = None
+        self.n_components = np.full(self.n_envs, self.n_robots, dtype=np.int64)
+        self._singletons: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget every message in transit and the last graph (the rng is left as it is)."""
+        self._queue.clear()
+        z = np.zeros(0, dtype=np.int64)
+        self.last_pairs = (z, z.copy(), z.copy())
+        self.last_labels = None
+        self.n_components = np.full(self.n_envs, self.n_robots, dtype=np.int64)
+
+    def graph(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The step's graph: disk pairs thinned by drops (draws from the rng when drop > 0).
+
+        Args:
+            positions: (E, N, 2).
+
+        Returns:
+            (env, i, j), each (P,).
+        """
+        env, i, j = neighbor_pairs(positions, self.comm_range)
+        return drop_edges(env, i, j, self.drop, self.rng)
+
+    def update(self, positions: np.ndarray, known: np.ndarray) -> np.ndarray:
+        """One communication step.
+
+        Args:
+            positions: (E, N, 2) robot positions.
+            known: (E, N, K) bool, what each robot knows now (its own finds included).
+
+        Returns:
+            (E, N, K) bool, the knowledge after this step (see the class docstring for latency).
+        """
+        positions = np.asarray(positions)
+        known = np.asarray(known, dtype=bool)
+        e_n = (self.n_envs, self.n_robots)
+        if positions.shape != e_n + (2,):
+            raise SwarmsearchError(f"positions must have shape {e_n + (2,)}, got {positions.shape}")
+        if known.shape != e_n + (self.n_targets,):
+            raise SwarmsearchError(
+                f"known must have shape {e_n + (self.n_targets,)}, got {known.shape}")
+        if self.comm_range <= 0.0:
+            # no links: every robot is its own component and spreading is the identity
+            if self._singletons is None:
+                self._singletons = np.arange(self.n_envs * self.n_robots, dtype=np.int64).reshape(e_n)
+                self._singletons.flags.writeable = False
+            self.last_labels = self._singletons
+            self.n_components = np.full(self.n_envs, self.n_robots, dtype=np.int64)
+            return self._deliver(known, known.copy())
+        env, i, j = self.graph(positions)
+        labels = connected_components(self.n_envs, self.n_robots, env, i, j)
+        self.last_pairs = (env, i, j)
+        self.last_labels = labels
+        self.n_components = _components_per_env(labels, self.n_envs, self.n_robots)
+        return self._deliver(known, spread(known, labels))
+
+    def _deliver(self, known: np.ndarray, shared: np.ndarray) -> np.ndarray:
+        """Post this step's component knowledge and return what arrives now (latency rule)."""
+        if self.latency == 0:
+            return shared
+        self._queue.append(shared)
+        if len(self._queue) > self.latency:
+            return known | self._queue.popleft()
+        return known.copy()
+
+
+def _components_per_env(labels: np.ndarray, n_envs: int, n_robots: int) -> np.ndarray:
+    if labels.size == 0:
+        return np.zeros(n_envs, dtype=np.int64)
+    _, first = np.unique(labels.ravel(), return_index=True)
+    return np.bincount(first // n_robots, minlength=n_envs).astype(np.int64)
+
+
+def comm_graph(positions_env: np.ndarray, comm_range: float):
+    """The disk graph of one environment as a networkx graph (for analysis and plots).
+
+    Args:
+        positions_env: (N, 2) positions of one env.
+        comm_range: disk radius.
+
+    Returns:
+        networkx.Graph with nodes 0..N-1 (attribute ``pos``, an (x, y) tuple) and an edge
+        between every pair within range.
+    """
+    import networkx as nx
+
+    pos = np.asarray(positions_env, dtype=np.float64)
+    if pos.ndim != 2 or pos.shape[-1] != 2:
+        raise SwarmsearchError(f"positions_env must have shape (N, 2), got {pos.shape}")
+    g = nx.Graph()
+    g.add_nodes_from((n, {"pos": (float(x), float(y))}) for n, (x, y) in enumerate(pos))
+    _, i, j = neighbor_pairs(pos[None], comm_range)
+    g.add_edges_from(zip(i.tolist(), j.tolist()))
+    return g
+
+
+# Below this size the Laplacian spectrum is computed densely (exact and fast enough).
+_DENSE_LIMIT = 1500
+
+
+def topology_metrics(n_robots: int, i: np.ndarray, j: np.ndarray) -> dict:
+    """Connectivity figures of one env's communication graph.
+
+    Args:
+        n_robots: N, the number of nodes.
+        i, j: (P,) int edge list (duplicates and self-loops are ignored).
+
+    Returns:
+        ``{"components": int, "largest_component": int, "algebraic_connectivity": float}``;
+        the algebraic connectivity (second-smallest Laplacian eigenvalue, Fiedler value) is 0
+        when the graph is disconnected or has fewer than two nodes.
+    """
+    n = int(n_robots)
+    i = np.asarray(i, dtype=np.int64)
+    j = np.asarray(j, dtype=np.int64)
+    if i.shape != j.shape or i.ndim != 1:
+        raise SwarmsearchError("i and j must be 1-D arrays of the same length")
+    if n <= 0:
+        return {"components": 0, "largest_component": 0, "algebraic_connectivity": 0.0}
+    if i.size and (min(i.min(), j.min()) < 0 or max(i.max(), j.max()) >= n):
+        raise SwarmsearchError(f"edge indices out of range for {n} robots")
+    off = i != j
+    i, j = i[off], j[off]
+    a = sp.coo_matrix((np.ones(i.size), (i, j)), shape=(n, n)).tocsr()
+    a = a + a.T
+    a.data[:] = 1.0
+    n_comp, labels = csgraph.connected_components(a, directed=False)
+    largest = int(np.bincount(labels).max())
+    fiedler = 0.0
+    if n_comp == 1 and n >= 2:
+        lap = csgraph.laplacian(a)
+        if n <= _DENSE_LIMIT:
+            fiedler = float(np.linalg.eigvalsh(lap.toarray())[1])
+        else:
+            from scipy.sparse.linalg import eigsh
+
+            vals = eigsh(lap.tocsc(), k=2, sigma=-1e-3, which="LM", return_eigenvectors=False)
+            fiedler = float(np.sort(vals)[1])
+        fiedler = max(fiedler, 0.0)
+    return {"components": int(n_comp), "largest_component": largest,
+            "algebraic_connectivity": fiedler}

@@ -1,0 +1,300 @@
+"""Arena geometry: shapely at setup, numpy arrays of edges in the hot loop.
+
+The free space is a shapely geometry; its walls become one-sided segments (free side on the left)
+that :mod:`swarmsearch.world.reflect` mirror-maps robot steps off. A bounded arena reflects off the
+outer boundary, holes and obstacles; an unbounded arena (the paper's free-plane figures) reflects
+off obstacles only, and its ``extent`` is merely the coverage and plotting window.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from shapely.geometry import Point, Polygon, box
+
+from ..errors import ScenarioError, SwarmsearchError
+from .reflect import MoveResult, WallSet, mirror_move
+from ..schema.spec import ArenaSpec
+
+__all__ = ["free_space", "CIRCLE_RESOLUTION", "Arena", "ring_edges"]
+
+#: Segments per quarter circle when a disk obstacle is turned into a polygon.
+CIRCLE_RESOLUTION = 16
+
+Disks = tuple[tuple[float, float, float], ...]
+
+
+def _obstacles(spec: ArenaSpec, extra_disks: Disks = ()) -> list:
+    """The obstacle polygons of ``spec`` plus the extra disks, as shapely polygons."""
+    holes = [Polygon(p) for p in spec.obstacles]
+    # circumscribed polygons: the disk lies inside its polygon, so no free point is inside the disk
+    grow = 1.0 / np.cos(np.pi / (4 * CIRCLE_RESOLUTION))
+    holes += [Point(cx, cy).buffer(r * grow, quad_segs=CIRCLE_RESOLUTION) for cx, cy, r in (*spec.circles, *extra_disks)]
+    return holes
+
+
+def free_space(spec: ArenaSpec, extra_disks: tuple[tuple[float, float, float], ...] = ()):
+    """Free space as a shapely geometry: boundary (or extent when unbounded) minus obstacles.
+
+    Args:
+        spec: the arena table.
+        extra_disks: further disk obstacles ``(cx, cy, r)`` (VDP obstacles).
+
+    Returns:
+        A shapely ``Polygon`` or ``MultiPolygon`` (may be empty when obstacles cover everything).
+    """
+    if spec.unbounded:
+        (x0, y0), (x1, y1) = spec.extent
+        outer = box(x0, y0, x1, y1)
+    else:
+        outer = Polygon(spec.boundary)
+    holes = _obstacles(spec, extra_disks)
+    if holes:
+        outer = outer.difference(shapely.union_all(holes))
+    return shapely.normalize(outer)
+
+
+def ring_edges(geometry, free_inside: bool = True) -> np.ndarray:
+    """Every ring segment of a polygonal geometry, oriented with the free side on the left.
+
+    Args:
+        geometry: shapely (Multi)Polygon (other parts are ignored).
+        free_inside: ``True`` when the polygons are the free space (bounded arena); ``False``
+            when they are obstacles and the free space is outside them.
+
+    Returns:
+        Segments ``[a, b]``, shape ``(M, 2, 2)``.
+    """
+    parts = [g for g in shapely.get_parts(geometry) if g.geom_type == "Polygon" and not g.is_empty]
+    if not parts:
+        return np.zeros((0, 2, 2))
+    oriented = shapely.orient_polygons(np.array(parts, dtype=object), exterior_cw=not free_inside)
+    rings = np.concatenate([shapely.get_rings(g) for g in oriented])
+    xy, ring = shapely.get_coordinates(rings, return_index=True)
+    same = ring[1:] == ring[:-1]
+    return np.stack([xy[:-1][same], xy[1:][same]], axis=1)
+
+
+class Arena:
+    """The free space, its reflecting walls and the mirror-mapping step.
+
+    Attributes:
+        free: free space (shapely, prepared); for an unbounded arena the extent minus obstacles.
+        free_prepared: the same geometry object, prepared for fast point queries.
+        walls: the reflecting walls as a shapely geometry (empty when there are none).
+        edges: reflecting wall segments ``[a, b]``, ``(M, 2, 2)`` float64, free side on the left.
+        bounds: ``(xmin, ymin, xmax, ymax)`` of the coverage window (boundary bounds, or extent).
+        area: free area inside the window [m^2].
+        unbounded: no outer wall; only obstacles reflect.
+        scale: length scale ``L`` of the tolerances [m].
+    """
+
+    def __init__(self, free, *, obstacles=None, unbounded: bool = False,
+                 bounds: tuple[float, float, float, float] | None = None,
+                 broad_phase: bool | None = None):
+        """Build from geometry.
+
+        Args:
+            free: the free space (bounded), or the window minus obstacles (unbounded).
+            obstacles: the obstacle geometry whose boundary reflects (unbounded only).
+            unbounded: whether there is no outer wall.
+            bounds: coverage window; defaults to ``free.bounds``.
+            broad_phase: force the grid broad phase on or off (``None``: by wall count).
+        """
+        self.free = free
+        shapely.prepare(free)
+        self.free_prepared = free
+        self.unbounded = bool(unbounded)
+        self.bounds = tuple(float(v) for v in (bounds if bounds is not None else free.bounds))
+        self.area = float(free.area)
+        if self.unbounded:
+            self._obstacles = obstacles if obstacles is not None else shapely.Polygon()
+            shapely.prepare(self._obstacles)
+            self.edges = ring_edges(self._obstacles, free_inside=False)
+            self.walls = self._obstacles.boundary
+        else:
+            self._obstacles = None
+            self.edges = ring_edges(free, free_inside=True)
+            self.walls = free.boundary
+        shapely.prepare(self.walls)
+        pts = np.concatenate([self.edges.reshape(-1, 2), np.reshape(self.bounds, (2, 2))])
+        self.scale = float(max(1.0, np.hypot(*(pts.max(axis=0) - pts.min(axis=0)))))
+        self._ws = WallSet.build(self.edges, self.scale, broad_phase=broad_phase)
+        self._edge_start = self.edges[:, 0, :].copy()
+        self._edge_dir = self.edges[:, 1, :] - self.edges[:, 0, :]
+        self._edge_inv_len2 = 1.0 / np.maximum((self._edge_dir ** 2).sum(-1), 1e-300)
+        self._near2 = (1e-9 * self.scale) ** 2
+
+    @classmethod
+    def from_spec(cls, spec: ArenaSpec, extra_disks: Disks = (), *, broad_phase: bool | None = None) -> "Arena":
+        """The arena of a scenario.
+
+        Args:
+            spec: the arena table.
+            extra_disks: further disk obstacles ``(cx, cy, r)`` (VDP obstacles).
+            broad_phase: force the grid broad phase on or off (``None``: by wall count).
+
+        Raises:
+            ScenarioError: missing boundary or extent, unusable polygons, or no free space left.
+        """
+        if spec.unbounded and spec.extent is None:
+            raise ScenarioError("arena.extent: required when unbounded = true")
+        if not spec.unbounded and spec.boundary is None:
+            raise ScenarioError("arena.boundary: required unless unbounded = true")
+        try:
+            rings = [("arena.boundary", spec.boundary)] if not spec.unbounded else []
+            rings += [(f"arena.obstacles[{i}]", p) for i, p in enumerate(spec.obstacles)]
+            for field, ring in rings:
+                poly = Polygon(ring)
+                if not poly.is_valid or poly.area <= 0:
+                    raise ScenarioError(f"{field}: invalid polygon ({shapely.is_valid_reason(poly)})")
+            free = free_space(spec, extra_disks)
+            holes = _obstacles(spec, extra_disks)
+            obstacles = shapely.union_all(holes) if holes else shapely.Polygon()
+        except (shapely.errors.GEOSException, ValueError) as exc:
+            raise ScenarioError(f"arena: invalid polygon geometry ({exc})") from None
+        if free.is_empty or free.area <= 0:
+            raise ScenarioError("arena: no free space left (obstacles cover the whole arena)")
+        if spec.unbounded:
+            (x0, y0), (x1, y1) = spec.extent
+            return cls(free, obstacles=obstacles, unbounded=True, bounds=(x0, y0, x1, y1), broad_phase=broad_phase)
+        return cls(free, bounds=Polygon(spec.boundary).bounds, broad_phase=broad_phase)
+
+    @property
+    def n_edges(self) -> int:
+        """Number of reflecting wall segments ``M`` (after dropping zero-length ones)."""
+        return self._ws.n
+
+    @property
+    def uses_broad_phase(self) -> bool:
+        """Whether :meth:`move` looks walls up in the grid."""
+        return self._ws.use_grid
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """Whether points lie in the free space; points on a wall count as inside.
+
+        For an unbounded arena this means "not strictly inside an obstacle": points outside the
+        extent are allowed.
+
+        Args:
+            points: ``(..., 2)``.
+
+        Returns:
+            ``(...)`` bool.
+        """
+        pts = np.asarray(points, dtype=float)
+        x, y = pts[..., 0], pts[..., 1]
+        if self.unbounded:
+            return ~shapely.contains_xy(self._obstacles, x, y)
+        return shapely.intersects_xy(self.free_prepared, x, y)
+
+    def contains_fast(self, points: np.ndarray) -> np.ndarray:
+        """:meth:`contains` in numpy, for the per-step safety rule of the mirror mapping.
+
+        The even-odd crossing number of a ray toward +x over the wall segments decides (for a
+        bounded arena an odd count is inside the free space; for an unbounded one it is inside an
+        obstacle); points within ``1e-9 · scale`` of a wall, where floating point could disagree
+        with shapely's exact predicates, are passed to :meth:`contains`.
+
+        Args:
+            points: ``(B, 2)``.
+
+        Returns:
+            ``(B,)`` bool, equal to ``contains(points)``.
+        """
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        if pts.shape[0] == 0 or len(self.edges) == 0:
+            return self.contains(pts)
+        chunk = max(1, 200_000 // len(self.edges))  # bounded memory: at most ~2e5 point-edge pairs at once
+        if pts.shape[0] > chunk:
+            return np.concatenate([self.contains_fast(pts[k:k + chunk]) for k in range(0, pts.shape[0], chunk)])
+        a, d = self._edge_start, self._edge_dir
+        rel = pts[:, None, :] - a[None]                                   # (B, M, 2)
+        t = np.clip((rel * d).sum(-1) * self._edge_inv_len2, 0.0, 1.0)
+        gap = rel - t[..., None] * d
+        near = ((gap * gap).sum(-1) <= self._near2).any(axis=1)
+        py = pts[:, 1:2]
+        y1, y2 = a[:, 1], a[:, 1] + d[:, 1]
+        spans = (y1 > py) != (y2 > py)
+        dy = np.where(d[:, 1] == 0.0, 1.0, d[:, 1])
+        x_cross = a[:, 0] + (py - y1) * d[:, 0] / dy
+        odd = (spans & (pts[:, 0:1] < x_cross)).sum(axis=1) % 2 == 1
+        inside = ~odd if self.unbounded else odd
+        if near.any():
+            inside[near] = self.contains(pts[near])
+        return inside
+
+    def sample_free(self, rng: np.random.Generator, n: int, margin: float = 0.0) -> np.ndarray:
+        """Uniform points in the free space (inside the window), at least ``margin`` from any wall.
+
+        Args:
+            rng: the random stream.
+            n: number of points.
+            margin: clearance from reflecting walls [m] (the extent of an unbounded arena is no wall).
+
+        Returns:
+            ``(n, 2)``.
+
+        Raises:
+            SwarmsearchError: no room at that margin.
+        """
+        region = self.free
+        if margin > 0 and len(self.edges):
+            region = self.free.difference(self.walls.buffer(margin))
+        if region.is_empty or region.area <= 0:
+            raise SwarmsearchError(f"arena: cannot place {n} points at least {margin} m from the walls")
+        x0, y0, x1, y1 = region.bounds
+        out = np.empty((0, 2))
+        batch = max(64, int(2 * n * (x1 - x0) * (y1 - y0) / region.area))
+        for _ in range(100):
+            if len(out) >= n:
+                break
+            pts = rng.uniform((x0, y0), (x1, y1), size=(batch, 2))
+            keep = shapely.contains_xy(self.free_prepared, pts[:, 0], pts[:, 1])
+            if margin > 0 and len(self.edges):
+                keep &= ~shapely.dwithin(self.walls, shapely.points(pts), margin)
+            out = np.concatenate([out, pts[keep]])
+            batch = min(2 * batch, 1 << 20)
+        if len(out) < n:
+            raise SwarmsearchError(f"arena: cannot place {n} points at least {margin} m from the walls")
+        return out[:n]
+
+    def move_traced(self, start: np.ndarray, delta: np.ndarray, max_bounces: int = 8) -> MoveResult:
+        """:meth:`move` with the diagnostics of :class:`swarmsearch.world.reflect.MoveResult`.
+
+        Args:
+            start: ``(..., 2)`` inside the free space.
+            delta: ``(..., 2)`` unconstrained steps.
+            max_bounces: reflections resolved within the step.
+
+        Returns:
+            A :class:`~swarmsearch.world.reflect.MoveResult` with the leading shape of ``start``.
+        """
+        start = np.asarray(start, dtype=float)
+        delta = np.asarray(delta, dtype=float)
+        if start.shape != delta.shape or start.shape[-1:] != (2,):
+            raise SwarmsearchError(f"Arena.move: start and delta must both be (..., 2), got {start.shape} and {delta.shape}")
+        if int(max_bounces) != max_bounces or max_bounces < 0:
+            raise SwarmsearchError(f"Arena.move: max_bounces must be an integer >= 0, got {max_bounces!r}")
+        if not (np.isfinite(start).all() and np.isfinite(delta).all()):
+            raise SwarmsearchError("Arena.move: non-finite start or delta")
+        lead = start.shape[:-1]
+        res = mirror_move(self._ws, start.reshape(-1, 2), delta.reshape(-1, 2), int(max_bounces), self.contains_fast)
+        return MoveResult(*(v.reshape(lead + v.shape[1:]) for v in res))
+
+    def move(self, start: np.ndarray, delta: np.ndarray, max_bounces: int = 8
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Mirror-map steps off every wall they hit.
+
+        Args:
+            start: ``(B, 2)`` (any leading shape) inside the free space.
+            delta: ``(B, 2)`` the unconstrained steps.
+            max_bounces: reflections resolved within the step; beyond that the safety rule of
+                :func:`swarmsearch.world.reflect.mirror_move` stops the robot.
+
+        Returns:
+            ``(end (B, 2), parity (B,) in {+1., -1.}, offset (B,) [rad], bounces (B,) int)``: the new
+            positions and the heading map ``phi_out = parity * phi + offset``, ``sigma_out = parity * sigma``.
+        """
+        res = self.move_traced(start, delta, max_bounces)
+        return res.end, res.parity, res.offset, res.bounces
