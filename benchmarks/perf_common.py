@@ -13,9 +13,9 @@ from typing import Callable
 import numpy as np
 
 import swarmsearch as ss
-from swarmsearch.scenario import load_scenario_dict
+from swarmsearch.config.scenario import load_scenario_dict
 
-__all__ = ["square_scenario", "obstacle_scenario", "best_rate", "machine"]
+__all__ = ["square_scenario", "radio_scenario", "obstacle_scenario", "best_rate", "machine"]
 
 
 def _robots(count: int, sensor_radius: float = 0.25) -> list[dict]:
@@ -26,15 +26,32 @@ def _robots(count: int, sensor_radius: float = 0.25) -> list[dict]:
              "sensor_radius": sensor_radius, "start": "random"}]
 
 
-def square_scenario(robots: int, side: float = 20.0, comm_range: float = 0.0, cell_size: float = 0.5,
-                    dt: float = 0.01) -> ss.Scenario:
-    """Lorenz robots in an empty square of ``side`` metres (4 walls)."""
-    data = {"name": "perf-square",
+def _square_data(robots: int, side: float, cell_size: float, dt: float) -> dict:
+    return {"name": "perf-square",
             "arena": {"boundary": [[0.0, 0.0], [side, 0.0], [side, side], [0.0, side]]},
             "sim": {"dt": dt, "duration": 10.0, "cell_size": cell_size},
             "robots": _robots(robots)}
+
+
+def square_scenario(robots: int, side: float = 20.0, comm_range: float = 0.0, cell_size: float = 0.5,
+                    dt: float = 0.01) -> ss.Scenario:
+    """Lorenz robots in an empty square of ``side`` metres (4 walls)."""
+    data = _square_data(robots, side, cell_size, dt)
     if comm_range > 0:
         data["comms"] = {"range": comm_range}
+    return load_scenario_dict(data)
+
+
+def radio_scenario(robots: int, comm_range: float = 5.0, side: float = 20.0, share_coverage: bool = True,
+                   cell_size: float = 0.5, dt: float = 0.01) -> ss.Scenario:
+    """The square of :func:`square_scenario` with a radio of ``comm_range`` metres (``[comms] range``).
+
+    With ``share_coverage`` the robots in radio contact merge their coverage maps every step, so the
+    observation's coverage patch is the team's knowledge; the neighbour count is in it either way.
+    """
+    data = _square_data(robots, side, cell_size, dt)
+    data["name"] = "perf-radio"
+    data["comms"] = {"range": float(comm_range), "share_coverage": bool(share_coverage)}
     return load_scenario_dict(data)
 
 

@@ -1,36 +1,54 @@
-"""Target 2: ``ParallelEnv.step`` against PettingZoo MPE2 ``simple_spread`` (N = 8), same run.
+"""Target 2: ``ParallelEnv.step`` against its PettingZoo peers (DSSE, MPE2), all in the same run.
 
-The swarmsearch env: 8 Lorenz robots in the 20 m square (one substep per env step, coverage on,
-no communication), random actions drawn up front. The peer: ``mpe2.simple_spread_v3`` with
-``N = 8`` and continuous actions (``pettingzoo.mpe`` when mpe2 is missing). Episodes are
-truncated by ``max_cycles`` and reset outside the timed loop.
+Four envs, each stepped with random actions drawn up front, episodes reset outside the timed loop:
 
-The swarmsearch env is measured on both simulator backends (``SWARMSEARCH_BACKEND``; numba when it
-is installed); ``ratio`` is the numba backend's when there is one, ``ratio_numpy`` the numpy one's.
+- ``swarmsearch_radio``: 8 Lorenz robots in the 20 m square with a 5 m radio (``[comms] range = 5``,
+  ``share_coverage``: the coverage patch of the observation is the team's knowledge, and the
+  neighbour count is filled in), one substep per env step, coverage on;
+- ``swarmsearch_no_radio``: the same 8 robots without radio;
+- ``dsse``: DSSE ``DroneSwarmSearch``, 8 drones on a 40 x 40 grid (the README's search setup: 4
+  persons drifting from (15, 15), 300 steps an episode, drones placed by ``reset`` options; its
+  persons and detections draw from Python's ``random``, which ``reset(seed=...)`` does not seed);
+- ``mpe2``: MPE2 ``simple_spread_v4``, ``N = 8``, continuous actions, 25 steps an episode.
 
-Usage: ``python benchmarks/perf_env.py [--steps 2000]``; ``--profile`` prints a pyinstrument
-profile of the swarmsearch env instead (on the backend ``SWARMSEARCH_BACKEND`` names).
+A peer that is not installed (``pip install DSSE mpe2``, see ``benchmarks/README.md``) or fails is
+reported under ``missing`` with its rate and ratios ``null``. The ratios are env steps per second of
+the swarmsearch env over the peer's: ``radio_vs_dsse``, ``radio_vs_mpe2``, ``no_radio_vs_mpe2``.
+
+Usage: ``python benchmarks/perf_env.py [--steps 2000]``; ``--profile`` prints a pyinstrument profile
+of the radio env instead (needs ``pip install pyinstrument``): the call tree, then the top 10
+functions by time of their own per env step.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import os
 import sys
 import time
+from importlib import metadata
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import numpy as np  # noqa: E402
 import perf_common as pc  # noqa: E402
+from gymnasium import spaces  # noqa: E402
 
 import swarmsearch as ss  # noqa: E402
 
+ROBOTS = 8
+RADIO_RANGE = 5.0
 
-def _rate(env, steps: int, actions) -> float:
+#: The drones' start cells for DSSE's ``reset(options=...)``: a row across the grid, one every 5 cells.
+DSSE_DRONES = [(2 + 5 * i, 5) for i in range(ROBOTS)]
+
+
+def _rate(env, steps: int, actions, options: dict | None = None) -> float:
     """Env steps per second over ``steps`` steps (best of 3 blocks), resets not timed."""
-    env.reset(seed=0)
+    env.reset(seed=0, options=options)
     best = 0.0
     for _ in range(3):
         done, t0, k = 0.0, time.perf_counter(), 0
@@ -40,76 +58,171 @@ def _rate(env, steps: int, actions) -> float:
             k += 1
             if any(term.values()) or any(trunc.values()) or not env.agents:
                 done += time.perf_counter() - t0
-                env.reset(seed=k)
+                env.reset(seed=k, options=options)
                 t0 = time.perf_counter()
         done += time.perf_counter() - t0
         best = max(best, steps / done)
     return best
 
 
-def swarmsearch_env(max_cycles: int = 100_000, backend: str | None = None):
-    """The 8-robot swarmsearch ParallelEnv of this benchmark (``backend``: the simulator's, by
-    ``SWARMSEARCH_BACKEND``; ``None`` leaves the variable as it is)."""
-    if backend is not None:
-        os.environ["SWARMSEARCH_BACKEND"] = backend
-    return ss.parallel_env(scenario=pc.square_scenario(8), max_cycles=max_cycles, substeps=1)
-
-
-def mpe_env():
-    """``(env, which)`` for MPE ``simple_spread`` with 8 agents."""
-    try:
-        from mpe2 import simple_spread_v3
-        which = "mpe2"
-    except ImportError:  # pragma: no cover - depends on the installation
-        from pettingzoo.mpe import simple_spread_v3
-        which = "pettingzoo.mpe"
-    return simple_spread_v3.parallel_env(N=8, max_cycles=25, continuous_actions=True), which
-
-
-def _actions_for(env, steps: int, seed: int = 0):
+def _actions_for(env, steps: int, seed: int = 0, options: dict | None = None):
+    """``k -> {agent: action}``: ``steps`` random actions per agent, drawn before any timing."""
     rng = np.random.default_rng(seed)
-    env.reset(seed=0)
-    agents = list(env.possible_agents)
-    spaces = {a: env.action_space(a) for a in agents}
-    table = {a: rng.uniform(spaces[a].low, spaces[a].high, size=(steps,) + spaces[a].shape).astype(spaces[a].dtype)
-             for a in agents}
+    env.reset(seed=0, options=options)
+    table = {}
+    for agent in env.possible_agents:
+        space = env.action_space(agent)
+        if isinstance(space, spaces.Discrete):
+            table[agent] = rng.integers(space.start, space.start + space.n, size=steps)
+        else:
+            table[agent] = rng.uniform(space.low, space.high, size=(steps,) + space.shape).astype(space.dtype)
     return lambda k: {a: table[a][k] for a in env.agents}
+
+
+def swarmsearch_env(radio: bool, max_cycles: int = 100_000):
+    """The 8-robot swarmsearch ParallelEnv: with the 5 m radio, or the same square without it."""
+    scenario = pc.radio_scenario(ROBOTS, comm_range=RADIO_RANGE) if radio else pc.square_scenario(ROBOTS)
+    return ss.parallel_env(scenario=scenario, max_cycles=max_cycles, substeps=1)
+
+
+def dsse_env():
+    """``(env, reset options)`` for DSSE ``DroneSwarmSearch`` with 8 drones on a 40 x 40 grid."""
+    with contextlib.redirect_stdout(io.StringIO()):  # DSSE prints its pre-render settings
+        from DSSE import DroneSwarmSearch
+
+        env = DroneSwarmSearch(grid_size=40, render_mode="ansi", render_grid=False, render_gradient=False,
+                               vector=(1, 1), timestep_limit=300, person_amount=4, dispersion_inc=0.05,
+                               person_initial_position=(15, 15), drone_amount=ROBOTS, drone_speed=10,
+                               probability_of_detection=0.9, pre_render_time=0)
+    options = {"drones_positions": DSSE_DRONES, "person_pod_multipliers": [0.1, 0.4, 0.5, 1.2],
+               "vector": (0.3, 0.3)}
+    return env, options
+
+
+def mpe2_env():
+    """``(env, None)`` for MPE2 ``simple_spread_v4`` with 8 agents and continuous actions."""
+    from mpe2 import simple_spread_v4
+
+    return simple_spread_v4.parallel_env(N=ROBOTS, max_cycles=25, continuous_actions=True), None
+
+
+PEERS = {
+    "dsse": (dsse_env, "DSSE", f"DSSE DroneSwarmSearch {ROBOTS} drones 40x40, random discrete actions"),
+    "mpe2": (mpe2_env, "mpe2", f"MPE2 simple_spread_v4 N={ROBOTS} continuous actions"),
+}
+
+
+def _version(dist: str) -> str | None:
+    try:
+        return metadata.version(dist)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def _profile(steps: int) -> None:
+    try:
+        from pyinstrument import Profiler
+    except ImportError:
+        raise SystemExit("--profile needs pyinstrument: pip install pyinstrument") from None
+    env = swarmsearch_env(radio=True)
+    act = _actions_for(env, steps)
+    env.reset(seed=0)
+    for k in range(min(steps, 200)):  # warm up (compilation, first-call caches) outside the profile
+        env.step(act(k))
+    env.reset(seed=0)
+    prof = Profiler(interval=0.0002)
+    prof.start()
+    for k in range(steps):
+        env.step(act(k))
+    prof.stop()
+    print(prof.output_text(unicode=False, color=False))
+    print(_top_functions(prof.last_session, steps))
+
+
+def _top_functions(session, steps: int, n: int = 10) -> str:
+    """The ``n`` Python functions of the project with the most time of their own per env step.
+
+    A function's own time is its lines plus the library code (numpy, builtins) it calls directly or
+    through other library code, without the project functions it calls; ``total`` includes those.
+    """
+    root = session.root_frame()
+    own: dict[tuple[str, str], float] = {}
+    inclusive: dict[tuple[str, str], float] = {}
+
+    def app_children(frame):
+        """The nearest descendants of ``frame`` that are application code."""
+        for child in frame.children:
+            if child.is_synthetic:
+                continue
+            if child.is_application_code:
+                yield child
+            else:
+                yield from app_children(child)
+
+    def walk(frame, stack: frozenset) -> None:
+        name = (f"{frame.class_name}.{frame.function}" if frame.class_name else frame.function,
+                f"{frame.file_path_short}:{frame.line_no}")
+        children = list(app_children(frame))
+        own[name] = own.get(name, 0.0) + frame.time - sum(c.time for c in children)
+        if name not in stack:  # a recursive call's time is already in its outer call
+            inclusive[name] = inclusive.get(name, 0.0) + frame.time
+        for child in children:
+            walk(child, stack | {name})
+
+    for top in [root] if root.is_application_code else app_children(root):
+        walk(top, frozenset())
+    total = root.time
+    lines = [f"top {n} functions by own time (own lines + library calls), {steps} env steps, "
+             f"{1e6 * total / steps:.1f} us per step under the profiler",
+             f"{'own %':>7} {'own us/step':>11} {'total %':>8}  function"]
+    for name, t in sorted(own.items(), key=lambda kv: -kv[1])[:n]:
+        lines.append(f"{100 * t / total:6.1f}% {1e6 * t / steps:11.2f} {100 * inclusive[name] / total:7.1f}%  "
+                     f"{name[0]}  {name[1]}")
+    return "\n".join(lines)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
-    ap.add_argument("--profile", action="store_true")
+    ap.add_argument("--profile", action="store_true", help="pyinstrument profile of the radio env")
     a = ap.parse_args()
-    ours = swarmsearch_env()
-    act = _actions_for(ours, a.steps)
     if a.profile:
-        from pyinstrument import Profiler
-
-        ours.reset(seed=0)
-        prof = Profiler(interval=0.0002)
-        prof.start()
-        for k in range(a.steps):
-            ours.step(act(k))
-        prof.stop()
-        print(prof.output_text(unicode=False, color=False))
+        _profile(a.steps)
         return
-    from swarmsearch.sim import resolve_backend
+    rates: dict[str, float | None] = {}
+    envs = {"swarmsearch_radio": f"swarmsearch {ROBOTS} robots, 20 m square, {RADIO_RANGE:g} m radio, shared coverage",
+            "swarmsearch_no_radio": f"swarmsearch {ROBOTS} robots, 20 m square, no radio"}
+    for name, radio in (("swarmsearch_radio", True), ("swarmsearch_no_radio", False)):
+        env = swarmsearch_env(radio)
+        rates[name] = _rate(env, a.steps, _actions_for(env, a.steps))
+    missing: dict[str, str] = {}
+    for name, (make, dist, what) in PEERS.items():
+        envs[name] = what
+        try:
+            env, options = make()
+            with contextlib.redirect_stdout(io.StringIO()):
+                rates[name] = _rate(env, a.steps, _actions_for(env, a.steps, options=options), options)
+        except ImportError as e:
+            rates[name] = None
+            missing[name] = f"not installed ({e}); pip install {dist}"
+        except Exception as e:  # a peer that breaks on this Python/numpy is reported, not fatal
+            rates[name] = None
+            missing[name] = f"failed: {type(e).__name__}: {e}"
 
-    backends = ["numpy"] + (["numba"] if resolve_backend("auto") == "numba" else [])
-    rates = {}
-    for backend in backends:
-        env = swarmsearch_env(backend=backend)
-        rates[backend] = _rate(env, a.steps, _actions_for(env, a.steps))
-    mpe, which = mpe_env()
-    peer_rate = _rate(mpe, a.steps, _actions_for(mpe, a.steps))
-    out = {"machine": pc.machine(), "peer": f"{which} simple_spread_v3 N=8 continuous"}
-    for backend, rate in rates.items():
-        out[f"swarmsearch_{backend}_env_steps_per_s"] = rate
-    out["mpe_env_steps_per_s"] = peer_rate
-    out["ratio_numpy"] = rates["numpy"] / peer_rate
-    out["ratio"] = rates[backends[-1]] / peer_rate
+    def ratio(ours: str, peer: str) -> float | None:
+        return rates[ours] / rates[peer] if rates[ours] and rates[peer] else None
+
+    out = {"machine": pc.machine(), "steps": a.steps,
+           "versions": {d: _version(d) for d in ("swarmsearch", "pettingzoo", "DSSE", "mpe2")},
+           "envs": envs}
+    for name, rate in rates.items():
+        out[f"{name}_env_steps_per_s"] = rate
+    out["radio_vs_dsse"] = ratio("swarmsearch_radio", "dsse")
+    out["radio_vs_mpe2"] = ratio("swarmsearch_radio", "mpe2")
+    out["no_radio_vs_mpe2"] = ratio("swarmsearch_no_radio", "mpe2")
+    out["missing"] = missing
     print(json.dumps(out, indent=1))
+
 
 if __name__ == "__main__":
     main()
