@@ -8,19 +8,64 @@ state and ``(sigma, phi)`` is the robot's mirror parity, changed only by walls (
 * ``phase``: ``raw = atan2(x[j], x[i])``, the polar angle of the trajectory in the plane (i, j);
 * ``velocity``: ``raw = atan2(dx[j], dx[i])``, the direction of motion of the oscillator in that
   plane (the paper's "chaotic trajectory in any plane").
+
+Both laws are compiled per robot — :func:`raw_angle` (mode by code, :data:`MODE_CODES`) and
+:func:`embed` — for other compiled code to call; :meth:`HeadingMap.raw` runs :func:`raw_angle` over
+a batch.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..errors import ScenarioError
 
-__all__ = ["HEADING_MODES", "HeadingMap"]
+__all__ = ["HEADING_MODES", "MODE_CODES", "HeadingMap", "embed", "raw_angle", "raw_angles"]
 
 HEADING_MODES = ("state", "phase", "velocity")
+#: Heading modes by the code the compiled functions take.
+MODE_CODES = {"state": 0, "phase": 1, "velocity": 2}
+
+
+@njit(cache=True, error_model="numpy")
+def raw_angle(mode: int, index: int, i: int, j: int, x: np.ndarray, dx: np.ndarray) -> float:
+    """Raw heading angle of one oscillator state.
+
+    Args:
+        mode: :data:`MODE_CODES` value.
+        index: component ``k`` (state mode).
+        i, j: the plane (phase and velocity modes).
+        x: ``(d,)`` the state.
+        dx: ``(d,)`` its time derivative (read in velocity mode only).
+
+    Returns:
+        ``x[k]``, ``atan2(x[j], x[i])`` or ``atan2(dx[j], dx[i])`` [rad].
+    """
+    if mode == 0:
+        return x[index]
+    if mode == 1:
+        return math.atan2(x[j], x[i])
+    return math.atan2(dx[j], dx[i])
+
+
+@njit(cache=True, error_model="numpy")
+def embed(sigma: float, gain: float, raw: float, phi: float) -> float:
+    """The heading ``theta = sigma * gain * raw + phi`` [rad] of a robot with mirror parity ``(sigma, phi)``."""
+    return sigma * gain * raw + phi
+
+
+@njit(cache=True, error_model="numpy")
+def raw_angles(mode: int, index: int, i: int, j: int, x: np.ndarray, dx: np.ndarray) -> np.ndarray:
+    """:func:`raw_angle` of every row of ``x`` ``(R, d)`` (``dx`` ``(R, d)``, or any 2-D array outside
+    velocity mode); returns ``(R,)``."""
+    out = np.empty(x.shape[0])
+    for r in range(x.shape[0]):
+        out[r] = raw_angle(mode, index, i, j, x[r], dx[r if mode == 2 else 0])
+    return out
 
 
 @dataclass(frozen=True)
@@ -62,6 +107,11 @@ class HeadingMap:
             raise ScenarioError(f"heading.indices: {list(plane)} must be two distinct components below {dim}")
         return cls(mode, k, plane)  # type: ignore[arg-type]
 
+    @property
+    def code(self) -> int:
+        """The mode's code for the compiled functions (:data:`MODE_CODES`)."""
+        return MODE_CODES[self.mode]
+
     def raw(self, x: np.ndarray, dx: np.ndarray | None = None) -> np.ndarray:
         """Raw heading angle.
 
@@ -72,11 +122,20 @@ class HeadingMap:
         Returns:
             ``(...)`` radians (unwrapped in ``state`` mode, in (-pi, pi] otherwise).
         """
-        if self.mode == "state":
-            return x[..., self.index]
-        i, j = self.plane
-        if self.mode == "phase":
-            return np.arctan2(x[..., j], x[..., i])
-        if dx is None:
-            raise ValueError("velocity mode needs the derivative dx")
-        return np.arctan2(dx[..., j], dx[..., i])
+        x = np.asarray(x, dtype=float)
+        d = x.shape[-1]
+        for k in ((self.index,) if self.mode == "state" else self.plane):
+            if not -d <= k < d:
+                raise IndexError(f"heading: component {k} out of range for a state of dimension {d}")
+        index, (i, j) = self.index % d, (v % d for v in self.plane)
+        if self.mode == "velocity":
+            if dx is None:
+                raise ValueError("velocity mode needs the derivative dx")
+            d2 = np.ascontiguousarray(np.broadcast_to(dx, x.shape), dtype=float).reshape(-1, x.shape[-1])
+        else:
+            d2 = _NO_DX
+        x2 = np.ascontiguousarray(x).reshape(-1, x.shape[-1])
+        return raw_angles(self.code, index, i, j, x2, d2).reshape(x.shape[:-1])
+
+
+_NO_DX = np.zeros((1, 1))

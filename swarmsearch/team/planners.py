@@ -10,6 +10,11 @@ Chaotic controllers integrate an oscillator (:mod:`swarmsearch.dynamics.oscillat
 ``random_walk`` (Brownian heading), ``billiard`` (straight lines), ``levy`` (straight runs of
 power-law length with uniformly random new headings) and ``lawnmower`` (a boustrophedon sweep of the
 free space along rows ``2 × sensor radius`` apart, split between the robots of the group).
+
+The baselines' per-step laws are compiled (:mod:`swarmsearch.team.planner_kernels`); their
+controllers draw the random numbers from the given generator and pass them in. Each baseline names
+its compiled planner code (``kind``) and parameter row (``params``), what a compiled step needs to run
+it robot by robot.
 """
 
 from __future__ import annotations
@@ -23,8 +28,9 @@ from shapely import prepare as shapely_prepare
 from ..dynamics import integrate
 from ..dynamics import oscillators as osc
 from ..errors import ScenarioError
-from .heading import HeadingMap
 from ..schema.spec import RobotGroupSpec
+from . import planner_kernels as pk
+from .heading import HeadingMap
 
 __all__ = ["Controller", "OscillatorController", "RandomWalk", "Billiard", "Levy", "Lawnmower",
            "lawnmower_rows", "make_controller", "planner_names"]
@@ -126,28 +132,61 @@ class OscillatorController(Controller):
         return self.heading.raw(state, dx)
 
 
-class RandomWalk(Controller):
-    """Brownian heading: d(raw) = sqrt(2 D) dW, rotational diffusion ``D`` [rad²/s] (default 1)."""
+_NO_DRAWS = np.zeros((1, 1))
+_NO_POSITIONS = np.zeros((1, 1, 2))
+_NO_PLANS = np.zeros((1, 1, 2))
+_NO_COUNTS = np.ones(1, dtype=np.int64)
 
-    state_dim = 1
 
-    def __init__(self, diffusion: float = 1.0):
-        self.diffusion = float(diffusion)
+def _rows(state: np.ndarray) -> np.ndarray:
+    """A state of any leading shape ``(..., d)`` as a contiguous ``(R, 1, d)`` float array."""
+    return np.ascontiguousarray(state, dtype=float).reshape(-1, 1, state.shape[-1])
 
-    def initial_state(self, rng, n_envs, count):
-        return rng.uniform(-np.pi, np.pi, size=(n_envs, count, 1))
 
-    def advance(self, state, dt, rng, coupling=None, positions=None):
-        return state + np.sqrt(2.0 * self.diffusion * dt) * rng.standard_normal(state.shape)
+class _Baseline(Controller):
+    """A baseline planner whose per-robot step is a compiled law of :mod:`~swarmsearch.team.planner_kernels`."""
+
+    #: Compiled planner code, a value of :data:`~swarmsearch.team.planner_kernels.PLANNER_KINDS`.
+    kind: int
+
+    @property
+    def params(self) -> np.ndarray:
+        """The planner's parameter row for the compiled laws, ``(P,)`` float."""
+        return np.zeros(0)
 
     def raw_heading(self, state, positions=None):
         return state[..., 0]
 
 
-class Billiard(Controller):
+class RandomWalk(_Baseline):
+    """Brownian heading: d(raw) = sqrt(2 D) dW, rotational diffusion ``D`` [rad²/s] (default 1)."""
+
+    state_dim = 1
+    kind = pk.PLANNER_KINDS["random_walk"]
+
+    def __init__(self, diffusion: float = 1.0):
+        self.diffusion = float(diffusion)
+
+    @property
+    def params(self):
+        return np.array([self.diffusion])
+
+    def initial_state(self, rng, n_envs, count):
+        return rng.uniform(-np.pi, np.pi, size=(n_envs, count, 1))
+
+    def advance(self, state, dt, rng, coupling=None, positions=None):
+        z = rng.standard_normal(state.shape)
+        x = _rows(state)
+        out = pk.advance_batch(self.kind, self.params, x, float(dt), z.reshape(x.shape[:2]), _NO_DRAWS,
+                               _NO_POSITIONS, _NO_PLANS, _NO_COUNTS)
+        return out.reshape(state.shape)
+
+
+class Billiard(_Baseline):
     """Straight lines; only the mirror mapping turns the robot."""
 
     state_dim = 1
+    kind = pk.PLANNER_KINDS["billiard"]
 
     def initial_state(self, rng, n_envs, count):
         return rng.uniform(-np.pi, np.pi, size=(n_envs, count, 1))
@@ -155,35 +194,36 @@ class Billiard(Controller):
     def advance(self, state, dt, rng, coupling=None, positions=None):
         return state
 
-    def raw_heading(self, state, positions=None):
-        return state[..., 0]
 
-
-class Levy(Controller):
+class Levy(_Baseline):
     """Lévy flight: straight runs whose durations follow a Pareto law P(T > t) = (t/t_min)^(-alpha),
     each followed by a uniformly random new heading. State: (heading, time left in the run)."""
 
     state_dim = 2
+    kind = pk.PLANNER_KINDS["levy"]
 
     def __init__(self, alpha: float = 1.5, t_min: float = 1.0):
         self.alpha, self.t_min = float(alpha), float(t_min)
 
+    @property
+    def params(self):
+        return np.array([self.alpha, self.t_min])
+
     def _runs(self, rng, shape):
-        return self.t_min * (1.0 - rng.random(shape)) ** (-1.0 / self.alpha)
+        return pk.levy_run_lengths(rng.random(shape), self.alpha, self.t_min)
 
     def initial_state(self, rng, n_envs, count):
         shape = (n_envs, count)
         return np.stack([rng.uniform(-np.pi, np.pi, shape), self._runs(rng, shape)], axis=-1)
 
     def advance(self, state, dt, rng, coupling=None, positions=None):
-        heading, left = state[..., 0], state[..., 1] - dt
-        new_heading = rng.uniform(-np.pi, np.pi, heading.shape)
-        new_runs = self._runs(rng, heading.shape)
-        turn = left <= 0
-        return np.stack([np.where(turn, new_heading, heading), np.where(turn, new_runs, left)], axis=-1)
-
-    def raw_heading(self, state, positions=None):
-        return state[..., 0]
+        shape = state.shape[:-1]
+        new_heading = rng.uniform(-np.pi, np.pi, shape)
+        u = rng.random(shape)
+        x = _rows(state)
+        out = pk.advance_batch(self.kind, self.params, x, float(dt), new_heading.reshape(x.shape[:2]),
+                               u.reshape(x.shape[:2]), _NO_POSITIONS, _NO_PLANS, _NO_COUNTS)
+        return out.reshape(state.shape)
 
 
 def lawnmower_rows(free, bounds: tuple[float, float, float, float], spacing: float,
@@ -219,7 +259,7 @@ def lawnmower_rows(free, bounds: tuple[float, float, float, float], spacing: flo
     return rows
 
 
-class Lawnmower(Controller):
+class Lawnmower(_Baseline):
     """Boustrophedon sweep: rows ``spacing`` apart (default 2 × sensor radius) over the free space,
     alternately left to right and right to left; a row cut by obstacles is swept interval by interval.
 
@@ -242,6 +282,7 @@ class Lawnmower(Controller):
 
     state_dim = 3
     mirror = False
+    kind = pk.PLANNER_KINDS["lawnmower"]
 
     def __init__(self, arena, sensor_radius: float = 0.25, speed: float = 1.0, spacing: float | None = None,
                  patience: float = 2.0, slack: float = 5.0):
@@ -260,6 +301,25 @@ class Lawnmower(Controller):
         self._first_budget = self.patience * float(np.hypot(x1 - x0, y1 - y0)) / self.speed + self.slack
         self._plan: np.ndarray | None = None
         self._count: np.ndarray | None = None
+
+    @property
+    def params(self):
+        return np.array([self.speed, self.patience, self.slack])
+
+    @property
+    def plans(self) -> np.ndarray:
+        """``(Ng, W, 2)`` every robot's waypoints, padded with its last one (built by
+        :meth:`initial_state`)."""
+        if self._plan is None:
+            raise RuntimeError("lawnmower: no plan before initial_state")
+        return self._plan
+
+    @property
+    def counts(self) -> np.ndarray:
+        """``(Ng,)`` int64 length of each robot's waypoint cycle."""
+        if self._count is None:
+            raise RuntimeError("lawnmower: no plan before initial_state")
+        return self._count
 
     def _order(self, segs: list[np.ndarray]) -> np.ndarray:
         """Waypoints ``(W, 2)`` through the intervals ``segs`` (each ``(2, 2)``, in sweep order): from
@@ -299,7 +359,7 @@ class Lawnmower(Controller):
             plans.append(np.concatenate([p, p[::-1]]) if len(p) > 1 else p)
         plans = [plans[j % len(plans)] for j in range(count)]
         width = max(len(p) for p in plans)
-        self._count = np.array([len(p) for p in plans])
+        self._count = np.array([len(p) for p in plans], dtype=np.int64)
         self._plan = np.stack([np.concatenate([p, np.repeat(p[-1:], width - len(p), 0)]) for p in plans])
 
     def waypoints(self, robot: int, count: int) -> np.ndarray:
@@ -314,26 +374,28 @@ class Lawnmower(Controller):
         x[..., 2] = self._first_budget
         return x
 
-    def _target(self, idx: np.ndarray) -> np.ndarray:
-        return self._plan[np.arange(idx.shape[-1])[None, :], idx]
+    def _checked(self, state: np.ndarray) -> np.ndarray:
+        """``state`` as a contiguous ``(E, Ng, 3)`` float array with a plan for each of its robots."""
+        if state.ndim != 3 or state.shape[-1] != 3 or state.shape[1] > len(self.counts):
+            raise ValueError(f"lawnmower: state of shape {state.shape} does not fit a plan of "
+                             f"{len(self.counts)} robots")
+        return np.ascontiguousarray(state, dtype=float)
+
+    def _positions(self, state: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(np.broadcast_to(positions, state.shape[:-1] + (2,)), dtype=float)
 
     def advance(self, state, dt, rng, coupling=None, positions=None):
         if positions is None:
             raise ValueError("lawnmower needs the robots' positions")
-        idx = state[..., 0].astype(np.int64)
-        elapsed = state[..., 1] + dt
-        dist = np.linalg.norm(self._target(idx) - positions, axis=-1)
-        switch = (dist <= 0.5001 * self.speed * dt) | (elapsed > state[..., 2])
-        nxt = np.where(switch, (idx + 1) % self._count[None, :], idx)
-        d_next = np.linalg.norm(self._target(nxt) - positions, axis=-1)
-        budget = np.where(switch, self.patience * d_next / self.speed + self.slack, state[..., 2])
-        return np.stack([nxt.astype(float), np.where(switch, 0.0, elapsed), budget], axis=-1)
+        x = self._checked(state)
+        return pk.advance_batch(self.kind, self.params, x, float(dt), _NO_DRAWS, _NO_DRAWS,
+                                self._positions(x, positions), self.plans, self.counts)
 
     def raw_heading(self, state, positions=None):
         if positions is None:
             return np.zeros(state.shape[:-1])
-        d = self._target(state[..., 0].astype(np.int64)) - positions
-        return np.arctan2(d[..., 1], d[..., 0])
+        x = self._checked(state)
+        return pk.raw_heading_batch(self.kind, x, self._positions(x, positions), self.plans)
 
 
 _BASELINES: Mapping[str, type[Controller]] = {"random_walk": RandomWalk, "billiard": Billiard, "levy": Levy,

@@ -11,6 +11,9 @@ one side is not, the robot turns toward the uncovered side at ``gain`` rad/s::
 Walls, obstacles and cells outside the grid count as covered, so the bias also turns robots along
 walls instead of into them. When everything around is covered (or nothing is), the chaotic heading
 alone decides.
+
+The rule is compiled (:func:`swarmsearch.team.steering_kernels.coverage_bias_one`, robot by robot);
+:func:`coverage_bias_turn` runs it over a batch.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..world.coverage import CoverageGrid
+from .steering_kernels import coverage_bias_batch
 
 __all__ = ["coverage_bias_turn"]
 
@@ -37,17 +41,16 @@ def coverage_bias_turn(grid: CoverageGrid, robot_map: np.ndarray, positions: np.
 
     Returns:
         ``(E, N)`` turn rates [rad/s].
+
+    Raises:
+        ValueError: ``robot_map`` is not ``(E, N, grid.n_cells)``.
     """
+    headings = np.ascontiguousarray(headings, dtype=float)
     E, N = headings.shape
-    env = np.arange(E)[:, None]
-    robot = np.arange(N)[None, :]
-    uncovered = []
-    for side in (1.0, 0.0, -1.0):
-        th = headings + side * angle
-        probe = positions + lookahead[:, None] * np.stack([np.cos(th), np.sin(th)], axis=-1)
-        ij = np.floor((probe - grid.origin) / grid.cell_size).astype(np.int64)
-        inside = (ij[..., 0] >= 0) & (ij[..., 0] < grid.nx) & (ij[..., 1] >= 0) & (ij[..., 1] < grid.ny)
-        flat = np.where(inside, ij[..., 1] * grid.nx + ij[..., 0], 0)
-        uncovered.append(inside & grid.free_mask[flat] & ~robot_map[env, robot, flat])
-    left, ahead, right = (u.astype(float) for u in uncovered)
-    return gain * (left - right) * (1.0 - ahead)
+    if robot_map.shape != (E, N, grid.n_cells):
+        raise ValueError(f"robot_map: shape {robot_map.shape}, expected {(E, N, grid.n_cells)}")
+    per_robot = [np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (N,))) for v in (gain, lookahead, angle)]
+    return coverage_bias_batch(np.ascontiguousarray(robot_map, dtype=bool),
+                               np.ascontiguousarray(np.broadcast_to(positions, (E, N, 2)), dtype=float), headings,
+                               *per_robot, np.ascontiguousarray(grid.free_mask, dtype=bool), float(grid.origin[0]),
+                               float(grid.origin[1]), float(grid.cell_size), int(grid.nx), int(grid.ny))

@@ -1,0 +1,101 @@
+"""The coverage-bias turn rule, compiled, one robot at a time (see :mod:`swarmsearch.team.steering`).
+
+A robot at ``p`` with heading ``theta`` probes its own coverage map at ``p + lookahead (cos t, sin t)``
+for ``t = theta + angle`` (left), ``theta`` (ahead) and ``theta - angle`` (right). A probe is
+*uncovered* (1) when it falls in a cell of the grid whose centre is free space and the robot does not
+know it covered; walls, obstacles and points off the grid are covered (0). The turn rate is
+``gain (u_left - u_right) (1 - u_ahead)``.
+
+:func:`coverage_bias_one` can be called from other compiled code; :func:`coverage_bias_batch` loops
+it over ``(E, N)`` robots.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["coverage_bias_batch", "coverage_bias_one", "probe_uncovered"]
+
+
+@njit(cache=True, error_model="numpy")
+def probe_uncovered(qx: float, qy: float, known: np.ndarray, free_mask: np.ndarray, ox: float, oy: float,
+                    cell_size: float, nx: int, ny: int) -> float:
+    """1.0 where the point ``(qx, qy)`` lies in a free grid cell not in ``known``, else 0.0.
+
+    Args:
+        qx, qy: the probe [m].
+        known: ``(n_cells,)`` bool, the cells the robot knows are covered.
+        free_mask: ``(n_cells,)`` bool, cells whose centre is free space.
+        ox, oy: the grid's origin [m].
+        cell_size: side of a cell [m].
+        nx, ny: cells along x and y (flat index ``iy * nx + ix``).
+    """
+    fx = math.floor((qx - ox) / cell_size)
+    fy = math.floor((qy - oy) / cell_size)
+    if not (fx >= 0.0 and fx < nx and fy >= 0.0 and fy < ny):  # also false for nan
+        return 0.0
+    flat = int(fy) * nx + int(fx)
+    if free_mask[flat] and not known[flat]:
+        return 1.0
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def coverage_bias_one(px: float, py: float, heading: float, gain: float, lookahead: float, angle: float,
+                      known: np.ndarray, free_mask: np.ndarray, ox: float, oy: float, cell_size: float,
+                      nx: int, ny: int) -> float:
+    """Turn rate [rad/s] of one robot toward uncovered ground.
+
+    Args:
+        px, py: the robot's position [m].
+        heading: its heading theta [rad].
+        gain: turn rate [rad/s]; 0 turns the bias off (nothing is probed).
+        lookahead: probe distance [m].
+        angle: probe half-angle [rad].
+        known: ``(n_cells,)`` bool, the robot's coverage map.
+        free_mask, ox, oy, cell_size, nx, ny: the grid (see :func:`probe_uncovered`).
+
+    Returns:
+        ``gain (u_left - u_right) (1 - u_ahead)``.
+    """
+    if gain == 0.0:
+        return 0.0
+    th = heading + 1.0 * angle
+    left = probe_uncovered(px + lookahead * math.cos(th), py + lookahead * math.sin(th), known, free_mask,
+                           ox, oy, cell_size, nx, ny)
+    th = heading + 0.0 * angle
+    ahead = probe_uncovered(px + lookahead * math.cos(th), py + lookahead * math.sin(th), known, free_mask,
+                            ox, oy, cell_size, nx, ny)
+    th = heading + -1.0 * angle
+    right = probe_uncovered(px + lookahead * math.cos(th), py + lookahead * math.sin(th), known, free_mask,
+                            ox, oy, cell_size, nx, ny)
+    return gain * (left - right) * (1.0 - ahead)
+
+
+@njit(cache=True, error_model="numpy")
+def coverage_bias_batch(robot_map: np.ndarray, positions: np.ndarray, headings: np.ndarray, gain: np.ndarray,
+                        lookahead: np.ndarray, angle: np.ndarray, free_mask: np.ndarray, ox: float, oy: float,
+                        cell_size: float, nx: int, ny: int) -> np.ndarray:
+    """:func:`coverage_bias_one` for every robot.
+
+    Args:
+        robot_map: ``(E, N, n_cells)`` bool, each robot's coverage map.
+        positions: ``(E, N, 2)``.
+        headings: ``(E, N)`` [rad].
+        gain, lookahead, angle: ``(N,)``.
+        free_mask, ox, oy, cell_size, nx, ny: the grid (see :func:`probe_uncovered`).
+
+    Returns:
+        ``(E, N)`` turn rates [rad/s].
+    """
+    n_env, n_rob = headings.shape
+    out = np.empty((n_env, n_rob))
+    for e in range(n_env):
+        for n in range(n_rob):
+            out[e, n] = coverage_bias_one(positions[e, n, 0], positions[e, n, 1], headings[e, n], gain[n],
+                                          lookahead[n], angle[n], robot_map[e, n], free_mask, ox, oy,
+                                          cell_size, nx, ny)
+    return out
