@@ -12,7 +12,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..errors import IntegrationError, SwarmsearchError, did_you_mean
+from ..errors import IntegrationError, OscillatorError, SwarmsearchError, did_you_mean
 
 __all__ = [
     "Tableau",
@@ -252,6 +252,9 @@ def integrate(
     x = np.array(x0, dtype=float)
     scale = float(np.max(dt)) if np.ndim(dt) else float(dt)
     check_finite(x, system_name=system_name, dt=dt, t=0.0)
+    packed = _compiled_form(f, x, dt)
+    if packed is not None:
+        return _integrate_compiled(packed, x, float(dt), n_steps, every, tab, system_name, scale)
     out = np.empty((n_steps // every + 1,) + x.shape)
     out[0] = x
     with np.errstate(over="ignore", invalid="ignore"):
@@ -262,6 +265,42 @@ def integrate(
                 if i % every == 0:
                     out[i // every] = x
     return out
+
+
+def _compiled_form(f: Any, x: np.ndarray, dt: Any) -> tuple[int, np.ndarray] | None:
+    """``(kind, params)`` where ``f`` is a built-in system (or its ``deriv``) with a compiled field and
+    a scalar step; ``None`` otherwise (the numpy loop then runs ``f``)."""
+    from .oscillators.base import System, pack
+
+    system = getattr(f, "__self__", f)
+    if not isinstance(system, System) or np.ndim(dt) != 0 or x.ndim == 0 or x.shape[-1] != system.dim:
+        return None
+    if f is not system and getattr(f, "__func__", None) is not type(system).deriv:
+        return None
+    if system.dim > 4:
+        return None
+    try:
+        return pack(system)
+    except OscillatorError:
+        return None
+
+
+def _integrate_compiled(packed: tuple[int, np.ndarray], x: np.ndarray, h: float, n_steps: int, every: int,
+                        tab: Tableau, system_name: str, scale: float) -> np.ndarray:
+    """:func:`integrate` through the compiled step :func:`swarmsearch.dynamics.rk.rk_rows` (same results)."""
+    from .rk import is_classical_rk4, rk_rows
+
+    flat = np.ascontiguousarray(x.reshape(-1, x.shape[-1]))
+    rows = n_steps // every + 1
+    out = np.empty((rows,) + flat.shape)
+    a, b = np.ascontiguousarray(tab.a), np.ascontiguousarray(tab.b)
+    rk_rows(packed[0], packed[1], h, a, b, is_classical_rk4(a, b), flat, n_steps, every, out)
+    # the checks of the numpy loop, at the same steps and in the same order
+    for r in range(1, rows):
+        check_finite(out[r], system_name=system_name, dt=h, t=r * every * scale, integrator=tab.name)
+    if n_steps % every:
+        check_finite(flat, system_name=system_name, dt=h, t=n_steps * scale, integrator=tab.name)
+    return out.reshape((rows,) + x.shape)
 
 
 def max_stable_dt(system: Any, tableau: str | Tableau = RK4, x0: Any = None, t_probe: float = 20.0) -> float:

@@ -7,7 +7,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from .base import System
+from ..kinds import KINDS
+from .base import System, compiled_deriv
 
 __all__ = ["Arnold"]
 
@@ -51,14 +52,12 @@ class Arnold(System):
         return np.array([4.0, 3.5, 0.0])
 
     def deriv(self, x: np.ndarray) -> np.ndarray:
-        """Vector field, ``(..., 3) -> (..., 3)``."""
-        x = np.asarray(x, dtype=float)
-        s, c = np.sin(x), np.cos(x)
-        out = np.empty_like(x)
-        out[..., 0] = self.A * s[..., 2] + self.C * c[..., 1]
-        out[..., 1] = self.B * s[..., 0] + self.A * c[..., 2]
-        out[..., 2] = self.C * s[..., 1] + self.B * c[..., 0]
-        return out
+        """Vector field, ``(..., 3) -> (..., 3)`` (the compiled field of :func:`swarmsearch.dynamics.fields.arnold`)."""
+        return compiled_deriv(self, x)
+
+    def pack(self) -> tuple[int, np.ndarray]:
+        """``(KINDS["arnold"], (A, B, C))``, see :meth:`System.pack`."""
+        return KINDS["arnold"], np.array([self.A, self.B, self.C], dtype=float)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """Jacobian, ``(..., 3) -> (..., 3, 3)`` (zero diagonal: divergence-free)."""

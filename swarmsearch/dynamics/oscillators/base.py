@@ -18,7 +18,7 @@ import numpy as np
 
 from ...errors import OscillatorError
 
-__all__ = ["System", "as_float", "as_int", "as_float_tuple"]
+__all__ = ["System", "as_float", "as_int", "as_float_tuple", "pack", "compiled_deriv"]
 
 
 def as_float(system: str, key: str, value: Any) -> float:
@@ -159,6 +159,21 @@ class System:
         """
         raise NotImplementedError
 
+    def pack(self) -> tuple[int, np.ndarray]:
+        """The compiled form of the vector field: a family code and a flat parameter row.
+
+        Built-in systems return ``(kind, params)`` with ``kind`` a code of
+        :data:`swarmsearch.dynamics.kinds.KINDS` and ``params`` the row laid out as in
+        :data:`swarmsearch.dynamics.kinds.ROWS` (a fresh float64 array), the arguments of
+        :func:`swarmsearch.dynamics.fields.field` and :func:`swarmsearch.dynamics.rk.rk_step`.
+
+        Raises:
+            OscillatorError: the system has no compiled field (a user system, which integrates
+                through its own :meth:`deriv`).
+        """
+        raise OscillatorError(f"{self.name}: no compiled vector field; {type(self).__name__} is integrated "
+                              f"through its own deriv")
+
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Alias of :meth:`deriv`, so a system can be passed wherever ``f`` is expected."""
         return self.deriv(x)
@@ -186,3 +201,60 @@ class System:
         if not np.all(np.isfinite(x)):
             raise OscillatorError(f"{self.name}: initial state must be finite, got {x0!r}")
         return x
+
+
+def pack(system: System) -> tuple[int, np.ndarray]:
+    """The compiled form ``(kind, params (P,))`` of a system's vector field.
+
+    Args:
+        system: an oscillator.
+
+    Returns:
+        See :meth:`System.pack`.
+
+    Raises:
+        OscillatorError: no compiled field, or a subclass that replaces the ``deriv`` of the class
+            that defines the packing (its own equations are then not the packed ones).
+    """
+    cls = type(system)
+    owner = next((c for c in cls.__mro__ if "pack" in vars(c)), System)
+    if owner is not System and cls.deriv is not owner.deriv:
+        raise OscillatorError(f"{system.name}: {cls.__name__} replaces the deriv of {owner.__name__}; "
+                              f"it has no compiled vector field")
+    return system.pack()
+
+
+def compiled_deriv(system: System, x: Any) -> np.ndarray:
+    """The vector field of a built-in system through its compiled form (see :func:`pack`).
+
+    Args:
+        system: a system with a compiled field.
+        x: states, shape ``(..., dim)``.
+
+    Returns:
+        ``f(x)``, shape ``(..., dim)``.
+
+    Raises:
+        OscillatorError: the last axis is not ``dim`` long.
+    """
+    packed = system.__dict__.get("_packed")
+    if packed is None:
+        packed = system.pack() + (system.dim,)
+        object.__setattr__(system, "_packed", packed)
+    x = np.asarray(x, dtype=float)
+    if x.ndim == 0 or x.shape[-1] != packed[2]:
+        raise OscillatorError(f"{system.name}: states of shape {x.shape}, expected (..., {system.dim})")
+    return _evaluate()(packed[0], packed[1], x)
+
+
+def _evaluate():
+    """:func:`swarmsearch.dynamics.fields.evaluate`, imported on first use (numba loads then)."""
+    global _EVALUATE
+    if _EVALUATE is None:
+        from ..fields import evaluate
+
+        _EVALUATE = evaluate
+    return _EVALUATE
+
+
+_EVALUATE = None

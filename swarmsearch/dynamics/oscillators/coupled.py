@@ -3,16 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import networkx as nx
 import numpy as np
 
 from ...errors import OscillatorError
 from .base import as_float, as_int
-from .scroll import NScroll, scroll_dh, scroll_h
+from .scroll import NScroll, scroll_dh
 
-__all__ = ["Hyperchaos", "diffusive_coupling", "graph_edges", "laplacian"]
+__all__ = ["Hyperchaos", "Network", "diffusive_coupling", "graph_edges", "laplacian"]
 
 _GRAPHS = ("path", "ring", "complete")
 
@@ -33,22 +33,18 @@ def diffusive_coupling(x_cells: np.ndarray, edges: np.ndarray, weights: Any = 1.
         The coupling term of each cell, shape ``(..., L)`` (broadcast over the leading
         axes of ``x_cells`` and ``weights``).
     """
-    u = np.asarray(x_cells, dtype=float)[..., 0]
-    edges = np.asarray(edges, dtype=np.intp).reshape(-1, 2)
-    n_cells, n_edges = u.shape[-1], edges.shape[0]
+    from ..network import coupling_rows
+
+    x = np.asarray(x_cells, dtype=float)
+    edges = np.ascontiguousarray(np.asarray(edges, dtype=np.int64).reshape(-1, 2))
+    n_cells = x.shape[-2]
     w = np.asarray(weights, dtype=float)
-    lead = np.broadcast_shapes(u.shape[:-1], w.shape[:-1] if w.ndim else ())
-    if n_edges == 0:
-        return np.zeros(lead + (n_cells,)) * strength
-    u = np.broadcast_to(u, lead + (n_cells,))
-    i, j = edges[:, 0], edges[:, 1]
-    flux = np.broadcast_to(w, lead + (n_edges,)) * (u[..., j] - u[..., i])
+    lead = np.broadcast_shapes(x.shape[:-2], w.shape[:-1] if w.ndim else ())
     n_rows = int(np.prod(lead, dtype=np.int64))
-    base = (np.arange(n_rows) * n_cells)[:, None]
-    flux = flux.reshape(n_rows, n_edges).ravel()
-    size = n_rows * n_cells
-    out = np.bincount((base + i).ravel(), weights=flux, minlength=size)
-    out -= np.bincount((base + j).ravel(), weights=flux, minlength=size)
+    xs = np.ascontiguousarray(np.broadcast_to(x[..., :1], lead + (n_cells, 1)).reshape(n_rows, n_cells, 1))
+    ws = np.ascontiguousarray(np.broadcast_to(w, lead + (edges.shape[0],)).reshape(n_rows, edges.shape[0]))
+    out = np.empty((n_rows, n_cells))
+    coupling_rows(edges, ws, xs, out)
     return out.reshape(lead + (n_cells,)) * strength
 
 
@@ -111,6 +107,24 @@ def laplacian(edges: np.ndarray, cells: int) -> np.ndarray:
     return lap
 
 
+class Network(NamedTuple):
+    """The compiled form of a coupled network (arguments of :mod:`swarmsearch.dynamics.network`).
+
+    Attributes:
+        params: the n-double-scroll row of every cell (:func:`~swarmsearch.dynamics.oscillators.scroll.scroll_row`).
+        strength: D.
+        comp: 0 (coupling added to x') or 1 (to y').
+        edges: ``(M, 2)`` int64 undirected edges ``i < j``.
+        weights: ``(1, M)`` unit weights of the fixed graph (a live graph passes ``(E, M)``).
+    """
+
+    params: np.ndarray
+    strength: float
+    comp: int
+    edges: np.ndarray
+    weights: np.ndarray
+
+
 @dataclass(frozen=True)
 class Hyperchaos(NScroll):
     """L n-double-scroll cells coupled diffusively on x, cell-major state ``(..., L, 3)``.
@@ -171,6 +185,7 @@ class Hyperchaos(NScroll):
         object.__setattr__(self, "_edges", edges)
         object.__setattr__(self, "_lap", lap)
         object.__setattr__(self, "_k", 0 if self.coupling == "x" else 1)
+        object.__setattr__(self, "_network", None)
 
     @property
     def dim(self) -> int:
@@ -193,17 +208,43 @@ class Hyperchaos(NScroll):
         j = np.arange(self.cells, dtype=float)[:, None]
         return (np.array([0.1, -0.1, 0.1]) + 1e-3 * j).reshape(-1)
 
+    def cell(self) -> NScroll:
+        """One uncoupled cell: the n-double scroll with this network's ``alpha, beta, n, m, c``."""
+        return NScroll(alpha=self.alpha, beta=self.beta, n=self.n, m=self.m, c=self.c)
+
+    def pack(self) -> tuple[int, np.ndarray]:
+        """A coupled network has no single-robot compiled field: see :meth:`pack_network`.
+
+        Raises:
+            OscillatorError: always.
+        """
+        raise OscillatorError("hyperchaos: a coupled network has no per-robot compiled field; "
+                              "use Hyperchaos.pack_network() (swarmsearch.dynamics.network)")
+
+    def pack_network(self) -> "Network":
+        """The compiled form of the network for :mod:`swarmsearch.dynamics.network` (a fresh copy).
+
+        Returns:
+            A :class:`Network` with unit weights ``(1, M)`` (the fixed graph).
+        """
+        cell = self.cell().pack()[1]
+        edges = np.ascontiguousarray(self._edges, dtype=np.int64).reshape(-1, 2)
+        return Network(cell, float(self.strength), int(self._k), edges.copy(), np.ones((1, edges.shape[0])))
+
     def deriv(self, x: np.ndarray) -> np.ndarray:
-        """Vector field, ``(..., 3 L) -> (..., 3 L)``."""
+        """Vector field, ``(..., 3 L) -> (..., 3 L)`` (the compiled :func:`swarmsearch.dynamics.network.network_field`)."""
+        from ..network import network_field
+
+        net = self._network
+        if net is None:
+            net = self.pack_network()
+            object.__setattr__(self, "_network", net)
         x = np.asarray(x, dtype=float)
-        xc = x.reshape(x.shape[:-1] + (self.cells, 3))
-        x1, x2, x3 = xc[..., 0], xc[..., 1], xc[..., 2]
+        if x.ndim == 0 or x.shape[-1] != self.dim:
+            raise OscillatorError(f"{self.name}: states of shape {x.shape}, expected (..., {self.dim})")
+        xc = np.ascontiguousarray(x.reshape(-1, self.cells, 3))
         out = np.empty_like(xc)
-        out[..., 0] = self.alpha * (x2 - scroll_h(x1, self._m, self._c, self._h_knots))
-        out[..., 1] = x1 - x2 + x3
-        out[..., 2] = -self.beta * x2
-        if self._edges.shape[0]:
-            out[..., self._k] -= self.strength * (x1 @ self._lap)
+        network_field(net.params, net.strength, net.comp, net.edges, net.weights, xc, out)
         return out.reshape(x.shape)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:

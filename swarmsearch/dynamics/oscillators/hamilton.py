@@ -7,7 +7,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from .base import System
+from ..kinds import KINDS
+from .base import System, compiled_deriv
 
 __all__ = ["HenonHeiles"]
 
@@ -78,15 +79,12 @@ class HenonHeiles(System):
         return 0.5 * (p1 * p1 + p2 * p2) + 0.5 * (q1 * q1 + q2 * q2) + self.lam * (q1 * q1 * q2 - q2**3 / 3.0)
 
     def deriv(self, x: np.ndarray) -> np.ndarray:
-        """Vector field, ``(..., 4) -> (..., 4)``."""
-        x = np.asarray(x, dtype=float)
-        q1, q2 = x[..., 0], x[..., 1]
-        out = np.empty_like(x)
-        out[..., 0] = x[..., 2]
-        out[..., 1] = x[..., 3]
-        out[..., 2] = -q1 - 2.0 * self.lam * q1 * q2
-        out[..., 3] = -q2 - self.lam * (q1 * q1 - q2 * q2)
-        return out
+        """Vector field, ``(..., 4) -> (..., 4)`` (the compiled field of :func:`swarmsearch.dynamics.fields.henon_heiles`)."""
+        return compiled_deriv(self, x)
+
+    def pack(self) -> tuple[int, np.ndarray]:
+        """``(KINDS["hamilton"], (lam,))``, see :meth:`System.pack`."""
+        return KINDS["hamilton"], np.array([self.lam], dtype=float)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """Jacobian, ``(..., 4) -> (..., 4, 4)``."""

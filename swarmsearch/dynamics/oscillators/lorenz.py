@@ -7,7 +7,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from .base import System
+from ..kinds import KINDS
+from .base import System, compiled_deriv
 
 __all__ = ["Lorenz"]
 
@@ -46,14 +47,12 @@ class Lorenz(System):
         return np.array([0.10, 0.265, 0.27])
 
     def deriv(self, x: np.ndarray) -> np.ndarray:
-        """Vector field, ``(..., 3) -> (..., 3)``."""
-        x = np.asarray(x, dtype=float)
-        x1, x2, x3 = x[..., 0], x[..., 1], x[..., 2]
-        out = np.empty_like(x)
-        out[..., 0] = self.sigma * (x2 - x1)
-        out[..., 1] = x1 * (self.rho - x3) - x2
-        out[..., 2] = x1 * x2 - self.beta * x3
-        return out
+        """Vector field, ``(..., 3) -> (..., 3)`` (the compiled field of :func:`swarmsearch.dynamics.fields.lorenz`)."""
+        return compiled_deriv(self, x)
+
+    def pack(self) -> tuple[int, np.ndarray]:
+        """``(KINDS["lorenz"], (sigma, rho, beta))``, see :meth:`System.pack`."""
+        return KINDS["lorenz"], np.array([self.sigma, self.rho, self.beta], dtype=float)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """Jacobian, ``(..., 3) -> (..., 3, 3)``."""

@@ -7,7 +7,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from .base import System
+from ..kinds import KINDS
+from .base import System, compiled_deriv
 
 __all__ = ["Rossler"]
 
@@ -43,14 +44,12 @@ class Rossler(System):
         return np.array([1.0, 1.0, 0.0])
 
     def deriv(self, x: np.ndarray) -> np.ndarray:
-        """Vector field, ``(..., 3) -> (..., 3)``."""
-        x = np.asarray(x, dtype=float)
-        x1, x2, x3 = x[..., 0], x[..., 1], x[..., 2]
-        out = np.empty_like(x)
-        out[..., 0] = -x2 - x3
-        out[..., 1] = x1 + self.a * x2
-        out[..., 2] = self.b + x3 * (x1 - self.c)
-        return out
+        """Vector field, ``(..., 3) -> (..., 3)`` (the compiled field of :func:`swarmsearch.dynamics.fields.rossler`)."""
+        return compiled_deriv(self, x)
+
+    def pack(self) -> tuple[int, np.ndarray]:
+        """``(KINDS["rossler"], (a, b, c))``, see :meth:`System.pack`."""
+        return KINDS["rossler"], np.array([self.a, self.b, self.c], dtype=float)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """Jacobian, ``(..., 3) -> (..., 3, 3)``."""

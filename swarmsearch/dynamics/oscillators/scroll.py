@@ -8,9 +8,10 @@ from typing import ClassVar
 import numpy as np
 
 from ...errors import OscillatorError
-from .base import System, as_float_tuple, as_int
+from ..kinds import KINDS
+from .base import System, as_float_tuple, as_int, compiled_deriv
 
-__all__ = ["NScroll", "Chua", "scroll_h", "scroll_h_sum", "scroll_dh", "default_breakpoints"]
+__all__ = ["NScroll", "Chua", "scroll_h", "scroll_h_sum", "scroll_dh", "scroll_row", "default_breakpoints"]
 
 #: Suykens & Vandewalle's slopes ``m_0..m_{2n-1}`` and breakpoints ``c_1..c_{2n-1}``.
 _DEFAULTS: dict[int, tuple[tuple[float, ...], tuple[float, ...]]] = {
@@ -47,12 +48,29 @@ def _knots(m: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return starts, values
 
 
+def scroll_row(alpha: float, beta: float, m: np.ndarray, c: np.ndarray, knots: tuple | None = None) -> np.ndarray:
+    """The flat n-double-scroll parameter row of the compiled field.
+
+    Args:
+        alpha, beta: circuit parameters.
+        m: slopes, shape ``(2n,)``.
+        c: breakpoints, shape ``(2n - 1,)``, increasing.
+        knots: optional precomputed ``(starts, h(starts))``, each ``(2n,)``.
+
+    Returns:
+        ``(alpha, beta, 2n, m, c, starts, h(starts))``, shape ``(3 + 8 n - 1,)`` float64.
+    """
+    m, c = np.asarray(m, dtype=float).ravel(), np.asarray(c, dtype=float).ravel()
+    starts, values = _knots(m, c) if knots is None else knots
+    return np.concatenate([[float(alpha), float(beta), float(m.shape[0])], m, c, starts, values])
+
+
 def scroll_h(x: np.ndarray, m: np.ndarray, c: np.ndarray, knots: tuple | None = None) -> np.ndarray:
     """Piecewise-linear characteristic ``h(x)``.
 
     ``h(x) = m_{2n-1} x + 1/2 sum_{i=1}^{2n-1} (m_{i-1} - m_i)(|x + c_i| - |x - c_i|)``:
     odd, with slope ``m_k`` on ``c_k <= |x| < c_{k+1}`` (``c_0 = 0``). Evaluated segment
-    by segment (one sorted search), which equals the sum form.
+    by segment by the compiled :func:`swarmsearch.dynamics.fields.scroll_h1`, which equals the sum form.
 
     Args:
         x: shape ``(...)``.
@@ -63,10 +81,9 @@ def scroll_h(x: np.ndarray, m: np.ndarray, c: np.ndarray, knots: tuple | None = 
     Returns:
         Shape ``(...)``.
     """
-    starts, values = _knots(m, c) if knots is None else knots
-    a = np.abs(x)
-    k = np.searchsorted(c, a, side="right")
-    return np.sign(x) * (values[k] + m[k] * (a - starts[k]))
+    from ..fields import evaluate_scroll_h
+
+    return evaluate_scroll_h(scroll_row(0.0, 0.0, m, c, knots), x)
 
 
 def scroll_h_sum(x: np.ndarray, m: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -152,17 +169,15 @@ class NScroll(System):
 
     def h(self, x: np.ndarray) -> np.ndarray:
         """The characteristic ``h(x)``, elementwise."""
-        return scroll_h(np.asarray(x, dtype=float), self._m, self._c, self._h_knots)
+        return scroll_h(x, self._m, self._c, self._h_knots)
 
     def deriv(self, x: np.ndarray) -> np.ndarray:
-        """Vector field, ``(..., 3) -> (..., 3)``."""
-        x = np.asarray(x, dtype=float)
-        x1, x2, x3 = x[..., 0], x[..., 1], x[..., 2]
-        out = np.empty_like(x)
-        out[..., 0] = self.alpha * (x2 - scroll_h(x1, self._m, self._c, self._h_knots))
-        out[..., 1] = x1 - x2 + x3
-        out[..., 2] = -self.beta * x2
-        return out
+        """Vector field, ``(..., 3) -> (..., 3)`` (the compiled field of :func:`swarmsearch.dynamics.fields.nscroll`)."""
+        return compiled_deriv(self, x)
+
+    def pack(self) -> tuple[int, np.ndarray]:
+        """``(KINDS["nscroll"], row)`` with the row of :func:`scroll_row`, see :meth:`System.pack`."""
+        return KINDS["nscroll"], scroll_row(self.alpha, self.beta, self._m, self._c, self._h_knots)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """Jacobian, ``(..., 3) -> (..., 3, 3)`` (``h'`` is taken one-sided at breakpoints)."""

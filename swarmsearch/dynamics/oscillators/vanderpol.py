@@ -7,7 +7,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from .base import System
+from ..kinds import KINDS
+from .base import System, compiled_deriv
 
 __all__ = ["VanDerPol"]
 
@@ -45,13 +46,12 @@ class VanDerPol(System):
         return np.array([0.1, 0.0])
 
     def deriv(self, x: np.ndarray) -> np.ndarray:
-        """Vector field, ``(..., 2) -> (..., 2)``."""
-        x = np.asarray(x, dtype=float)
-        x1, x2 = x[..., 0], x[..., 1]
-        out = np.empty_like(x)
-        out[..., 0] = x2
-        out[..., 1] = self.mu * (1.0 - x1 * x1) * x2 - x1
-        return out
+        """Vector field, ``(..., 2) -> (..., 2)`` (the compiled field of :func:`swarmsearch.dynamics.fields.vanderpol`)."""
+        return compiled_deriv(self, x)
+
+    def pack(self) -> tuple[int, np.ndarray]:
+        """``(KINDS["vanderpol"], (mu,))``, see :meth:`System.pack`."""
+        return KINDS["vanderpol"], np.array([self.mu], dtype=float)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """Jacobian, ``(..., 2) -> (..., 2, 2)``."""

@@ -1,0 +1,188 @@
+"""The compiled vector fields of the oscillator families: the one place of their equations.
+
+Every family is a scalar function of a flat parameter row ``p`` (layouts in
+:data:`swarmsearch.dynamics.kinds.ROWS`) and a state of up to four components, returning four
+derivative components (zeros past the family's dimension). :func:`field` dispatches on the integer
+family code of :data:`~swarmsearch.dynamics.kinds.KINDS`; called with a constant code inside another
+compiled function it reduces to that family's formula. The numpy ``deriv`` of each built-in system
+evaluates these same functions through :func:`deriv_rows`.
+
+Nothing here is compiled at import; each function compiles on its first call and is cached on disk.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .kinds import ARNOLD, HAMILTON, KINDS, LORENZ, NSCROLL, ROSSLER, VANDERPOL
+
+__all__ = [
+    "KINDS",
+    "lorenz",
+    "arnold",
+    "rossler",
+    "scroll_h1",
+    "nscroll",
+    "henon_heiles",
+    "vanderpol",
+    "field",
+    "deriv_rows",
+    "scroll_h_rows",
+    "evaluate",
+    "evaluate_scroll_h",
+]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def lorenz(p, y0, y1, y2, y3):
+    """Lorenz: ``p = (sigma, rho, beta)``; ``(sigma (y - x), x (rho - z) - y, x y - beta z, 0)``."""
+    return p[0] * (y1 - y0), y0 * (p[1] - y2) - y1, y0 * y1 - p[2] * y2, 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def arnold(p, y0, y1, y2, y3):
+    """Arnold (ABC) flow: ``p = (A, B, C)``."""
+    return (p[0] * math.sin(y2) + p[2] * math.cos(y1), p[1] * math.sin(y0) + p[0] * math.cos(y2),
+            p[2] * math.sin(y1) + p[1] * math.cos(y0), 0.0)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def rossler(p, y0, y1, y2, y3):
+    """Rössler: ``p = (a, b, c)``; ``(-y - z, x + a y, b + z (x - c), 0)``."""
+    return -y1 - y2, y0 + p[0] * y1, p[1] + y2 * (y0 - p[2]), 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def scroll_h1(p, x):
+    """The piecewise-linear characteristic ``h(x)`` of the n-double scroll row ``p``.
+
+    ``h`` is odd with slope ``m_k`` on ``c_k <= |x| < c_{k+1}`` (``c_0 = 0``):
+    ``h(x) = sign(x) (h(C_k) + m_k (|x| - C_k))`` with ``C_k`` the start of the segment of ``|x|``
+    (equal to Suykens' sum ``m_{2n-1} x + 1/2 sum_i (m_{i-1} - m_i)(|x + c_i| - |x - c_i|)``).
+
+    Args:
+        p: the row ``alpha, beta, S, m (S), c (S - 1), starts (S), h(starts) (S)``.
+        x: the argument.
+
+    Returns:
+        ``h(x)``.
+    """
+    n_seg = int(p[2])
+    a = abs(x)
+    k = 0
+    while k < n_seg - 1 and p[3 + n_seg + k] <= a:
+        k += 1
+    sgn = 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
+    return sgn * (p[3 + 3 * n_seg - 1 + k] + p[3 + k] * (a - p[3 + 2 * n_seg - 1 + k]))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def nscroll(p, y0, y1, y2, y3):
+    """n-double scroll (Chua for n = 1): ``(alpha (y - h(x)), x - y + z, -beta y, 0)``."""
+    return p[0] * (y1 - scroll_h1(p, y0)), y0 - y1 + y2, -p[1] * y1, 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def henon_heiles(p, y0, y1, y2, y3):
+    """Hénon-Heiles, state ``(x, y, px, py)``, ``p = (lam,)``."""
+    return y2, y3, -y0 - 2.0 * p[0] * y0 * y1, -y1 - p[0] * (y0 * y0 - y1 * y1)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def vanderpol(p, y0, y1, y2, y3):
+    """Van der Pol, ``p = (mu,)``; ``(y, mu (1 - x^2) y - x, 0, 0)``."""
+    return y1, p[0] * (1.0 - y0 * y0) * y1 - y0, 0.0, 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def field(kind, p, y0, y1, y2, y3):
+    """The vector field of family ``kind`` (a code of ``KINDS``) at one state.
+
+    Args:
+        kind: family code.
+        p: the family's parameter row, ``(P,)``.
+        y0, y1, y2, y3: the state (zeros past the family's dimension).
+
+    Returns:
+        The four derivative components (zeros past the family's dimension).
+    """
+    if kind == LORENZ:
+        return lorenz(p, y0, y1, y2, y3)
+    if kind == ARNOLD:
+        return arnold(p, y0, y1, y2, y3)
+    if kind == ROSSLER:
+        return rossler(p, y0, y1, y2, y3)
+    if kind == NSCROLL:
+        return nscroll(p, y0, y1, y2, y3)
+    if kind == HAMILTON:
+        return henon_heiles(p, y0, y1, y2, y3)
+    if kind == VANDERPOL:
+        return vanderpol(p, y0, y1, y2, y3)
+    return np.nan, np.nan, np.nan, np.nan
+
+
+@njit(cache=True, error_model="numpy")
+def deriv_rows(kind, p, x, out):
+    """The field at every row of ``x``, into ``out``.
+
+    Args:
+        kind: family code.
+        p: parameter row ``(P,)``.
+        x: states ``(R, d)``, ``1 <= d <= 4``.
+        out: ``(R, d)``, written.
+    """
+    d = x.shape[1]
+    for r in range(x.shape[0]):
+        y0 = x[r, 0]
+        y1 = x[r, 1] if d > 1 else 0.0
+        y2 = x[r, 2] if d > 2 else 0.0
+        y3 = x[r, 3] if d > 3 else 0.0
+        f0, f1, f2, f3 = field(kind, p, y0, y1, y2, y3)
+        out[r, 0] = f0
+        if d > 1:
+            out[r, 1] = f1
+        if d > 2:
+            out[r, 2] = f2
+        if d > 3:
+            out[r, 3] = f3
+
+
+@njit(cache=True, error_model="numpy")
+def scroll_h_rows(p, x, out):
+    """``h`` of the n-double scroll row ``p`` at every entry of ``x`` ``(R,)``, into ``out`` ``(R,)``."""
+    for r in range(x.shape[0]):
+        out[r] = scroll_h1(p, x[r])
+
+
+def evaluate(kind: int, params: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The field of family ``kind`` over any leading axes (numpy in, numpy out).
+
+    Args:
+        kind: family code.
+        params: parameter row ``(P,)`` float64.
+        x: states ``(..., d)`` with ``d`` the family's dimension.
+
+    Returns:
+        ``f(x)``, shape ``(..., d)``.
+    """
+    x = np.asarray(x, dtype=float)
+    if x.ndim == 2 and x.flags.c_contiguous:
+        out = np.empty(x.shape)
+        deriv_rows(kind, params, x, out)
+        return out
+    flat = np.ascontiguousarray(x.reshape(-1, x.shape[-1]))
+    out = np.empty(flat.shape)
+    deriv_rows(kind, params, flat, out)
+    return out.reshape(x.shape)
+
+
+def evaluate_scroll_h(params: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``h(x)`` of the n-double scroll row ``params`` elementwise, any shape."""
+    x = np.asarray(x, dtype=float)
+    flat = np.ascontiguousarray(x.reshape(-1))
+    out = np.empty_like(flat)
+    scroll_h_rows(params, flat, out)
+    return out.reshape(x.shape)

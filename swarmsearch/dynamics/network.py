@@ -1,0 +1,147 @@
+"""Compiled hyperchaos: n-double-scroll cells coupled diffusively over a graph, for many envs at once.
+
+A network of ``L`` cells (cell ``j`` on robot ``j``) has the field of each cell
+(:func:`swarmsearch.dynamics.fields.nscroll`) plus, on component ``comp`` (0: x, 1: y), the coupling
+``D * sum_{l in N(j)} w_jl (x_l - x_j)`` over an undirected edge list with per-env weights
+(1 = edge live, 0 = not). The coupling is summed as :func:`~swarmsearch.dynamics.oscillators.diffusive_coupling`
+does: for cell ``j``, the fluxes ``w (x_b - x_a)`` of the edges ``(a, b)`` with ``a = j`` in edge
+order, minus those with ``b = j``, times ``D``, added to the cell's own derivative.
+
+A fixed graph is the edge list with unit weights (``weights`` of shape ``(1, M)``); the live
+communication graph is the complete edge list with the weights of the pairs in range.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .fields import nscroll
+
+__all__ = ["coupling_rows", "network_field", "network_rk_step"]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _flux_sums(edges, weights, wr, y, pos, neg):
+    """Per cell, the fluxes ``w (x_b - x_a)`` of the edges leaving it (``pos``) and entering it (``neg``)."""
+    for j in range(y.shape[0]):
+        pos[j] = 0.0
+        neg[j] = 0.0
+    for m in range(edges.shape[0]):
+        a, b = edges[m, 0], edges[m, 1]
+        flux = weights[wr, m] * (y[b, 0] - y[a, 0])
+        pos[a] += flux
+        neg[b] += flux
+
+
+@njit(cache=True, error_model="numpy")
+def coupling_rows(edges, weights, x, out):
+    """The unscaled coupling ``sum_{l in N(j)} w_jl (x_l - x_j)`` of every cell, one network per row.
+
+    Args:
+        edges: ``(M, 2)`` int64 undirected edges.
+        weights: ``(R, M)`` or ``(1, M)`` edge weights.
+        x: ``(R, L, q)`` cell states (only ``[..., 0]`` is read).
+        out: ``(R, L)``, written.
+    """
+    L = x.shape[1]
+    pos, neg = np.empty(L), np.empty(L)
+    one = weights.shape[0] == 1
+    for r in range(x.shape[0]):
+        _flux_sums(edges, weights, 0 if one else r, x[r], pos, neg)
+        for j in range(L):
+            out[r, j] = pos[j] - neg[j]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _cells_field(p, strength, comp, edges, weights, wr, y, f, pos, neg):
+    """The network field at the cell states ``y`` ``(L, 3)`` into ``f`` ``(L, 3)``, weight row ``wr``."""
+    L = y.shape[0]
+    for j in range(L):
+        f[j, 0], f[j, 1], f[j, 2], _ = nscroll(p, y[j, 0], y[j, 1], y[j, 2], 0.0)
+    _flux_sums(edges, weights, wr, y, pos, neg)
+    for j in range(L):
+        f[j, comp] = f[j, comp] + (pos[j] - neg[j]) * strength
+
+
+@njit(cache=True, error_model="numpy")
+def network_field(p, strength, comp, edges, weights, x, out):
+    """The field of coupled networks, one per row.
+
+    Args:
+        p: the n-double-scroll parameter row of every cell (see :data:`~swarmsearch.dynamics.kinds.ROWS`).
+        strength: D.
+        comp: 0 (coupling added to x') or 1 (to y').
+        edges: ``(M, 2)`` int64 undirected edges, each listed once.
+        weights: ``(E, M)`` or ``(1, M)`` (one row for every network) edge weights.
+        x: ``(E, L, 3)`` cell states.
+        out: ``(E, L, 3)``, written.
+    """
+    L = x.shape[1]
+    pos, neg = np.empty(L), np.empty(L)
+    one = weights.shape[0] == 1
+    for e in range(x.shape[0]):
+        _cells_field(p, strength, comp, edges, weights, 0 if one else e, x[e], out[e], pos, neg)
+
+
+@njit(cache=True, error_model="numpy")
+def network_rk_step(p, strength, comp, edges, weights, h, A, b, x, out):
+    """One explicit Runge-Kutta step of every env's coupled network.
+
+    The stages follow :func:`swarmsearch.dynamics.integrate.step` applied to the whole ``(E, L, 3)``
+    array (nonzero tableau entries only, summed left to right).
+
+    Args:
+        p, strength, comp, edges, weights: see :func:`network_field`.
+        h: step size.
+        A: ``(s, s)`` stage matrix; b: ``(s,)`` weights.
+        x: ``(E, L, 3)`` states at the start of the step.
+        out: ``(E, L, 3)`` the new states, written (may not be ``x``).
+    """
+    E, L = x.shape[0], x.shape[1]
+    s = b.shape[0]
+    k = np.empty((s, L, 3))
+    y = np.empty((L, 3))
+    pos, neg = np.empty(L), np.empty(L)
+    one = weights.shape[0] == 1
+    for e in range(E):
+        wr = 0 if one else e
+        for i in range(s):
+            first = True
+            for j in range(i):
+                aij = A[i, j]
+                if aij != 0.0:
+                    if first:
+                        for c in range(L):
+                            for q in range(3):
+                                y[c, q] = aij * k[j, c, q]
+                        first = False
+                    else:
+                        for c in range(L):
+                            for q in range(3):
+                                y[c, q] = y[c, q] + aij * k[j, c, q]
+            if first:
+                for c in range(L):
+                    for q in range(3):
+                        y[c, q] = x[e, c, q]
+            else:
+                for c in range(L):
+                    for q in range(3):
+                        y[c, q] = x[e, c, q] + h * y[c, q]
+            _cells_field(p, strength, comp, edges, weights, wr, y, k[i], pos, neg)
+        first = True
+        for i in range(s):
+            bi = b[i]
+            if bi != 0.0:
+                if first:
+                    for c in range(L):
+                        for q in range(3):
+                            y[c, q] = bi * k[i, c, q]
+                    first = False
+                else:
+                    for c in range(L):
+                        for q in range(3):
+                            y[c, q] = y[c, q] + bi * k[i, c, q]
+        for c in range(L):
+            for q in range(3):
+                out[e, c, q] = x[e, c, q] + h * y[c, q]
