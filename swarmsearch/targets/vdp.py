@@ -6,11 +6,16 @@ is drawn onto it and circles the target); an obstacle's field is the same field 
 (unstable limit cycle, it pushes a robot outward). Inside the influence radius ``D0`` the robot's own
 velocity is blended with the field direction (eq. 17), averaged over the objects in range.
 
-All functions are pure and vectorised over leading axes; the simulator calls them every step.
+All functions are pure and vectorised over leading axes; the simulator calls them every step. Each law
+is written once, as a compiled scalar function of :mod:`swarmsearch.targets.field_kernels` (one robot,
+one object) that a compiled step can call directly; the functions here check names and shapes and run
+those over the arrays. Nothing is compiled on import: numba is imported and the laws are compiled
+(and cached on disk) on first use.
 """
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 from typing import Sequence
 
@@ -28,6 +33,8 @@ __all__ = [
     "distracting_force",
     "blend_weight",
     "field_velocity",
+    "FORM_CODES",
+    "BLEND_CODES",
 ]
 
 #: Field forms: ``"standard"`` x' = y, y' = mu (1 - x^2) y - x; ``"printed"`` uses (1 - y^2) y (eq. 13).
@@ -37,7 +44,10 @@ BLENDS = ("rising", "edge", "force", "printed")
 #: Length of the field velocity v'_k relative to the robot's speed I (eq. 16): ``full`` I, ``half`` I/2.
 SCALES = {"full": 1.0, "half": 0.5}
 
-_EPS = 1e-12
+#: Integer code of each field form, as the compiled laws take it.
+FORM_CODES = {name: i for i, name in enumerate(FORMS)}
+#: Integer code of each blend mode, as the compiled laws take it.
+BLEND_CODES = {name: i for i, name in enumerate(BLENDS)}
 
 
 def _check(name: str, value: str, choices) -> None:
@@ -62,18 +72,18 @@ def cycle_amplitude(form: str = "standard") -> float:
         The amplitude ``A``; the field is scaled by ``s = R / A``.
     """
     _check("field form", form, FORMS)
-    return 2.0 if form == "standard" else 2.0 / np.sqrt(3.0)
+    return 2.0 if form == "standard" else 2.0 / math.sqrt(3.0)
 
 
 @lru_cache(maxsize=256)
 def cycle_max_radius(mu: float, form: str = "standard") -> float:
     """Largest distance from the centre reached on the unscaled limit cycle, max |u| (numerical).
 
-    The Van der Pol cycle is not a circle: for mu = 1 it reaches |x| = 2 but |u| ≈ 2.67 (along the
-    velocity axis). The simulator scales each object's field by ``R · A / max|u|`` so that the whole
-    cycle lies within the object's radius R: a robot captured on a target's cycle is within its
-    detection radius, and an obstacle's (unstable) cycle lies inside its hard wall, so everywhere
-    outside the wall the time-reversed field pushes outward.
+    The Van der Pol cycle is not a circle: for mu = 1 it reaches |x| = 2, |y| ≈ 2.67 and |u| ≈ 2.83.
+    The simulator scales each object's field by ``R · A / max|u|`` so that the whole cycle lies within
+    the object's radius R: a robot captured on a target's cycle is within its detection radius, and an
+    obstacle's (unstable) cycle lies inside its hard wall, so everywhere outside the wall the
+    time-reversed field pushes outward.
 
     Args:
         mu: VDP damping (> 0).
@@ -83,25 +93,22 @@ def cycle_max_radius(mu: float, form: str = "standard") -> float:
         max |u| over one period of the settled cycle.
     """
     _check("field form", form, FORMS)
-    mu = float(mu)
+    return float(_kernels().cycle_max_radius_of(float(mu), FORM_CODES[form]))
 
-    def f(u):
-        x, y = u
-        if form == "standard":
-            return np.array([y, mu * (1.0 - x * x) * y - x])
-        return np.array([y, mu * (1.0 - y * y) * y - x])
 
-    u = np.array([cycle_amplitude(form), 0.0])
-    h = 4e-3 if mu < 5 else 4e-3 * 5 / mu
-    period = 2 * np.pi + 2.0 * mu * 2.0  # generous: more than one period for mu up to ~10
-    best = 0.0
-    for phase in (0, 1):
-        for _ in range(int((25.0 if phase == 0 else period) / h)):
-            k1 = f(u); k2 = f(u + 0.5 * h * k1); k3 = f(u + 0.5 * h * k2); k4 = f(u + h * k3)  # noqa: E702
-            u = u + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-            if phase == 1:
-                best = max(best, float(np.hypot(*u)))
-    return best
+def _kernels():
+    """The compiled laws (imports numba on first use)."""
+    from . import field_kernels
+
+    return field_kernels
+
+
+def _flat(a, shape, dtype=float) -> np.ndarray:
+    """``a`` broadcast to ``shape``, as a flat contiguous writable array (no copy where it already is one)."""
+    a = np.asarray(a, dtype=dtype)
+    if a.shape != tuple(shape):
+        a = np.broadcast_to(a, shape).copy()
+    return np.ascontiguousarray(a).reshape(-1)
 
 
 def vdp_direction(
@@ -119,6 +126,7 @@ def vdp_direction(
     ``f(u) = (u_y, mu (1 - u_y²) u_y - u_x)`` (``form="printed"``), i.e. the velocity of the scaled
     oscillator ``p = p_o + s u``. Its limit cycle has the object's radius. ``stable=False`` reverses
     time (``-f``): the limit cycle becomes unstable and pushes a robot outside it further out.
+    One robot and one object: :func:`swarmsearch.targets.field_kernels.vdp_field_at`.
 
     Args:
         rel: robot position minus object centre, shape (..., 2).
@@ -133,15 +141,11 @@ def vdp_direction(
     """
     _check("field form", form, FORMS)
     rel = np.asarray(rel, dtype=float)
-    s = np.asarray(radius, dtype=float) / cycle_amplitude(form)
-    mu = np.asarray(mu, dtype=float)
-    ux = rel[..., 0] / s
-    uy = rel[..., 1] / s
-    damp = 1.0 - (ux * ux if form == "standard" else uy * uy)
-    sign = np.where(np.asarray(stable, dtype=bool), 1.0, -1.0)
-    fx = sign * s * uy
-    fy = sign * s * (mu * damp * uy - ux)
-    return np.stack(np.broadcast_arrays(fx, fy), axis=-1)
+    stable = np.asarray(stable, dtype=bool)
+    shape = np.broadcast_shapes(rel.shape[:-1], np.shape(radius), np.shape(mu), stable.shape)
+    out = _kernels().vdp_field_many(_flat(rel[..., 0], shape), _flat(rel[..., 1], shape), _flat(radius, shape),
+                                    _flat(mu, shape), _flat(stable, shape, bool), FORM_CODES[form])
+    return out.reshape(shape + (2,))
 
 
 def distracting_force(d: np.ndarray) -> np.ndarray:
@@ -154,10 +158,11 @@ def distracting_force(d: np.ndarray) -> np.ndarray:
         d: distance between robot and object, any shape.
 
     Returns:
-        ``D(d)``, same shape as ``d``.
+        ``D(d)``, same shape as ``d`` (a float for a scalar ``d``).
     """
     d = np.asarray(d, dtype=float)
-    return 0.325 / ((0.2 * d + 1.0) * np.exp(3.0 * (0.2 * d - 1.0)))
+    out = _kernels().distracting_force_many(_flat(d, d.shape)).reshape(d.shape)
+    return out if out.ndim else out[()]
 
 
 def blend_weight(d: np.ndarray, influence, mode: str = "rising", *, radius=0.0) -> np.ndarray:
@@ -173,6 +178,8 @@ def blend_weight(d: np.ndarray, influence, mode: str = "rising", *, radius=0.0) 
     * ``"printed"``: ``w = d / D0`` inside ``D0``, the weights as printed in eq. 17 (the field counts
       most at the rim, least at the centre).
 
+    One robot and one object: :func:`swarmsearch.targets.field_kernels.blend_weight_at`.
+
     Args:
         d: robot–object distance, any shape.
         influence: ``D0`` (> 0), broadcastable to ``d``.
@@ -180,22 +187,15 @@ def blend_weight(d: np.ndarray, influence, mode: str = "rising", *, radius=0.0) 
         radius: object radius ``R`` (< ``D0``), broadcastable to ``d``; used by ``"edge"`` only.
 
     Returns:
-        ``w``, shape ``broadcast(d, influence)``, in [0, 1].
+        ``w``, shape ``broadcast(d, influence)`` (and ``radius`` for ``"edge"``), in [0, 1].
     """
     _check("blend mode", mode, BLENDS)
     d = np.asarray(d, dtype=float)
-    d0 = np.asarray(influence, dtype=float)
-    inside = d < d0
-    if mode == "rising":
-        w = 1.0 - d / d0
-    elif mode == "edge":
-        r = np.asarray(radius, dtype=float)
-        w = (d0 - d) / np.maximum(d0 - r, _EPS)
-    elif mode == "force":
-        w = distracting_force(d) / distracting_force(0.0)
-    else:
-        w = d / d0
-    return np.where(inside, np.clip(w, 0.0, 1.0), 0.0)
+    edge = mode == "edge"
+    shape = np.broadcast_shapes(d.shape, np.shape(influence), *((np.shape(radius),) if edge else ()))
+    r = _flat(radius, shape) if edge else np.zeros(math.prod(shape))
+    out = _kernels().blend_weight_many(_flat(d, shape), _flat(influence, shape), r, BLEND_CODES[mode])
+    return out.reshape(shape)
 
 
 def field_velocity(
@@ -220,7 +220,8 @@ def field_velocity(
     the blend ``(1 − w_k) v_robot + w_k v'_k`` (:func:`blend_weight`) is averaged over the ``n`` objects
     in range, and the result is rescaled to the robot's speed ``I``. Robots with no object in range
     keep ``v_robot`` exactly. Where the field vanishes (a robot at an object's centre) it contributes
-    nothing; where the average vanishes the robot keeps ``v_robot``.
+    nothing; where the average vanishes the robot keeps ``v_robot``. One robot:
+    :func:`swarmsearch.targets.field_kernels.field_velocity_at`.
 
     Args:
         positions: robot positions, shape (E, N, 2).
@@ -238,38 +239,27 @@ def field_velocity(
     Returns:
         The new velocities, shape (E, N, 2), each of the robot's own speed.
     """
-    for mode in ([blend] if isinstance(blend, str) else blend):
+    modes = [blend] if isinstance(blend, str) else list(blend)
+    for mode in modes:
         _check("blend mode", mode, BLENDS)
     _check("field form", form, FORMS)
     _check("field scale", scale, tuple(SCALES))
     positions = np.asarray(positions, dtype=float)
     velocity = np.asarray(velocity, dtype=float)
     centres = np.asarray(centres, dtype=float).reshape(-1, 2)
-    if centres.shape[0] == 0:
+    k = centres.shape[0]
+    if k == 0:
         return velocity.copy()
-    rel = positions[..., None, :] - centres  # (E, N, K, 2)
-    dist = np.hypot(rel[..., 0], rel[..., 1])  # (E, N, K)
-    field = vdp_direction(rel, radii, mu, stable=stable, form=form)
-    length = np.hypot(field[..., 0], field[..., 1])
-    speed = np.hypot(velocity[..., 0], velocity[..., 1])  # (E, N)
-    unit = field / np.where(length > _EPS, length, 1.0)[..., None]
-    unit = np.where((length > _EPS)[..., None], unit, 0.0)
-    v_field = unit * (speed[..., None, None] * SCALES[scale])
-    if isinstance(blend, str):
-        w = blend_weight(dist, influence, blend, radius=radii)
-    else:  # one mode per object
-        modes = np.asarray(blend)
-        w = np.zeros_like(dist)
-        for mode in np.unique(modes):
-            k = modes == mode
-            w[..., k] = blend_weight(dist[..., k], np.asarray(influence, float)[k], str(mode),
-                                     radius=np.asarray(radii, float)[k])
-    in_range = np.asarray(active, dtype=bool) & (dist < np.asarray(influence, dtype=float))
-    w = np.where(in_range, w, 0.0)[..., None]
-    mixed = (1.0 - w) * velocity[..., None, :] + w * v_field  # (E, N, K, 2)
-    n = in_range.sum(axis=-1)  # (E, N)
-    total = np.where(in_range[..., None], mixed, 0.0).sum(axis=-2) / np.maximum(n, 1)[..., None]
-    norm = np.hypot(total[..., 0], total[..., 1])
-    ok = (n > 0) & (norm > _EPS * np.maximum(speed, 1.0))
-    rescaled = total * (speed / np.where(ok, norm, 1.0))[..., None]
-    return np.where(ok[..., None], rescaled, velocity)
+    lead = np.broadcast_shapes(positions.shape[:-1], velocity.shape[:-1])
+    b = math.prod(lead)
+    codes = np.array([BLEND_CODES[m] for m in modes], dtype=np.int64)
+    out = _kernels().field_velocity_many(
+        _flat(positions, lead + (2,)).reshape(b, 2),
+        _flat(velocity, lead + (2,)).reshape(b, 2),
+        np.ascontiguousarray(centres),
+        _flat(radii, (k,)), _flat(influence, (k,)), _flat(mu, (k,)), _flat(stable, (k,), bool),
+        _flat(codes, (k,), np.int64),
+        _flat(active, lead + (k,), bool).reshape(b, k),
+        FORM_CODES[form], SCALES[scale],
+    )
+    return out.reshape(lead + (2,))
