@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import statistics
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -26,9 +26,9 @@ import numpy as np
 from .dynamics import oscillators as osc
 from .bench.executors import execute
 from .bench.jobs import Job, with_robots
-from .errors import SwarmsearchError
+from .errors import ScenarioError, SwarmsearchError
 from .team.heading import HEADING_MODES
-from .config.presets import Preset, apply_preset, preset_toml
+from .config.presets import PlannerSpec, Preset, apply_preset, preset_toml
 from .schema.spec import HeadingSpec, Scenario
 
 __all__ = ["Candidate", "TuneResult", "candidates", "chaos_rate", "tune", "MIN_LAMBDA", "MIN_LYAPUNOV_TIMES"]
@@ -60,7 +60,9 @@ class TuneResult:
     Attributes:
         best: the winning preset (``None`` when no candidate was chaotic).
         rows: one dict per candidate (knobs, ``lambda1``, ``lyapunov_times``, ``chaotic``, ``score``,
-            ``t90``, ``t_all_targets``, ``coverage``, ``entropy_rate``, ``reached``), best first.
+            ``t90``, ``t_all_targets``, ``coverage``, ``entropy_rate``, ``reached``, ``invalid``: the
+            first validation problem of a setting whose scenario is invalid, never run and counted as
+            failed, else ``""``), best first.
         lambda1: the oscillator's measured λ1 (oscillator time).
     """
 
@@ -102,8 +104,9 @@ def candidates(budget: int, rng: np.random.Generator, modes=HEADING_MODES) -> li
 
 
 def _preset(name: str, oscillator: str, params: dict, c: Candidate, description: str) -> Preset:
-    return Preset(name=name, oscillator=oscillator, description=description, params=dict(params),
-                  heading=c.heading(), coverage_bias=c.coverage_bias, bias_lookahead=c.bias_lookahead)
+    planner = PlannerSpec(oscillator=oscillator, params=dict(params), heading=c.heading(),
+                          coverage_bias=c.coverage_bias, bias_lookahead=c.bias_lookahead)
+    return Preset(name=name, planner=planner, description=description)
 
 
 def tune(scenario: Scenario, planner: str, *, budget: int = 16, seeds: int = 3, robots: int | None = None,
@@ -152,11 +155,16 @@ def tune(scenario: Scenario, planner: str, *, budget: int = 16, seeds: int = 3, 
         times = lam * c.time_scale * duration
         row = {"time_scale": c.time_scale, "gain": c.gain, "mode": c.mode, "coverage_bias": c.coverage_bias,
                "bias_lookahead": c.bias_lookahead, "lambda1": lam, "lyapunov_times": times,
-               "chaotic": bool(lam > MIN_LAMBDA and times >= MIN_LYAPUNOV_TIMES), "runs": []}
+               "chaotic": bool(lam > MIN_LAMBDA and times >= MIN_LYAPUNOV_TIMES), "runs": [],
+               "invalid": ""}
         rows.append(row)
         if not row["chaotic"]:
             continue
-        variant = apply_preset(base, _preset("candidate", planner, params, c, ""))
+        try:
+            variant = apply_preset(base, _preset("candidate", planner, params, c, ""))
+        except ScenarioError as exc:  # e.g. sim.dt beyond the stability limit at this time scale
+            row["expected"], row["invalid"] = seeds, exc.problems[0]
+            continue
         new = [Job("tune", variant, None, None, s, duration) for s in range(seeds)]
         by_hash[new[0].variant().hash] = row
         row["expected"] = len(new)
@@ -235,7 +243,9 @@ def write_preset(result: TuneResult, path: Path, command: str) -> Path:
     """Write the best preset as TOML (with the command that made it in its description)."""
     if result.best is None:
         raise SwarmsearchError("tune: no candidate satisfied the chaos constraint; nothing to write")
-    preset = replace(result.best, description=result.best.description + f" Made by: {command}")
+    best = result.best
+    preset = Preset(name=best.name, planner=best.planner, comms=best.comms,
+                    description=best.description + f" Made by: {command}")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(preset_toml(preset))

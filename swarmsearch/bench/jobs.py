@@ -10,12 +10,12 @@ import hashlib
 import math
 import time
 import traceback
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import SwarmsearchError, did_you_mean
-from ..schema.spec import HeadingSpec, Scenario
+from ..schema.spec import HeadingSpec, Scenario, table_dict
 from . import metrics as mx
 
 __all__ = ["Job", "COLUMNS", "KEY", "derive_seed", "with_planner", "with_robots", "own_planner",
@@ -73,10 +73,16 @@ def with_planner(scenario: Scenario, name: str) -> Scenario:
         from ..config.presets import apply_preset, load_preset
 
         return apply_preset(scenario, load_preset(name))
-    groups = tuple(g if g.oscillator == name else
-                   replace(g, oscillator=name, params={}, state=None, heading=HeadingSpec(), planner_params={})
-                   for g in scenario.robots)
-    return replace(scenario, robots=groups)
+    from ..config.scenario import derive
+
+    groups = []
+    for g in scenario.robots:
+        d = table_dict(g)
+        if g.oscillator != name:
+            d.pop("state", None)
+            d.update(oscillator=name, params={}, heading=table_dict(HeadingSpec()), planner_params={})
+        groups.append(d)
+    return derive(scenario, robots=groups)
 
 
 def with_robots(scenario: Scenario, count: int) -> Scenario:
@@ -87,7 +93,9 @@ def with_robots(scenario: Scenario, count: int) -> Scenario:
         raise SwarmsearchError(f"robots: team size must be at least 1, got {count}")
     g = scenario.robots[0]
     jitter = g.state_jitter if (g.state_jitter > 0 or count == 1) else 1e-3
-    return replace(scenario, robots=(replace(g, count=int(count), start="random", state_jitter=jitter),))
+    from ..config.scenario import derive
+
+    return derive(scenario, robots=[{**table_dict(g), "count": int(count), "start": "random", "state_jitter": jitter}])
 
 
 @dataclass(frozen=True)
@@ -119,7 +127,9 @@ class Job:
             s = with_robots(s, self.robots)
         if self.planner is not None:
             s = with_planner(s, self.planner)
-        return replace(s, sim=replace(s.sim, duration=float(self.duration)))
+        from ..config.scenario import derive
+
+        return derive(s, sim__duration=float(self.duration))
 
     @property
     def planner_name(self) -> str:

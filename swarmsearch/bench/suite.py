@@ -16,12 +16,13 @@ Unknown keys are errors. Packaged suites are the ``*.toml`` files of :data:`SUIT
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import tomllib
-from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import SwarmsearchError, did_you_mean
+from ..errors import ScenarioError, SwarmsearchError, did_you_mean
+from ..schema.suite import Suite
 from .jobs import Job
 
 __all__ = ["SUITE_DIR", "Suite", "SuiteError", "list_suites", "load_suite", "build_jobs", "DEFAULT_SEEDS"]
@@ -30,26 +31,18 @@ __all__ = ["SUITE_DIR", "Suite", "SuiteError", "list_suites", "load_suite", "bui
 SUITE_DIR: Path = Path(__file__).resolve().parents[2] / "benchmarks" / "suites"
 #: Seeds per configuration when neither the suite nor ``--seeds`` says.
 DEFAULT_SEEDS = 3
-_KEYS = {"name", "description", "scenarios", "planners", "robots", "seeds", "duration", "dt"}
 
 
 class SuiteError(SwarmsearchError):
-    """A suite file or a bench argument is invalid."""
+    """A suite file or a bench argument is invalid.
 
+    Attributes:
+        problems: every problem found, one line each.
+    """
 
-@dataclass(frozen=True)
-class Suite:
-    """A parsed suite file (see the module docstring)."""
-
-    name: str
-    scenarios: tuple[str, ...]
-    planners: tuple[str, ...] | None = None
-    robots: tuple[int, ...] | None = None
-    seeds: int | None = None
-    duration: float | None = None
-    description: str = ""
-    source: str | None = None
-    dt: float | None = None
+    def __init__(self, message: str, problems: list[str] | None = None):
+        super().__init__(message)
+        self.problems = list(problems) if problems else [message]
 
 
 def list_suites() -> list[str]:
@@ -72,10 +65,11 @@ def _suite_file(arg: str) -> Path | None:
 
 
 def load_suite(name_or_path: str) -> Suite:
-    """Read and check a suite file.
+    """Read and check a suite file (schema: :class:`swarmsearch.schema.suite.Suite`).
 
     Raises:
-        SuiteError: unreadable file, unknown keys, wrong types.
+        SuiteError: unreadable file; else one line ``<file>: <field>: <problem>`` per problem
+            (unknown keys, wrong types, out of range).
     """
     path = _suite_file(name_or_path)
     if path is None:
@@ -85,46 +79,19 @@ def load_suite(name_or_path: str) -> Suite:
         data = tomllib.loads(path.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise SuiteError(f"{where}: not valid TOML ({exc})") from None
-    unknown = sorted(set(data) - _KEYS)
-    if unknown:
-        raise SuiteError(f"{where}: unknown key {unknown[0]!r}{did_you_mean(unknown[0], _KEYS)}; "
-                         f"allowed: {', '.join(sorted(_KEYS))}")
+    from ..schema.problems import validate
 
-    def strings(key: str) -> tuple[str, ...] | None:
-        v = data.get(key)
-        if v is None:
-            return None
-        if not isinstance(v, list) or not v or not all(isinstance(s, str) and s for s in v):
-            raise SuiteError(f"{where}: {key}: expected a non-empty list of names")
-        return tuple(v)
-
-    scenarios = strings("scenarios")
-    if scenarios is None:
-        raise SuiteError(f"{where}: scenarios: required")
+    problems = [f"{where}: source: unknown key 'source' (set by the loader)"] if "source" in data else []
+    suite, found = validate(Suite, {"name": path.stem, **{k: v for k, v in data.items() if k != "source"}}, where)
+    problems += found
+    if problems:
+        n = len(problems)
+        more = f" (and {n - 1} more problem{'s' if n > 2 else ''})" if n > 1 else ""
+        raise SuiteError(problems[0] + more, problems)
     base = path.parent
     scenarios = tuple(str(base / s) if (s.endswith(".toml") or "/" in s) and not os.path.isabs(s) else s
-                      for s in scenarios)
-    robots = data.get("robots")
-    if robots is not None and (not isinstance(robots, list) or not robots
-                               or not all(isinstance(r, int) and not isinstance(r, bool) and r >= 1 for r in robots)):
-        raise SuiteError(f"{where}: robots: expected a non-empty list of positive integers")
-    seeds = data.get("seeds")
-    if seeds is not None and (not isinstance(seeds, int) or isinstance(seeds, bool) or seeds < 1):
-        raise SuiteError(f"{where}: seeds: expected a positive integer")
-    duration = data.get("duration")
-    if duration is not None and (isinstance(duration, bool) or not isinstance(duration, (int, float)) or duration <= 0):
-        raise SuiteError(f"{where}: duration: expected a positive number of seconds")
-    dt = data.get("dt")
-    if dt is not None and (isinstance(dt, bool) or not isinstance(dt, (int, float)) or not dt > 0):
-        raise SuiteError(f"{where}: dt: expected a positive number of seconds")
-    name = data.get("name", path.stem)
-    if not isinstance(name, str) or not name:
-        raise SuiteError(f"{where}: name: expected a non-empty string")
-    return Suite(name=name, scenarios=scenarios, planners=strings("planners"),
-                 robots=tuple(robots) if robots else None, seeds=seeds,
-                 duration=float(duration) if duration is not None else None,
-                 description=str(data.get("description", "")), source=str(path),
-                 dt=float(dt) if dt is not None else None)
+                      for s in suite.scenarios)
+    return dataclasses.replace(suite, scenarios=scenarios, source=str(path))
 
 
 def build_jobs(targets: list[str], planners: list[str] | None = None, robots: list[int] | None = None,
@@ -142,7 +109,7 @@ def build_jobs(targets: list[str], planners: list[str] | None = None, robots: li
         SuiteError: bad suites; ScenarioError: bad scenarios; SwarmsearchError: unknown planners.
     """
     from ..config.scenario import load_scenario
-    from .jobs import with_planner
+    from .jobs import _check_planner
 
     groups: list[tuple[str, list[str], Suite | None]] = []
     suites: list[Suite] = []
@@ -166,13 +133,27 @@ def build_jobs(targets: list[str], planners: list[str] | None = None, robots: li
             scenario = load_scenario(name, **({"sim__dt": suite.dt} if suite and suite.dt else {}))
             for p in p_list:
                 if p is not None:
-                    with_planner(scenario, p)  # unknown names fail before anything runs
+                    _check_planner(p)  # unknown names fail before anything runs
             dur = duration or (suite.duration if suite and suite.duration else None) or scenario.sim.duration
             for r in r_list:
                 for p in p_list:
+                    _check_variant(Job(suite_name, scenario, p, r, 0, float(dur)))  # so do invalid variants
                     for k in range(n_seeds):
                         job = Job(suite_name, scenario, p, r, k, float(dur), keep_visits=(k == 0))
                         if job.key not in seen:
                             seen.add(job.key)
                             jobs.append(job)
     return jobs, suites
+
+
+def _check_variant(job: Job) -> None:
+    """Raise the problems of the scenario a job would run, naming its planner and team size."""
+    try:
+        job.variant()
+    except ScenarioError as exc:
+        what = ", ".join(x for x in (f"planner {job.planner}" if job.planner else "",
+                                     f"{job.robots} robots" if job.robots else "") if x)
+        lines = [f"{line} ({what})" if what else line for line in exc.problems]
+        n = len(lines)
+        more = f" (and {n - 1} more problem{'s' if n > 2 else ''})" if n > 1 else ""
+        raise ScenarioError(lines[0] + more, lines) from None

@@ -1,12 +1,13 @@
 """Scenario files: TOML -> validated, frozen :class:`~swarmsearch.schema.spec.Scenario`.
 
 Loading reads the file with :mod:`tomllib` only (no code is ever executed), applies
-overrides to the raw dict, converts every table (:mod:`swarmsearch.config.checks`)
-and then runs the cross-table checks below: obstacles inside the arena, free space
-left, robots and targets in free space, oscillator names, parameters, state lengths,
-heading components and the step size against the integrator's stability limit.
+overrides to the raw dict, validates every field against the schema
+(:mod:`swarmsearch.schema.spec`) and then runs the checks of
+:mod:`swarmsearch.config.checks` (rules relating fields, geometry, oscillators, step size).
 Every problem is one line ``"<file>: <field>: <problem>"``; any problem fails the
-whole load with one :class:`~swarmsearch.errors.ScenarioError`.
+whole load with one :class:`~swarmsearch.errors.ScenarioError`. Derived scenarios
+(:func:`derive`: overrides of a built scenario, presets, benchmark and tuning variations)
+go through the same validation.
 
 Packaged scenarios are the ``*.toml`` files of :data:`SCENARIO_DIR`; the directories
 in ``SWARMSEARCH_SCENARIO_PATH`` (``os.pathsep``-separated) are searched first.
@@ -15,40 +16,35 @@ in ``SWARMSEARCH_SCENARIO_PATH`` (``os.pathsep``-separated) are searched first.
 from __future__ import annotations
 
 import copy
-import functools
+import dataclasses
 import os
 import pathlib
 import tomllib
 from typing import Any, Mapping
 
 import numpy as np
-from shapely.geometry import Point as ShapelyPoint
-from shapely.geometry import Polygon as ShapelyPolygon
-from shapely.geometry import box
 
-from ..errors import ScenarioError, SwarmsearchError, did_you_mean
-from .checks import Checker, build_tables
-from ..schema.spec import BASELINE_PLANNERS, Scenario
+from ..errors import ScenarioError, did_you_mean
+from ..schema.spec import Scenario
+from .checks import CELL_SYSTEMS, check_scenario
 
 __all__ = [
     "SCENARIO_DIR",
     "SCENARIO_PATH_ENV",
     "apply_overrides",
+    "derive",
     "load_scenario",
     "load_scenario_dict",
     "list_scenarios",
     "scenario_path",
     "validate_file",
+    "CELL_SYSTEMS",
 ]
 
 #: Directory of the packaged scenarios.
 SCENARIO_DIR: pathlib.Path = pathlib.Path(__file__).resolve().parents[2] / "scenarios"
 #: Environment variable with extra scenario directories (searched before :data:`SCENARIO_DIR`).
 SCENARIO_PATH_ENV = "SWARMSEARCH_SCENARIO_PATH"
-#: Oscillators whose ``state`` is the state of one cell, repeated over the robots of the group.
-CELL_SYSTEMS = ("hyperchaos",)
-#: Parameters of a cell system that the scenario sets from ``count`` and ``[coupling]``.
-_CELL_RESERVED = ("cells", "coupling", "strength", "graph")
 
 
 # ------------------------------------------------------------------------------ registry
@@ -183,23 +179,56 @@ def validate_file(path: str | os.PathLike) -> list[str]:
     return []
 
 
+def derive(scenario: Scenario, **changes: Any) -> Scenario:
+    """A scenario changed and validated like a loaded one.
+
+    Args:
+        scenario: the base.
+        **changes: as the overrides of :func:`load_scenario` (``sim__duration=50.0``,
+            ``comms={"range": 5.0}``, ``robots=(group, ...)``); values may be tables of the schema
+            (:class:`~swarmsearch.schema.spec.RobotGroupSpec`, ...).
+
+    Returns:
+        The new frozen scenario, with the base's ``source``.
+
+    Raises:
+        ScenarioError: every problem of the result, named as in a file (``robots[0].count: ...``).
+    """
+    file = scenario.source or scenario.name
+    data = apply_overrides(scenario.to_dict(), changes, file) if changes else scenario.to_dict()
+    return _build(data, file, scenario.name, source=scenario.source)
+
+
 def _build(data: Any, file: str, default_name: str, source: str | None) -> Scenario:
-    c = Checker(file)
-    kwargs = build_tables(c, data, default_name)
-    if not c.problems:
-        _check_semantics(c, kwargs)
-    if c.problems:
-        first, n = c.problems[0], len(c.problems)
+    from ..schema.problems import validate
+
+    problems: list[str] = []
+    if isinstance(data, Mapping):
+        if "source" in data:
+            problems.append(f"{file}: source: unknown key 'source' (set by the loader)")
+            data = {k: v for k, v in data.items() if k != "source"}
+        if "name" not in data:
+            data = {**data, "name": default_name}
+    scenario, found = validate(Scenario, data, file)
+    problems += found
+    if scenario is not None and not problems:
+        check_scenario(scenario, lambda field, message: problems.append(f"{file}: {field}: {message}"))
+    if problems:
+        first, n = problems[0], len(problems)
         message = first if n == 1 else f"{first} (and {n - 1} more problem{'s' if n > 2 else ''})"
-        raise ScenarioError(message, c.problems)
-    return Scenario(**kwargs, source=source)
+        raise ScenarioError(message, problems)
+    return dataclasses.replace(scenario, source=source) if source is not None else scenario
 
 
 # ------------------------------------------------------------------------------ overrides
 
 
 def _plain(value: Any) -> Any:
-    """Deep copy with tuples as lists and numpy scalars as Python numbers."""
+    """Deep copy with tuples as lists, numpy scalars as Python numbers and schema tables as dicts."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        from ..schema.spec import table_dict
+
+        return table_dict(value)
     if isinstance(value, Mapping):
         return {k: _plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -289,171 +318,3 @@ def _set(container: Any, key: Any, value: Any) -> None:
         _merge(container[key], value)
     else:
         container[key] = value
-
-
-# ------------------------------------------------------------------------------ semantics
-
-
-def _check_semantics(c: Checker, kw: dict[str, Any]) -> None:
-    _check_geometry(c, kw)
-    _check_oscillators(c, kw)
-    _check_coupling(c, kw)
-
-
-def _check_geometry(c: Checker, kw: dict[str, Any]) -> None:
-    from ..world.arena import free_space
-
-    arena, sim = kw["arena"], kw["sim"]
-    outer = (box(*arena.extent[0], *arena.extent[1]) if arena.unbounded
-             else ShapelyPolygon(arena.boundary))
-    bounded = not arena.unbounded
-    obstacles = [ShapelyPolygon(p) for p in arena.obstacles]
-    circles = [ShapelyPoint(cx, cy).buffer(r) for cx, cy, r in arena.circles]
-    vdp = kw.get("vdp_obstacles", ())
-    disks = [ShapelyPoint(*o.position).buffer(o.radius) for o in vdp]
-    if bounded:
-        for i, o in enumerate(obstacles):
-            if not o.within(outer):
-                c.bad(f"arena.obstacles[{i}]", "not inside arena.boundary")
-        for i, o in enumerate(circles):
-            if not o.within(outer):
-                c.bad(f"arena.circles[{i}]", "disk not inside arena.boundary")
-    free = free_space(arena, tuple((*o.position, o.radius) for o in vdp))
-    if free.is_empty or free.area <= 0.0:
-        c.bad("arena", "the obstacles leave no free space")
-        return
-    x0, y0, x1, y1 = outer.bounds
-    if sim.cell_size > min(x1 - x0, y1 - y0):
-        c.bad("sim.cell_size", f"{sim.cell_size:g} m is larger than the arena "
-                               f"({x1 - x0:g} m x {y1 - y0:g} m)")
-
-    def where(p: tuple[float, float], *, with_disks: bool) -> str | None:
-        pt = ShapelyPoint(p)
-        if bounded and not outer.contains(pt):
-            return "outside the arena"
-        for name, geoms in (("arena.obstacles", obstacles), ("arena.circles", circles),
-                            ("vdp_obstacles", disks if with_disks else [])):
-            for i, g in enumerate(geoms):
-                if g.intersects(pt):
-                    return f"inside {name}[{i}]"
-        return None
-
-    for i, g in enumerate(kw.get("robots", ())):
-        if isinstance(g.start, tuple):
-            for k, p in enumerate(g.start):
-                bad = where(p, with_disks=True)
-                if bad is None and bounded and not free.contains(ShapelyPoint(p)):
-                    bad = "not in the free space"
-                if bad:
-                    c.bad(f"robots[{i}].start[{k}]", f"start point {list(p)} is {bad}")
-    for i, t in enumerate(kw.get("targets", ())):
-        bad = where(t.position, with_disks=True)
-        if bad:
-            c.bad(f"targets[{i}].position", f"{list(t.position)} is {bad}")
-    for i, o in enumerate(vdp):
-        bad = where(o.position, with_disks=False)
-        if bad:
-            c.bad(f"vdp_obstacles[{i}].position", f"{list(o.position)} is {bad}")
-
-
-def _check_oscillators(c: Checker, kw: dict[str, Any]) -> None:
-    from ..dynamics import oscillators as osc
-    from ..dynamics.integrate import get_tableau
-
-    sim, coupling = kw["sim"], kw["coupling"]
-    try:
-        get_tableau(sim.integrator)
-        tableau_ok = True
-    except SwarmsearchError as e:
-        c.bad("sim.integrator", str(e))
-        tableau_ok = False
-    known = list(osc.names())
-    for i, g in enumerate(kw.get("robots", ())):
-        f = f"robots[{i}]"
-        if g.oscillator in BASELINE_PLANNERS:
-            for key in ("params", "state"):
-                if getattr(g, key):
-                    c.bad(f"{f}.{key}", f"not used by the baseline planner {g.oscillator!r} "
-                                        f"(use planner_params)")
-            continue
-        if g.oscillator not in known:
-            hint = did_you_mean(g.oscillator, [*known, *BASELINE_PLANNERS])
-            c.bad(f"{f}.oscillator", f"unknown oscillator {g.oscillator!r}{hint}")
-            continue
-        params = dict(g.params)
-        cells = g.oscillator in CELL_SYSTEMS
-        if cells:
-            taken = [k for k in _CELL_RESERVED if k in params]
-            if taken:
-                c.bad(f"{f}.params", f"{', '.join(taken)}: set by count and the [coupling] table")
-                continue
-            graph = coupling.graph
-            params.update(cells=g.count, coupling=coupling.component, strength=coupling.strength,
-                          graph="complete" if graph == "comms" else
-                          (graph if isinstance(graph, str) or _edges_fit(graph, g.count) else "path"))
-        try:
-            system = osc.make(g.oscillator, **params)
-        except (SwarmsearchError, TypeError, ValueError) as e:
-            c.bad(f"{f}.params", str(e))
-            continue
-        dim = system.dim // g.count if cells else system.dim
-        what = f"one {g.oscillator} cell" if cells else f"the {g.oscillator} state"
-        x0 = None
-        if g.state is not None:
-            if len(g.state) != dim:
-                c.bad(f"{f}.state", f"has {len(g.state)} numbers, expected {dim} ({what})")
-                continue
-            x0 = np.tile(np.asarray(g.state, dtype=float), g.count if cells else 1)
-        h = g.heading
-        comps = [("index", h.index)] if h.index is not None else []
-        comps += [(f"indices[{k}]", j) for k, j in enumerate(h.indices or ())]
-        for name, j in comps:
-            if j >= dim:
-                c.bad(f"{f}.heading.{name}", f"component {j} does not exist: {what} has {dim} "
-                                             f"components (0..{dim - 1})")
-        if tableau_ok:
-            _check_step(c, f, system, sim, h.time_scale, x0)
-
-
-def _edges_fit(edges: tuple[tuple[int, int], ...], n: int) -> bool:
-    return all(i < n and j < n for i, j in edges)
-
-
-def _check_step(c: Checker, f: str, system: Any, sim: Any, time_scale: float,
-                x0: np.ndarray | None) -> None:
-    key = (system, sim.integrator, None if x0 is None else tuple(x0.tolist()))
-    try:
-        hash(key)
-        compute = _stable_dt
-    except TypeError:
-        compute = _stable_dt.__wrapped__
-    try:
-        limit = compute(*key)
-    except SwarmsearchError as e:
-        c.bad(f"{f}.state", str(e))
-        return
-    step = sim.dt * time_scale
-    if step > limit:
-        scaled = f" (x heading.time_scale {time_scale:g} = {step:g})" if time_scale != 1.0 else ""
-        c.bad("sim.dt", f"{sim.dt:g} s{scaled} is too large for {f}: {system.name} with "
-                        f"{sim.integrator} stays stable only below about {limit:.3g}")
-
-
-@functools.lru_cache(maxsize=256)
-def _stable_dt(system: Any, integrator: str, x0: tuple[float, ...] | None) -> float:
-    from ..dynamics.integrate import get_tableau, max_stable_dt
-
-    return float(max_stable_dt(system, get_tableau(integrator),
-                               x0=None if x0 is None else np.asarray(x0)))
-
-
-def _check_coupling(c: Checker, kw: dict[str, Any]) -> None:
-    graph = kw["coupling"].graph
-    if isinstance(graph, str):
-        return
-    for g in kw.get("robots", ()):
-        if g.oscillator in CELL_SYSTEMS:
-            for k, (i, j) in enumerate(graph):
-                if max(i, j) >= g.count:
-                    c.bad(f"coupling.graph[{k}]", f"edge [{i}, {j}] names a robot outside the "
-                                                  f"{g.count}-robot {g.oscillator} group (0..{g.count - 1})")

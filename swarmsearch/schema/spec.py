@@ -1,24 +1,42 @@
-"""Frozen, validated scenario specification.
+"""The scenario schema: one frozen, strict table type per TOML table.
 
-These dataclasses are what :func:`swarmsearch.load_scenario` returns and what
-:class:`swarmsearch.Simulator` consumes. They carry no behaviour beyond derived
-properties; validation lives in :mod:`swarmsearch.config.scenario`.
+These pydantic dataclasses are what :func:`swarmsearch.load_scenario` returns and what
+:class:`swarmsearch.Simulator` consumes. Each field carries its type, default, range and
+description; the field tables of ``docs/scenario-format.md`` are generated from them
+(``python -m swarmsearch.config.doc_tables``). Constructing a table checks its fields; the
+checks that need geometry or the oscillator registry (polygon validity, free space, step size)
+and the rules that relate several fields run in :mod:`swarmsearch.config.checks` on every
+scenario the loader builds or derives.
 
 Units: metres, seconds, radians.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
-from dataclasses import asdict, dataclass, field
-from typing import Any, Mapping
+from typing import Annotated, Any, Literal, Mapping, Optional
 
-Point = tuple[float, float]
-Polygon = tuple[Point, ...]
+from pydantic import AfterValidator, Field
+from pydantic_core import PydanticCustomError
+
+from .base import Bool, Integer, Number, Numbers, Point, Polygon, Text, is_array, is_text, one_of, spec
 
 #: Non-chaotic baseline controllers a robot group may name instead of an oscillator.
 BASELINE_PLANNERS: tuple[str, ...] = ("random_walk", "levy", "billiard", "lawnmower")
+#: ``heading.mode`` values.
+HEADING_MODES: tuple[str, ...] = ("state", "phase", "velocity")
+#: ``field`` values of targets and VDP obstacles.
+FIELDS: tuple[str, ...] = ("vdp", "none")
+#: ``blend`` values of targets and VDP obstacles.
+BLENDS: tuple[str, ...] = ("rising", "edge", "force", "printed")
+#: ``search.on_found`` values.
+ON_FOUND: tuple[str, ...] = ("stay", "dwell", "release")
+#: Named ``coupling.graph`` values.
+GRAPHS: tuple[str, ...] = ("path", "ring", "complete", "comms")
+#: ``coupling.component`` values.
+COMPONENTS: tuple[str, ...] = ("x", "y")
 
 __all__ = [
     "BASELINE_PLANNERS",
@@ -35,7 +53,44 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
+def _distinct(message: str):
+    def check(pair: tuple[int, int]) -> tuple[int, int]:
+        if pair[0] == pair[1]:
+            raise PydanticCustomError("distinct", message + ", got {pair}", {"pair": list(pair)})
+        return pair
+
+    return AfterValidator(check)
+
+
+def _at_least(n: int, what: str):
+    def check(items: tuple) -> tuple:
+        if len(items) < n:
+            raise PydanticCustomError("too_few", what + ", got {count}", {"count": len(items)})
+        return items
+
+    return AfterValidator(check)
+
+
+def _unit(unit: str) -> dict[str, str]:
+    return {"unit": unit}
+
+
+#: A component index of an oscillator state.
+Index = Annotated[Integer, Field(ge=0)]
+#: ``[i, j]``: two different component indices.
+IndexPair = Annotated[tuple[Index, Index], _distinct("the two indices must differ")]
+#: ``[i, j]``: an edge between two different robots of a group.
+Edge = Annotated[tuple[Index, Index], _distinct("an edge joins two different robots")]
+#: A parameter value: an integer, a number or an array of numbers (``nscroll``'s ``m``, ``c``).
+ParamValue = one_of({"integer": (Integer, lambda v: isinstance(v, int) and not isinstance(v, bool)),
+                     "array": (Numbers, is_array),
+                     "number": (Number, lambda v: True)}, "expected a number or an array of numbers")
+#: Named parameters.
+Params = dict[Text, ParamValue]
+PolygonAtLeast3 = Annotated[Polygon, _at_least(3, "a polygon needs at least 3 points")]
+
+
+@spec
 class ArenaSpec:
     """The world: an outer wall polygon with obstacles, or an unbounded plane.
 
@@ -48,14 +103,23 @@ class ArenaSpec:
             plots use when unbounded (required then).
     """
 
-    boundary: Polygon | None = None
-    obstacles: tuple[Polygon, ...] = ()
-    circles: tuple[tuple[float, float, float], ...] = ()
-    unbounded: bool = False
-    extent: tuple[Point, Point] | None = None
+    boundary: Optional[PolygonAtLeast3] = Field(
+        None, description="outer wall: required unless `unbounded = true`, not allowed then; simple "
+                          "and of non-zero area", json_schema_extra=_unit("m"))
+    obstacles: tuple[PolygonAtLeast3, ...] = Field(
+        (), description="polygons removed from the free space; simple, non-zero area, inside `boundary` "
+                        "(touching the wall from inside is fine)", json_schema_extra=_unit("m"))
+    circles: tuple[tuple[Number, Number, Number], ...] = Field(
+        (), description="disk obstacles `[cx, cy, r]`, `r > 0`, inside `boundary`",
+        json_schema_extra=_unit("m"))
+    unbounded: Bool = Field(False, description="the free plane of the paper's figures 2-4: no outer wall")
+    extent: Optional[tuple[Point, Point]] = Field(
+        None, description="`[[xmin, ymin], [xmax, ymax]]`: the window of the coverage grid and the plots; "
+                          "required when `unbounded = true`, not allowed otherwise; `xmin < xmax`, "
+                          "`ymin < ymax`", json_schema_extra=_unit("m"))
 
 
-@dataclass(frozen=True)
+@spec
 class SimSpec:
     """Time stepping and the coverage grid.
 
@@ -68,11 +132,17 @@ class SimSpec:
             at its last contact point.
     """
 
-    dt: float = 0.01
-    duration: float = 100.0
-    cell_size: float = 0.5
-    integrator: str = "rk4"
-    max_bounces: int = 8
+    dt: Number = Field(0.01, gt=0.0, description="step of robot time; checked against the stability "
+                                                 "limit of every oscillator with the integrator",
+                       json_schema_extra=_unit("s"))
+    duration: Number = Field(100.0, gt=0.0, description="horizon of `swarmsearch run`; steps = "
+                                                        "round(duration / dt)", json_schema_extra=_unit("s"))
+    cell_size: Number = Field(0.5, gt=0.0, description="side of a coverage grid cell; not larger than the "
+                                                       "arena", json_schema_extra=_unit("m"))
+    integrator: Text = Field("rk4", description="a tableau of `swarmsearch.dynamics.integrate.TABLEAUX` "
+                                                "(`euler`, `heun`, `midpoint`, `ralston`, `rk3`, `rk38`, `rk4`)")
+    max_bounces: Integer = Field(8, ge=1, description="reflections resolved within one step before the "
+                                                      "robot stops at its last contact point")
 
     @property
     def steps(self) -> int:
@@ -80,7 +150,7 @@ class SimSpec:
         return int(round(self.duration / self.dt))
 
 
-@dataclass(frozen=True)
+@spec
 class HeadingSpec:
     """The embedding of the oscillator into the robot heading (DESIGN §2, eqs. 7–10).
 
@@ -97,15 +167,45 @@ class HeadingSpec:
         time_scale: oscillator time per robot time (dt_osc = time_scale * dt).
     """
 
-    mode: str = "state"
-    index: int | None = None
-    indices: tuple[int, int] | None = None
-    gain: float = 1.0
-    offset: float = 0.0
-    time_scale: float = 1.0
+    mode: Literal["state", "phase", "velocity"] = Field(
+        "state", description="`state`: raw = x[index]; `phase`: raw = atan2(x[j], x[i]); "
+                             "`velocity`: raw = atan2(dx[j], dx[i])")
+    index: Optional[Index] = Field(
+        None, description="component for mode `state` (default: the system's heading component); below "
+                          "the state dimension (the cell's for hyperchaos); only in mode `state`",
+        json_schema_extra={"doc_default": "the system's"})
+    indices: Optional[IndexPair] = Field(
+        None, description="`[i, j]` for modes `phase` and `velocity` (default: the system's plane); "
+                          "below the dimension; not in mode `state`",
+        json_schema_extra={"doc_default": "the system's"})
+    gain: Number = Field(1.0, description="g")
+    offset: Number = Field(0.0, description="initial phi", json_schema_extra=_unit("rad"))
+    time_scale: Number = Field(1.0, gt=0.0, description="oscillator time per robot time; multiplies `dt` "
+                                                        "in the step-size check")
 
 
-@dataclass(frozen=True)
+#: Fields shared by a robot group and a planner preset.
+StateJitter = Annotated[Number, Field(ge=0.0, description="half-width of the seeded uniform perturbation "
+                                                          "each robot adds to `state`")]
+CoverageBias = Annotated[Number, Field(ge=0.0, description="turn rate toward uncovered cells of the robot's "
+                                                           "coverage map (merged over the radio when "
+                                                           "`[comms] share_coverage`); 0 disables it",
+                                       json_schema_extra=_unit("rad/s"))]
+BiasLookahead = Annotated[Number, Field(gt=0.0, description="how far ahead the coverage map is probed",
+                                        json_schema_extra=_unit("m"))]
+BiasAngle = Annotated[Number, Field(gt=0.0, lt=3.1416, description="half-angle between the left and right "
+                                                                   "probes", json_schema_extra=_unit("rad"))]
+OscillatorName = Annotated[Text, Field(description="a name of `swarmsearch.dynamics.oscillators.names()` "
+                                                   "or a baseline planner (`random_walk`, `levy`, "
+                                                   "`billiard`, `lawnmower`)")]
+OscillatorParams = Annotated[Params, Field(description="oscillator parameters by name (the system's "
+                                                       "defaults when empty), accepted by "
+                                                       "`oscillators.make`; not for a baseline planner")]
+Start = one_of({"name": (Literal["random"], is_text), "points": (tuple[Point, ...], is_array)},
+               'expected "random" or a list of [x, y] points')
+
+
+@spec
 class RobotGroupSpec:
     """One group of identical robots.
 
@@ -130,22 +230,38 @@ class RobotGroupSpec:
         bias_angle: half-angle between the left and right probes [rad].
     """
 
-    count: int = 1
-    oscillator: str = "lorenz"
-    params: Mapping[str, float] = field(default_factory=dict)
-    state: tuple[float, ...] | None = None
-    state_jitter: float = 0.0
-    heading: HeadingSpec = field(default_factory=HeadingSpec)
-    speed: float = 1.0
-    sensor_radius: float = 0.25
-    start: tuple[Point, ...] | str = "random"
-    planner_params: Mapping[str, float] = field(default_factory=dict)
-    coverage_bias: float = 0.0
-    bias_lookahead: float = 1.0
-    bias_angle: float = 0.8
+    count: Integer = Field(1, ge=1, description="robots in the group")
+    oscillator: OscillatorName = "lorenz"
+    params: OscillatorParams = Field(default_factory=dict)
+    state: Optional[Numbers] = Field(
+        None, description="start state of every robot of the group (one cell's for hyperchaos); its length "
+                          "is the system's dimension; not for a baseline planner",
+        json_schema_extra={"doc_default": "the system's"})
+    state_jitter: StateJitter = 0.0
+    heading: HeadingSpec = Field(default_factory=HeadingSpec, description="the embedding (below)")
+    speed: Number = Field(1.0, ge=0.0, description="v", json_schema_extra=_unit("m/s"))
+    sensor_radius: Number = Field(0.25, gt=0.0, description="coverage and detection footprint",
+                                  json_schema_extra=_unit("m"))
+    start: Start = Field("random", description="`\"random\"` (seeded, in free space) or `count` points in "
+                                               "the free space", json_schema_extra=_unit("m"))
+    planner_params: Params = Field(default_factory=dict, description="parameters of a baseline planner")
+    coverage_bias: CoverageBias = 0.0
+    bias_lookahead: BiasLookahead = 1.0
+    bias_angle: BiasAngle = 0.8
 
 
-@dataclass(frozen=True)
+Position = Annotated[Point, Field(description="centre; in the free space", json_schema_extra=_unit("m"))]
+Hidden = Annotated[Bool, Field(description="known to the team only once sensed")]
+FieldKind = Annotated[Literal["vdp", "none"], Field(description="`none`: detection only, no field")]
+Mu = Annotated[Number, Field(gt=0.0, description="Van der Pol damping")]
+Blend = Annotated[Literal["rising", "edge", "force", "printed"], Field(
+    description="the field's weight in eq. 17: `rising` (1 at the centre, 0 at the influence radius), "
+                "`edge` (1 at the radius), `force` (eq. 14 normalised), `printed` (as printed)")]
+Influence = Annotated[Number, Field(gt=0.0, description="radius of the field; `>= radius`",
+                                    json_schema_extra=_unit("m"))]
+
+
+@spec
 class TargetSpec:
     """A target: found when a robot comes within ``radius``; a VDP field inside ``influence``.
 
@@ -153,16 +269,17 @@ class TargetSpec:
     ``rising`` (1 at the centre, 0 at the influence radius), ``edge``, ``force`` or ``printed``.
     """
 
-    position: Point
-    radius: float = 0.5
-    influence: float = 3.0
-    hidden: bool = False
-    field: str = "vdp"
-    mu: float = 1.0
-    blend: str = "rising"
+    position: Position
+    radius: Number = Field(0.5, gt=0.0, description="detection radius and limit cycle",
+                           json_schema_extra=_unit("m"))
+    influence: Influence = 3.0
+    hidden: Hidden = False
+    field: FieldKind = "vdp"
+    mu: Mu = 1.0
+    blend: Blend = "rising"
 
 
-@dataclass(frozen=True)
+@spec
 class VdpObstacleSpec:
     """A disk obstacle (hard wall at ``radius``) with a repelling VDP field inside ``influence``.
 
@@ -170,47 +287,64 @@ class VdpObstacleSpec:
     a rotation, so the field turns a robot along the wall) with the ``edge`` weight (1 at the wall).
     """
 
-    position: Point
-    radius: float = 1.0
-    influence: float = 2.5
-    hidden: bool = False
-    field: str = "vdp"
-    mu: float = 0.1
-    blend: str = "edge"
+    position: Position
+    radius: Number = Field(1.0, gt=0.0, description="hard wall and limit cycle", json_schema_extra=_unit("m"))
+    influence: Influence = 2.5
+    hidden: Hidden = False
+    field: FieldKind = "vdp"
+    mu: Mu = 0.1
+    blend: Blend = "edge"
 
 
-@dataclass(frozen=True)
+@spec
 class SearchSpec:
     """Concentric search around a found target (paper section 5)."""
 
-    radius: float = 2.0
-    dwell: float = 30.0
-    on_found: str = "dwell"
+    radius: Number = Field(2.0, gt=0.0, description="radius of the virtual circular mirror",
+                           json_schema_extra=_unit("m"))
+    dwell: Number = Field(30.0, ge=0.0, description="time spent searching", json_schema_extra=_unit("s"))
+    on_found: Literal["stay", "dwell", "release"] = Field(
+        "dwell", description="`stay`: search around the target for good; `dwell`: for `dwell` seconds, then "
+                             "resume; `release`: no concentric search")
 
 
-@dataclass(frozen=True)
+CommsRange = Annotated[Number, Field(ge=0.0, description="radio range; 0 means no communication",
+                                     json_schema_extra=_unit("m"))]
+ShareCoverage = Annotated[Bool, Field(description="merge the coverage maps over the communication graph")]
+
+
+@spec
 class CommsSpec:
     """Range-limited communication graph. ``range = 0`` means no communication."""
 
-    range: float = 0.0
-    latency: int = 0
-    drop: float = 0.0
-    share_coverage: bool = False
+    range: CommsRange = 0.0
+    latency: Integer = Field(0, ge=0, description="delay of a message", json_schema_extra=_unit("steps"))
+    drop: Number = Field(0.0, ge=0.0, lt=1.0, description="probability that a message is lost")
+    share_coverage: ShareCoverage = False
 
 
-@dataclass(frozen=True)
+Graph = one_of({"name": (Literal["path", "ring", "complete", "comms"], is_text),
+                "edges": (tuple[Edge, ...], is_array)},
+               "expected one of ['path', 'ring', 'complete', 'comms'] or a list of [i, j] edges")
+
+
+@spec
 class CouplingSpec:
     """Diffusive coupling of hyperchaos cells across robots (eqs. 5–6, 9–10).
 
     ``graph``: ``"path"`` | ``"ring"`` | ``"complete"`` | ``"comms"`` | edge list ``((i, j), ...)``.
     """
 
-    graph: str | tuple[tuple[int, int], ...] = "path"
-    component: str = "y"
-    strength: float = 0.01
+    graph: Graph = Field("path", description="`path`, `ring`, `complete`, `comms` (the live communication "
+                                             "graph) or edges `[i, j]` of robots within a hyperchaos group")
+    component: Literal["x", "y"] = Field("y", description="the equation the diffusive term is added to")
+    strength: Number = Field(0.01, ge=0.0, description="D")
 
 
-@dataclass(frozen=True)
+Groups = Annotated[tuple[RobotGroupSpec, ...], _at_least(1, "needs at least one [[robots]] group")]
+
+
+@spec
 class Scenario:
     """A whole validated world.
 
@@ -218,20 +352,24 @@ class Scenario:
         name: short identifier.
         description: free text.
         arena, sim, robots, targets, vdp_obstacles, search, comms, coupling: the tables.
-        source: the file it came from (``None`` when built in code).
+        source: the file it came from (``None`` when built in code); not part of the content
+            (equality, :meth:`to_dict` and :attr:`hash` leave it out).
     """
 
-    name: str
-    description: str = ""
-    arena: ArenaSpec = field(default_factory=ArenaSpec)
-    sim: SimSpec = field(default_factory=SimSpec)
-    robots: tuple[RobotGroupSpec, ...] = (RobotGroupSpec(),)
-    targets: tuple[TargetSpec, ...] = ()
-    vdp_obstacles: tuple[VdpObstacleSpec, ...] = ()
-    search: SearchSpec = field(default_factory=SearchSpec)
-    comms: CommsSpec = field(default_factory=CommsSpec)
-    coupling: CouplingSpec = field(default_factory=CouplingSpec)
-    source: str | None = None
+    name: Text = Field(description="short identifier", json_schema_extra={"doc_default": "the file stem"})
+    description: Text = Field("", description="what the scenario reproduces")
+    arena: ArenaSpec = Field(default_factory=ArenaSpec, description="the world")
+    sim: SimSpec = Field(default_factory=SimSpec, description="time stepping and the coverage grid")
+    robots: Groups = Field((RobotGroupSpec(),), description="robot groups",
+                           json_schema_extra={"doc_default": "one default group"})
+    targets: tuple[TargetSpec, ...] = Field((), description="Van der Pol targets")
+    vdp_obstacles: tuple[VdpObstacleSpec, ...] = Field((), description="Van der Pol obstacles")
+    search: SearchSpec = Field(default_factory=SearchSpec, description="concentric search around a found "
+                                                                       "target")
+    comms: CommsSpec = Field(default_factory=CommsSpec, description="communication graph")
+    coupling: CouplingSpec = Field(default_factory=CouplingSpec, description="coupling of hyperchaos cells "
+                                                                             "across robots")
+    source: Optional[str] = dataclasses.field(default=None, compare=False)
 
     @property
     def n_robots(self) -> int:
@@ -239,16 +377,36 @@ class Scenario:
         return sum(g.count for g in self.robots)
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain nested dict (JSON-able), without ``source``."""
-        d = asdict(self)
-        d.pop("source", None)
-        return json.loads(json.dumps(d, default=_jsonable))
+        """The scenario as a TOML-shaped dict (what :func:`swarmsearch.load_scenario_dict` reads).
+
+        Tuples become lists and unset optional fields (``None``) are left out, so that
+        ``load_scenario_dict(s.to_dict()) == s``. ``source`` is left out.
+        """
+        return _drop_none(self._content())
 
     @property
     def hash(self) -> str:
         """Stable content hash (sha256, 16 hex digits) of the specification."""
-        blob = json.dumps(self.to_dict(), sort_keys=True).encode()
+        blob = json.dumps(self._content(), sort_keys=True).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
+
+    def _content(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d.pop("source", None)
+        return json.loads(json.dumps(d, default=_jsonable))
+
+
+def table_dict(table: Any) -> dict[str, Any]:
+    """A table of the schema as a TOML-shaped dict (lists, no ``None`` entries)."""
+    return _drop_none(json.loads(json.dumps(dataclasses.asdict(table), default=_jsonable)))
+
+
+def _drop_none(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _drop_none(v) for k, v in value.items() if v is not None}
+    if isinstance(value, list):
+        return [_drop_none(v) for v in value]
+    return value
 
 
 def _jsonable(obj: Any) -> Any:

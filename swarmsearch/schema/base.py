@@ -1,0 +1,80 @@
+"""Building blocks of the schema: the model configuration and the strict scalar types.
+
+Every file table is a frozen pydantic dataclass declared with :func:`spec`: unknown keys are
+errors, and scalars are strict (a string is never read as a number, a boolean is never a number,
+an integer is accepted where a float is expected and becomes a float). Arrays may be given as
+lists or tuples; they are stored as tuples.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Callable, Literal, Union
+
+from pydantic import ConfigDict, Discriminator, Field, Tag
+from pydantic.dataclasses import dataclass
+
+__all__ = ["CONFIG", "spec", "Number", "Integer", "Bool", "Text", "Point", "Polygon", "Numbers",
+           "one_of", "TAG"]
+
+#: The configuration shared by every table.
+CONFIG = ConfigDict(extra="forbid")
+
+#: A finite number; an integer is accepted and stored as a float; a boolean is rejected.
+Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+#: An integer (a float or a boolean is rejected).
+Integer = Annotated[int, Field(strict=True)]
+#: ``true`` or ``false``.
+Bool = Annotated[bool, Field(strict=True)]
+#: A string.
+Text = Annotated[str, Field(strict=True)]
+#: ``[x, y]`` [m].
+Point = tuple[Number, Number]
+#: ``[[x, y], ...]``; at least 3 points (validity is a geometry check of the loader).
+Polygon = Annotated[tuple[Point, ...], Field(json_schema_extra={"doc_type": "polygon"})]
+#: An array of numbers.
+Numbers = tuple[Number, ...]
+
+#: Marks the branches of :func:`one_of` in error locations (they are left out of field paths).
+TAG = "<{}>"
+
+
+def spec(cls: type) -> type:
+    """Declare a frozen, strict table of the schema (a pydantic dataclass)."""
+    return dataclass(frozen=True, config=CONFIG)(cls)
+
+
+def one_of(branches: dict[str, tuple[Any, Callable[[Any], bool]]], message: str) -> Any:
+    """A union whose branch is chosen by the kind of input, so that errors name one branch only.
+
+    Args:
+        branches: ``{name: (type, accepts(value) -> bool)}``, tried in order.
+        message: the error when no branch accepts the value.
+
+    Returns:
+        An annotated type for a field.
+    """
+
+    def choose(value: Any) -> str | None:
+        for name, (_, accepts) in branches.items():
+            if accepts(value):
+                return TAG.format(name)
+        return None
+
+    members = tuple(Annotated[tp, Tag(TAG.format(name))] for name, (tp, _) in branches.items())
+    return Annotated[Union[members], Discriminator(choose, custom_error_type="one_of",
+                                                   custom_error_message=message)]
+
+
+def is_array(value: Any) -> bool:
+    """A list or tuple (how TOML arrays arrive)."""
+    return isinstance(value, (list, tuple))
+
+
+def is_text(value: Any) -> bool:
+    """A string."""
+    return isinstance(value, str)
+
+
+def choices(*names: str) -> Any:
+    """``Literal[names]`` (an enumeration of strings)."""
+    return Literal[names]  # type: ignore[valid-type]
