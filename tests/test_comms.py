@@ -19,7 +19,15 @@ from swarmsearch.team.comms import (
     topology_metrics,
 )
 from swarmsearch.errors import SwarmsearchError
-from swarmsearch.team.neighbors import brute_force_pairs
+from swarmsearch.team.neighbors import neighbor_counts
+
+from oracles.radio_reference import (
+    ReferenceComms,
+    bfs_components,
+    brute_force_pairs,
+    degrees,
+    reference_spread,
+)
 
 
 def _same(a, b):
@@ -355,23 +363,104 @@ def test_topology_large_ring_sparse_solver():
     assert m["algebraic_connectivity"] == pytest.approx(2 - 2 * np.cos(2 * np.pi / n), rel=1e-6)
 
 
-def test_dense_components_of_small_teams_equal_the_sparse_ones():
-    from swarmsearch.team import comms
+@pytest.mark.parametrize("n_envs,n_robots,comm_range", [(6, 2, 2.5), (6, 8, 2.5), (5, 32, 2.5), (3, 60, 1.5),
+                                                    (2, 300, 0.8)])
+def test_components_are_the_bfs_labels(n_envs, n_robots, comm_range):
+    rng = np.random.default_rng(n_robots)
+    pos = rng.uniform(0, 10, size=(n_envs, n_robots, 2))
+    env, i, j = neighbor_pairs(pos, comm_range)
+    labels = connected_components(n_envs, n_robots, env, i, j)
+    assert labels.dtype == np.int64
+    # canonical labels: the same numbers, not only the same partition
+    assert np.array_equal(labels, bfs_components(n_envs, n_robots, env, i, j))
+    assert 1 < labels.max() + 1 < n_envs * n_robots
 
-    rng = np.random.default_rng(7)
-    for n in (2, 5, 17, 32):
-        pos = rng.uniform(0, 10, size=(6, n, 2))
-        env, i, j = neighbor_pairs(pos, 2.5)
-        dense = comms._dense_components(6, n, env, i, j)
-        a = env * n + i
-        b = env * n + j
-        import scipy.sparse as sp
-        from scipy.sparse import csgraph
 
-        adj = sp.coo_matrix((np.ones(a.size), (a, b)), shape=(6 * n, 6 * n)).tocsr()
-        _, sparse = csgraph.connected_components(adj, directed=False)
-        sparse = sparse.reshape(6, n)
-        # same partition: equal labels exactly where the sparse labels are equal
-        same_dense = dense[:, :, None] == dense[:, None, :]
-        same_sparse = sparse[:, :, None] == sparse[:, None, :]
-        assert np.array_equal(same_dense, same_sparse)
+def test_components_without_edges_and_of_nobody():
+    labels = connected_components(2, 3, [], [], [])
+    assert labels.tolist() == [[0, 1, 2], [3, 4, 5]]
+    assert connected_components(0, 4, [], [], []).shape == (0, 4)
+    with pytest.raises(SwarmsearchError, match="out of range"):
+        connected_components(1, 3, [0], [0], [3])
+
+
+@pytest.mark.parametrize("n_robots", [8, 100])
+def test_neighbor_counts_are_the_degrees_of_the_disk_graph(n_robots):
+    rng = np.random.default_rng(1)
+    pos = rng.uniform(-5, 5, size=(3, n_robots, 2))
+    ref = degrees(3, n_robots, *brute_force_pairs(pos, 1.7))
+    assert np.array_equal(neighbor_counts(pos, 1.7), ref)
+    assert not neighbor_counts(pos, 0.0).any()
+    state = CommsState(3, n_robots, 1, comm_range=1.7)
+    state.update(pos, np.zeros((3, n_robots, 1), dtype=bool))
+    assert np.array_equal(state.neighbor_counts, ref)
+    assert state.counts_for(pos) is state.neighbor_counts
+    moved = pos + 0.3
+    assert np.array_equal(state.counts_for(moved), degrees(3, n_robots, *brute_force_pairs(moved, 1.7)))
+
+
+def test_cell_list_with_clusters_far_apart_and_negative_cells():
+    # clusters around cell index -1 and 0 and a cluster 1e6 ranges away: hash collisions and probing
+    rng = np.random.default_rng(3)
+    r = 0.5
+    parts = [rng.normal(size=(80, 2)) * 0.4 - 0.2, rng.normal(size=(80, 2)) * 0.3 + 1e6 * r,
+             rng.uniform(-3, 3, size=(80, 2))]
+    pos = np.concatenate(parts)[None].repeat(2, axis=0)
+    pos[1] *= -1.0
+    assert _same(neighbor_pairs(pos, r), brute_force_pairs(pos, r))
+
+
+@pytest.mark.parametrize("n_robots,latency,drop", [(8, 0, 0.0), (8, 2, 0.3), (60, 0, 0.5), (60, 3, 0.2), (8, 1, 1.0)])
+def test_comms_state_equals_the_plain_reference_step_by_step(n_robots, latency, drop):
+    n_envs, k = 3, 4
+    rng = np.random.default_rng(n_robots + latency)
+    pos = rng.uniform(0, 8, size=(n_envs, n_robots, 2))
+    state = CommsState(n_envs, n_robots, k, comm_range=1.5, latency=latency, drop=drop,
+                       rng=np.random.default_rng(9))
+    ref = ReferenceComms(n_envs, n_robots, 1.5, latency=latency, drop=drop, rng=np.random.default_rng(9))
+    known = np.zeros((n_envs, n_robots, k), dtype=bool)
+    ref_known = known.copy()
+    for step in range(12):
+        pos = np.clip(pos + rng.normal(scale=0.5, size=pos.shape), 0, 8)
+        finds = rng.random(known.shape) < 0.01
+        known = state.update(pos, known | finds)
+        ref_known = ref.update(pos, ref_known | finds)
+        assert np.array_equal(known, ref_known), step
+        assert _same(state.last_pairs, ref.pairs), step
+        assert np.array_equal(state.last_labels, ref.labels), step
+        assert np.array_equal(state.neighbor_counts, ref.degrees), step
+        comps = [len(set(ref.labels[e].tolist())) for e in range(n_envs)]
+        assert state.n_components.tolist() == comps
+    assert known.any()
+
+
+def test_update_returns_new_arrays_and_keeps_old_ones():
+    pos = _chain()
+    state = CommsState(1, 3, 1, comm_range=1.2)
+    known = np.zeros((1, 3, 1), dtype=bool)
+    known[0, 0, 0] = True
+    out = state.update(pos, known)
+    pairs, labels = state.last_pairs, state.last_labels
+    far = pos * 10.0
+    out2 = state.update(far, np.zeros_like(known))
+    assert out is not out2 and out[0, :, 0].all() and not out2.any()
+    assert list(zip(pairs[1].tolist(), pairs[2].tolist())) == [(0, 1), (1, 2)]
+    assert labels.tolist() == [[0, 0, 0]] and state.last_labels.tolist() == [[0, 1, 2]]
+    assert len(state.last_pairs[0]) == 0
+
+
+def test_update_rejects_non_finite_positions():
+    state = CommsState(1, 3, 1, comm_range=1.2)
+    pos = _chain()
+    pos[0, 1, 0] = np.nan
+    with pytest.raises(SwarmsearchError, match="NaN"):
+        state.update(pos, np.zeros((1, 3, 1), dtype=bool))
+
+
+@settings(max_examples=40, deadline=None)
+@given(m=st.integers(1, 12), f=st.integers(0, 5), seed=st.integers(0, 2**32 - 1), wide=st.booleans())
+def test_spread_equals_the_plain_reference(m, f, seed, wide):
+    rng = np.random.default_rng(seed)
+    known = rng.random((1, m, f)) < 0.3
+    labels = rng.integers(-1000, 1000, size=(1, m)) if wide else rng.integers(0, m, size=(1, m))
+    assert np.array_equal(spread(known, labels), reference_spread(known, labels))

@@ -5,25 +5,24 @@ Per step the simulator calls :class:`CommsState.update` (or the functions below 
 1. :func:`neighbor_pairs` builds the unit-disk graph of every environment by a cell list
    (no N x N work);
 2. each edge is dropped independently with probability ``drop`` (a seeded stream);
-3. :func:`connected_components` labels the components of all environments at once;
+3. :func:`connected_components` labels the components of all environments at once (union-find);
 4. :func:`spread` ORs the knowledge (found targets, or coverage cells) over each component, so
    a message floods a whole component in one step (multi-hop).
 
 With a latency of L steps, what a component knows at step t is delivered to its members at step
-t + L (see :class:`CommsState`). networkx is used only at analysis time
-(:func:`comm_graph`, :func:`topology_metrics`), never per step.
+t + L (see :class:`CommsState`). The per-step work is compiled (:mod:`swarmsearch.team.radio`);
+networkx is used only at analysis time (:func:`comm_graph`, :func:`topology_metrics`).
 """
 
 from __future__ import annotations
-
-from collections import deque
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
 from ..errors import SwarmsearchError
-from .neighbors import neighbor_pairs
+from .neighbors import disk_pairs, neighbor_counts, neighbor_pairs, pair_capacity
+from .radio import components_kernel, deliver_kernel, share_kernel, spread_kernel
 
 __all__ = [
     "neighbor_pairs",
@@ -39,8 +38,9 @@ __all__ = [
 def connected_components(n_envs: int, n_robots: int, env: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
     """Connected components of the graphs of all environments at once.
 
-    The E graphs are treated as one block-diagonal sparse graph over E * N nodes, so component
-    ids are unique across environments. A robot with no edge is its own component.
+    The E graphs are treated as one graph over E * N nodes, so component ids are unique across
+    environments. A robot with no edge is its own component. Labels are canonical: components
+    are numbered in order of their smallest flat index ``e * N + n``.
 
     Args:
         n_envs: E.
@@ -60,36 +60,13 @@ def connected_components(n_envs: int, n_robots: int, env: np.ndarray, i: np.ndar
     if env.size and (env.min() < 0 or env.max() >= n_envs or min(i.min(), j.min()) < 0
                      or max(i.max(), j.max()) >= n_robots):
         raise SwarmsearchError(f"edge indices out of range for {n_envs} envs of {n_robots} robots")
+    labels = np.empty(m, dtype=np.int64)
     if m == 0:
-        return np.zeros((n_envs, n_robots), dtype=np.int64)
-    if env.size == 0:
-        return np.arange(m, dtype=np.int64).reshape(n_envs, n_robots)
-    if n_robots <= DENSE_COMPONENTS_MAX_ROBOTS:
-        return _dense_components(n_envs, n_robots, env, i, j)
-    a = env * n_robots + i
-    b = env * n_robots + j
-    adj = sp.coo_matrix((np.ones(a.size, dtype=np.int32), (a, b)), shape=(m, m)).tocsr()
-    _, labels = csgraph.connected_components(adj, directed=False)
-    return labels.astype(np.int64).reshape(n_envs, n_robots)
-
-
-#: Teams up to this size get their components by a dense transitive closure (no sparse set-up).
-DENSE_COMPONENTS_MAX_ROBOTS = 32
-
-
-def _dense_components(n_envs: int, n_robots: int, env: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-    """Components of small graphs: label = e * N + the smallest robot index reachable."""
-    reach = np.zeros((n_envs, n_robots, n_robots), dtype=np.float32)
-    reach[env, i, j] = 1.0
-    reach[env, j, i] = 1.0
-    reach[:, np.arange(n_robots), np.arange(n_robots)] = 1.0
-    for _ in range(max(1, int(np.ceil(np.log2(n_robots))))):
-        nxt = (np.matmul(reach, reach) > 0).astype(np.float32)
-        if np.array_equal(nxt, reach):
-            break
-        reach = nxt
-    first = np.argmax(reach > 0, axis=2)
-    return (np.arange(n_envs, dtype=np.int64)[:, None] * n_robots + first).astype(np.int64)
+        return labels.reshape(n_envs, n_robots)
+    pairs = np.stack([env, i, j]) if env.size else np.zeros((3, 1), dtype=np.int64)
+    components_kernel(n_robots, pairs, env.size, np.empty(m, dtype=np.int64), labels,
+                      np.empty(n_envs, dtype=np.int64))
+    return labels.reshape(n_envs, n_robots)
 
 
 def spread(known: np.ndarray, labels: np.ndarray) -> np.ndarray:
@@ -108,17 +85,14 @@ def spread(known: np.ndarray, labels: np.ndarray) -> np.ndarray:
         raise SwarmsearchError(
             f"known has shape {known.shape}, labels {labels.shape}: the first two axes must match")
     m = labels.size
-    flat = known.reshape(m, -1)
+    flat = np.ascontiguousarray(known).reshape(m, -1)
     if m == 0 or flat.shape[1] == 0:
         return known.copy()
-    lab = labels.reshape(m)
-    order = np.argsort(lab, kind="stable")
-    slab = lab[order]
-    bounds = np.flatnonzero(np.r_[True, slab[1:] != slab[:-1]])
-    group = np.logical_or.reduceat(flat[order], bounds, axis=0)
-    sizes = np.diff(np.r_[bounds, m])
+    lab = np.ascontiguousarray(labels, dtype=np.int64).reshape(m)
     out = np.empty_like(flat)
-    out[order] = np.repeat(group, sizes, axis=0)
+    if not spread_kernel(flat, lab, out):  # labels outside 0 .. M-1: compress them first
+        _, lab = np.unique(lab, return_inverse=True)
+        spread_kernel(flat, np.ascontiguousarray(lab, dtype=np.int64).reshape(m), out)
     return out.reshape(known.shape)
 
 
@@ -127,7 +101,8 @@ def drop_edges(env: np.ndarray, i: np.ndarray, j: np.ndarray, drop: float,
     """Remove each edge independently with probability ``drop``.
 
     One uniform draw per edge, in the edge order given (sorted by (env, i, j) from
-    :func:`neighbor_pairs`), so the result is fixed by the rng state. ``drop == 0`` draws nothing.
+    :func:`neighbor_pairs`), so the result is fixed by the rng state; an edge survives when its
+    draw is ``>= drop``. ``drop == 0`` draws nothing.
 
     Args:
         env, i, j: (P,) int edge list.
@@ -153,6 +128,9 @@ def _check_drop(drop: float) -> float:
     return drop
 
 
+_NO_DRAWS = np.zeros(0, dtype=np.float64)
+
+
 class CommsState:
     """Communication state of a batch of environments: latency queue, link drops, last graph.
 
@@ -165,6 +143,9 @@ class CommsState:
     component flood per step, each delivered L steps later). For ``L = 0`` the update is simply
     ``spread(known_t, G_t)``. Before L updates have happened, nothing has been delivered.
 
+    The messages in transit are a ring buffer of L (E, N, K) arrays; one update is one compiled
+    pair search and one compiled call for drops, components, spreading and delivery.
+
     Args:
         n_envs: E.
         n_robots: N.
@@ -173,14 +154,20 @@ class CommsState:
         latency: L >= 0 steps.
         drop: probability that a given link is absent at a given step.
         rng: generator for the drops (the simulator passes a dedicated stream); needed when
-            ``drop > 0``.
+            ``drop > 0``. Each update with ``drop > 0`` and at least one disk pair draws one
+            uniform per disk pair, in (env, i, j) order.
 
     Attributes:
         last_pairs: (env, i, j), each (P,), the graph of the last update after drops.
-        last_labels: (E, N) component labels of the last update (or None before any update).
+        last_labels: (E, N) component labels of the last update (or None before any update),
+            numbered 0 .. C-1 in order of each component's smallest flat index ``e * N + n``.
             With ``comm_range <= 0`` the graph is empty (``last_pairs`` holds no edge) and the
             labels are the read-only singletons ``arange(E * N)``; no graph work is done.
         n_components: (E,) number of components per env at the last update.
+        neighbor_counts: (E, N) int64, how many robots were within range of each robot at the
+            last update, before drops (zeros with ``comm_range <= 0``; None before any update).
+
+    Each update stores new arrays in these attributes (earlier ones are never written again).
     """
 
     def __init__(self, n_envs: int, n_robots: int, n_targets: int, comm_range: float,
@@ -200,20 +187,29 @@ class CommsState:
         if self.drop > 0.0 and rng is None:
             raise SwarmsearchError("link drops (drop > 0) need an rng (np.random.Generator)")
         self.rng = rng
-        self._queue: deque[np.ndarray] = deque()
+        m, k = self.n_envs * self.n_robots, self.n_targets
+        self._en = (self.n_envs, self.n_robots)
+        self._known_shape = self._en + (k,)
+        self._parent = np.empty(m, dtype=np.int64)
+        self._acc = np.empty((m, k), dtype=bool)
+        self._shared = np.empty((m, k), dtype=bool)
+        self._ring = np.zeros((max(self.latency, 1), m, k), dtype=bool)
+        self._ring_state = np.array([0, 0, self.latency], dtype=np.int64)
+        self._capacity = pair_capacity(self.n_envs, self.n_robots)
+        self._singletons: np.ndarray | None = None
+        self._counted: np.ndarray | None = None
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every message in transit and the last graph (the rng is left as it is)."""
+        self._ring_state[0] = 0
+        self._ring_state[1] = 0
         z = np.zeros(0, dtype=np.int64)
         self.last_pairs: tuple[np.ndarray, np.ndarray, np.ndarray] = (z, z.copy(), z.copy())
         self.last_labels: np.ndarray | None = None
         self.n_components = np.full(self.n_envs, self.n_robots, dtype=np.int64)
-        self._singletons: np.ndarray | None = None
-
-    def reset(self) -> None:
-        """Forget every message in transit and the last graph (the rng is left as it is)."""
-        self._queue.clear()
-        z = np.zeros(0, dtype=np.int64)
-        self.last_pairs = (z, z.copy(), z.copy())
-        self.last_labels = None
-        self.n_components = np.full(self.n_envs, self.n_robots, dtype=np.int64)
+        self.neighbor_counts: np.ndarray | None = None
+        self._counted = None
 
     def graph(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The step's graph: disk pairs thinned by drops (draws from the rng when drop > 0).
@@ -235,46 +231,60 @@ class CommsState:
             known: (E, N, K) bool, what each robot knows now (its own finds included).
 
         Returns:
-            (E, N, K) bool, the knowledge after this step (see the class docstring for latency).
+            (E, N, K) bool, a new array: the knowledge after this step (see the class docstring
+            for latency).
         """
-        positions = np.asarray(positions)
-        known = np.asarray(known, dtype=bool)
-        e_n = (self.n_envs, self.n_robots)
-        if positions.shape != e_n + (2,):
-            raise SwarmsearchError(f"positions must have shape {e_n + (2,)}, got {positions.shape}")
-        if known.shape != e_n + (self.n_targets,):
-            raise SwarmsearchError(
-                f"known must have shape {e_n + (self.n_targets,)}, got {known.shape}")
+        pos = np.ascontiguousarray(positions, dtype=np.float64)
+        if pos.shape != self._en + (2,):
+            raise SwarmsearchError(f"positions must have shape {self._en + (2,)}, got {pos.shape}")
+        kn = np.ascontiguousarray(known, dtype=bool)
+        if kn.shape != self._known_shape:
+            raise SwarmsearchError(f"known must have shape {self._known_shape}, got {kn.shape}")
+        m = self.n_envs * self.n_robots
+        kn = kn.reshape(m, self.n_targets)
+        out = np.empty(self._known_shape, dtype=bool)
+        out2 = out.reshape(m, self.n_targets)
+        self._counted = positions
         if self.comm_range <= 0.0:
             # no links: every robot is its own component and spreading is the identity
             if self._singletons is None:
-                self._singletons = np.arange(self.n_envs * self.n_robots, dtype=np.int64).reshape(e_n)
+                self._singletons = np.arange(m, dtype=np.int64).reshape(self._en)
                 self._singletons.flags.writeable = False
             self.last_labels = self._singletons
             self.n_components = np.full(self.n_envs, self.n_robots, dtype=np.int64)
-            return self._deliver(known, known.copy())
-        env, i, j = self.graph(positions)
-        labels = connected_components(self.n_envs, self.n_robots, env, i, j)
-        self.last_pairs = (env, i, j)
-        self.last_labels = labels
-        self.n_components = _components_per_env(labels, self.n_envs, self.n_robots)
-        return self._deliver(known, spread(known, labels))
+            self.neighbor_counts = np.zeros(self._en, dtype=np.int64)
+            deliver_kernel(kn, kn, self._ring, self._ring_state, out2)
+            return out
+        counts = np.empty(self._en, dtype=np.int64)
+        pairs, n = disk_pairs(pos, self.comm_range, counts, self._capacity)
+        if pairs.shape[1] > self._capacity:
+            self._capacity = pairs.shape[1]
+        draws = self.rng.random(n) if self.drop > 0.0 and n > 0 else _NO_DRAWS
+        labels = np.empty(m, dtype=np.int64)
+        n_comp = np.empty(self.n_envs, dtype=np.int64)
+        kept = share_kernel(self.n_robots, pairs, n, draws, self.drop, self._parent, labels, n_comp, kn,
+                            self._acc, self._ring, self._ring_state, self._shared, out2)
+        self.last_pairs = (pairs[0, :kept], pairs[1, :kept], pairs[2, :kept])
+        self.last_labels = labels.reshape(self._en)
+        self.n_components = n_comp
+        self.neighbor_counts = counts
+        return out
 
-    def _deliver(self, known: np.ndarray, shared: np.ndarray) -> np.ndarray:
-        """Post this step's component knowledge and return what arrives now (latency rule)."""
-        if self.latency == 0:
-            return shared
-        self._queue.append(shared)
-        if len(self._queue) > self.latency:
-            return known | self._queue.popleft()
-        return known.copy()
+    def counts_for(self, positions: np.ndarray) -> np.ndarray:
+        """Robots within range of each robot at ``positions``, before drops.
 
+        The counts of the last update when ``positions`` is the very array that update was
+        given (the simulator's current positions), else counted afresh.
 
-def _components_per_env(labels: np.ndarray, n_envs: int, n_robots: int) -> np.ndarray:
-    if labels.size == 0:
-        return np.zeros(n_envs, dtype=np.int64)
-    _, first = np.unique(labels.ravel(), return_index=True)
-    return np.bincount(first // n_robots, minlength=n_envs).astype(np.int64)
+        Args:
+            positions: (E, N, 2).
+
+        Returns:
+            (E, N) int64 counts.
+        """
+        if positions is self._counted and self.neighbor_counts is not None:
+            return self.neighbor_counts
+        return neighbor_counts(positions, self.comm_range)
 
 
 def comm_graph(positions_env: np.ndarray, comm_range: float):

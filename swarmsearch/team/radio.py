@@ -1,0 +1,343 @@
+"""Compiled kernels of the per-step radio: disk pairs, link drops, components, spreading, latency.
+
+These are the laws of :mod:`swarmsearch.team.comms` written once, for every caller (the public
+functions of :mod:`~swarmsearch.team.comms` and :mod:`~swarmsearch.team.neighbors` check their
+input and call these):
+
+* :func:`pairs_kernel` — every unordered pair of robots within range, per environment, with a
+  cell list (a hash table of square cells of side at least the range, so no N x N work and no
+  dense grid) or, for small teams, the direct test of every pair; pairs come out sorted by
+  (env, i, j) and the per-robot neighbour counts (before drops) with them;
+* :func:`share_kernel` — link drops (uniforms drawn by the caller), connected components by
+  union-find, the OR of the knowledge over each component, and the latency ring buffer;
+* :func:`spread_kernel` — the OR over components of any (M, F) boolean rows.
+
+A pair (i, j) is within range when ``dx * dx + dy * dy <= r * r`` in float64 with
+``(dx, dy) = p_i - p_j``, exactly the test of the plain reference. Component labels are
+canonical: ``0 .. C - 1`` numbered in order of each component's smallest flat robot index
+``e * N + n``, so they are unique across environments.
+
+Nothing is compiled at import; each kernel compiles on its first call and is cached on disk.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["BRUTE_FORCE_MAX_ROBOTS", "pairs_kernel", "share_kernel", "spread_kernel", "components_kernel"]
+
+#: Teams up to this size are paired by the direct test of every pair (cheaper than cells there).
+BRUTE_FORCE_MAX_ROBOTS = 48
+
+_EPS = float(np.finfo(np.float64).eps)
+
+
+@njit(cache=True, error_model="numpy")
+def _cell_side(pos, r):
+    """A cell side >= ``r`` with a margin that covers the rounding of ``x / side``.
+
+    Rounding can move ``x / side`` by a few ulps of its magnitude, so two points exactly ``r``
+    apart could land two cells apart; a relative margin of ``32 max|x| / r`` ulps rules that
+    out. The cell is never finer than ``max|x| 2**-50``, so cell indices stay far inside int64.
+    A larger cell is always correct (only less selective). ``inf`` for an infinite range.
+    """
+    maxabs = 0.0
+    for e in range(pos.shape[0]):
+        for n in range(pos.shape[1]):
+            maxabs = max(maxabs, abs(pos[e, n, 0]), abs(pos[e, n, 1]))
+    if math.isinf(r):
+        return math.inf
+    side = r * (1.0 + 1e-9 + 32.0 * _EPS * (maxabs / r))
+    return max(side, maxabs * 2.0**-50)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _slot(hx, hy, hcell, cx, cy, mask):
+    """Open-addressing slot of cell (cx, cy): its own, or the first free one (``hcell == -1``) on its path."""
+    h = ((cx * 73856093) ^ (cy * 19349663)) & mask
+    while hcell[h] != -1 and not (hx[h] == cx and hy[h] == cy):
+        h = (h + 1) & mask
+    return h
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _emit(pairs, n_out, cap, e, i, j, counts):
+    if n_out < cap:
+        pairs[0, n_out] = e
+        pairs[1, n_out] = i
+        pairs[2, n_out] = j
+    counts[e, i] += 1
+    counts[e, j] += 1
+    return n_out + 1
+
+
+@njit(cache=True, error_model="numpy")
+def _sort_small(a, k):
+    """Sort ``a[:k]`` in place (insertion sort; the runs gathered from cells are short)."""
+    if k > 64:
+        a[:k] = np.sort(a[:k])
+        return
+    for p in range(1, k):
+        v = a[p]
+        q = p - 1
+        while q >= 0 and a[q] > v:
+            a[q + 1] = a[q]
+            q -= 1
+        a[q + 1] = v
+
+
+@njit(cache=True, error_model="numpy")
+def pairs_kernel(pos, r, pairs, counts):
+    """All unordered pairs within range ``r`` in every environment, sorted by (env, i, j).
+
+    Args:
+        pos: (E, N, 2) float64 positions, C-contiguous.
+        r: the disk radius (> 0; ``inf`` pairs everyone).
+        pairs: (3, cap) int64 output rows env, i, j; only the first ``min(P, cap)`` are written.
+        counts: (E, N) int64 output, the number of robots within range of each robot.
+
+    Returns:
+        P, the number of pairs (may exceed ``cap``: then call again with a larger buffer), or
+        -1 when a coordinate is not finite (nothing is then meaningful).
+    """
+    n_envs, n_robots = pos.shape[0], pos.shape[1]
+    counts[:, :] = 0
+    for e in range(n_envs):
+        for n in range(n_robots):
+            if not (math.isfinite(pos[e, n, 0]) and math.isfinite(pos[e, n, 1])):
+                return -1
+    cap = pairs.shape[1]
+    r2 = r * r
+    n_out = 0
+    if n_robots < 2:
+        return 0
+    if n_robots <= BRUTE_FORCE_MAX_ROBOTS:
+        for e in range(n_envs):
+            for i in range(n_robots):
+                xi, yi = pos[e, i, 0], pos[e, i, 1]
+                for j in range(i + 1, n_robots):
+                    dx = xi - pos[e, j, 0]
+                    dy = yi - pos[e, j, 1]
+                    if dx * dx + dy * dy <= r2:
+                        n_out = _emit(pairs, n_out, cap, e, i, j, counts)
+        return n_out
+    side = _cell_side(pos, r)
+    size = 1
+    while size < 2 * n_robots:
+        size *= 2
+    mask = size - 1
+    hx = np.empty(size, dtype=np.int64)
+    hy = np.empty(size, dtype=np.int64)
+    hcell = np.empty(size, dtype=np.int64)
+    cx = np.empty(n_robots, dtype=np.int64)
+    cy = np.empty(n_robots, dtype=np.int64)
+    cell_of = np.empty(n_robots, dtype=np.int64)
+    start = np.empty(n_robots + 1, dtype=np.int64)
+    fill = np.empty(n_robots, dtype=np.int64)
+    members = np.empty(n_robots, dtype=np.int64)
+    found = np.empty(n_robots, dtype=np.int64)
+    for e in range(n_envs):
+        hcell[:] = -1
+        n_cells = 0
+        for n in range(n_robots):
+            if math.isinf(side):
+                cx[n], cy[n] = 0, 0
+            else:
+                cx[n] = np.int64(math.floor(pos[e, n, 0] / side))
+                cy[n] = np.int64(math.floor(pos[e, n, 1] / side))
+            h = _slot(hx, hy, hcell, cx[n], cy[n], mask)
+            if hcell[h] == -1:
+                hx[h], hy[h], hcell[h] = cx[n], cy[n], n_cells
+                start[n_cells] = 0
+                n_cells += 1
+            cell_of[n] = hcell[h]
+            start[hcell[h]] += 1
+        acc = 0
+        for c in range(n_cells):  # counts -> first index of each cell in ``members``
+            k = start[c]
+            start[c] = acc
+            fill[c] = acc
+            acc += k
+        start[n_cells] = acc
+        for n in range(n_robots):  # members of a cell in increasing robot order
+            members[fill[cell_of[n]]] = n
+            fill[cell_of[n]] += 1
+        for i in range(n_robots):
+            xi, yi = pos[e, i, 0], pos[e, i, 1]
+            k = 0
+            for ddx in range(-1, 2):
+                for ddy in range(-1, 2):
+                    h = _slot(hx, hy, hcell, cx[i] + ddx, cy[i] + ddy, mask)
+                    if hcell[h] == -1:
+                        continue
+                    c = hcell[h]
+                    for q in range(start[c], start[c + 1]):
+                        j = members[q]
+                        if j <= i:
+                            continue
+                        dx = xi - pos[e, j, 0]
+                        dy = yi - pos[e, j, 1]
+                        if dx * dx + dy * dy <= r2:
+                            found[k] = j
+                            k += 1
+            _sort_small(found, k)
+            for q in range(k):
+                n_out = _emit(pairs, n_out, cap, e, i, found[q], counts)
+    return n_out
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _find(parent, a):
+    while parent[a] != a:  # path halving
+        parent[a] = parent[parent[a]]
+        a = parent[a]
+    return a
+
+
+@njit(cache=True, error_model="numpy")
+def components_kernel(n_robots, pairs, n_pairs, parent, labels, n_components):
+    """Connected components by union-find (the root of a set is its smallest flat index).
+
+    Args:
+        n_robots: N.
+        pairs: (3, >= n_pairs) int64 rows env, i, j.
+        n_pairs: number of pairs used.
+        parent: (M,) int64 scratch, M = E * N.
+        labels: (M,) int64 output, canonical labels 0 .. C-1 (see the module docstring).
+        n_components: (E,) int64 output, components per environment.
+
+    Returns:
+        C, the number of components over all environments.
+    """
+    m = parent.shape[0]
+    for a in range(m):
+        parent[a] = a
+    for p in range(n_pairs):
+        base = pairs[0, p] * n_robots
+        ra = _find(parent, base + pairs[1, p])
+        rb = _find(parent, base + pairs[2, p])
+        if ra < rb:
+            parent[rb] = ra
+        elif rb < ra:
+            parent[ra] = rb
+    n_components[:] = 0
+    c = 0
+    for a in range(m):
+        ra = _find(parent, a)
+        if ra == a:
+            labels[a] = c
+            c += 1
+            n_components[a // n_robots] += 1
+        else:
+            labels[a] = labels[ra]  # ra < a: already labelled
+    return c
+
+
+@njit(cache=True, error_model="numpy")
+def _or_over_labels(known, labels, n_labels, acc, out):
+    """``out[m] = OR of known[m'] over m' with labels[m'] == labels[m]``; acc is (>= n_labels, F)."""
+    m, f = known.shape
+    acc[:n_labels, :] = False
+    for a in range(m):
+        la = labels[a]
+        for k in range(f):
+            if known[a, k]:
+                acc[la, k] = True
+    for a in range(m):
+        la = labels[a]
+        for k in range(f):
+            out[a, k] = acc[la, k]
+
+
+@njit(cache=True, error_model="numpy")
+def spread_kernel(known, labels, out):
+    """The OR of the rows of ``known`` over equal labels.
+
+    Args:
+        known: (M, F) bool.
+        labels: (M,) int64 labels.
+        out: (M, F) bool output.
+
+    Returns:
+        True when done; False (nothing written) when a label lies outside ``0 .. M-1``, so the
+        caller must compress the labels first.
+    """
+    m = known.shape[0]
+    for a in range(m):
+        if labels[a] < 0 or labels[a] >= m:
+            return False
+    acc = np.empty((m, known.shape[1]), dtype=np.bool_)
+    _or_over_labels(known, labels, m, acc, out)
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def share_kernel(n_robots, pairs, n_pairs, uniforms, drop, parent, labels, n_components, known, acc, ring,
+                 ring_state, shared, out):
+    """Drops, components, spreading and delivery of one communication step.
+
+    Args:
+        n_robots: N.
+        pairs: (3, >= n_pairs) int64 disk pairs, sorted; thinned in place by the drops.
+        n_pairs: P, the disk pairs.
+        uniforms: (P,) float64 draws in [0, 1), one per pair in order (used when ``drop > 0``).
+        drop: link drop probability; a pair survives when its uniform is ``>= drop``.
+        parent: (M,) int64 scratch.
+        labels: (M,) int64 output component labels.
+        n_components: (E,) int64 output.
+        known: (M, K) bool, what each robot knows now.
+        acc: (M, K) bool scratch.
+        ring: (L, M, K) bool latency buffer (L >= 1; unused when ``ring_state[2] == 0``).
+        ring_state: (3,) int64 head, filled, latency L.
+        shared: (M, K) bool scratch for this step's component knowledge when L > 0.
+        out: (M, K) bool output, the knowledge after the step.
+
+    Returns:
+        P', the surviving pairs (the first P' columns of ``pairs``).
+    """
+    kept = n_pairs
+    if drop > 0.0:
+        kept = 0
+        for p in range(n_pairs):
+            if uniforms[p] >= drop:
+                pairs[0, kept] = pairs[0, p]
+                pairs[1, kept] = pairs[1, p]
+                pairs[2, kept] = pairs[2, p]
+                kept += 1
+    c = components_kernel(n_robots, pairs, kept, parent, labels, n_components)
+    latency = ring_state[2]
+    if latency == 0:
+        _or_over_labels(known, labels, c, acc, out)
+        return kept
+    _or_over_labels(known, labels, c, acc, shared)
+    _deliver(known, shared, ring, ring_state, out)
+    return kept
+
+
+@njit(cache=True, error_model="numpy")
+def _deliver(known, shared, ring, ring_state, out):
+    """Post ``shared`` and return in ``out`` what arrives now: ``known | S_{t-L}`` once L are queued."""
+    head, filled, latency = ring_state[0], ring_state[1], ring_state[2]
+    m, f = known.shape
+    if filled == latency:
+        for a in range(m):
+            for k in range(f):
+                out[a, k] = known[a, k] or ring[head, a, k]
+        ring[head, :, :] = shared
+        ring_state[0] = (head + 1) % latency
+    else:
+        ring[(head + filled) % latency, :, :] = shared
+        ring_state[1] = filled + 1
+        out[:, :] = known
+
+
+@njit(cache=True, error_model="numpy")
+def deliver_kernel(known, shared, ring, ring_state, out):
+    """:func:`_deliver` on its own (the no-link case: ``shared`` is ``known``)."""
+    if ring_state[2] == 0:
+        out[:, :] = shared
+        return
+    _deliver(known, shared, ring, ring_state, out)
