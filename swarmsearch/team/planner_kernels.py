@@ -166,7 +166,8 @@ def advance_batch(kind: int, params: np.ndarray, state: np.ndarray, dt: float, d
         params: parameter row.
         state: ``(E, Ng, d)``.
         dt: robot time step [s].
-        draw0, draw1: ``(E, Ng)`` draws (ignored where the planner needs none).
+        draw0, draw1: ``(E, Ng)`` draws; only those the planner needs are read (random walk: ``draw0``;
+            Lévy: both), the others may be any 2-D array.
         positions: ``(E, Ng, 2)`` positions after the step (lawnmower; else any ``(E', Ng', 2)``).
         plans: ``(Ng, W, 2)`` waypoints (lawnmower; else any ``(G, W, 2)``).
         counts: ``(Ng,)`` int64 cycle lengths (lawnmower).
@@ -182,8 +183,9 @@ def advance_batch(kind: int, params: np.ndarray, state: np.ndarray, dt: float, d
                 advance_row(kind, params, state[e, j], dt, 0.0, 0.0, positions[e, j, 0], positions[e, j, 1],
                             plans[j], counts[j], out[e, j])
             else:
-                advance_row(kind, params, state[e, j], dt, draw0[e, j], draw1[e, j], 0.0, 0.0, plans[0], 1,
-                            out[e, j])
+                d0 = draw0[e, j] if kind != 1 else 0.0
+                d1 = draw1[e, j] if kind == 2 else 0.0
+                advance_row(kind, params, state[e, j], dt, d0, d1, 0.0, 0.0, plans[0], 1, out[e, j])
     return out
 
 
