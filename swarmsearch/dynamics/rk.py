@@ -14,7 +14,7 @@ from numba import njit
 
 from .fields import field
 
-__all__ = ["is_classical_rk4", "rk_step4", "rk4_step4", "rk_step", "rk_rows"]
+__all__ = ["is_classical_rk4", "rk_step4", "rk4_step4", "rk_general4", "rk_step", "rk_rows"]
 
 
 def is_classical_rk4(a: np.ndarray, b: np.ndarray) -> bool:
@@ -79,6 +79,12 @@ def rk_step4(kind, p, h, A, b, rk4, x0, x1, x2, x3, k):
     """
     if rk4:
         return rk4_step4(kind, p, h, A, b, x0, x1, x2, x3)
+    return rk_general4(kind, p, h, A, b, x0, x1, x2, x3, k)
+
+
+@njit(cache=True, error_model="numpy")
+def rk_general4(kind, p, h, A, b, x0, x1, x2, x3, k):
+    """The general path of :func:`rk_step4`: any explicit tableau, stage by stage (``k`` ``(s, 4)`` scratch)."""
     s = b.shape[0]
     for i in range(s):
         first = True
