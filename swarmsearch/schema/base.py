@@ -43,12 +43,13 @@ def spec(cls: type) -> type:
     return dataclass(frozen=True, config=CONFIG)(cls)
 
 
-def one_of(branches: dict[str, tuple[Any, Callable[[Any], bool]]], message: str) -> Any:
+def one_of(branches: dict[str, tuple[Any, Callable[[Any], bool]]], message: str, doc_type: str) -> Any:
     """A union whose branch is chosen by the kind of input, so that errors name one branch only.
 
     Args:
         branches: ``{name: (type, accepts(value) -> bool)}``, tried in order.
         message: the error when no branch accepts the value.
+        doc_type: how the type is named in the docs' field tables.
 
     Returns:
         An annotated type for a field.
@@ -62,7 +63,8 @@ def one_of(branches: dict[str, tuple[Any, Callable[[Any], bool]]], message: str)
 
     members = tuple(Annotated[tp, Tag(TAG.format(name))] for name, (tp, _) in branches.items())
     return Annotated[Union[members], Discriminator(choose, custom_error_type="one_of",
-                                                   custom_error_message=message)]
+                                                   custom_error_message=message),
+                     Field(json_schema_extra={"doc_type": doc_type})]
 
 
 def is_array(value: Any) -> bool:

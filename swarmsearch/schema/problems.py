@@ -14,6 +14,7 @@ import typing
 from typing import Annotated, Any, Literal, Mapping, Union
 
 from pydantic import Tag, TypeAdapter, ValidationError
+from typing_extensions import is_typeddict
 
 from ..errors import did_you_mean
 
@@ -171,7 +172,7 @@ def _step(tp: Any, part: Any) -> Any:
         return args[part] if isinstance(part, int) and part < len(args) else None
     if origin in (dict, Mapping):
         return args[1] if args else None
-    if typing.is_typeddict(tp):
+    if is_typeddict(tp):
         return typing.get_type_hints(tp, include_extras=True).get(part)
     return None
 
@@ -188,7 +189,7 @@ def _keys_at(tp: Any, loc: tuple) -> list[str]:
     t = _strip(_type_at(tp, loc))
     if dataclasses.is_dataclass(t):
         return [f.name for f in dataclasses.fields(t) if f.name != "source"]
-    if t is not None and typing.is_typeddict(t):
+    if t is not None and is_typeddict(t):
         return list(typing.get_type_hints(t))
     return []
 

@@ -84,7 +84,8 @@ Edge = Annotated[tuple[Index, Index], _distinct("an edge joins two different rob
 #: A parameter value: an integer, a number or an array of numbers (``nscroll``'s ``m``, ``c``).
 ParamValue = one_of({"integer": (Integer, lambda v: isinstance(v, int) and not isinstance(v, bool)),
                      "array": (Numbers, is_array),
-                     "number": (Number, lambda v: True)}, "expected a number or an array of numbers")
+                     "number": (Number, lambda v: True)}, "expected a number or an array of numbers",
+                    "number or array of numbers")
 #: Named parameters.
 Params = dict[Text, ParamValue]
 PolygonAtLeast3 = Annotated[Polygon, _at_least(3, "a polygon needs at least 3 points")]
@@ -202,7 +203,7 @@ OscillatorParams = Annotated[Params, Field(description="oscillator parameters by
                                                        "defaults when empty), accepted by "
                                                        "`oscillators.make`; not for a baseline planner")]
 Start = one_of({"name": (Literal["random"], is_text), "points": (tuple[Point, ...], is_array)},
-               'expected "random" or a list of [x, y] points')
+               'expected "random" or a list of [x, y] points', '`"random"` or array of points')
 
 
 @spec
@@ -325,7 +326,8 @@ class CommsSpec:
 
 Graph = one_of({"name": (Literal["path", "ring", "complete", "comms"], is_text),
                 "edges": (tuple[Edge, ...], is_array)},
-               "expected one of ['path', 'ring', 'complete', 'comms'] or a list of [i, j] edges")
+               "expected one of ['path', 'ring', 'complete', 'comms'] or a list of [i, j] edges",
+               "string or array of `[i, j]`")
 
 
 @spec
