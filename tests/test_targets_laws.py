@@ -240,10 +240,13 @@ def test_scalar_laws_compose_in_a_compiled_step():
 
 
 def test_importing_the_target_laws_compiles_nothing():
-    code = ("import sys; import swarmsearch.targets.search, swarmsearch.targets.vdp, swarmsearch.targets.discovery; "
-            "print('numba' in sys.modules)")
+    # the array functions import numba only on first use; the compiled laws compile on first call
+    code = ("import sys; import swarmsearch.targets.search, swarmsearch.targets.vdp; print('numba' in sys.modules); "
+            "from swarmsearch.targets import field_kernels as f, search_kernels as s; "
+            "print(sum(len(getattr(m, n).signatures) for m in (f, s) for n in m.__all__ "
+            "if hasattr(getattr(m, n), 'signatures')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    assert out.stdout.split() == ["False", "0"]
 
 
 def test_unit_circle_bounce_by_hand():
