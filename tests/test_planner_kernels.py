@@ -69,9 +69,16 @@ def test_levy_equals_the_reference_for_the_same_seed():
 def test_levy_scalar_laws():
     assert pk.levy_run_length(0.0, 1.5, 2.0) == 2.0
     assert pk.levy_run_length(0.75, 2.0, 1.0) == pytest.approx(2.0, rel=TOL)
-    assert pk.levy_advance(0.3, 1.0, 0.25, -2.0, 5.0) == (0.3, 0.75)
-    assert pk.levy_advance(0.3, 0.25, 0.25, -2.0, 5.0) == (-2.0, 5.0)   # the run ends at exactly 0
+    assert pk.levy_advance(0.3, 1.0, 0.25, -2.0, 0.75, 2.0, 1.0) == (0.3, 0.75)
+    h, run = pk.levy_advance(0.3, 0.25, 0.25, -2.0, 0.75, 2.0, 1.0)    # the run ends at exactly 0
+    assert h == -2.0 and run == pytest.approx(2.0, rel=TOL)
+    assert pk.advance_one(2, 2.0, 1.0, 0.0, 0.3, 0.25, 0.0, 0.25, -2.0, 0.75, 0.0, 0.0, np.zeros((1, 1, 2)), 0, 1) \
+        == (h, run, 0.0)
+    assert pk.advance_one(1, 0.0, 0.0, 0.0, 0.3, 0.0, 0.0, 0.25, 9.0, 9.0, 0.0, 0.0, np.zeros((1, 1, 2)), 0, 1) \
+        == (0.3, 0.0, 0.0)
     assert pk.random_walk_advance(1.0, 0.5, 2.0, -0.5) == 1.0 - 0.5 * np.sqrt(2.0)
+    assert pk.advance_one(0, 2.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.5, -0.5, 0.0, 0.0, 0.0, np.zeros((1, 1, 2)), 0, 1)[0] \
+        == 1.0 - 0.5 * np.sqrt(2.0)
 
 
 def lawnmower_sim(count=3, seed=3):
@@ -115,6 +122,12 @@ def test_lawnmower_switches_on_arrival_and_on_timeout_from_random_states():
     want = ref.lawnmower_advance(plan, count, ctrl.speed, ctrl.patience, ctrl.slack, x, 0.05, pos)
     assert np.array_equal(got, want)
     assert 10 < (want[..., 0] != x[..., 0]).sum() < 90
+    p0, p1, p2 = ctrl.params
+    for e, j in ((0, 0), (7, 1), (31, 0)):
+        row = pk.advance_one(ctrl.kind, p0, p1, p2, *x[e, j], 0.05, 0.0, 0.0, *pos[e, j], plan, j, int(count[j]))
+        assert row == tuple(want[e, j])
+        assert pk.raw_heading_one(ctrl.kind, x[e, j, 0], *pos[e, j], plan, j) == pytest.approx(
+            float(ref.lawnmower_raw_heading(plan, x, pos)[e, j]), abs=TOL)
     with pytest.raises(ValueError, match="positions"):
         ctrl.advance(x, 0.05, rng)
     with pytest.raises(ValueError, match="plan"):
@@ -174,12 +187,15 @@ def test_coverage_bias_of_non_finite_positions_is_no_turn_like_the_reference():
 @njit
 def _bias_of_robot(grid_args, rmap, px, py, th):
     free, ox, oy, cell, nx, ny = grid_args
-    return coverage_bias_one(px, py, th, 2.0, 1.0, 0.8, rmap, free, ox, oy, cell, nx, ny)
+    return coverage_bias_one(px, py, th, 2.0, 1.0, 0.8, rmap, 0, 1, free, ox, oy, cell, nx, ny)
 
 
 def test_the_per_robot_rule_runs_inside_other_compiled_code():
     grid = CoverageGrid(box(0, 0, 10, 10), (0, 0, 10, 10), 0.5, 0.25)
     left = grid.centres[:, 1] > 5.5
     args = (grid.free_mask, float(grid.origin[0]), float(grid.origin[1]), grid.cell_size, grid.nx, grid.ny)
-    assert _bias_of_robot(args, ~left, 5.0, 5.0, 0.0) == 2.0           # only the left is uncovered
-    assert _bias_of_robot(args, np.ones(grid.n_cells, bool), 5.0, 5.0, 0.0) == 0.0
+    maps = np.ones((1, 2, grid.n_cells), bool)                          # robot 0 has covered everything
+    maps[0, 1] = ~left                                                  # robot 1: only the left is uncovered
+    assert _bias_of_robot(args, maps, 5.0, 5.0, 0.0) == 2.0
+    maps[0, 1] = True
+    assert _bias_of_robot(args, maps, 5.0, 5.0, 0.0) == 0.0

@@ -6,8 +6,9 @@ for ``t = theta + angle`` (left), ``theta`` (ahead) and ``theta - angle`` (right
 know it covered; walls, obstacles and points off the grid are covered (0). The turn rate is
 ``gain (u_left - u_right) (1 - u_ahead)``.
 
-:func:`coverage_bias_one` can be called from other compiled code; :func:`coverage_bias_batch` loops
-it over ``(E, N)`` robots.
+:func:`coverage_bias_one` can be called from other compiled code (it reads robot ``n`` of env ``e``
+of the ``(E, N, n_cells)`` maps in place); :func:`coverage_bias_batch` loops it over ``(E, N)`` robots,
+skipping robots whose gain is 0.
 """
 
 from __future__ import annotations
@@ -20,33 +21,34 @@ from numba import njit
 __all__ = ["coverage_bias_batch", "coverage_bias_one", "probe_uncovered"]
 
 
-@njit(cache=True, error_model="numpy")
-def probe_uncovered(qx: float, qy: float, known: np.ndarray, free_mask: np.ndarray, ox: float, oy: float,
-                    cell_size: float, nx: int, ny: int) -> float:
-    """1.0 where the point ``(qx, qy)`` lies in a free grid cell not in ``known``, else 0.0.
+@njit(cache=True, error_model="numpy", inline="always")
+def probe_uncovered(qx: float, qy: float, maps: np.ndarray, e: int, n: int, free_mask: np.ndarray, ox: float,
+                    oy: float, cell_size: float, nx: int, ny: int) -> float:
+    """1.0 where the point ``(qx, qy)`` lies in a free grid cell not in robot ``n``'s map, else 0.0.
 
     Args:
         qx, qy: the probe [m].
-        known: ``(n_cells,)`` bool, the cells the robot knows are covered.
+        maps: ``(E, N, n_cells)`` bool, the cells each robot knows are covered.
+        e, n: the env and the robot.
         free_mask: ``(n_cells,)`` bool, cells whose centre is free space.
         ox, oy: the grid's origin [m].
         cell_size: side of a cell [m].
         nx, ny: cells along x and y (flat index ``iy * nx + ix``).
     """
-    fx = math.floor((qx - ox) / cell_size)
-    fy = math.floor((qy - oy) / cell_size)
-    if not (fx >= 0.0 and fx < nx and fy >= 0.0 and fy < ny):  # also false for nan
+    fx = np.floor((qx - ox) / cell_size)  # a float: nan and huge values fail the test below
+    fy = np.floor((qy - oy) / cell_size)
+    if not (fx >= 0.0 and fx < nx and fy >= 0.0 and fy < ny):
         return 0.0
     flat = int(fy) * nx + int(fx)
-    if free_mask[flat] and not known[flat]:
+    if free_mask[flat] and not maps[e, n, flat]:
         return 1.0
     return 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def coverage_bias_one(px: float, py: float, heading: float, gain: float, lookahead: float, angle: float,
-                      known: np.ndarray, free_mask: np.ndarray, ox: float, oy: float, cell_size: float,
-                      nx: int, ny: int) -> float:
+                      maps: np.ndarray, e: int, n: int, free_mask: np.ndarray, ox: float, oy: float,
+                      cell_size: float, nx: int, ny: int) -> float:
     """Turn rate [rad/s] of one robot toward uncovered ground.
 
     Args:
@@ -55,7 +57,8 @@ def coverage_bias_one(px: float, py: float, heading: float, gain: float, lookahe
         gain: turn rate [rad/s]; 0 turns the bias off (nothing is probed).
         lookahead: probe distance [m].
         angle: probe half-angle [rad].
-        known: ``(n_cells,)`` bool, the robot's coverage map.
+        maps: ``(E, N, n_cells)`` bool, the robots' coverage maps.
+        e, n: the env and the robot whose map ``maps[e, n]`` is read.
         free_mask, ox, oy, cell_size, nx, ny: the grid (see :func:`probe_uncovered`).
 
     Returns:
@@ -64,13 +67,13 @@ def coverage_bias_one(px: float, py: float, heading: float, gain: float, lookahe
     if gain == 0.0:
         return 0.0
     th = heading + 1.0 * angle
-    left = probe_uncovered(px + lookahead * math.cos(th), py + lookahead * math.sin(th), known, free_mask,
+    left = probe_uncovered(px + lookahead * math.cos(th), py + lookahead * math.sin(th), maps, e, n, free_mask,
                            ox, oy, cell_size, nx, ny)
     th = heading + 0.0 * angle
-    ahead = probe_uncovered(px + lookahead * math.cos(th), py + lookahead * math.sin(th), known, free_mask,
+    ahead = probe_uncovered(px + lookahead * math.cos(th), py + lookahead * math.sin(th), maps, e, n, free_mask,
                             ox, oy, cell_size, nx, ny)
     th = heading + -1.0 * angle
-    right = probe_uncovered(px + lookahead * math.cos(th), py + lookahead * math.sin(th), known, free_mask,
+    right = probe_uncovered(px + lookahead * math.cos(th), py + lookahead * math.sin(th), maps, e, n, free_mask,
                             ox, oy, cell_size, nx, ny)
     return gain * (left - right) * (1.0 - ahead)
 
@@ -95,7 +98,10 @@ def coverage_bias_batch(robot_map: np.ndarray, positions: np.ndarray, headings: 
     out = np.empty((n_env, n_rob))
     for e in range(n_env):
         for n in range(n_rob):
+            if gain[n] == 0.0:
+                out[e, n] = 0.0
+                continue
             out[e, n] = coverage_bias_one(positions[e, n, 0], positions[e, n, 1], headings[e, n], gain[n],
-                                          lookahead[n], angle[n], robot_map[e, n], free_mask, ox, oy,
+                                          lookahead[n], angle[n], robot_map, e, n, free_mask, ox, oy,
                                           cell_size, nx, ny)
     return out
