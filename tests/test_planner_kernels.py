@@ -140,7 +140,7 @@ def test_heading_maps_equal_the_reference(mode):
     x, dx = rng.normal(size=(3, 5, 4)), rng.normal(size=(3, 5, 4))
     h = HeadingMap(mode, 2, (3, 1))
     np.testing.assert_allclose(h.raw(x, dx), ref.raw_heading(mode, 2, (3, 1), x, dx), atol=TOL, rtol=0)
-    assert raw_angle(MODE_CODES[mode], 2, 3, 1, x[1, 2], dx[1, 2]) == pytest.approx(
+    assert raw_angle(MODE_CODES[mode], x[1, 2, 2], x[1, 2, 3], x[1, 2, 1], dx[1, 2, 3], dx[1, 2, 1]) == pytest.approx(
         float(ref.raw_heading(mode, 2, (3, 1), x[1, 2], dx[1, 2])), abs=TOL)
     with pytest.raises(IndexError):
         HeadingMap(mode, 7, (9, 1)).raw(x, dx)

@@ -11,7 +11,7 @@ state and ``(sigma, phi)`` is the robot's mirror parity, changed only by walls (
 
 Both laws are compiled per robot — :func:`raw_angle` (mode by code, :data:`MODE_CODES`) and
 :func:`embed` — for other compiled code to call; :meth:`HeadingMap.raw` runs :func:`raw_angle` over
-a batch.
+a batch (in state mode it returns the component itself, a view).
 """
 
 from __future__ import annotations
@@ -32,24 +32,23 @@ MODE_CODES = {"state": 0, "phase": 1, "velocity": 2}
 
 
 @njit(cache=True, error_model="numpy")
-def raw_angle(mode: int, index: int, i: int, j: int, x: np.ndarray, dx: np.ndarray) -> float:
-    """Raw heading angle of one oscillator state.
+def raw_angle(mode: int, xk: float, xi: float, xj: float, dxi: float, dxj: float) -> float:
+    """Raw heading angle of one oscillator state, from the components its mode reads.
 
     Args:
         mode: :data:`MODE_CODES` value.
-        index: component ``k`` (state mode).
-        i, j: the plane (phase and velocity modes).
-        x: ``(d,)`` the state.
-        dx: ``(d,)`` its time derivative (read in velocity mode only).
+        xk: component ``k`` of the state (state mode).
+        xi, xj: components ``i``, ``j`` of the state (phase mode).
+        dxi, dxj: components ``i``, ``j`` of its time derivative (velocity mode).
 
     Returns:
         ``x[k]``, ``atan2(x[j], x[i])`` or ``atan2(dx[j], dx[i])`` [rad].
     """
     if mode == 0:
-        return x[index]
+        return xk
     if mode == 1:
-        return math.atan2(x[j], x[i])
-    return math.atan2(dx[j], dx[i])
+        return math.atan2(xj, xi)
+    return math.atan2(dxj, dxi)
 
 
 @njit(cache=True, error_model="numpy")
@@ -60,11 +59,14 @@ def embed(sigma: float, gain: float, raw: float, phi: float) -> float:
 
 @njit(cache=True, error_model="numpy")
 def raw_angles(mode: int, index: int, i: int, j: int, x: np.ndarray, dx: np.ndarray) -> np.ndarray:
-    """:func:`raw_angle` of every row of ``x`` ``(R, d)`` (``dx`` ``(R, d)``, or any 2-D array outside
-    velocity mode); returns ``(R,)``."""
+    """:func:`raw_angle` of every row of ``x`` ``(R, d)`` with component ``index`` and plane ``(i, j)``
+    (``dx`` ``(R, d)`` in velocity mode, else any 2-D array); returns ``(R,)``."""
     out = np.empty(x.shape[0])
     for r in range(x.shape[0]):
-        out[r] = raw_angle(mode, index, i, j, x[r], dx[r if mode == 2 else 0])
+        if mode == 2:
+            out[r] = raw_angle(mode, 0.0, 0.0, 0.0, dx[r, i], dx[r, j])
+        else:
+            out[r] = raw_angle(mode, x[r, index], x[r, i], x[r, j], 0.0, 0.0)
     return out
 
 
@@ -127,6 +129,8 @@ class HeadingMap:
         for k in ((self.index,) if self.mode == "state" else self.plane):
             if not -d <= k < d:
                 raise IndexError(f"heading: component {k} out of range for a state of dimension {d}")
+        if self.mode == "state":  # raw_angle's state branch, without a copy
+            return x[..., self.index]
         index, (i, j) = self.index % d, (v % d for v in self.plane)
         if self.mode == "velocity":
             if dx is None:
