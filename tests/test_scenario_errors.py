@@ -414,3 +414,12 @@ def test_every_problem_is_collected(tmp_path):
     assert all(p.startswith(f"{path}: ") for p in problems)
     message = str(info.value)
     assert "\n" not in message and message.startswith(problems[0]) and "3 more problems" in message
+
+
+def test_rules_of_valid_tables_are_reported_with_type_errors(tmp_path):
+    path = write(tmp_path, replace=[("dt = 0.01", 'dt = "fast"'), ("start = [[1.0, 1.0]]", "start = [[1.0, 1.0]]\ncount = 2")],
+                 extra="[[targets]]\nposition = [5.0, 5.0]\nradius = 1.0\ninfluence = 0.5\n")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    fields = [p.split(": ")[1] for p in info.value.problems]
+    assert fields == ["sim.dt", "robots[0].start", "targets[0].influence"]

@@ -26,9 +26,10 @@ from shapely.geometry import Polygon as ShapelyPolygon
 from shapely.geometry import box
 
 from ..errors import SwarmsearchError, did_you_mean
-from ..schema.spec import BASELINE_PLANNERS, Scenario
+from ..schema.spec import BASELINE_PLANNERS, ArenaSpec, RobotGroupSpec, Scenario, TargetSpec, VdpObstacleSpec
 
-__all__ = ["Report", "check_scenario", "check_rules", "check_semantics", "CELL_SYSTEMS"]
+__all__ = ["Report", "check_scenario", "check_rules", "check_partial", "check_semantics", "arena_rules",
+           "group_rules", "object_rules", "CELL_SYSTEMS"]
 
 #: ``bad(field, message)``: records one problem.
 Report = Callable[[str, str], None]
@@ -56,7 +57,44 @@ def check_scenario(sc: Scenario, bad: Report) -> None:
 
 def check_rules(sc: Scenario, bad: Report) -> None:
     """Rules relating fields, and the validity of every polygon."""
-    a = sc.arena
+    arena_rules(sc.arena, bad)
+    for i, g in enumerate(sc.robots):
+        group_rules(i, g, bad)
+    for key in ("targets", "vdp_obstacles"):
+        for i, o in enumerate(getattr(sc, key)):
+            object_rules(key, i, o, bad)
+
+
+def check_partial(data: Any, bad: Report) -> None:
+    """The rules of every table of a raw scenario whose own fields are valid.
+
+    Used when other tables have type errors, so that a file reports every problem at once.
+    """
+    from ..schema.problems import validate
+    from ..schema.spec import ArenaSpec, RobotGroupSpec, TargetSpec, VdpObstacleSpec
+
+    if not isinstance(data, dict):
+        return
+    arena, problems = validate(ArenaSpec, data.get("arena", {}), "")
+    if arena is not None:
+        arena_rules(arena, bad)
+    for key, fn, cls in (("robots", None, RobotGroupSpec), ("targets", object_rules, TargetSpec),
+                         ("vdp_obstacles", object_rules, VdpObstacleSpec)):
+        items = data.get(key)
+        if not isinstance(items, list):
+            continue
+        for i, raw in enumerate(items):
+            value, problems = validate(cls, raw, "")
+            if value is None:
+                continue
+            if fn is None:
+                group_rules(i, value, bad)
+            else:
+                fn(key, i, value, bad)
+
+
+def arena_rules(a: ArenaSpec, bad: Report) -> None:
+    """``unbounded`` against ``boundary`` / ``extent``, the extent's order, polygons, circle radii."""
     if a.unbounded:
         if a.boundary is not None:
             bad("arena.boundary", "not allowed when unbounded = true (use extent for the plot window)")
@@ -78,18 +116,23 @@ def check_rules(sc: Scenario, bad: Report) -> None:
     for i, (_, _, r) in enumerate(a.circles):
         if not r > 0:
             bad(f"arena.circles[{i}]", f"radius must be > 0, got {r!r}")
-    for i, g in enumerate(sc.robots):
-        f, h = f"robots[{i}]", g.heading
-        if isinstance(g.start, tuple) and len(g.start) != g.count:
-            bad(f"{f}.start", f"has {len(g.start)} points but count = {g.count}")
-        if h.index is not None and h.mode != "state":
-            bad(f"{f}.heading.index", f"only used in mode 'state' (mode {h.mode!r} uses indices)")
-        if h.indices is not None and h.mode == "state":
-            bad(f"{f}.heading.indices", "only used in modes 'phase' and 'velocity' (mode 'state' uses index)")
-    for key in ("targets", "vdp_obstacles"):
-        for i, o in enumerate(getattr(sc, key)):
-            if o.influence < o.radius:
-                bad(f"{key}[{i}].influence", f"must be >= radius ({o.radius:g}), got {o.influence:g}")
+
+
+def group_rules(i: int, g: RobotGroupSpec, bad: Report) -> None:
+    """``start`` against ``count``; heading components against the mode."""
+    f, h = f"robots[{i}]", g.heading
+    if isinstance(g.start, tuple) and len(g.start) != g.count:
+        bad(f"{f}.start", f"has {len(g.start)} points but count = {g.count}")
+    if h.index is not None and h.mode != "state":
+        bad(f"{f}.heading.index", f"only used in mode 'state' (mode {h.mode!r} uses indices)")
+    if h.indices is not None and h.mode == "state":
+        bad(f"{f}.heading.indices", "only used in modes 'phase' and 'velocity' (mode 'state' uses index)")
+
+
+def object_rules(key: str, i: int, o: TargetSpec | VdpObstacleSpec, bad: Report) -> None:
+    """``influence >= radius``."""
+    if o.influence < o.radius:
+        bad(f"{key}[{i}].influence", f"must be >= radius ({o.radius:g}), got {o.influence:g}")
 
 
 def _polygon(points: tuple, field: str, bad: Report) -> None:

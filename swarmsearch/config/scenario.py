@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import ScenarioError, did_you_mean
 from ..schema.spec import Scenario
-from .checks import CELL_SYSTEMS, check_scenario
+from .checks import CELL_SYSTEMS, check_partial, check_scenario
 
 __all__ = [
     "SCENARIO_DIR",
@@ -211,8 +211,13 @@ def _build(data: Any, file: str, default_name: str, source: str | None) -> Scena
             data = {**data, "name": default_name}
     scenario, found = validate(Scenario, data, file)
     problems += found
-    if scenario is not None and not problems:
-        check_scenario(scenario, lambda field, message: problems.append(f"{file}: {field}: {message}"))
+    def bad(field: str, message: str) -> None:
+        problems.append(f"{file}: {field}: {message}")
+
+    if scenario is None:
+        check_partial(data, bad)  # the rules of the tables that are valid on their own
+    elif not problems:
+        check_scenario(scenario, bad)
     if problems:
         first, n = problems[0], len(problems)
         message = first if n == 1 else f"{first} (and {n - 1} more problem{'s' if n > 2 else ''})"
