@@ -6,7 +6,10 @@ the coverage mark of the sensor disk on the grid (cells covered, visits counted 
 the footprint). This is what ``Simulator.step`` does for the ``perf_core`` scenario, with nothing
 general: fixed system, fixed arena, no Python between robots.
 
-Usage: ``python benchmarks/yardstick_numba.py`` prints the robot-steps per second as JSON.
+:func:`run_cell` is the minimal loop of the same laws: it marks only the cell under each robot (a
+visit when the robot enters another cell), the least work a coverage step can do.
+
+Usage: ``python benchmarks/yardstick_numba.py`` prints the robot-steps per second of both as JSON.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ import time
 import numpy as np
 from numba import njit
 
-__all__ = ["run", "rate"]
+__all__ = ["run", "run_cell", "rate", "rate_cell"]
 
 
 @njit(cache=True)
@@ -100,6 +103,69 @@ def run(x, pos, sigma, phi, covered, visits, fp, steps, dt, side, cell, radius):
                     fp[e, n, a] = new[a]
 
 
+@njit(cache=True)
+def run_cell(x, pos, sigma, phi, covered, visits, cell_of, steps, dt, side, cell):
+    """:func:`run` marking only the cell under each robot (``cell_of`` ``(E, N)`` int, the last one)."""
+    E, N = pos.shape[0], pos.shape[1]
+    nx = int(math.ceil(side / cell))
+    for _ in range(steps):
+        for e in range(E):
+            for n in range(N):
+                th = sigma[e, n] * x[e, n, 2] + phi[e, n]
+                px = pos[e, n, 0] + dt * math.cos(th)
+                py = pos[e, n, 1] + dt * math.sin(th)
+                s, p = sigma[e, n], phi[e, n]
+                for _b in range(8):
+                    if px < 0.0:
+                        px, s, p = -px, -s, math.pi - p
+                    elif px > side:
+                        px, s, p = 2 * side - px, -s, math.pi - p
+                    elif py < 0.0:
+                        py, s, p = -py, -s, -p
+                    elif py > side:
+                        py, s, p = 2 * side - py, -s, -p
+                    else:
+                        break
+                sigma[e, n], phi[e, n] = s, p
+                pos[e, n, 0], pos[e, n, 1] = px, py
+                a0, a1, a2 = x[e, n, 0], x[e, n, 1], x[e, n, 2]
+                k10, k11, k12 = _lorenz(a0, a1, a2)
+                k20, k21, k22 = _lorenz(a0 + 0.5 * dt * k10, a1 + 0.5 * dt * k11, a2 + 0.5 * dt * k12)
+                k30, k31, k32 = _lorenz(a0 + 0.5 * dt * k20, a1 + 0.5 * dt * k21, a2 + 0.5 * dt * k22)
+                k40, k41, k42 = _lorenz(a0 + dt * k30, a1 + dt * k31, a2 + dt * k32)
+                x[e, n, 0] = a0 + dt / 6.0 * (k10 + 2 * k20 + 2 * k30 + k40)
+                x[e, n, 1] = a1 + dt / 6.0 * (k11 + 2 * k21 + 2 * k31 + k41)
+                x[e, n, 2] = a2 + dt / 6.0 * (k12 + 2 * k22 + 2 * k32 + k42)
+                cx = min(max(int(math.floor(px / cell)), 0), nx - 1)
+                cy = min(max(int(math.floor(py / cell)), 0), nx - 1)
+                c = cy * nx + cx
+                if c != cell_of[e, n]:
+                    covered[e, c] = True
+                    visits[e, c] += 1
+                    cell_of[e, n] = c
+
+
+def rate_cell(n_envs: int = 64, n_robots: int = 64, steps: int = 200, side: float = 20.0, cell: float = 0.5,
+              dt: float = 0.01, repeats: int = 5) -> float:
+    """Best robot-steps per second of :func:`run_cell` over ``repeats`` runs (after a warm-up)."""
+    rng = np.random.default_rng(0)
+    x = np.array([0.10, 0.265, 0.27]) + rng.uniform(-0.5, 0.5, (n_envs, n_robots, 3))
+    pos = rng.uniform(0.5, side - 0.5, (n_envs, n_robots, 2))
+    sigma = np.ones((n_envs, n_robots))
+    phi = np.zeros((n_envs, n_robots))
+    nx = int(math.ceil(side / cell))
+    covered = np.zeros((n_envs, nx * nx), dtype=bool)
+    visits = np.zeros((n_envs, nx * nx), dtype=np.int64)
+    cell_of = np.full((n_envs, n_robots), -1, dtype=np.int64)
+    run_cell(x, pos, sigma, phi, covered, visits, cell_of, 2, dt, side, cell)  # compile / warm up
+    best = 0.0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run_cell(x, pos, sigma, phi, covered, visits, cell_of, steps, dt, side, cell)
+        best = max(best, steps * n_envs * n_robots / (time.perf_counter() - t0))
+    return best
+
+
 def rate(n_envs: int = 64, n_robots: int = 64, steps: int = 200, side: float = 20.0, cell: float = 0.5,
          radius: float = 0.25, dt: float = 0.01, repeats: int = 5) -> float:
     """Best robot-steps per second over ``repeats`` runs of ``steps`` steps (after a warm-up)."""
@@ -123,4 +189,4 @@ def rate(n_envs: int = 64, n_robots: int = 64, steps: int = 200, side: float = 2
 
 
 if __name__ == "__main__":
-    print(json.dumps({"yardstick_numba_robot_steps_per_s": rate()}))
+    print(json.dumps({"yardstick_numba_robot_steps_per_s": rate(), "cell_loop_robot_steps_per_s": rate_cell()}))

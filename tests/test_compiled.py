@@ -1,7 +1,15 @@
-"""The numba backend of the simulator step against the numpy backend."""
+"""The compiled step against the numpy step it replaced, and its own invariants.
+
+``tests/oracles/step_reference.npz`` holds runs of the numpy step of release 0.1.0 (see
+``tests/oracles/make_step_reference.py``): five packaged scenarios over 2,000 steps (arnold +
+hyperchaos with comms and targets, hyperchaos coupled over comms, lorenz and hamilton with target
+fields, concentric search and a VDP obstacle, the free plane), three tableaux under random actions, and
+a 1 m box with several reflections per step and the max_bounces stop.
+"""
 
 from __future__ import annotations
 
+import pathlib
 import subprocess
 import sys
 
@@ -10,101 +18,74 @@ import pytest
 
 import swarmsearch as ss
 from swarmsearch.errors import SwarmsearchError
-from swarmsearch.environment.observation import ObservationBuilder
 from swarmsearch.config.scenario import load_scenario_dict
 from swarmsearch.sim.simulator import Simulator, resolve_backend
 
-pytest.importorskip("numba")
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+from oracles import make_step_reference as ref  # noqa: E402
 
-# arnold + hyperchaos (a numpy group) with comms and targets; hyperchaos coupled over comms; lorenz and
-# hamilton (phase heading) with a target field, concentric search and a VDP obstacle; the free plane
-SCENARIOS = ["cluttered", "office", "fig10a-lorenz-target-obstacle", "fig11a-hamilton-target-obstacle",
-             "fig2-lorenz"]
-
-
-def _pair(name, n_envs=2, seed=5, **overrides):
-    scenario = ss.load_scenario(name, **overrides)
-    return Simulator(scenario, n_envs, seed=seed), Simulator(scenario, n_envs, seed=seed, backend="numba")
+REFERENCE = np.load(pathlib.Path(ref.__file__).with_name("step_reference.npz"))
+EXACT = ("visits", "covered", "bounces", "found", "sigma", "n_events")
 
 
-@pytest.mark.parametrize("name", SCENARIOS)
-def test_numba_agrees_with_numpy(name):
-    a, b = _pair(name)
-    assert b.backend == "numba" and a.backend == "numpy"
-    worst = 0.0
-    for k in range(1, 2001):
-        a.step()
-        b.step()
-        worst = max(worst, float(np.abs(a.positions - b.positions).max()))
-        assert worst < 1e-9, f"step {k}: positions differ by {worst:g} m"
-        if k % 100 == 0:
-            np.testing.assert_array_equal(a.covered, b.covered)
-            np.testing.assert_array_equal(a.visits, b.visits)
-            np.testing.assert_array_equal(a.bounces, b.bounces)
-            np.testing.assert_array_equal(a.found, b.found)
-            np.testing.assert_allclose(a.path_length, b.path_length, rtol=0, atol=1e-9)
-            np.testing.assert_allclose(a.phi, b.phi, rtol=0, atol=1e-9)
-            np.testing.assert_array_equal(a.sigma, b.sigma)
-            for xa, xb in zip(a.states, b.states):
-                np.testing.assert_allclose(xa, xb, rtol=0, atol=1e-9)
-    assert a.events == b.events
-    assert abs(a.time - b.time) == 0 and a.steps_done == b.steps_done
+def _check(key: str, sim) -> None:
+    ours: dict = {}
+    ref._record(ours, key, sim)
+    for field, value in ours.items():
+        want = REFERENCE[field]
+        if field.split("/")[1] in EXACT:
+            np.testing.assert_array_equal(value, want, err_msg=field)
+        else:
+            np.testing.assert_allclose(value, want, rtol=0, atol=1e-9, err_msg=field)
 
 
-def test_numba_agrees_with_numpy_under_actions_and_other_tableaux():
-    """Speed scale, turn and a non-RK4 tableau (rk38 takes the general Runge-Kutta loop)."""
-    for integrator in ("rk4", "rk38", "heun"):
-        a, b = _pair("open-square", n_envs=3, sim__integrator=integrator)
-        rng = np.random.default_rng(0)
-        for _ in range(600):
-            speed = rng.uniform(0, 1, (3, a.n_robots))
-            turn = rng.uniform(-1, 1, (3, a.n_robots))
-            a.step(speed_scale=speed, turn=turn)
-            b.step(speed_scale=speed, turn=turn)
-        np.testing.assert_allclose(a.positions, b.positions, rtol=0, atol=1e-9)
-        np.testing.assert_array_equal(a.visits, b.visits)
-        np.testing.assert_array_equal(a.covered, b.covered)
+@pytest.mark.parametrize("name", ref.SCENARIOS)
+def test_step_reproduces_the_numpy_step(name):
+    sim = Simulator(ss.load_scenario(name), 2, seed=5)
+    sim.step(2000)
+    _check(name, sim)
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "rk38", "heun"])
+def test_step_reproduces_the_numpy_step_under_actions(integrator):
+    """Speed scale, turn and non-RK4 tableaux (rk38 takes the general Runge-Kutta loop)."""
+    sim = Simulator(ss.load_scenario("open-square", sim__integrator=integrator), 3, seed=5)
+    rng = np.random.default_rng(0)
+    for _ in range(600):
+        sim.step(speed_scale=rng.uniform(0, 1, (3, sim.n_robots)), turn=rng.uniform(-1, 1, (3, sim.n_robots)))
+    _check(f"actions-{integrator}", sim)
 
 
 def test_many_bounces_and_the_stop_rule():
     """A 1 m box with a 0.5 m step: several reflections per step, and the max_bounces stop."""
-    data = {"name": "box", "arena": {"boundary": [[0, 0], [1, 0], [1, 1], [0, 1]],
-                                     "obstacles": [[[0.4, 0.4], [0.6, 0.4], [0.6, 0.6], [0.4, 0.6]]]},
-            "sim": {"dt": 0.1, "duration": 10.0, "cell_size": 0.1, "max_bounces": 2},
-            "robots": [{"count": 16, "oscillator": "lorenz", "speed": 5.0, "sensor_radius": 0.05,
-                        "state_jitter": 0.5, "start": "random"}]}
-    scenario = load_scenario_dict(data)
-    a, b = Simulator(scenario, 4, seed=1), Simulator(scenario, 4, seed=1, backend="numba")
+    sim = Simulator(load_scenario_dict(ref.BOX), 4, seed=1)
     for _ in range(40):
-        a.step()
-        b.step()
-        np.testing.assert_allclose(a.positions, b.positions, rtol=0, atol=1e-9)
-        assert b.arena.contains(b.positions).all()
-    np.testing.assert_array_equal(a.bounces, b.bounces)
-    np.testing.assert_array_equal(a.visits, b.visits)
-    assert (b.bounces / 40).mean() > 0.5  # a reflection every other step on average
+        sim.step()
+        assert sim.arena.contains(sim.positions).all()
+    _check("box", sim)
+    assert (sim.bounces / 40).mean() > 0.5  # a reflection every other step on average
 
 
 @pytest.mark.parametrize("name", ["office", "warehouse"])
 def test_robots_stay_in_free_space(name):
-    sim = Simulator(ss.load_scenario(name), 4, seed=2, backend="numba")
+    sim = Simulator(ss.load_scenario(name), 4, seed=2)
     for _ in range(5):
         sim.step(200)
         assert sim.arena.contains(sim.positions).all()
     assert sim.bounces.sum() > 0
 
 
-def test_deterministic_within_the_backend():
+def test_deterministic():
     runs = []
     for _ in range(2):
-        sim = Simulator(ss.load_scenario("cluttered"), 2, seed=11, backend="numba")
+        sim = Simulator(ss.load_scenario("cluttered"), 2, seed=11)
         sim.step(1000)
         runs.append((sim.positions.copy(), sim.visits.copy(), [x.copy() for x in sim.states]))
     np.testing.assert_array_equal(runs[0][0], runs[1][0])
     np.testing.assert_array_equal(runs[0][1], runs[1][1])
     for xa, xb in zip(runs[0][2], runs[1][2]):
         np.testing.assert_array_equal(xa, xb)
-    sim = Simulator(ss.load_scenario("cluttered"), 2, seed=11, backend="numba")
+    sim = Simulator(ss.load_scenario("cluttered"), 2, seed=11)
     sim.step(1000)
     sim.reset()
     sim.step(1000)
@@ -112,43 +93,36 @@ def test_deterministic_within_the_backend():
 
 
 def test_states_set_from_outside_are_taken_over():
-    a, b = _pair("fig6-lorenz-walls")
-    for s in (a, b):
-        s.step(10)
-        s.states[0][:] = 0.0  # in place
-        s.step(10)
-        s.states[0] = s.states[0] + 0.25  # a new array
-        s.step(10)
-    np.testing.assert_allclose(a.positions, b.positions, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(a.states[0], b.states[0], rtol=0, atol=1e-12)
+    """A state changed in place or replaced between steps is what the next step integrates."""
+    a = Simulator(ss.load_scenario("fig6-lorenz-walls"), 2, seed=5)
+    b = Simulator(ss.load_scenario("fig6-lorenz-walls"), 2, seed=5)
+    a.step(10)
+    b.step(10)
+    a.states[0][:] = 0.0  # in place
+    b.states[0] = np.zeros_like(b.states[0])  # a new array
+    a.step(1)
+    b.step(1)
+    np.testing.assert_array_equal(a.states[0], b.states[0])
+    np.testing.assert_array_equal(a.states[0], 0.0)  # the origin is a fixed point of Lorenz
+    a.states[0] = a.states[0] + 0.25
+    a.step(10)
+    assert np.abs(a.states[0] - 0.25).max() > 1e-3  # integrated from the new state
 
 
-def test_observations_agree():
-    a, b = _pair("warehouse")
-    oa, ob = ObservationBuilder(a), ObservationBuilder(b)
-    for _ in range(50):
-        a.step(4)
-        b.step(4)
-        np.testing.assert_allclose(oa.build(a), ob.build(b), rtol=0, atol=1e-6)
+def test_blow_up_is_reported():
+    sim = Simulator(ss.load_scenario("fig6-lorenz-walls"), 1, seed=0)
+    sim.step(3)
+    sim.states[0][:] = 1e200  # overflows within one RK4 step
+    with pytest.raises(ss.IntegrationError, match="lorenz: state became non-finite at t=0.04 s"):
+        sim.step()
 
 
-def test_blow_up_is_reported_on_both_backends():
-    for backend in ("numpy", "numba"):
-        sim = Simulator(ss.load_scenario("fig6-lorenz-walls"), 1, seed=0, backend=backend)
-        sim.step(3)
-        sim.states[0][:] = 1e200  # overflows within one RK4 step
-        with pytest.raises(ss.IntegrationError, match="lorenz: state became non-finite at t=0.04 s"):
-            sim.step()
-
-
-def test_backend_selection(monkeypatch):
-    assert resolve_backend("numpy") == "numpy"
+def test_backend_argument_is_kept_for_old_callers(monkeypatch):
     assert resolve_backend("numba") == "numba"
     assert resolve_backend("auto") == "numba"
-    monkeypatch.setenv("SWARMSEARCH_BACKEND", "numba")
     assert resolve_backend() == "numba"
-    monkeypatch.delenv("SWARMSEARCH_BACKEND")
-    assert resolve_backend() == "numpy"
+    with pytest.warns(DeprecationWarning, match="numpy step was removed"):
+        assert resolve_backend("numpy") == "numba"
     with pytest.raises(SwarmsearchError, match="did you mean 'numba'"):
         resolve_backend("numbaa")
     monkeypatch.setenv("SWARMSEARCH_BACKEND", "cuda")
@@ -156,19 +130,11 @@ def test_backend_selection(monkeypatch):
         Simulator(ss.load_scenario("fig6-lorenz-walls"))
 
 
-def test_importing_swarmsearch_does_not_import_numba():
-    code = "import sys, swarmsearch as ss; ss.Simulator(ss.load_scenario('fig6-lorenz-walls')).step(3); " \
-           "print('numba' in sys.modules)"
+def test_loading_a_scenario_compiles_nothing():
+    """Kernels compile on a simulator's first step (then come from numba's disk cache), not on import."""
+    code = ("import sys, swarmsearch as ss; ss.load_scenario('fig6-lorenz-walls'); "
+            "from swarmsearch.sim import kernels; from swarmsearch.world import mirror, cover; "
+            "fns = [kernels.KERNELS[0], kernels.cover_bounced, mirror.bounce, mirror.move_batch, cover.footprints]; "
+            "print(sum(len(f.signatures) for f in fns))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
-
-
-def test_numba_backend_without_numba_is_a_clear_error():
-    code = ("import sys; sys.modules['numba'] = None\n"
-            "import importlib.util as u; u.find_spec = lambda name, *a: None if name == 'numba' else None\n"
-            "from swarmsearch.sim.simulator import resolve_backend\n"
-            "from swarmsearch.errors import SwarmsearchError\n"
-            "assert resolve_backend('auto') == 'numpy'\n"
-            "try:\n    resolve_backend('numba')\nexcept SwarmsearchError as e:\n    print(e)\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert "needs numba" in out.stdout and "swarmsearch[fast]" in out.stdout
+    assert out.stdout.strip() == "0"

@@ -89,7 +89,7 @@ def test_a_billiard_reflects_off_a_wall_with_equal_angles():
     sc = square_scenario(oscillator="billiard", count=1, start=((5.0, 1.0),), speed=1.0)
     sim = ss.Simulator(sc, seed=0)
     sim.states[0][:] = -np.pi / 4  # heading down-right toward the wall y = 0
-    sim._headings = sim._compute_headings()
+    sim.refresh_headings()
     sim.step(200)
     assert sim.bounces.sum() == 1
     assert np.cos(sim.headings[0, 0]) == pytest.approx(np.cos(np.pi / 4))

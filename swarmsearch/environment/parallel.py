@@ -76,8 +76,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
         patch: side of the local coverage patch in the observation (odd).
         tail: recent positions kept for rendering (env steps).
         render_size: side of an ``rgb_array`` frame [px].
-        backend: the simulator's step backend, ``"numpy"`` | ``"numba"`` | ``"auto"`` (``None``: the
-            ``SWARMSEARCH_BACKEND`` environment variable, else numpy).
+        backend: kept for old callers; the simulator's step is compiled whatever it says.
         **overrides: scenario overrides, e.g. ``sim__dt=0.05``, ``robots__0__count=4``.
 
     Attributes:

@@ -1,39 +1,42 @@
-"""Compiled kernels of one simulator step (numba; the optional ``fast`` extra).
+"""The compiled step: one call moves every robot of every env (numba).
 
-One call of :func:`step_kernel` does, robot by robot, what the numpy step does array by array:
+For each robot, one call of ``KERNELS[kind](walls, grid, robots, groups, dt, max_bounces, state,
+actions, out)`` does:
 
-1. (with actions) ``phi += turn dt`` and the heading ``theta = sigma gain raw + phi``;
+1. (with actions) ``phi += turn dt`` and the heading ``theta = sigma gain raw + phi`` (eqs. 7–10);
 2. the chord ``v dt (cos theta, sin theta)`` (or a step given by the caller when target fields or
    concentric search bend it);
-3. the mirror mapping off the walls, the algorithm of :func:`swarmsearch.world.reflect.mirror_move` with its
-   tolerances, clear-space grid, wall grid and ``max_bounces`` stop rule;
-4. the coverage footprint and its marks, visits counted when a cell enters a robot's footprint;
-5. one explicit Runge-Kutta step of the robot's oscillator (lorenz, arnold, rossler, chua, nscroll,
+3. the mirror mapping off the walls (eqs. 11–12, :func:`swarmsearch.world.mirror.bounce`), flipping
+   ``(sigma, phi)``;
+4. the coverage footprint and its marks (:mod:`swarmsearch.world.cover`);
+5. one explicit Runge–Kutta step of the robot's oscillator (lorenz, arnold, rossler, chua, nscroll,
    hamilton) with the scenario's tableau, and the new heading.
 
 Robots that bounced are left unmarked: the caller checks their end points against the free space
 (the inside test of the safety rule needs the arena's geometry) and marks them with
-:func:`cover_kernel`. Every operation is written in the order the numpy code uses, so both backends
-agree to rounding.
-
-This module imports numba; :mod:`swarmsearch.sim.simulator` imports it only for ``backend="numba"``.
+:func:`cover_bounced`. The kernel is specialised (compiled once, cached on disk) per oscillator kind;
+``-1`` reads the kind per group.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-__all__ = ["KERNELS", "KINDS", "MODES", "W_COLS", "cover_kernel", "observation_kernel", "step_kernel"]
+from ..world.cover import cover_robot, refresh, unchanged
+from ..world.mirror import bounce_walls, clear_step
+
+__all__ = ["KERNELS", "KINDS", "MODES", "STATE_DIM", "StepActions", "StepOut", "cover_bounced", "observation_kernel"]
 
 #: Oscillator families with a compiled vector field, by registry name.
 KINDS = {"lorenz": 0, "arnold": 1, "rossler": 2, "nscroll": 3, "chua": 3, "hamilton": 4}
 #: Heading modes, as in :mod:`swarmsearch.team.heading`.
 MODES = {"state": 0, "phase": 1, "velocity": 2}
-#: Columns of the packed wall array: a (2), s (2), cos 2a, sin 2a, 2a, ext, neg_tol.
-W_COLS = 9
+#: Width of the packed oscillator state of every robot.
+STATE_DIM = 4
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -107,169 +110,62 @@ def _rk_step(kind, p, g, h, A, b, k, x, out, e, n):
     out[e, n, 0], out[e, n, 1], out[e, n, 2], out[e, n, 3] = x0 + h * a0, x1 + h * a1, x2 + h * a2, x3 + h * a3
 
 
-@njit(cache=True, error_model="numpy")
-def _brute(walls, px, py, rx, ry, last, back_len):
-    """Nearest hit against every wall: ``(t, wall)``, ``wall = -1`` where none."""
-    back = -back_len / max(math.hypot(rx, ry), 1e-300)
-    best, arg = np.inf, -1
-    for j in range(walls.shape[0]):
-        if j == last:
-            continue
-        t = _cross(walls, j, px, py, rx, ry, back)
-        if t < best:
-            best, arg = t, j
-    return best, arg
+class StepActions(NamedTuple):
+    """What acts on the robots this step (``flags`` say which of the arrays are used).
 
-
-@njit(cache=True, error_model="numpy")
-def _cross(walls, j, px, py, rx, ry, back):
-    """Contact parameter with wall ``j``, ``inf`` where there is no outward crossing."""
-    sx, sy = walls[j, 2], walls[j, 3]
-    qx = walls[j, 0] - px
-    qy = walls[j, 1] - py
-    denom = rx * sy - ry * sx
-    tnum = qx * sy - qy * sx
-    unum = qx * ry - qy * rx
-    ext = walls[j, 7]
-    if (denom > 0 and tnum <= denom and tnum >= walls[j, 8] and tnum >= back * denom
-            and unum >= -ext * denom and unum <= denom + ext * denom):
-        return tnum / denom
-    return np.inf
-
-
-@njit(cache=True, error_model="numpy")
-def _hits(walls, wi, wf, cell_start, cell_walls, px, py, rx, ry, last):
-    """Nearest outward wall crossing of the sub-step ``p -> p + r``: ``(t >= 0, wall)``."""
-    if wi[0] == 0:
-        t, w = _brute(walls, px, py, rx, ry, last, wf[0])
-        return max(t, 0.0), w
-    nx, ny = wi[1], wi[2]
-    ox, oy, cell = wf[1], wf[2], wf[3]
-    qx, qy = px + rx, py + ry
-    lox, hix = (min(px, qx) - ox) / cell, (max(px, qx) - ox) / cell
-    loy, hiy = (min(py, qy) - oy) / cell, (max(py, qy) - oy) / cell
-    if not (hix >= 0 and lox < nx and hiy >= 0 and loy < ny):
-        return np.inf, -1
-    ilox = int(min(max(math.floor(min(max(lox, -1.0), nx)), 0), nx - 1))
-    iloy = int(min(max(math.floor(min(max(loy, -1.0), ny)), 0), ny - 1))
-    ihix = int(min(max(math.floor(min(max(hix, -1.0), nx)), 0), nx - 1))
-    ihiy = int(min(max(math.floor(min(max(hiy, -1.0), ny)), 0), ny - 1))
-    spx, spy = ihix - ilox, ihiy - iloy
-    if spx > 1 or spy > 1:
-        t, w = _brute(walls, px, py, rx, ry, last, wf[0])
-        return max(t, 0.0), w
-    back = -wf[0] / max(math.hypot(rx, ry), 1e-300)
-    best, arg = np.inf, -1
-    for slot in range(4):
-        dx, dy = slot % 2, slot // 2
-        if dx > spx or dy > spy:
-            continue
-        c = (iloy + dy) * nx + ilox + dx
-        for q in range(cell_start[c], cell_start[c + 1]):
-            j = cell_walls[q]
-            if j == last:
-                continue
-            t = _cross(walls, j, px, py, rx, ry, back)
-            if t < best:
-                best, arg = t, j
-    return max(best, 0.0), arg
-
-
-@njit(cache=True, error_model="numpy")
-def _cover(e, n, px, py, gf, gi, r2, padded, offsets, covered, visits, fp_prev, fp_new):
-    """Footprint of robot ``(e, n)`` at ``(px, py)`` into ``fp_new``, and its new cells marked."""
-    ox, oy, cs = gf[0], gf[1], gf[2]
-    nx, ny, pnx, pad, reach = gi[0], gi[1], gi[2], gi[3], gi[4]
-    w = offsets.shape[0]
-    relx, rely = (px - ox) / cs, (py - oy) / cs
-    bx0, by0 = math.floor(relx), math.floor(rely)
-    lo = -(reach + 1)
-    bx = int(min(max(bx0, lo), nx - 1 - lo)) + pad
-    by = int(min(max(by0, lo), ny - 1 - lo)) + pad
-    origin = by * pnx + bx
-    rr = r2[n]
-    changed = False
-    for iy in range(w):
-        dy = ((by0 + offsets[iy]) + 0.5 - rely) * cs
-        for ix in range(w):
-            dx = ((bx0 + offsets[ix]) + 0.5 - relx) * cs
-            a = iy * w + ix
-            c = -1
-            if dy * dy + dx * dx <= rr:
-                c = padded[origin + offsets[iy] * pnx + offsets[ix]]
-            fp_new[e, n, a] = c
-            if c != fp_prev[e, n, a]:
-                changed = True
-    if not changed:
-        return
-    size = w * w
-    for a in range(size):
-        c = fp_new[e, n, a]
-        if c < 0:
-            continue
-        seen = False
-        for q in range(size):
-            if fp_prev[e, n, q] == c:
-                seen = True
-                break
-        if not seen:
-            covered[e, c] = True
-            visits[e, c] += 1
-
-
-def step_kernel(pos, theta, sigma, phi, speed, scale, turn, delta, cpar, coff, mirror, flags_in,
-                dt, max_bounces, walls, wi, wf, cell_start, cell_walls, clear,
-                gf, gi, r2, padded, offsets, covered, visits, fp_prev, fp_new,
-                rgroup, gtab, gpar, gh, gain, x_in, x_out, A, b, klit,
-                end, sigma_out, phi_out, theta_out, nbs, bounces, path_length, travelled, contact, before, flags_out):
-    """One step of every robot (see the module docstring), in place on the outputs.
-
-    Args:
-        pos, theta, sigma, phi: ``(E, N, 2)``, ``(E, N)`` state at the start of the step.
-        speed: ``(N,)``; scale, turn: ``(E, N)`` speed factor and turn rate (used per ``flags_in``).
-        delta: ``(E, N, 2)`` the caller's step (used per ``flags_in``); cpar, coff: ``(E, N)`` the
-            heading map of concentric search; mirror: ``(N,)`` uint8, walls mirror the heading.
-        flags_in: ``(4,)`` int: use scale, use turn (heading recomputed here), use delta, the tableau
-            is classical RK4 (only ``A[1, 0], A[2, 1], A[3, 2]`` and every ``b`` nonzero).
-        walls: ``(M, 9)`` packed walls; wi: ``(5,)`` use_grid, nx, ny, clear nx, clear ny;
-            wf: ``(7,)`` back, grid origin (2), cell, clear origin (2), clear cell;
-            cell_start, cell_walls: the wall grid; clear: clear-space cells (uint8).
-        gf, gi: coverage grid origin (2), cell size; nx, ny, padded nx, pad, reach; r2: ``(N,)``;
-            padded, offsets: the padded free-cell lookup and stencil offsets.
-        covered, visits: ``(E, C)`` updated in place; fp_prev, fp_new: ``(E, N, S)`` footprints.
-        rgroup: ``(N,)`` compiled group of each robot (-1: the caller advances it);
-            gtab: ``(G, 7)`` kind, dim, mode, index, plane i, plane j, robot start; gpar: ``(G, P)``;
-            gh: ``(G,)`` oscillator step; gain: ``(N,)``; x_in, x_out: ``(E, N, D)`` packed states;
-            A, b: the Runge-Kutta tableau; klit: the one oscillator kind of every compiled group (the
-            kernel is compiled for it), or -1 for a mix.
-        end, sigma_out, phi_out, theta_out: outputs; nbs: ``(E, N)`` bounces of this step, also added
-            to ``bounces`` in place; path_length: added to in place (only for robots that did not bounce); travelled, contact,
-            before: ``(E, N)``,
-            ``(E, N, 2)`` per-robot move data for the safety rule.
-        flags_out: ``(2 + G,)`` int: non-finite step, robots that bounced, then per group 1 where its
-            states stayed finite.
+    Attributes:
+        flags: ``(3,)`` int: use ``scale``, use ``turn`` (the heading is recomputed here), use ``delta``.
+        scale: ``(E, N)`` speed factor in [0, 1]; turn: ``(E, N)`` heading-offset rate [rad/s].
+        delta: ``(E, N, 2)`` the step given by the caller (target fields or concentric search bent it);
+        cpar, coff: ``(E, N)`` the heading map of concentric search (parity, offset).
     """
-    args = (pos, theta, sigma, phi, speed, scale, turn, delta, cpar, coff, mirror, flags_in,
-            dt, max_bounces, walls, wi, wf, cell_start, cell_walls, clear,
-            gf, gi, r2, padded, offsets, covered, visits, fp_prev, fp_new,
-            rgroup, gtab, gpar, gh, gain, x_in, x_out, A, b,
-            end, sigma_out, phi_out, theta_out, nbs, bounces, path_length, travelled, contact, before, flags_out)
-    KERNELS[klit](args)
+
+    flags: np.ndarray
+    scale: np.ndarray
+    turn: np.ndarray
+    delta: np.ndarray
+    cpar: np.ndarray
+    coff: np.ndarray
+
+
+class StepOut(NamedTuple):
+    """Where the step writes (fresh arrays each step, so that views of the last state stay valid).
+
+    Attributes:
+        pos: ``(E, N, 2)``; sigma, phi, theta: ``(E, N)``; x: ``(E, N, 4)`` oscillator states;
+        nbs: ``(E, N)`` bounces of this step; travelled: ``(E, N)``;
+        contact, before: ``(E, N, 2)`` the last contact and the start of its sub-step (safety rule);
+        flags: ``(2 + G,)`` int: non-finite step, robots that bounced, then per compiled group 1 where
+        its states stayed finite.
+    """
+
+    pos: np.ndarray
+    sigma: np.ndarray
+    phi: np.ndarray
+    theta: np.ndarray
+    x: np.ndarray
+    nbs: np.ndarray
+    travelled: np.ndarray
+    contact: np.ndarray
+    before: np.ndarray
+    flags: np.ndarray
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _step_impl(args, klit):
-    """The body of :func:`step_kernel` for oscillator kind ``klit`` (a constant in each caller)."""
-    (pos, theta, sigma, phi, speed, scale, turn, delta, cpar, coff, mirror, flags_in,
-     dt, max_bounces, walls, wi, wf, cell_start, cell_walls, clear,
-     gf, gi, r2, padded, offsets, covered, visits, fp_prev, fp_new,
-     rgroup, gtab, gpar, gh, gain, x_in, x_out, A, b,
-     end, sigma_out, phi_out, theta_out, nbs, bounces, path_length, travelled, contact, before, flags_out) = args
+def _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, klit):
+    """One step of every robot (see the module docstring); ``klit`` is a constant in each caller."""
+    pw, pg, rb, gr = walls, grid, robots, groups
+    pos, theta, sigma, phi, x_in, covered, visits, footprint, anchor, bounces, path_length = state
+    end, sigma_out, phi_out, theta_out, x_out = out.pos, out.sigma, out.phi, out.theta, out.x
+    flags_out = out.flags
     E, N = pos.shape[0], pos.shape[1]
+    gtab, gpar, gh, A, b = gr.table, gr.params, gr.h, gr.A, gr.b
     G = gtab.shape[0]
-    use_scale, use_turn, use_delta, rk4 = flags_in[0], flags_in[1], flags_in[2], flags_in[3]
+    use_scale, use_turn, use_delta = act.flags[0], act.flags[1], act.flags[2]
     k = np.empty((max(b.shape[0], 1), 4))
     tmp = np.empty(4)
+    trace = np.empty(5)
+    scratch = np.empty(footprint.shape[2], dtype=np.int64)
     step = np.empty((E, N, 2))
     pre = np.empty((E, N))
     # the steps first: a non-finite one changes nothing
@@ -277,19 +173,19 @@ def _step_impl(args, klit):
         for n in range(N):
             px, py = pos[e, n, 0], pos[e, n, 1]
             if use_delta:
-                dx, dy = delta[e, n, 0], delta[e, n, 1]
+                dx, dy = act.delta[e, n, 0], act.delta[e, n, 1]
                 pre[e, n] = phi[e, n]
             else:
                 ph = phi[e, n]
                 th = theta[e, n]
                 if use_turn:
-                    ph = ph + turn[e, n] * dt
-                    g = rgroup[n]
+                    ph = ph + act.turn[e, n] * dt
+                    g = rb.group[n]
                     kind = klit if klit >= 0 else gtab[g, 0]
                     raw = _raw(kind, gpar, g, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], x_in, e, n, tmp)
-                    th = sigma[e, n] * gain[n] * raw + ph
+                    th = sigma[e, n] * rb.gain[n] * raw + ph
                 pre[e, n] = ph
-                sp = speed[n] * scale[e, n] if use_scale else speed[n]
+                sp = rb.speed[n] * act.scale[e, n] if use_scale else rb.speed[n]
                 tx = px + math.cos(th) * sp * dt
                 ty = py + math.sin(th) * sp * dt
                 dx, dy = tx - px, ty - py
@@ -297,82 +193,43 @@ def _step_impl(args, klit):
                 flags_out[0] = 1
                 return
             step[e, n, 0], step[e, n, 1] = dx, dy
-    M = walls.shape[0]
-    eta = wf[0]
-    cnx, cny = wi[3], wi[4]
     n_bounced = 0
+    n_walls = pw.walls.shape[0]
     for g in range(G):
         flags_out[2 + g] = 1
     for e in range(E):
         for n in range(N):
-            sx, sy = pos[e, n, 0], pos[e, n, 1]
-            rx, ry = step[e, n, 0], step[e, n, 1]
-            ex, ey = sx + rx, sy + ry
-            trav = math.hypot(rx, ry)
-            par, off, nb = 1.0, 0.0, 0
-            contact[e, n, 0], contact[e, n, 1] = sx, sy
-            before[e, n, 0], before[e, n, 1] = sx, sy
-            test = M > 0
-            if test:
-                ax, ay = math.floor((sx - wf[4]) / wf[6]), math.floor((sy - wf[5]) / wf[6])
-                bx, by = math.floor((ex - wf[4]) / wf[6]), math.floor((ey - wf[5]) / wf[6])
-                if ax == bx and ay == by and ax >= 0 and ax < cnx and ay >= 0 and ay < cny:
-                    if clear[int(ay) * cnx + int(ax)]:
-                        test = False
-            if test:
-                ppx, ppy = sx, sy
-                last = -1
-                done = 0.0
-                for kk in range(max_bounces + 1):
-                    t, wall = _hits(walls, wi, wf, cell_start, cell_walls, ppx, ppy, rx, ry, last)
-                    if wall < 0:
-                        if kk > 0:
-                            ex, ey = ppx + rx, ppy + ry
-                            trav = done + math.hypot(rx, ry)
-                        break
-                    rlen = math.hypot(rx, ry)
-                    if kk == max_bounces:
-                        ts = t - min(eta / max(rlen, 1e-300), 0.5 * t)
-                        ex, ey = ppx + ts * rx, ppy + ts * ry
-                        trav = done + ts * rlen
-                        break
-                    hx, hy = ppx + t * rx, ppy + t * ry
-                    restx, resty = (1.0 - t) * rx, (1.0 - t) * ry
-                    c2, s2 = walls[wall, 4], walls[wall, 5]
-                    rx, ry = c2 * restx + s2 * resty, s2 * restx - c2 * resty
-                    done = done + t * rlen
-                    before[e, n, 0], before[e, n, 1] = ppx, ppy
-                    contact[e, n, 0], contact[e, n, 1] = hx, hy
-                    ppx, ppy = hx, hy
-                    last = wall
-                    par = -par
-                    off = walls[wall, 6] - off
-                    nb += 1
-            off = (off + math.pi) % (2.0 * math.pi) - math.pi
+            sx, sy, rx, ry = pos[e, n, 0], pos[e, n, 1], step[e, n, 0], step[e, n, 1]
+            if n_walls == 0 or clear_step(pw.wi, pw.wf, pw.clear, sx, sy, sx + rx, sy + ry):
+                ex, ey, trav, par, off, nb = sx + rx, sy + ry, math.hypot(rx, ry), 1.0, 0.0, 0
+            else:
+                ex, ey, trav, par, off, nb = bounce_walls(pw.walls, pw.wi, pw.wf, pw.cell_start, pw.cell_walls,
+                                                          sx, sy, rx, ry, max_bounces, trace)
+                out.contact[e, n, 0], out.contact[e, n, 1] = trace[0], trace[1]
+                out.before[e, n, 0], out.before[e, n, 1] = trace[2], trace[3]
             end[e, n, 0], end[e, n, 1] = ex, ey
-            travelled[e, n] = trav
-            nbs[e, n] = nb
+            out.travelled[e, n] = trav
+            out.nbs[e, n] = nb
             bounces[e, n] += nb
-            p2 = par
-            parity = cpar[e, n] * p2
-            offset = p2 * coff[e, n] + off
-            if not mirror[n]:
+            parity = act.cpar[e, n] * par
+            offset = par * act.coff[e, n] + off
+            if not rb.mirror[n]:
                 parity, offset = 1.0, 0.0
-            sg = sigma[e, n] * parity
-            ph = parity * pre[e, n] + offset
-            sigma_out[e, n], phi_out[e, n] = sg, ph
+            sigma_out[e, n] = sigma[e, n] * parity
+            phi_out[e, n] = parity * pre[e, n] + offset
             if nb > 0:
                 n_bounced += 1
             else:
                 path_length[e, n] += trav
-                _cover(e, n, ex, ey, gf, gi, r2, padded, offsets, covered, visits, fp_prev, fp_new)
+                if not unchanged(anchor, e, n, ex, ey):
+                    refresh(ex, ey, rb.r2[n], pg.gf, pg.gi, pg.padded, pg.offsets, footprint, anchor, e, n, scratch,
+                            covered, visits)
     for e in range(E):
         for n in range(N):
-            g = rgroup[n]
+            g = rb.group[n]
             if g >= 0:
-                sg, ph = sigma_out[e, n], phi_out[e, n]
                 kind, d = (klit if klit >= 0 else gtab[g, 0]), gtab[g, 1]
-                if rk4:
+                if gr.rk4:
                     _rk4_step(kind, gpar, g, gh[g], A, b, x_in, x_out, e, n)
                 else:
                     _rk_step(kind, gpar, g, gh[g], A, b, k, x_in, x_out, e, n)
@@ -380,53 +237,56 @@ def _step_impl(args, klit):
                     if not math.isfinite(x_out[e, n, c]):
                         flags_out[2 + g] = 0
                 raw = _raw(kind, gpar, g, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], x_out, e, n, tmp)
-                theta_out[e, n] = sg * gain[n] * raw + ph
+                theta_out[e, n] = sigma_out[e, n] * rb.gain[n] * raw + phi_out[e, n]
     flags_out[1] = n_bounced
 
 
 @njit(cache=True, error_model="numpy")
-def _step_mixed(args):
-    _step_impl(args, -1)
+def _step_mixed(walls, grid, robots, groups, dt, max_bounces, state, act, out):
+    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, -1)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_lorenz(args):
-    _step_impl(args, 0)
+def _step_lorenz(walls, grid, robots, groups, dt, max_bounces, state, act, out):
+    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, 0)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_arnold(args):
-    _step_impl(args, 1)
+def _step_arnold(walls, grid, robots, groups, dt, max_bounces, state, act, out):
+    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, 1)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_rossler(args):
-    _step_impl(args, 2)
+def _step_rossler(walls, grid, robots, groups, dt, max_bounces, state, act, out):
+    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, 2)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_nscroll(args):
-    _step_impl(args, 3)
+def _step_nscroll(walls, grid, robots, groups, dt, max_bounces, state, act, out):
+    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, 3)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_hamilton(args):
-    _step_impl(args, 4)
+def _step_hamilton(walls, grid, robots, groups, dt, max_bounces, state, act, out):
+    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, 4)
 
 
-#: The kernel compiled for each oscillator kind (``-1``: any mix, read per group).
+#: The step kernel compiled for each oscillator kind (``-1``: any mix, read per group), called as
+#: ``KERNELS[model.kind](walls, grid, robots, groups, dt, max_bounces, state, actions, out)``.
 KERNELS = {-1: _step_mixed, 0: _step_lorenz, 1: _step_arnold, 2: _step_rossler, 3: _step_nscroll,
            4: _step_hamilton}
 
 
 @njit(cache=True, error_model="numpy")
-def cover_kernel(env, robot, end, path_length, travelled, gf, gi, r2, padded, offsets, covered, visits,
-                 fp_prev, fp_new):
-    """Path length and coverage of the robots ``(env[i], robot[i])`` left by :func:`step_kernel`."""
+def cover_bounced(env, robot, grid, r2, end, travelled, path_length, covered, visits, footprint, anchor):
+    """Path length and coverage of the robots ``(env[i], robot[i])`` that bounced (after the safety
+    rule has checked their end points, which needs the arena's inside test)."""
+    scratch = np.empty(footprint.shape[2], dtype=np.int64)
     for i in range(env.shape[0]):
         e, n = env[i], robot[i]
         path_length[e, n] += travelled[e, n]
-        _cover(e, n, end[e, n, 0], end[e, n, 1], gf, gi, r2, padded, offsets, covered, visits, fp_prev, fp_new)
+        cover_robot(end[e, n, 0], end[e, n, 1], r2[n], grid.gf, grid.gi, grid.padded, grid.offsets, footprint, anchor,
+                    e, n, scratch, covered, visits)
 
 
 @njit(cache=True, error_model="numpy")

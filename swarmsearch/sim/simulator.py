@@ -1,4 +1,4 @@
-"""The batched simulator: E environments × N robots stepped together with numpy.
+"""The batched simulator: E environments × N robots, one compiled step for all of them.
 
 One step of robot time ``dt``, for all robots of all envs at once:
 
@@ -6,9 +6,15 @@ One step of robot time ``dt``, for all robots of all envs at once:
 2. the velocity ``v (cos theta, sin theta)`` is blended with the VDP fields of the targets and
    obstacles in range (eqs. 13–17, :mod:`swarmsearch.targets.search`);
 3. robots in concentric search are mirror-mapped inside their search disk; then every step is
-   mirror-mapped off the arena's edges (eqs. 11–12, :mod:`swarmsearch.world.arena`), flipping ``(sigma, phi)``;
+   mirror-mapped off the arena's edges (eqs. 11–12, :mod:`swarmsearch.world.mirror`), flipping ``(sigma, phi)``;
 4. the oscillators advance by ``time_scale * dt`` (coupled across robots where the scenario says);
 5. coverage is marked, targets are detected, knowledge spreads over the communication graph.
+
+Steps 1–4 and the coverage marks run in one compiled call (:func:`swarmsearch.sim.step.step` over the
+:class:`~swarmsearch.sim.model.Model` and the :class:`~swarmsearch.sim.state.State`); a heading source
+the kernel does not know (a baseline planner, a coupled network, a user's own oscillator) steps through
+its controller's ``advance``/``raw_heading`` (:class:`swarmsearch.team.planners.Controller`, the one
+plug-in interface) and hands the kernel its heading.
 
 The position update is first order in the heading (the step is the chord ``v dt`` along the heading
 at the start of the step); its length is exactly ``v dt`` and is preserved by the mirror mapping.
@@ -16,8 +22,8 @@ at the start of the step); its length is exactly ``v dt`` and is preserved by th
 
 from __future__ import annotations
 
-import importlib.util
 import os
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,36 +38,38 @@ from ..errors import IntegrationError, SwarmsearchError, did_you_mean
 from ..team.planners import Controller, make_controller
 from ..schema.spec import Scenario
 from ..team.steering import coverage_bias_turn
+from .kernels import STATE_DIM, StepActions
+from .model import build_model
+from .state import State
+from .step import step as compiled_step
 
 __all__ = ["BACKENDS", "Simulator", "Trajectory", "resolve_backend"]
 
-#: Step backends: ``numpy`` (the default, the same bits everywhere), ``numba`` (compiled, the ``fast``
-#: extra) and ``auto`` (numba when it is installed).
-BACKENDS = ("numpy", "numba", "auto")
+#: Accepted values of the former ``backend`` argument: the step is compiled whatever it says.
+BACKENDS = ("numba", "auto", "numpy")
 
 
 def resolve_backend(backend: str | None = None) -> str:
-    """The backend a simulator runs on: ``"numpy"`` or ``"numba"``.
+    """The step backend: always ``"numba"`` (the compiled step is the only step).
 
     Args:
-        backend: one of :data:`BACKENDS`; ``None`` reads the environment variable
-            ``SWARMSEARCH_BACKEND`` (default ``"numpy"``).
+        backend: one of :data:`BACKENDS` or ``None``; ``"numpy"`` (the removed numpy step) is
+            accepted with a ``DeprecationWarning`` and runs the compiled step, which gives the same
+            results to rounding.
 
     Raises:
-        SwarmsearchError: unknown name, or ``"numba"`` without numba installed.
+        SwarmsearchError: an unknown name.
     """
     source = "backend"
     if backend is None:
-        backend, source = os.environ.get("SWARMSEARCH_BACKEND", "").strip() or "numpy", "SWARMSEARCH_BACKEND"
+        backend, source = os.environ.get("SWARMSEARCH_BACKEND", "").strip() or "numba", "SWARMSEARCH_BACKEND"
     if backend not in BACKENDS:
         raise SwarmsearchError(f"{source}: unknown backend {backend!r}{did_you_mean(str(backend), BACKENDS)}; "
                                f"choose from {', '.join(BACKENDS)}")
-    has_numba = importlib.util.find_spec("numba") is not None
-    if backend == "auto":
-        return "numba" if has_numba else "numpy"
-    if backend == "numba" and not has_numba:
-        raise SwarmsearchError(f"{source}: backend 'numba' needs numba (pip install 'swarmsearch[fast]')")
-    return backend
+    if backend == "numpy":
+        warnings.warn(f"{source}='numpy': the numpy step was removed; the compiled step runs (same results "
+                      "to rounding)", DeprecationWarning, stacklevel=3)
+    return "numba"
 
 
 @dataclass(frozen=True)
@@ -92,11 +100,10 @@ class Simulator:
         seed: seed of the one generator of this simulator (``None``: fresh entropy). Independent streams
             are spawned from it for initial conditions, controller noise and communication, so adding
             draws to one does not shift the others.
-        backend: ``"numpy"`` (default), ``"numba"`` or ``"auto"`` (see :func:`resolve_backend`); the
-            compiled step does the same work and agrees with numpy to rounding.
+        backend: kept for old callers; the step is compiled whatever it says (see :func:`resolve_backend`).
 
     Attributes:
-        backend: the backend in use, ``"numpy"`` or ``"numba"``.
+        model: the static :class:`~swarmsearch.sim.model.Model`; state: the :class:`~swarmsearch.sim.state.State`.
         time: current time [s].
         steps_done: number of steps taken.
         positions: ``(E, N, 2)`` robot positions [m].
@@ -142,14 +149,13 @@ class Simulator:
             self.controllers.append(make_controller(g, self.tableau, system, arena=self.arena))
             self._live_coupling.append(live)
         mirror = np.concatenate([np.full(g.count, c.mirror) for g, c in zip(groups, self.controllers)])
-        self._mirror = None if mirror.all() else mirror
         self.grid = CoverageGrid(self.arena.free, self.arena.bounds, scenario.sim.cell_size,
                                  float(self.sensor_radius.max()))
-        self._compiled = None
-        if self.backend == "numba":
-            from .compiled_step import CompiledStep
-
-            self._compiled = CompiledStep(self)
+        self.model = build_model(dt=self.dt, max_bounces=int(scenario.sim.max_bounces), arena=self.arena,
+                                 grid=self.grid, tableau=self.tableau, controllers=self.controllers,
+                                 group_slices=self.group_slices, live=[lv is not None for lv in self._live_coupling],
+                                 speed=self.speed, gain=self.gain, sensor_radius=self.sensor_radius, mirror=mirror)
+        self._compiled_groups = [i for i, ok in enumerate(self.model.compiled) if ok]
         self.reset(seed)
 
     # ------------------------------------------------------------------ setup
@@ -183,23 +189,27 @@ class Simulator:
         E, N = self.n_envs, self.n_robots
         self.time = 0.0
         self.steps_done = 0
-        self.positions = np.empty((E, N, 2))
+        positions = np.empty((E, N, 2))
+        x = np.zeros((E, N, STATE_DIM))
         self.states: list[np.ndarray] = []
-        for g, sl, ctrl in zip(self.scenario.robots, self.group_slices, self.controllers):
+        for gi, (g, sl, ctrl) in enumerate(zip(self.scenario.robots, self.group_slices, self.controllers)):
             if isinstance(g.start, str):
                 margin = float(min(g.sensor_radius, 0.5 * self.scenario.sim.cell_size))
-                self.positions[:, sl] = self.arena.sample_free(init_rng, E * g.count, margin=margin).reshape(E, g.count, 2)
+                positions[:, sl] = self.arena.sample_free(init_rng, E * g.count, margin=margin).reshape(E, g.count, 2)
             else:
-                self.positions[:, sl] = np.asarray(g.start, dtype=float)[None]
+                positions[:, sl] = np.asarray(g.start, dtype=float)[None]
             self.states.append(ctrl.initial_state(init_rng, E, g.count))
-        self.sigma = np.ones((E, N))
-        self.phi = np.concatenate([np.full(g.count, g.heading.offset, float) for g in self.scenario.robots])[None].repeat(E, 0)
-        self.path_length = np.zeros((E, N))
-        self.bounces = np.zeros((E, N), dtype=np.int64)
-        self.covered = np.zeros((E, self.grid.n_cells), dtype=bool)
-        self.visits = np.zeros((E, self.grid.n_cells), dtype=np.int64)
-        self._footprint = self.grid.footprint(self.positions, self.sensor_radius)
-        self.grid.mark(self.covered, self.visits, self._footprint, None)
+        phi = np.concatenate([np.full(g.count, g.heading.offset, float) for g in self.scenario.robots])[None].repeat(E, 0)
+        covered = np.zeros((E, self.grid.n_cells), dtype=bool)
+        visits = np.zeros((E, self.grid.n_cells), dtype=np.int64)
+        footprint = self.grid.footprint(positions, self.sensor_radius)
+        self.grid.mark(covered, visits, footprint, None)
+        self.state = State(positions=positions, theta=np.zeros((E, N)), sigma=np.ones((E, N)), phi=phi, x=x,
+                           path_length=np.zeros((E, N)), bounces=np.zeros((E, N), dtype=np.int64),
+                           covered=covered, visits=visits, footprint=footprint,
+                           anchor=np.full((E, N, 3), -1.0))
+        self._views: list[np.ndarray | None] = [None] * len(self.states)
+        self._pack_states()
         self.robot_map = None
         if self.scenario.comms.share_coverage or self._biased:
             self.robot_map = np.zeros((E, N, self.grid.n_cells), dtype=bool)
@@ -208,13 +218,64 @@ class Simulator:
         c = self.scenario.comms
         self.comms = CommsState(E, N, self.discovery.n_shared, c.range, c.latency, c.drop, comms_rng)
         self.discovery.observe(self)
-        self._headings = self._compute_headings()
+        self.state.theta = self._compute_headings()
+        shape = (E, N)
+        self._ones, self._zeros, self._no_delta = np.ones(shape), np.zeros(shape), np.zeros(shape + (2,))
+        self._has_field = bool(self.discovery.has_field.any())
+
+    # ------------------------------------------------------------------ state
+    positions = property(lambda self: self.state.positions,
+                         lambda self, v: setattr(self.state, "positions", np.asarray(v, dtype=float)),
+                         doc="``(E, N, 2)`` robot positions [m].")
+    sigma = property(lambda self: self.state.sigma, lambda self, v: setattr(self.state, "sigma", v),
+                     doc="``(E, N)`` mirror parity of the heading maps.")
+    phi = property(lambda self: self.state.phi, lambda self, v: setattr(self.state, "phi", v),
+                   doc="``(E, N)`` heading offsets of the heading maps [rad].")
+    covered = property(lambda self: self.state.covered, lambda self, v: setattr(self.state, "covered", v),
+                       doc="``(E, n_cells)`` bool, the team's coverage grid.")
+    visits = property(lambda self: self.state.visits, lambda self, v: setattr(self.state, "visits", v),
+                      doc="``(E, n_cells)`` visit counts.")
+    path_length = property(lambda self: self.state.path_length,
+                           lambda self, v: setattr(self.state, "path_length", v),
+                           doc="``(E, N)`` distance travelled [m].")
+    bounces = property(lambda self: self.state.bounces, lambda self, v: setattr(self.state, "bounces", v),
+                       doc="``(E, N)`` wall reflections so far.")
+
+    @property
+    def _footprint(self) -> np.ndarray:
+        return self.state.footprint
+
+    def _pack_states(self) -> None:
+        """Make the compiled groups' ``states`` views of ``state.x`` (states set from outside since the
+        last step are taken over first)."""
+        for gi in self._compiled_groups:
+            if self._views[gi] is not self.states[gi]:
+                sl = self.group_slices[gi]
+                d = self.states[gi].shape[-1]
+                self.state.x[:, sl, :d] = self.states[gi]
+                self._views[gi] = self.states[gi] = self.state.x[:, sl, :d]
+
+    def _adopt(self, x: np.ndarray) -> None:
+        """Make ``x`` the packed state and the compiled groups' ``states`` views of it."""
+        self.state.x = x
+        for gi in self._compiled_groups:
+            sl = self.group_slices[gi]
+            d = self._views[gi].shape[-1]
+            self._views[gi] = self.states[gi] = x[:, sl, :d]
 
     # ------------------------------------------------------------------ properties
     @property
     def headings(self) -> np.ndarray:
         """``(E, N)`` current headings theta [rad]."""
-        return self._headings
+        return self.state.theta
+
+    @property
+    def _headings(self) -> np.ndarray:
+        return self.state.theta
+
+    @_headings.setter
+    def _headings(self, value: np.ndarray) -> None:
+        self.state.theta = value
 
     @property
     def coverage(self) -> np.ndarray:
@@ -252,6 +313,12 @@ class Simulator:
         return comm_graph(self.positions[env], self.scenario.comms.range)
 
     # ------------------------------------------------------------------ stepping
+    def refresh_headings(self) -> None:
+        """Recompute the headings from the controllers' states, after changing ``states`` from outside
+        (a step does this itself for the next step's move)."""
+        self._pack_states()
+        self.state.theta = self._compute_headings()
+
     def _compute_headings(self) -> np.ndarray:
         raw = np.empty((self.n_envs, self.n_robots))
         for sl, ctrl, x in zip(self.group_slices, self.controllers, self.states):
@@ -266,147 +333,67 @@ class Simulator:
             speed_scale: optional ``(E, N)`` factor in [0, 1] on each robot's speed (RL actions).
             turn: optional ``(E, N)`` heading-offset rate [rad/s] added to phi (RL actions).
         """
-        once = self._step_once if self._compiled is None else self._step_once_compiled
         for _ in range(int(n)):
-            once(speed_scale, turn)
+            self._step_once(speed_scale, turn)
 
     def _step_once(self, speed_scale, turn) -> None:
         dt = self.dt
         E, N = self.n_envs, self.n_robots
+        model, state = self.model, self.state
+        self._pack_states()
         if self._biased:
-            bias = coverage_bias_turn(self.grid, self.robot_map, self.positions, self._headings, self.bias_gain,
-                                      self.bias_lookahead, self.bias_angle)
-            turn = bias if turn is None else turn + bias
-        if turn is not None:
-            self.phi = self.phi + turn * dt
-            self._headings = self._compute_headings()
-        theta = self._headings
-        speed = self.speed if speed_scale is None else self.speed * speed_scale
-        vel = np.stack([np.cos(theta), np.sin(theta)], axis=-1) * np.broadcast_to(speed, (E, N))[..., None]
-        vel = self.discovery.field_velocity(self.positions, vel)
-        start = self.positions
-        target_end, parity, offset = self.discovery.confine(start, start + vel * dt)
-        moved = self.arena.move_traced(start, target_end - start, self.scenario.sim.max_bounces)
-        end, p2, o2 = moved.end, moved.parity, moved.offset
-        parity, offset = parity * p2, p2 * offset + o2
-        if self._mirror is not None:  # planners that plan around walls keep their own heading
-            parity = np.where(self._mirror, parity, 1.0)
-            offset = np.where(self._mirror, offset, 0.0)
-        self.sigma = self.sigma * parity
-        self.phi = parity * self.phi + offset
-        self.bounces += moved.bounces
-        self.path_length += moved.travelled
-        self.positions = end
-        self.time = (self.steps_done + 1) * dt
-        self.steps_done += 1
-        previous = self._footprint
-        self._footprint = self.grid.footprint(self.positions, self.sensor_radius)
-        self.grid.mark(self.covered, self.visits, self._footprint, previous)
-        self.discovery.observe(self)
-        if self.robot_map is not None:
-            self._mark_robot_maps()
-            if self.scenario.comms.share_coverage and self.comms.last_labels is not None:
-                self.robot_map = spread(self.robot_map, self.comms.last_labels)
-        pairs = self.comms.last_pairs
-        for gi, (sl, ctrl) in enumerate(zip(self.group_slices, self.controllers)):
-            with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is reported just below
-                self.states[gi] = ctrl.advance(self.states[gi], dt, self.noise_rng, self._coupling_term(gi, sl, pairs),
-                                               positions=self.positions[:, sl])
-        for x, ctrl in zip(self.states, self.controllers):
-            if not np.isfinite(x).all():
-                name = getattr(getattr(ctrl, "system", None), "name", type(ctrl).__name__)
-                raise IntegrationError(f"{name}: state became non-finite at t={self.time:g} s; "
-                                       f"dt={dt:g} (time_scale included) is too large for {self.tableau.name}")
-        self._headings = self._compute_headings()
-
-    def _step_once_compiled(self, speed_scale, turn) -> None:
-        """:meth:`_step_once` with the move, reflection, coverage and oscillators in one compiled call."""
-        cs = self._compiled
-        dt = self.dt
-        E, N = self.n_envs, self.n_robots
-        cs.pack(self)
-        if self._biased:
-            bias = coverage_bias_turn(self.grid, self.robot_map, self.positions, self._headings, self.bias_gain,
+            bias = coverage_bias_turn(self.grid, self.robot_map, state.positions, state.theta, self.bias_gain,
                                       self.bias_lookahead, self.bias_angle)
             turn = bias if turn is None else turn + bias
         disc = self.discovery
-        if cs.discovery is not disc:
-            cs.discovery, cs.has_field = disc, bool(disc.has_field.any())
-        bent = cs.has_field or bool(disc.searching.any())
-        kernel_turn = turn is not None and cs.all_compiled and not bent
+        bent = self._has_field or bool(disc.searching.any())
+        kernel_turn = turn is not None and model.all_compiled and not bent
         if turn is not None and not kernel_turn:
-            self.phi = self.phi + turn * dt
-            self._headings = self._compute_headings()
-        start = self.positions
-        cpar, coff, delta = cs.ones, cs.zeros, cs.no_delta
+            state.phi = state.phi + turn * dt
+            state.theta = self._compute_headings()
+        start = state.positions
+        cpar, coff, delta = self._ones, self._zeros, self._no_delta
         if bent:
-            theta = self._headings
+            theta = state.theta
             speed = self.speed if speed_scale is None else self.speed * speed_scale
             vel = np.stack([np.cos(theta), np.sin(theta)], axis=-1) * np.broadcast_to(speed, (E, N))[..., None]
             vel = disc.field_velocity(start, vel)
             target_end, cpar, coff = disc.confine(start, start + vel * dt)
             delta = np.ascontiguousarray(target_end - start)
-        scale = cs.ones if speed_scale is None else _as_en(speed_scale, E, N)
-        turn_in = _as_en(turn, E, N) if kernel_turn else cs.zeros
-        flags_in = cs.flags_in
-        flags_in[0], flags_in[1], flags_in[2] = speed_scale is not None, kernel_turn, bent
-        end = np.empty((E, N, 2))
-        sigma, phi, theta = np.empty((E, N)), np.empty((E, N)), np.empty((E, N))
-        travelled, contact, before, nbs = cs.travelled, cs.contact, cs.before, cs.nbs  # scratch
-        fp_new = np.empty_like(self._footprint)
-        x_out = np.empty_like(cs.x)
-        flags = cs.flags_out
-        flags[:] = 0
-        cs.kernel((start, self._headings, self.sigma, self.phi, self.speed, scale, turn_in, delta, cpar, coff,
-                    cs.mirror, flags_in, dt, int(self.scenario.sim.max_bounces), cs.walls, cs.wi, cs.wf,
-                    cs.cell_start, cs.cell_walls, cs.clear, cs.gf, cs.gi, cs.r2, cs.padded, cs.offsets,
-                    self.covered, self.visits, self._footprint, fp_new, cs.rgroup, cs.gtab, cs.gpar, cs.gh,
-                    self.gain, cs.x, x_out, cs.A, cs.b, end, sigma, phi, theta, nbs, self.bounces,
-                    self.path_length, travelled, contact, before, flags))
-        if flags[0]:
-            raise SwarmsearchError("Arena.move: non-finite start or delta")
-        if flags[1]:  # the safety rule for robots that bounced, then their coverage
-            idx = np.flatnonzero(nbs.reshape(-1))
-            flat_end, flat_trav = end.reshape(-1, 2), travelled.reshape(-1)
-            bad = idx[~self.arena.contains_fast(flat_end[idx])]
-            if len(bad):
-                cs.repair(flat_end, flat_trav, bad, contact.reshape(-1, 2), before.reshape(-1, 2),
-                        np.reshape(start, (-1, 2)), self.arena._ws.back, self.arena.contains_fast)
-            e, n = np.divmod(idx, N)
-            cs.cover_kernel(e, n, end, self.path_length, travelled, cs.gf, cs.gi, cs.r2, cs.padded, cs.offsets,
-                         self.covered, self.visits, self._footprint, fp_new)
-        self.sigma, self.phi, self.positions = sigma, phi, end
+        flags = np.array([speed_scale is not None, kernel_turn, bent], dtype=np.int64)
+        actions = StepActions(flags=flags, scale=self._ones if speed_scale is None else _as_en(speed_scale, E, N),
+                              turn=_as_en(turn, E, N) if kernel_turn else self._zeros, delta=delta,
+                              cpar=np.ascontiguousarray(cpar, dtype=float), coff=np.ascontiguousarray(coff, dtype=float))
+        out = compiled_step(model, state, actions, self.arena.contains_fast)
         self.time = (self.steps_done + 1) * dt
         self.steps_done += 1
-        self._footprint = fp_new
         disc.observe(self)
         if self.robot_map is not None:
             self._mark_robot_maps()
             if self.scenario.comms.share_coverage and self.comms.last_labels is not None:
                 self.robot_map = spread(self.robot_map, self.comms.last_labels)
-        cs.adopt(self, x_out)
+        self._adopt(out.x)
         pairs = self.comms.last_pairs
-        compiled = cs.compiled_list
+        theta = state.theta
         for gi, (sl, ctrl) in enumerate(zip(self.group_slices, self.controllers)):
-            if compiled[gi]:
-                continue
-            with np.errstate(over="ignore", invalid="ignore"):
-                self.states[gi] = ctrl.advance(self.states[gi], dt, self.noise_rng, self._coupling_term(gi, sl, pairs),
-                                               positions=self.positions[:, sl])
-        for gi, (sl, x, ctrl) in enumerate(zip(self.group_slices, self.states, self.controllers)):
-            ok = flags[cs.flag_slot[gi]] if compiled[gi] else np.isfinite(x).all()
+            if model.compiled[gi]:
+                ok = out.flags[2 + int(model.robots.group[sl.start])]
+            else:
+                with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is reported just below
+                    self.states[gi] = ctrl.advance(self.states[gi], dt, self.noise_rng,
+                                                   self._coupling_term(gi, sl, pairs), positions=state.positions[:, sl])
+                ok = np.isfinite(self.states[gi]).all()
             if not ok:
                 name = getattr(getattr(ctrl, "system", None), "name", type(ctrl).__name__)
                 raise IntegrationError(f"{name}: state became non-finite at t={self.time:g} s; "
                                        f"dt={dt:g} (time_scale included) is too large for {self.tableau.name}")
-            if not compiled[gi]:
-                theta[:, sl] = self.sigma[:, sl] * self.gain[sl] * ctrl.raw_heading(x, self.positions[:, sl]) \
-                    + self.phi[:, sl]
-        self._headings = theta
+            if not model.compiled[gi]:
+                theta[:, sl] = state.sigma[:, sl] * self.gain[sl] * ctrl.raw_heading(self.states[gi], state.positions[:, sl]) \
+                    + state.phi[:, sl]
 
     def _mark_robot_maps(self) -> None:
         """Each robot marks its own footprint on its own coverage map."""
-        fp = self._footprint
+        fp = self.state.footprint
         valid = fp >= 0
         e, n, _ = np.nonzero(valid)
         self.robot_map[e, n, fp[valid]] = True

@@ -161,6 +161,11 @@ class Arena:
         return cls(free, bounds=Polygon(spec.boundary).bounds, broad_phase=broad_phase)
 
     @property
+    def wall_set(self) -> WallSet:
+        """The reflecting walls (:class:`~swarmsearch.world.reflect.WallSet`; ``.packed()`` for compiled code)."""
+        return self._ws
+
+    @property
     def n_edges(self) -> int:
         """Number of reflecting wall segments ``M`` (after dropping zero-length ones)."""
         return self._ws.n

@@ -14,11 +14,13 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from .cover import PackedGrid, footprints, mark_batch
+
 __all__ = ["CoverageGrid", "koopman", "sweep_limit"]
 
 
 class CoverageGrid:
-    """The grid, its free-cell mask, and a vectorised footprint marker.
+    """The grid, its free-cell mask, and the footprint marker (compiled, :mod:`swarmsearch.world.cover`).
 
     Args:
         free: shapely geometry of the free space.
@@ -59,6 +61,22 @@ class CoverageGrid:
         padded[pad:pad + self.ny, pad:pad + self.nx] = np.where(
             self.free_mask, np.arange(self.n_cells), -1).reshape(self.ny, self.nx)
         self._padded = padded.ravel()
+        self._packed: PackedGrid | None = None
+
+    def packed(self) -> PackedGrid:
+        """The grid as the flat arrays of the compiled footprint law (built once, then kept)."""
+        if self._packed is None:
+            self._packed = PackedGrid(
+                gf=np.array([self.origin[0], self.origin[1], self.cell_size], dtype=float),
+                gi=np.array([self.nx, self.ny, self._pnx, self._pad, self._reach], dtype=np.int64),
+                padded=np.ascontiguousarray(self._padded, dtype=np.int64),
+                offsets=np.ascontiguousarray(self._offsets, dtype=np.int64))
+        return self._packed
+
+    @property
+    def slots(self) -> int:
+        """Stencil slots ``S`` of a footprint."""
+        return len(self._offsets) ** 2
 
     def footprint(self, positions: np.ndarray, radius: np.ndarray) -> np.ndarray:
         """Flat indices of the free cells whose centres lie within each robot's radius.
@@ -70,21 +88,12 @@ class CoverageGrid:
         Returns:
             ``(E, N, S)`` int64, ``-1`` where the stencil slot is not a covered free cell.
         """
-        rel = (positions - self.origin) / self.cell_size               # (E, N, 2) in cell units
-        base = np.floor(rel).astype(np.int64)                           # robot's cell
-        off = self._offsets                                             # (W,)
-        r2 = (np.asarray(radius, dtype=float) ** 2)[:, None, None]      # (N, 1, 1)
-        dx = ((base[..., 0, None] + off) + 0.5 - rel[..., 0, None]) * self.cell_size   # (E, N, W)
-        dy = ((base[..., 1, None] + off) + 0.5 - rel[..., 1, None]) * self.cell_size
-        near = (dy[..., :, None] ** 2 + dx[..., None, :] ** 2) <= r2    # (E, N, W, W), rows of y
-        # robots far off the grid are clipped to a cell whose whole stencil is off it, as theirs is
-        lo, pad = -(self._reach + 1), self._pad
-        bx = np.clip(base[..., 0], lo, self.nx - 1 - lo) + pad
-        by = np.clip(base[..., 1], lo, self.ny - 1 - lo) + pad
-        origin = by * self._pnx + bx                                    # (E, N)
-        flat = self._padded[origin[..., None, None] + (off[:, None] * self._pnx + off[None, :])]
-        flat = np.where(near, flat, -1)
-        return flat.reshape(flat.shape[:2] + (-1,))
+        pos = np.ascontiguousarray(positions, dtype=float)
+        r2 = np.ascontiguousarray(np.broadcast_to(np.asarray(radius, dtype=float) ** 2, pos.shape[1:2]))
+        out = np.empty(pos.shape[:2] + (self.slots,), dtype=np.int64)
+        pg = self.packed()
+        footprints(pos, r2, pg.gf, pg.gi, pg.padded, pg.offsets, out)
+        return out
 
     def mark(self, covered: np.ndarray, visits: np.ndarray, footprint: np.ndarray,
              previous: np.ndarray | None) -> None:
@@ -95,28 +104,11 @@ class CoverageGrid:
             visits: ``(E, n_cells)`` int64 visit counts, updated in place.
             footprint: ``(E, N, S)`` from :meth:`footprint`.
             previous: the footprint of the previous step (``None`` at the start): a visit counts when a
-                cell is in a robot's footprint now and was not the step before. Its cells are taken
-                as marked already (marks are chained step after step), so only the robots whose
-                footprint changed are looked at.
+                cell is in a robot's footprint now and was not the step before.
         """
-        e_count = footprint.shape[0]
-        if previous is None:
-            valid = footprint >= 0
-            env = np.broadcast_to(np.arange(e_count)[:, None, None], footprint.shape)
-            covered[env[valid], footprint[valid]] = True
-            np.add.at(visits, (env[valid], footprint[valid]), 1)
-            return
-        # Only robots whose footprint changed can cover or visit anything new: the cells of an
-        # unchanged footprint were marked when it was entered.
-        e, n = np.nonzero((footprint != previous).any(axis=-1))
-        if not len(e):
-            return
-        now, before = footprint[e, n], previous[e, n]                       # (R, S)
-        new = (now >= 0) & ~(now[:, :, None] == before[:, None, :]).any(axis=-1)
-        rows = np.broadcast_to(e[:, None], now.shape)[new]
-        cells = now[new]
-        covered[rows, cells] = True
-        np.add.at(visits, (rows, cells), 1)
+        prev = np.full_like(footprint, -1) if previous is None else previous
+        mark_batch(covered, visits, np.ascontiguousarray(footprint, dtype=np.int64),
+                   np.ascontiguousarray(prev, dtype=np.int64))
 
     def fraction(self, covered: np.ndarray) -> np.ndarray:
         """Covered fraction of the free cells, ``(E,)``."""

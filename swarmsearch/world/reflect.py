@@ -1,4 +1,4 @@
-"""Mirror mapping of straight steps off polygon walls: the per-step kernel.
+"""Mirror mapping of straight steps off polygon walls: the walls, built once, and the batch move.
 
 A step from ``p`` by ``r`` is tested against one-sided wall segments (the free space lies on the
 left of every segment ``a -> a + s``). The nearest outward crossing at parameter ``t`` is the
@@ -9,10 +9,11 @@ eq. 11 needs no special branch), and the test repeats from ``h`` until the step 
 Every bounce maps the heading ``theta -> 2a - theta``; over a step this accumulates to
 ``phi_out = parity * phi + offset`` with ``parity = (-1)**bounces``.
 
-All work is numpy over the robots still moving; the only Python loop runs over the bounce number.
-Candidate walls come either from all ``M`` walls (brute force, small arenas) or from a uniform grid
-(broad phase): each cell lists its walls (CSR arrays), and a step whose bounding box spans at most
-2 x 2 cells is tested only against the walls of those cells.
+The law itself is compiled once in :mod:`swarmsearch.world.mirror` (one robot per call, the same
+code the simulator's step runs); this module builds the walls at setup (shapely for the grids) and
+applies the safety rule. Candidate walls come either from all ``M`` walls (brute force, small arenas)
+or from a uniform grid (broad phase): each cell lists its walls (CSR arrays), and a step whose
+bounding box spans at most 2 x 2 cells is tested only against the walls of those cells.
 """
 
 from __future__ import annotations
@@ -22,12 +23,15 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
+from .mirror import W_COLS, PackedWalls, move_batch
+
 __all__ = [
     "BRUTE_FORCE_MAX_EDGES",
     "MoveResult",
     "WallSet",
     "mirror_move",
     "reflection_matrix",
+    "repair",
 ]
 
 #: Arenas with at most this many walls test every wall (faster than the grid lookup there).
@@ -127,6 +131,23 @@ class WallSet:
         """Number of walls ``M``."""
         return len(self.a)
 
+    def packed(self) -> PackedWalls:
+        """The walls as the flat arrays of the compiled mirror mapping (built on first use, then kept)."""
+        cached = self.__dict__.get("_packed")
+        if cached is None:
+            walls = np.column_stack([self.a, self.s, self.cos2, self.sin2, self.alpha2, self.ext, self.neg_tol])
+            cached = PackedWalls(
+                walls=np.ascontiguousarray(walls.reshape(-1, W_COLS), dtype=float),
+                wi=np.array([int(self.use_grid), self.shape[0], self.shape[1], self.clear_shape[0], self.clear_shape[1]],
+                            dtype=np.int64),
+                wf=np.array([self.back, self.origin[0], self.origin[1], self.cell, self.clear_origin[0],
+                             self.clear_origin[1], self.clear_cell], dtype=float),
+                cell_start=np.ascontiguousarray(self.cell_start, dtype=np.int64),
+                cell_walls=np.ascontiguousarray(self.cell_walls, dtype=np.int64),
+                clear=np.ascontiguousarray(self.clear, dtype=np.uint8))
+            object.__setattr__(self, "_packed", cached)
+        return cached
+
     @classmethod
     def build(cls, edges: np.ndarray, scale: float, broad_phase: bool | None = None,
               cells_per_edge: float = 4.0) -> "WallSet":
@@ -205,16 +226,6 @@ def _build_clear(edges: np.ndarray, pad: float):
     return lo, cell, (nx, ny), clear
 
 
-def _needs_test(ws: WallSet, start: np.ndarray, end: np.ndarray) -> np.ndarray:
-    """Indices of the steps that do not stay inside one clear cell, ``(A,)``."""
-    nx, ny = ws.clear_shape
-    a = np.floor((start - ws.clear_origin) / ws.clear_cell)
-    b = np.floor((end - ws.clear_origin) / ws.clear_cell)
-    same = (a[:, 0] == b[:, 0]) & (a[:, 1] == b[:, 1]) & (a[:, 0] >= 0) & (a[:, 0] < nx) & (a[:, 1] >= 0) & (a[:, 1] < ny)
-    idx = np.where(same, a[:, 1] * nx + a[:, 0], 0).astype(np.intp)
-    return np.flatnonzero(~(same & ws.clear[idx]))
-
-
 def _build_grid(edges: np.ndarray, cells_per_edge: float, pad: float):
     """Uniform grid over the walls' bounding box; each cell lists the walls within ``pad`` of it.
 
@@ -244,103 +255,6 @@ def _build_grid(edges: np.ndarray, cells_per_edge: float, pad: float):
     return lo, cell, (nx, ny), start, edge_idx[order].astype(np.intp)
 
 
-def _grid_pairs(ws: WallSet, p: np.ndarray, r: np.ndarray):
-    """(robot, wall) candidate pairs from the cells a sub-step's bounding box touches.
-
-    Returns:
-        ``(robot (P,), wall (P,), long (A,) bool)``, pairs grouped by robot; ``long`` marks
-        sub-steps spanning more than 2 cells along an axis, which must be tested against every wall.
-    """
-    nx, ny = ws.shape
-    n = np.array([nx, ny])
-    q = p + r
-    lo = (np.minimum(p, q) - ws.origin) / ws.cell
-    hi = (np.maximum(p, q) - ws.origin) / ws.cell
-    overlap = np.all((hi >= 0) & (lo < n), axis=1)
-    ilo = np.clip(np.floor(np.clip(lo, -1, n)), 0, n - 1).astype(np.intp)
-    ihi = np.clip(np.floor(np.clip(hi, -1, n)), 0, n - 1).astype(np.intp)
-    span = ihi - ilo
-    long = overlap & np.any(span > 1, axis=1)
-    short = overlap & ~long
-    cells = np.full((len(p), 4), nx * ny, dtype=np.intp)
-    for j, (dx, dy) in enumerate(((0, 0), (1, 0), (0, 1), (1, 1))):
-        ok = short & (dx <= span[:, 0]) & (dy <= span[:, 1])
-        cells[ok, j] = (ilo[ok, 1] + dy) * nx + ilo[ok, 0] + dx
-    cells = cells.ravel()
-    first = ws.cell_start[cells]
-    count = ws.cell_start[cells + 1] - first
-    slot = np.repeat(np.arange(len(cells)), count)
-    rank = np.arange(len(slot)) - np.repeat(np.cumsum(count) - count, count)
-    return slot // 4, ws.cell_walls[first[slot] + rank], long
-
-
-def _crossing(p, r, a, s, neg_tol, ext):
-    """Contact parameter of sub-steps ``p -> p + r`` with one-sided walls ``a -> a + s`` (broadcast).
-
-    A wall is hit when the sub-step moves from its free (left) side to the other side
-    (``r x s > 0``), crosses its line at ``t <= 1``, starts at most ``tol`` beyond the line and
-    ``back`` behind the crossing, and crosses within ``tol`` of the segment's ends.
-
-    Returns:
-        ``t`` (broadcast shape), ``inf`` where there is no hit.
-    """
-    rx, ry, sx, sy = r[..., 0], r[..., 1], s[..., 0], s[..., 1]
-    qx = a[..., 0] - p[..., 0]
-    qy = a[..., 1] - p[..., 1]
-    denom = rx * sy - ry * sx
-    tnum = qx * sy - qy * sx  # = |s| * (distance of p on the free side of the wall's line)
-    unum = qx * ry - qy * rx
-    ok = (denom > 0) & (tnum <= denom) & (tnum >= neg_tol[0]) & (tnum >= neg_tol[1] * denom)
-    ok &= (unum >= -ext * denom) & (unum <= denom + ext * denom)
-    return np.where(ok, tnum, np.inf) / np.where(ok, denom, 1.0)
-
-
-def _brute(ws: WallSet, p: np.ndarray, r: np.ndarray, last: np.ndarray):
-    """Nearest hit against every wall: ``(t (A,), wall (A,))``, ``wall = -1`` where none."""
-    back = -ws.back / np.maximum(np.hypot(r[:, 0], r[:, 1]), 1e-300)
-    t = _crossing(p[:, None], r[:, None], ws.a[None], ws.s[None], (ws.neg_tol[None], back[:, None]), ws.ext[None])
-    rows = np.flatnonzero(last >= 0)
-    t[rows, last[rows]] = np.inf
-    j = np.argmin(t, axis=1)
-    tmin = t[np.arange(len(p)), j]
-    return tmin, np.where(np.isfinite(tmin), j, -1)
-
-
-def _hits(ws: WallSet, p: np.ndarray, r: np.ndarray, last: np.ndarray):
-    """Nearest outward wall crossing of sub-steps ``p -> p + r``.
-
-    Args:
-        ws: the walls.
-        p, r: sub-step starts and vectors, ``(A, 2)``.
-        last: wall just reflected from, excluded, ``(A,)`` (``-1``: none).
-
-    Returns:
-        ``(t (A,), wall (A,))``: contact parameter in ``[0, 1]`` and wall index; ``wall = -1``
-        (and ``t = inf``) where nothing is hit.
-    """
-    if not ws.use_grid:
-        t, wall = _brute(ws, p, r, last)
-        return np.maximum(t, 0.0), wall
-    t = np.full(len(p), np.inf)
-    wall = np.full(len(p), -1, dtype=np.intp)
-    robot, cand, long = _grid_pairs(ws, p, r)
-    keep = cand != last[robot]
-    robot, cand = robot[keep], cand[keep]
-    if len(robot):
-        back = -ws.back / np.maximum(np.hypot(r[robot, 0], r[robot, 1]), 1e-300)
-        tp = _crossing(p[robot], r[robot], ws.a[cand], ws.s[cand], (ws.neg_tol[cand], back), ws.ext[cand])
-        fin = np.isfinite(tp)
-        robot, cand, tp = robot[fin], cand[fin], tp[fin]
-        order = np.lexsort((tp, robot))
-        robot, cand, tp = robot[order], cand[order], tp[order]
-        first = np.ones(len(robot), dtype=bool)
-        first[1:] = robot[1:] != robot[:-1]
-        t[robot[first]], wall[robot[first]] = tp[first], cand[first]
-    if long.any():
-        t[long], wall[long] = _brute(ws, p[long], r[long], last[long])
-    return np.maximum(t, 0.0), wall
-
-
 def mirror_move(ws: WallSet, start: np.ndarray, delta: np.ndarray, max_bounces: int,
                 inside: Callable[[np.ndarray], np.ndarray]) -> MoveResult:
     """Mirror-map straight steps off the walls.
@@ -362,63 +276,34 @@ def mirror_move(ws: WallSet, start: np.ndarray, delta: np.ndarray, max_bounces: 
         A :class:`MoveResult`.
     """
     b = len(start)
-    end = start + delta
-    parity = np.ones(b)
-    offset = np.zeros(b)
-    bounces = np.zeros(b, dtype=np.int64)
-    travelled = np.hypot(delta[:, 0], delta[:, 1])
-    stopped = np.zeros(b, dtype=bool)
-    repaired = np.zeros(b, dtype=bool)
+    start = np.ascontiguousarray(start, dtype=float)
+    delta = np.ascontiguousarray(delta, dtype=float)
     if ws.n == 0 or b == 0:
-        return MoveResult(end, parity, offset, bounces, travelled, stopped, repaired)
-    eta = ws.back
-    contact = start.copy()  # last contact point (start where none)
-    before = start.copy()  # start of the sub-step that ended at ``contact``
-    act = _needs_test(ws, start, end)
-    p, r = start[act], delta[act]
-    last = np.full(len(act), -1, dtype=np.intp)
-    done_len = np.zeros(len(act))
-    for k in range(max_bounces + 1):
-        if not len(p):
-            break
-        t, wall = _hits(ws, p, r, last)
-        hit = wall >= 0
-        if k > 0 and not hit.all():
-            free = ~hit
-            end[act[free]] = p[free] + r[free]
-            travelled[act[free]] = done_len[free] + np.hypot(r[free, 0], r[free, 1])
-        if not hit.any():
-            break
-        act, p, r, t, wall, done_len = act[hit], p[hit], r[hit], t[hit], wall[hit], done_len[hit]
-        rlen = np.hypot(r[:, 0], r[:, 1])
-        if k == max_bounces:
-            ts = t - np.minimum(eta / np.maximum(rlen, 1e-300), 0.5 * t)
-            end[act] = p + ts[:, None] * r
-            travelled[act] = done_len + ts * rlen
-            stopped[act] = True
-            break
-        h = p + t[:, None] * r
-        rest = (1.0 - t)[:, None] * r
-        c2, s2 = ws.cos2[wall], ws.sin2[wall]
-        r = np.stack([c2 * rest[:, 0] + s2 * rest[:, 1], s2 * rest[:, 0] - c2 * rest[:, 1]], axis=1)
-        done_len = done_len + t * rlen
-        before[act], contact[act] = p, h
-        p, last = h, wall
-        parity[act] = -parity[act]
-        offset[act] = ws.alpha2[wall] - offset[act]
-        bounces[act] += 1
+        return MoveResult(start + delta, np.ones(b), np.zeros(b), np.zeros(b, dtype=np.int64),
+                          np.hypot(delta[:, 0], delta[:, 1]), np.zeros(b, dtype=bool), np.zeros(b, dtype=bool))
+    end, contact, before = np.empty((b, 2)), np.empty((b, 2)), np.empty((b, 2))
+    travelled, parity, offset = np.empty(b), np.empty(b), np.empty(b)
+    bounces, stopped = np.empty(b, dtype=np.int64), np.empty(b, dtype=bool)
+    pw = ws.packed()
+    move_batch(pw.walls, pw.wi, pw.wf, pw.cell_start, pw.cell_walls, pw.clear, start, delta, int(max_bounces),
+               end, travelled, parity, offset, bounces, stopped, contact, before)
+    repaired = np.zeros(b, dtype=bool)
     chk = np.flatnonzero(bounces > 0)
     if len(chk):
         bad = chk[~inside(end[chk])]
         if len(bad):
-            _repair(end, travelled, bad, contact, before, start, eta, inside)
+            repair(end, travelled, bad, contact, before, start, ws.back, inside)
             repaired[bad] = True
-    offset = (offset + np.pi) % (2.0 * np.pi) - np.pi
     return MoveResult(end, parity, offset, bounces, travelled, stopped, repaired)
 
 
-def _repair(end, travelled, bad, contact, before, start, eta, inside) -> None:
-    """Apply the safety rule to robots ``bad`` (in place)."""
+def repair(end, travelled, bad, contact, before, start, eta, inside) -> None:
+    """Apply the safety rule to robots ``bad`` (in place).
+
+    Args:
+        end, contact, before, start: ``(B, 2)``; travelled: ``(B,)``; bad: ``(R,)`` int indices;
+        eta: the step-back length [m]; inside: ``(n, 2) -> (n,)`` bool free-space test.
+    """
     seg = contact[bad] - before[bad]
     length = np.hypot(seg[:, 0], seg[:, 1])
     back = np.minimum(eta, 0.5 * length) / np.maximum(length, 1e-300)

@@ -1,0 +1,42 @@
+"""The state: every array a step changes, with the batch axes (E envs, N robots) first."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["State"]
+
+
+@dataclass(eq=False)
+class State:
+    """The dynamic arrays of a simulator.
+
+    Attributes:
+        positions: ``(E, N, 2)`` [m]; theta: ``(E, N)`` headings [rad];
+        sigma, phi: ``(E, N)`` the mirror parity of each robot's heading map ``theta = sigma g raw + phi``;
+        x: ``(E, N, 4)`` oscillator states of the robots whose groups the kernel advances (zeros elsewhere);
+        path_length: ``(E, N)`` [m]; bounces: ``(E, N)`` int;
+        covered: ``(E, C)`` bool; visits: ``(E, C)`` int; footprint: ``(E, N, S)`` int, the cells under
+            each robot's sensor (``-1`` for none), updated in place by the step;
+        anchor: ``(E, N, 3)`` where each robot's footprint was last computed and the square of how far it
+            may move before the footprint can change (``-1``: compute it next step).
+    """
+
+    positions: np.ndarray
+    theta: np.ndarray
+    sigma: np.ndarray
+    phi: np.ndarray
+    x: np.ndarray
+    path_length: np.ndarray
+    bounces: np.ndarray
+    covered: np.ndarray
+    visits: np.ndarray
+    footprint: np.ndarray
+    anchor: np.ndarray
+
+    def kernel_view(self) -> tuple:
+        """The tuple the step kernel reads (and updates in place where it says so)."""
+        return (self.positions, self.theta, self.sigma, self.phi, self.x, self.covered, self.visits,
+                self.footprint, self.anchor, self.bounces, self.path_length)
