@@ -106,7 +106,7 @@ def test_a_hidden_target_exerts_no_field_until_sensed():
                    robots=robots)
         sim = ss.Simulator(sc, seed=0)
         sim.states[0][:] = 0.0  # heading east: passes 2.5 m below the target, inside its influence
-        sim._headings = sim._compute_headings()
+        sim.refresh_headings()
         runs[hidden] = sim.run(300)
     # hidden: a straight line, exactly as if there were no target
     y = runs[True].positions[:, 0, 0, 1]
@@ -143,3 +143,59 @@ def test_packaged_target_scenarios_find_and_record_events():
     assert sim.found.all() and "found" in kinds
     ev = next(ev for ev in sim.events if ev["kind"] == "found")
     assert set(ev) == {"time", "env", "robot", "target", "kind"}
+
+
+def _plain_changes(pos, centres, radii, k, sensor, known, sensed, searching, until, dwell, t):
+    """The distance tests of one observation written with plain numpy (the rules of the docs)."""
+    rel = pos[:, :, None, :] - centres[None, None, :k]
+    within = rel[..., 0] * rel[..., 0] + rel[..., 1] * rel[..., 1] <= radii[:k] * radii[:k]
+    d = np.linalg.norm(pos[:, :, None, :] - centres[None, None, k:], axis=-1)
+    rim = d <= radii[None, None, k:] + sensor[None, :, None]
+    ended = searching & (until <= t + 1e-12) if dwell else np.zeros_like(searching)
+    return within & ~known, rim & ~sensed, ended
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_compiled_distance_tests_equal_plain_numpy(seed):
+    from swarmsearch.targets.discovery import _changes_kernel
+
+    rng = np.random.default_rng(seed)
+    E, N, K, O = 3, 9, 2 + seed % 3, seed % 4
+    pos = rng.uniform(0, 10, size=(E, N, 2))
+    centres = rng.uniform(0, 10, size=(K + O, 2))
+    centres[0] = pos[0, 0] + [0.5, 0.0]  # one robot exactly at the radius below
+    radii = rng.uniform(0.3, 2.0, size=K + O)
+    radii[0] = 0.5
+    sensor = rng.uniform(0.1, 0.5, size=N)
+    known = rng.random((E, N, K)) < 0.3
+    sensed = rng.random((E, N, O)) < 0.3
+    searching = rng.random((E, N)) < 0.5
+    until = rng.uniform(0, 2, size=(E, N))
+    for dwell in (True, False):
+        new_t, new_o = np.empty((E, N, K), bool), np.empty((E, N, O), bool)
+        ended, counts = np.empty((E, N), bool), np.zeros(3, dtype=np.int64)
+        _changes_kernel(pos, centres, radii, K, sensor, known, sensed, searching, until, dwell, 1.0,
+                        new_t, new_o, ended, counts)
+        ref_t, ref_o, ref_end = _plain_changes(pos, centres, radii, K, sensor, known, sensed, searching, until,
+                                               dwell, 1.0)
+        assert np.array_equal(new_t, ref_t) and np.array_equal(new_o, ref_o) and np.array_equal(ended, ref_end)
+        assert counts.tolist() == [ref_end.sum(), ref_o.sum(), ref_t.sum()]
+    assert new_t[0, 0, 0] == (not known[0, 0, 0])
+
+
+def test_link_drops_and_latency_are_seeded_in_the_simulator():
+    kw = dict(targets=[{"position": [2.0, 2.0], "radius": 0.8, "influence": 0.8, "field": "none"},
+                       {"position": [8.0, 8.0], "radius": 0.8, "influence": 0.8, "field": "none"}],
+              vdp_obstacles=[{"position": [5.0, 5.0], "radius": 0.6, "influence": 1.5, "hidden": True}],
+              search={"radius": 1.0, "dwell": 2.0, "on_found": "dwell"},
+              comms={"range": 4.0, "latency": 3, "drop": 0.5})
+    runs = []
+    for seed in (4, 4, 5):
+        sim = ss.Simulator(world(**kw), n_envs=3, seed=seed)
+        sim.step(3000)
+        runs.append((sim.events, sim.known, sim.comms.last_pairs, sim.positions))
+    assert runs[0][0] == runs[1][0] and np.array_equal(runs[0][1], runs[1][1])
+    assert all(np.array_equal(a, b) for a, b in zip(runs[0][2], runs[1][2]))
+    assert not np.array_equal(runs[0][3], runs[2][3])
+    kinds = {ev["kind"] for ev in runs[0][0]}
+    assert {"found", "detect", "sensed", "search_end"} <= kinds, kinds

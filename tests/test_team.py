@@ -150,3 +150,20 @@ def test_ten_thousand_robots_step_without_quadratic_memory():
     assert peak < 10_000 ** 2 // 4   # far below one N x N byte array (100 MB)
     assert sim.arena.contains(sim.positions).all()
     assert sim.comms.n_components[0] < 10_000   # some robots are in range of each other
+
+
+def test_the_observation_counts_the_robots_in_range_of_the_current_positions():
+    from oracles.radio_reference import brute_force_pairs, degrees
+
+    sc = team(count=8, size=10.0, comms={"range": 3.0, "drop": 0.5})
+    env = ss.parallel_env(scenario=sc, seed=4)
+    obs, _ = env.reset(seed=4)
+    checked = 0
+    for step in range(40):
+        sim = env.sim
+        ref = degrees(1, 8, *brute_force_pairs(sim.positions, 3.0))[0] / 7  # links before drops
+        got = np.array([obs[a][-1] for a in env.possible_agents])  # the last field: neighbours
+        assert np.allclose(got, ref.astype(np.float32)), step
+        checked += ref.any()
+        obs, *_ = env.step({a: env.action_space(a).sample() for a in env.agents})
+    assert checked > 0

@@ -24,7 +24,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import SwarmsearchError
-from ..team.neighbors import neighbor_pairs
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..sim.simulator import Simulator
@@ -176,10 +175,12 @@ class ObservationBuilder:
         return (flat < 0) | sim.covered[env, flat]
 
     def _neighbours(self, sim: "Simulator") -> np.ndarray:
-        """``(E, N)`` fraction of the other robots within communication range."""
+        """``(E, N)`` fraction of the other robots within communication range (links before drops).
+
+        The counts are those the communication step kept for the current positions
+        (:meth:`~swarmsearch.team.comms.CommsState.counts_for`), so no pair is searched again.
+        """
         E, N = sim.n_envs, sim.n_robots
         if N < 2:
             return np.zeros((E, N))
-        env, i, j = neighbor_pairs(sim.positions, sim.scenario.comms.range)
-        counts = np.bincount(np.concatenate([env * N + i, env * N + j]), minlength=E * N)
-        return counts.reshape(E, N) / (N - 1)
+        return sim.comms.counts_for(sim.positions) / (N - 1)

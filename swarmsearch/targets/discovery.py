@@ -17,9 +17,13 @@ Bookkeeping of one :class:`~swarmsearch.sim.simulator.Simulator`, all arrays wit
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from . import search as tg
+from .search_kernels import detect_at
 from ..schema.spec import Scenario
 
 __all__ = ["Discovery"]
@@ -66,8 +70,19 @@ class Discovery:
         self.found = np.zeros((E, self.n_targets), dtype=bool)
         self.found_time = np.full((E, self.n_targets), np.nan)
         self.all_known_time = np.full((E, self.n_targets), np.nan)
-        self.known = np.zeros((E, N, self.n_targets), dtype=bool)
-        self.sensed = np.broadcast_to(~self.hidden[self.n_targets:], (E, N, self.n_obstacles)).copy()
+        # what the radio shares: known targets then sensed obstacles, one (E, N, K + Ko) array of
+        # which ``known`` and ``sensed`` are views
+        self._shared = np.zeros((E, N, self.n_shared), dtype=bool)
+        self._shared[..., self.n_targets:] = ~self.hidden[self.n_targets:]
+        self.known = self._shared[..., : self.n_targets]
+        self.sensed = self._shared[..., self.n_targets:]
+        self._new_t = np.zeros((E, N, self.n_targets), dtype=bool)
+        self._new_o = np.zeros((E, N, self.n_obstacles), dtype=bool)
+        self._ended = np.zeros((E, N), dtype=bool)
+        self._everyone = np.zeros((E, self.n_targets), dtype=bool)
+        self._counts = np.zeros(3, dtype=np.int64)
+        self._dwell = self.search.on_found == "dwell"
+        self._pending = E * self.n_targets  # (env, target) pairs not yet known to every robot
         self.searching = np.zeros((E, N), dtype=bool)
         self.search_target = np.full((E, N), -1, dtype=np.int64)
         self.search_until = np.zeros((E, N))
@@ -112,37 +127,49 @@ class Discovery:
 
     # ------------------------------------------------------------------ per step, after the move
     def observe(self, sim) -> None:
-        """Detect, sense, start and end searches, spread knowledge; append events."""
-        if self.n_shared == 0 and sim.comms.comm_range <= 0:
-            return  # nothing to find and nobody to talk to (the graph stays empty)
-        t = sim.time
+        """Detect, sense, start and end searches, spread knowledge; append events.
+
+        The distance tests of every robot and object run in one compiled call
+        (:func:`_changes_kernel`); the bookkeeping in numpy happens only where something changed.
+        """
+        comms = sim.comms
         pos = sim.positions
-        if self.search.on_found == "dwell":
-            ended = self.searching & (self.search_until <= t + 1e-12)
+        if self.n_shared == 0:
+            if comms.comm_range > 0:  # nothing to share, but the graph is still needed
+                comms.update(pos, self._shared)
+            return
+        t = sim.time
+        counts = self._counts
+        _changes_kernel(np.ascontiguousarray(pos, dtype=np.float64), self.centres, self.radii, self.n_targets,
+                        self.sensor_radius, self.known, self.sensed, self.searching, self.search_until,
+                        self._dwell, t, self._new_t, self._new_o, self._ended, counts)
+        if counts[0]:
+            ended = self._ended
             for e, n in zip(*np.nonzero(ended)):
                 self._event(t, e, n, self.search_target[e, n], "search_end")
             self.searching &= ~ended
-        if self.n_obstacles:
-            obs = slice(self.n_targets, None)
-            d = np.linalg.norm(pos[:, :, None, :] - self.centres[None, None, obs], axis=-1)
-            newly = (d <= self.radii[None, None, obs] + self.sensor_radius[None, :, None]) & ~self.sensed
+        if counts[1]:
+            newly = self._new_o
             for e, n, o in zip(*np.nonzero(newly)):
                 self._event(t, e, n, o, "sensed")
             self.sensed |= newly
-        if self.n_targets:
-            within = tg.detect(pos, self.centres[: self.n_targets], self.radii[: self.n_targets])
-            new = within & ~self.known
-            if new.any():
-                self._on_detect(t, new, pos)
-        shared = np.concatenate([self.known, self.sensed], axis=-1)
-        shared = sim.comms.update(pos, shared)
+        if counts[2]:
+            self._on_detect(t, self._new_t, pos)
+        if self.known.base is self._shared and self.sensed.base is self._shared:
+            shared = self._shared
+        else:  # known or sensed replaced from outside: gather them again
+            shared = np.concatenate([self.known, self.sensed], axis=-1)
+        shared = comms.update(pos, shared)
+        self._shared = shared
         self.known = shared[..., : self.n_targets]
         self.sensed = shared[..., self.n_targets:]
-        if self.n_targets:
-            everyone = self.known.all(axis=1) & np.isnan(self.all_known_time)
-            for e, k in zip(*np.nonzero(everyone)):
-                self.all_known_time[e, k] = t
-                self._event(t, e, -1, k, "all_known")
+        if self.n_targets and self._pending:
+            n_new = _everyone_kernel(self.known, self.all_known_time, self._everyone)
+            if n_new:
+                self._pending -= n_new
+                for e, k in zip(*np.nonzero(self._everyone)):
+                    self.all_known_time[e, k] = t
+                    self._event(t, e, -1, k, "all_known")
 
     def _on_detect(self, t: float, new: np.ndarray, pos: np.ndarray) -> None:
         first_find = new.any(axis=1) & ~self.found
@@ -167,3 +194,62 @@ class Discovery:
 
     def _event(self, t: float, e, n, k, kind: str) -> None:
         self.events.append({"time": float(t), "env": int(e), "robot": int(n), "target": int(k), "kind": kind})
+
+
+@njit(cache=True, error_model="numpy")
+def _changes_kernel(pos, centres, radii, n_targets, sensor_radius, known, sensed, searching, search_until, dwell,
+                    t, new_t, new_o, ended, counts):
+    """What changes at time ``t``, before any of it is applied.
+
+    Args:
+        pos: (E, N, 2) positions.
+        centres, radii: (K + Ko, 2) and (K + Ko,), targets first.
+        n_targets: K.
+        sensor_radius: (N,).
+        known: (E, N, K) bool; sensed: (E, N, Ko) bool.
+        searching: (E, N) bool; search_until: (E, N) [s]; dwell: whether searches end.
+        t: the time.
+        new_t: (E, N, K) output, robot within the target's radius and not knowing it found.
+        new_o: (E, N, Ko) output, hidden obstacle rim within the robot's sensor, not yet sensed.
+        ended: (E, N) output, the robot's dwell is over.
+        counts: (3,) int64 output, the number of True in ended, new_o and new_t.
+    """
+    n_envs, n_robots = pos.shape[0], pos.shape[1]
+    n_obs = centres.shape[0] - n_targets
+    n_end, n_obs_new, n_new = 0, 0, 0
+    for e in range(n_envs):
+        for n in range(n_robots):
+            stop = dwell and searching[e, n] and search_until[e, n] <= t + 1e-12
+            ended[e, n] = stop
+            n_end += stop
+            px, py = pos[e, n, 0], pos[e, n, 1]
+            for o in range(n_obs):
+                c = n_targets + o
+                dx = px - centres[c, 0]
+                dy = py - centres[c, 1]
+                v = (not sensed[e, n, o]) and math.sqrt(dx * dx + dy * dy) <= radii[c] + sensor_radius[n]
+                new_o[e, n, o] = v
+                n_obs_new += v
+            for k in range(n_targets):
+                v = (not known[e, n, k]) and detect_at(px, py, centres[k, 0], centres[k, 1], radii[k])
+                new_t[e, n, k] = v
+                n_new += v
+    counts[0], counts[1], counts[2] = n_end, n_obs_new, n_new
+
+
+@njit(cache=True, error_model="numpy")
+def _everyone_kernel(known, all_known_time, everyone):
+    """``everyone[e, k]``: every robot knows target k and its time is not yet set; returns the count."""
+    n_envs, n_robots, n_targets = known.shape
+    total = 0
+    for e in range(n_envs):
+        for k in range(n_targets):
+            v = math.isnan(all_known_time[e, k])
+            if v:
+                for n in range(n_robots):
+                    if not known[e, n, k]:
+                        v = False
+                        break
+            everyone[e, k] = v
+            total += v
+    return total
