@@ -14,7 +14,10 @@ from hypothesis import strategies as st
 
 from oracles import oscillator_reference as ref
 from swarmsearch.dynamics import oscillators as osc
+from numba import njit
+
 from swarmsearch.dynamics.fields import KINDS, deriv_rows, field, scroll_h1
+from swarmsearch.dynamics.kinds import LORENZ, NSCROLL, VANDERPOL
 from swarmsearch.dynamics.integrate import TABLEAUX, integrate, step
 from swarmsearch.dynamics.network import coupling_rows, network_field, network_rk_step
 from swarmsearch.dynamics.oscillators.base import pack
@@ -85,6 +88,27 @@ def test_field_dispatch_and_rows_are_the_deriv(name, params, scale):
         got = np.array(field(kind, p, *y))
         np.testing.assert_array_equal(got[: system.dim], expected[r])
         np.testing.assert_array_equal(got[system.dim:], 0.0)
+
+
+@njit
+def _literal_fields(p_lorenz, p_scroll, p_vdp, y):
+    """The field called with constant family codes inside compiled code (chosen at compile time)."""
+    a = field(LORENZ, p_lorenz, y[0], y[1], y[2], 0.0)
+    b = field(NSCROLL, p_scroll, y[0], y[1], y[2], 0.0)
+    c = field(VANDERPOL, p_vdp, y[0], y[1], 0.0, 0.0)
+    d = field(7, p_vdp, y[0], y[1], 0.0, 0.0)
+    return a, b, c, d
+
+
+def test_a_constant_family_code_selects_the_family_in_compiled_code():
+    y = np.array([0.3, -1.7, 2.2])
+    systems = [osc.make("lorenz"), osc.make("nscroll", n=2), osc.make("vanderpol", mu=1.3)]
+    rows = [pack(s)[1] for s in systems]
+    got = _literal_fields(*rows, y)
+    for s, g in zip(systems, got[:3]):
+        np.testing.assert_array_equal(np.array(g)[: s.dim], s.deriv(y[: s.dim]))
+    assert np.all(np.isnan(got[3]))
+    np.testing.assert_array_equal(field(KINDS["lorenz"], rows[0], *y, 0.0), got[0])
 
 
 def test_wrong_state_length_is_an_error():
@@ -340,10 +364,10 @@ def test_import_compiles_nothing_and_fields_compile_on_first_use():
         "systems = [osc.make(n) for n in osc.names()]\n"
         "print('numba' in sys.modules)\n"
         "from swarmsearch.dynamics import fields, network, rk\n"
-        "funcs = [fields.deriv_rows, fields.field, rk.rk_step, rk.rk_rows, network.network_rk_step]\n"
+        "funcs = [*fields.ROWS_BY_KIND.values(), fields.field_any, rk.rk_step, rk.rk_general4, network.network_rk_step]\n"
         "print(sum(len(f.signatures) for f in funcs))\n"
         "osc.make('lorenz').deriv([1.0, 2.0, 3.0])\n"
-        "print(len(fields.deriv_rows.signatures))\n"
+        "print(sum(len(f.signatures) for f in fields.ROWS_BY_KIND.values()))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "0", "1"]

@@ -4,7 +4,7 @@ Every family is a scalar function of a flat parameter row ``p`` (layouts in
 :data:`swarmsearch.dynamics.kinds.ROWS`) and a state of up to four components, returning four
 derivative components (zeros past the family's dimension). :func:`field` dispatches on the integer
 family code of :data:`~swarmsearch.dynamics.kinds.KINDS`; called with a constant code inside another
-compiled function it reduces to that family's formula. The numpy ``deriv`` of each built-in system
+compiled function it is chosen when that function compiles and reduces to the family's formula. The numpy ``deriv`` of each built-in system
 evaluates these same functions through :func:`deriv_rows`.
 
 Nothing here is compiled at import; each function compiles on its first call and is cached on disk.
@@ -15,7 +15,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from .kinds import ARNOLD, HAMILTON, KINDS, LORENZ, NSCROLL, ROSSLER, VANDERPOL
 
@@ -29,7 +30,9 @@ __all__ = [
     "henon_heiles",
     "vanderpol",
     "field",
+    "field_any",
     "deriv_rows",
+    "ROWS_BY_KIND",
     "scroll_h_rows",
     "evaluate",
     "evaluate_scroll_h",
@@ -97,18 +100,13 @@ def vanderpol(p, y0, y1, y2, y3):
     return y1, p[0] * (1.0 - y0 * y0) * y1 - y0, 0.0, 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def field(kind, p, y0, y1, y2, y3):
-    """The vector field of family ``kind`` (a code of ``KINDS``) at one state.
+_FAMILIES = {LORENZ: lorenz, ARNOLD: arnold, ROSSLER: rossler, NSCROLL: nscroll, HAMILTON: henon_heiles,
+             VANDERPOL: vanderpol}
 
-    Args:
-        kind: family code.
-        p: the family's parameter row, ``(P,)``.
-        y0, y1, y2, y3: the state (zeros past the family's dimension).
 
-    Returns:
-        The four derivative components (zeros past the family's dimension).
-    """
+@njit(cache=True, error_model="numpy")
+def field_any(kind, p, y0, y1, y2, y3):
+    """:func:`field` for a family code known only at run time (a branch per call)."""
     if kind == LORENZ:
         return lorenz(p, y0, y1, y2, y3)
     if kind == ARNOLD:
@@ -124,16 +122,45 @@ def field(kind, p, y0, y1, y2, y3):
     return np.nan, np.nan, np.nan, np.nan
 
 
-@njit(cache=True, error_model="numpy")
-def deriv_rows(kind, p, x, out):
-    """The field at every row of ``x``, into ``out``.
+def field(kind, p, y0, y1, y2, y3):
+    """The vector field of family ``kind`` (a code of ``KINDS``) at one state.
+
+    In compiled code a constant ``kind`` (a literal, or a module constant such as
+    :data:`~swarmsearch.dynamics.kinds.LORENZ`) selects that family's function when the caller is
+    compiled, so the call is the family's formula alone; a ``kind`` known only at run time goes
+    through :func:`field_any`. From Python it calls :func:`field_any`.
 
     Args:
         kind: family code.
-        p: parameter row ``(P,)``.
-        x: states ``(R, d)``, ``1 <= d <= 4``.
-        out: ``(R, d)``, written.
+        p: the family's parameter row, ``(P,)``.
+        y0, y1, y2, y3: the state (zeros past the family's dimension).
+
+    Returns:
+        The four derivative components (zeros past the family's dimension; NaN for an unknown code).
     """
+    return field_any(kind, p, y0, y1, y2, y3)
+
+
+@overload(field, prefer_literal=True)
+def _field_overload(kind, p, y0, y1, y2, y3):
+    """Compile-time choice of the family for a literal ``kind``, the run-time branch otherwise."""
+    if isinstance(kind, types.IntegerLiteral) and kind.literal_value in _FAMILIES:
+        family = _FAMILIES[kind.literal_value]
+
+        def literal_impl(kind, p, y0, y1, y2, y3):
+            return family(p, y0, y1, y2, y3)
+
+        return literal_impl
+
+    def runtime_impl(kind, p, y0, y1, y2, y3):
+        return field_any(kind, p, y0, y1, y2, y3)
+
+    return runtime_impl
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _rows(kind, p, x, out):
+    """The field of family ``kind`` at every row of ``x`` ``(R, d)`` into ``out`` (``kind`` a constant per caller)."""
     d = x.shape[1]
     for r in range(x.shape[0]):
         y0 = x[r, 0]
@@ -148,6 +175,53 @@ def deriv_rows(kind, p, x, out):
             out[r, 2] = f2
         if d > 3:
             out[r, 3] = f3
+
+
+@njit(cache=True, error_model="numpy")
+def _rows_lorenz(p, x, out):
+    _rows(LORENZ, p, x, out)
+
+
+@njit(cache=True, error_model="numpy")
+def _rows_arnold(p, x, out):
+    _rows(ARNOLD, p, x, out)
+
+
+@njit(cache=True, error_model="numpy")
+def _rows_rossler(p, x, out):
+    _rows(ROSSLER, p, x, out)
+
+
+@njit(cache=True, error_model="numpy")
+def _rows_nscroll(p, x, out):
+    _rows(NSCROLL, p, x, out)
+
+
+@njit(cache=True, error_model="numpy")
+def _rows_hamilton(p, x, out):
+    _rows(HAMILTON, p, x, out)
+
+
+@njit(cache=True, error_model="numpy")
+def _rows_vanderpol(p, x, out):
+    _rows(VANDERPOL, p, x, out)
+
+
+#: ``ROWS_BY_KIND[kind](p, x (R, d), out (R, d))``: one compiled loop per family (each compiles on its own).
+ROWS_BY_KIND = {LORENZ: _rows_lorenz, ARNOLD: _rows_arnold, ROSSLER: _rows_rossler, NSCROLL: _rows_nscroll,
+                HAMILTON: _rows_hamilton, VANDERPOL: _rows_vanderpol}
+
+
+def deriv_rows(kind: int, p: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """The field at every row of ``x``, into ``out`` (the compiled loop of family ``kind``).
+
+    Args:
+        kind: family code.
+        p: parameter row ``(P,)`` float64.
+        x: states ``(R, d)`` float64, ``1 <= d <= 4``.
+        out: ``(R, d)`` float64, written.
+    """
+    ROWS_BY_KIND[kind](p, x, out)
 
 
 @njit(cache=True, error_model="numpy")
@@ -171,11 +245,11 @@ def evaluate(kind: int, params: np.ndarray, x: np.ndarray) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     if x.ndim == 2 and x.flags.c_contiguous:
         out = np.empty(x.shape)
-        deriv_rows(kind, params, x, out)
+        ROWS_BY_KIND[kind](params, x, out)
         return out
     flat = np.ascontiguousarray(x.reshape(-1, x.shape[-1]))
     out = np.empty(flat.shape)
-    deriv_rows(kind, params, flat, out)
+    ROWS_BY_KIND[kind](params, flat, out)
     return out.reshape(x.shape)
 
 

@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit
 
 from .fields import field
+from .kinds import ARNOLD, HAMILTON, LORENZ, NSCROLL, ROSSLER, VANDERPOL
 
 __all__ = ["is_classical_rk4", "rk_step4", "rk4_step4", "rk_general4", "rk_step", "rk_rows"]
 
@@ -115,7 +116,7 @@ def rk_general4(kind, p, h, A, b, x0, x1, x2, x3, k):
     return x0 + h * a0, x1 + h * a1, x2 + h * a2, x3 + h * a3
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def rk_step(kind, p, h, A, b, rk4, x, out, k):
     """One explicit Runge-Kutta step of one state, array in, array out.
 
@@ -140,9 +141,9 @@ def rk_step(kind, p, h, A, b, rk4, x, out, k):
         out[3] = z3
 
 
-@njit(cache=True, error_model="numpy")
-def rk_rows(kind, p, h, A, b, rk4, x, n_steps, every, out):
-    """``n_steps`` steps of every row of ``x``, recording every ``every``-th state.
+@njit(cache=True, error_model="numpy", inline="always")
+def _rk_rows(kind, p, h, A, b, rk4, x, n_steps, every, out):
+    """``n_steps`` steps of every row of ``x``, recording every ``every``-th state (``kind`` a constant per caller).
 
     Args:
         kind, p, h, A, b, rk4: see :func:`rk_step4`.
@@ -176,3 +177,50 @@ def rk_rows(kind, p, h, A, b, rk4, x, n_steps, every, out):
             x[r, 2] = y2
         if d > 3:
             x[r, 3] = y3
+
+
+@njit(cache=True, error_model="numpy")
+def _rk_rows_lorenz(p, h, A, b, rk4, x, n_steps, every, out):
+    _rk_rows(LORENZ, p, h, A, b, rk4, x, n_steps, every, out)
+
+
+@njit(cache=True, error_model="numpy")
+def _rk_rows_arnold(p, h, A, b, rk4, x, n_steps, every, out):
+    _rk_rows(ARNOLD, p, h, A, b, rk4, x, n_steps, every, out)
+
+
+@njit(cache=True, error_model="numpy")
+def _rk_rows_rossler(p, h, A, b, rk4, x, n_steps, every, out):
+    _rk_rows(ROSSLER, p, h, A, b, rk4, x, n_steps, every, out)
+
+
+@njit(cache=True, error_model="numpy")
+def _rk_rows_nscroll(p, h, A, b, rk4, x, n_steps, every, out):
+    _rk_rows(NSCROLL, p, h, A, b, rk4, x, n_steps, every, out)
+
+
+@njit(cache=True, error_model="numpy")
+def _rk_rows_hamilton(p, h, A, b, rk4, x, n_steps, every, out):
+    _rk_rows(HAMILTON, p, h, A, b, rk4, x, n_steps, every, out)
+
+
+@njit(cache=True, error_model="numpy")
+def _rk_rows_vanderpol(p, h, A, b, rk4, x, n_steps, every, out):
+    _rk_rows(VANDERPOL, p, h, A, b, rk4, x, n_steps, every, out)
+
+
+_RK_ROWS = {LORENZ: _rk_rows_lorenz, ARNOLD: _rk_rows_arnold, ROSSLER: _rk_rows_rossler, NSCROLL: _rk_rows_nscroll,
+            HAMILTON: _rk_rows_hamilton, VANDERPOL: _rk_rows_vanderpol}
+
+
+def rk_rows(kind: int, p: np.ndarray, h: float, A: np.ndarray, b: np.ndarray, rk4: bool, x: np.ndarray,
+            n_steps: int, every: int, out: np.ndarray) -> None:
+    """``n_steps`` steps of every row of ``x``, recording every ``every``-th state (one compiled loop per family).
+
+    Args:
+        kind, p, h, A, b, rk4: see :func:`rk_step4`.
+        x: ``(R, d)`` float64 states, advanced in place to the last state.
+        n_steps: number of steps; every: record stride.
+        out: ``(n_steps // every + 1, R, d)`` float64; row 0 is the start.
+    """
+    _RK_ROWS[kind](p, float(h), A, b, bool(rk4), x, int(n_steps), int(every), out)
