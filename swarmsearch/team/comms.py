@@ -21,8 +21,9 @@ import scipy.sparse as sp
 from scipy.sparse import csgraph
 
 from ..errors import SwarmsearchError
-from .neighbors import disk_pairs, neighbor_counts, neighbor_pairs, pair_capacity
-from .radio import components_kernel, deliver_kernel, share_kernel, spread_kernel
+from .neighbors import neighbor_counts, neighbor_pairs, pair_capacity
+from .radio import (GROW, I_KEPT, I_LATENCY, I_PAIRS, I_PARENT, NEED_DRAWS, NOT_FINITE, components_kernel,
+                    deliver_kernel, radio_kernel, spread_kernel)
 
 __all__ = [
     "neighbor_pairs",
@@ -84,16 +85,20 @@ def spread(known: np.ndarray, labels: np.ndarray) -> np.ndarray:
     if known.ndim < 2 or known.shape[:2] != labels.shape:
         raise SwarmsearchError(
             f"known has shape {known.shape}, labels {labels.shape}: the first two axes must match")
-    m = labels.size
-    flat = np.ascontiguousarray(known).reshape(m, -1)
-    if m == 0 or flat.shape[1] == 0:
+    n_envs, n_robots = labels.shape
+    if known.ndim != 3 or not known.flags.c_contiguous:
+        flat = np.ascontiguousarray(known).reshape(n_envs, n_robots, -1)
+    else:
+        flat = known
+    if labels.size == 0 or flat.shape[2] == 0:
         return known.copy()
-    lab = np.ascontiguousarray(labels, dtype=np.int64).reshape(m)
-    out = np.empty_like(flat)
-    if not spread_kernel(flat, lab, out):  # labels outside 0 .. M-1: compress them first
+    lab = labels if labels.dtype == np.int64 and labels.flags.c_contiguous else \
+        np.ascontiguousarray(labels, dtype=np.int64)
+    out = np.empty(flat.shape, dtype=bool)
+    if not spread_kernel(flat, lab, out):  # labels outside 0 .. E*N-1: compress them first
         _, lab = np.unique(lab, return_inverse=True)
-        spread_kernel(flat, np.ascontiguousarray(lab, dtype=np.int64).reshape(m), out)
-    return out.reshape(known.shape)
+        spread_kernel(flat, np.ascontiguousarray(lab, dtype=np.int64).reshape(n_envs, n_robots), out)
+    return out if out.shape == known.shape else out.reshape(known.shape)
 
 
 def drop_edges(env: np.ndarray, i: np.ndarray, j: np.ndarray, drop: float,
@@ -190,11 +195,10 @@ class CommsState:
         m, k = self.n_envs * self.n_robots, self.n_targets
         self._en = (self.n_envs, self.n_robots)
         self._known_shape = self._en + (k,)
-        self._parent = np.empty(m, dtype=np.int64)
-        self._acc = np.empty((m, k), dtype=bool)
-        self._shared = np.empty((m, k), dtype=bool)
-        self._ring = np.zeros((max(self.latency, 1), m, k), dtype=bool)
-        self._ring_state = np.array([0, 0, self.latency], dtype=np.int64)
+        # spread scratch, this step's component knowledge, then the latency ring
+        self._work = np.zeros((max(self.latency, 1) + 2,) + self._known_shape, dtype=bool)
+        self._iwork = np.zeros(I_PARENT + m, dtype=np.int64)
+        self._iwork[I_LATENCY] = self.latency
         self._capacity = pair_capacity(self.n_envs, self.n_robots)
         self._singletons: np.ndarray | None = None
         self._counted: np.ndarray | None = None
@@ -202,8 +206,7 @@ class CommsState:
 
     def reset(self) -> None:
         """Forget every message in transit and the last graph (the rng is left as it is)."""
-        self._ring_state[0] = 0
-        self._ring_state[1] = 0
+        self._iwork[:I_LATENCY] = 0
         z = np.zeros(0, dtype=np.int64)
         self.last_pairs: tuple[np.ndarray, np.ndarray, np.ndarray] = (z, z.copy(), z.copy())
         self.last_labels: np.ndarray | None = None
@@ -234,38 +237,47 @@ class CommsState:
             (E, N, K) bool, a new array: the knowledge after this step (see the class docstring
             for latency).
         """
-        pos = np.ascontiguousarray(positions, dtype=np.float64)
+        pos = positions if type(positions) is np.ndarray and positions.dtype == np.float64 \
+            and positions.flags.c_contiguous else np.ascontiguousarray(positions, dtype=np.float64)
         if pos.shape != self._en + (2,):
             raise SwarmsearchError(f"positions must have shape {self._en + (2,)}, got {pos.shape}")
-        kn = np.ascontiguousarray(known, dtype=bool)
+        kn = known if type(known) is np.ndarray and known.dtype == np.bool_ and known.flags.c_contiguous \
+            else np.ascontiguousarray(known, dtype=bool)
         if kn.shape != self._known_shape:
             raise SwarmsearchError(f"known must have shape {self._known_shape}, got {kn.shape}")
-        m = self.n_envs * self.n_robots
-        kn = kn.reshape(m, self.n_targets)
         out = np.empty(self._known_shape, dtype=bool)
-        out2 = out.reshape(m, self.n_targets)
         self._counted = positions
         if self.comm_range <= 0.0:
             # no links: every robot is its own component and spreading is the identity
             if self._singletons is None:
-                self._singletons = np.arange(m, dtype=np.int64).reshape(self._en)
+                self._singletons = np.arange(self.n_envs * self.n_robots, dtype=np.int64).reshape(self._en)
                 self._singletons.flags.writeable = False
             self.last_labels = self._singletons
             self.n_components = np.full(self.n_envs, self.n_robots, dtype=np.int64)
             self.neighbor_counts = np.zeros(self._en, dtype=np.int64)
-            deliver_kernel(kn, kn, self._ring, self._ring_state, out2)
+            deliver_kernel(kn, self._work, self._iwork, out)
             return out
+        iw = self._iwork
+        pairs = np.empty((3, self._capacity), dtype=np.int64)
         counts = np.empty(self._en, dtype=np.int64)
-        pairs, n = disk_pairs(pos, self.comm_range, counts, self._capacity)
-        if pairs.shape[1] > self._capacity:
-            self._capacity = pairs.shape[1]
-        draws = self.rng.random(n) if self.drop > 0.0 and n > 0 else _NO_DRAWS
-        labels = np.empty(m, dtype=np.int64)
+        labels = np.empty(self._en, dtype=np.int64)
         n_comp = np.empty(self.n_envs, dtype=np.int64)
-        kept = share_kernel(self.n_robots, pairs, n, draws, self.drop, self._parent, labels, n_comp, kn,
-                            self._acc, self._ring, self._ring_state, self._shared, out2)
+        args = (kn, self._work, iw, pairs, counts, labels, n_comp, out)
+        status = radio_kernel(pos, self.comm_range, _NO_DRAWS, self.drop, 0, *args)
+        if status == GROW:
+            self._capacity = int(iw[I_PAIRS]) + int(iw[I_PAIRS]) // 4
+            pairs = np.empty((3, self._capacity), dtype=np.int64)
+            args = (kn, self._work, iw, pairs, counts, labels, n_comp, out)
+            status = radio_kernel(pos, self.comm_range, _NO_DRAWS, self.drop, 0, *args)
+        if status == NOT_FINITE:
+            raise SwarmsearchError("positions contain NaN or infinite coordinates")
+        if status == NEED_DRAWS:
+            n = int(iw[I_PAIRS])
+            draws = self.rng.random(n) if n > 0 else _NO_DRAWS
+            radio_kernel(pos, self.comm_range, draws, self.drop, 1, *args)
+        kept = int(iw[I_KEPT])
         self.last_pairs = (pairs[0, :kept], pairs[1, :kept], pairs[2, :kept])
-        self.last_labels = labels.reshape(self._en)
+        self.last_labels = labels
         self.n_components = n_comp
         self.neighbor_counts = counts
         return out

@@ -8,9 +8,10 @@ input and call these):
   cell list (a hash table of square cells of side at least the range, so no N x N work and no
   dense grid) or, for small teams, the direct test of every pair; pairs come out sorted by
   (env, i, j) and the per-robot neighbour counts (before drops) with them;
-* :func:`share_kernel` — link drops (uniforms drawn by the caller), connected components by
-  union-find, the OR of the knowledge over each component, and the latency ring buffer;
-* :func:`spread_kernel` — the OR over components of any (M, F) boolean rows.
+* :func:`components_kernel` — connected components by union-find;
+* :func:`radio_kernel` — one whole step: the pairs, link drops (uniforms drawn by the caller),
+  the components, the OR of the knowledge over each component and the latency ring buffer;
+* :func:`spread_kernel` — the OR over components of any (E, N, F) boolean rows.
 
 A pair (i, j) is within range when ``dx * dx + dy * dy <= r * r`` in float64 with
 ``(dx, dy) = p_i - p_j``, exactly the test of the plain reference. Component labels are
@@ -27,7 +28,8 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["BRUTE_FORCE_MAX_ROBOTS", "pairs_kernel", "share_kernel", "spread_kernel", "components_kernel"]
+__all__ = ["BRUTE_FORCE_MAX_ROBOTS", "DONE", "GROW", "NEED_DRAWS", "NOT_FINITE", "components_kernel", "deliver_kernel",
+           "pairs_kernel", "radio_kernel", "spread_kernel"]
 
 #: Teams up to this size are paired by the direct test of every pair (cheaper than cells there).
 BRUTE_FORCE_MAX_ROBOTS = 48
@@ -257,87 +259,129 @@ def spread_kernel(known, labels, out):
     """The OR of the rows of ``known`` over equal labels.
 
     Args:
-        known: (M, F) bool.
-        labels: (M,) int64 labels.
-        out: (M, F) bool output.
+        known: (E, N, F) bool, C-contiguous.
+        labels: (E, N) int64 labels, C-contiguous.
+        out: (E, N, F) bool output, C-contiguous.
 
     Returns:
-        True when done; False (nothing written) when a label lies outside ``0 .. M-1``, so the
-        caller must compress the labels first.
+        True when done; False (nothing written) when a label lies outside ``0 .. E*N - 1``, so
+        the caller must compress the labels first.
     """
-    m = known.shape[0]
+    m, f = labels.size, known.shape[2]
+    lab = labels.reshape(m)
     for a in range(m):
-        if labels[a] < 0 or labels[a] >= m:
+        if lab[a] < 0 or lab[a] >= m:
             return False
-    acc = np.empty((m, known.shape[1]), dtype=np.bool_)
-    _or_over_labels(known, labels, m, acc, out)
+    acc = np.empty((m, f), dtype=np.bool_)
+    _or_over_labels(known.reshape(m, f), lab, m, acc, out.reshape(m, f))
     return True
 
 
+#: Status codes of :func:`radio_kernel`.
+DONE, NEED_DRAWS, GROW, NOT_FINITE = 0, 1, 2, -1
+#: Slots of the integer workspace of :func:`radio_kernel`: disk pairs, kept pairs, ring head,
+#: ring fill, latency; the union-find parents follow.
+I_PAIRS, I_KEPT, I_HEAD, I_FILLED, I_LATENCY, I_PARENT = 0, 1, 2, 3, 4, 5
+
+
 @njit(cache=True, error_model="numpy")
-def share_kernel(n_robots, pairs, n_pairs, uniforms, drop, parent, labels, n_components, known, acc, ring,
-                 ring_state, shared, out):
-    """Drops, components, spreading and delivery of one communication step.
+def radio_kernel(pos, r, draws, drop, stage, known, work, iwork, pairs, counts, labels, n_components, out):
+    """One communication step: disk pairs, drops, components, spreading and delivery.
+
+    Stage 0 searches the pairs; without drops it goes on to the rest at once. With drops the
+    caller draws one uniform per disk pair (``iwork[I_PAIRS]`` of them) and calls stage 1, which
+    reuses the pairs found by stage 0.
 
     Args:
-        n_robots: N.
-        pairs: (3, >= n_pairs) int64 disk pairs, sorted; thinned in place by the drops.
-        n_pairs: P, the disk pairs.
-        uniforms: (P,) float64 draws in [0, 1), one per pair in order (used when ``drop > 0``).
+        pos: (E, N, 2) float64 positions, C-contiguous.
+        r: the range, > 0.
+        draws: (P,) float64 uniforms in [0, 1), one per disk pair in order (stage 1 with drops).
         drop: link drop probability; a pair survives when its uniform is ``>= drop``.
-        parent: (M,) int64 scratch.
-        labels: (M,) int64 output component labels.
+        stage: 0 or 1, see above.
+        known: (E, N, K) bool, what each robot knows now.
+        work: (L + 2, E, N, K) bool workspace: spread scratch, this step's component knowledge,
+            then the L slots of the latency ring (L >= 1 slots even for latency 0).
+        iwork: (5 + E N,) int64 workspace, see ``I_*``; ``iwork[I_LATENCY]`` is L.
+        pairs: (3, cap) int64 output env, i, j (the kept ones first after the drops).
+        counts: (E, N) int64 output, robots within range of each robot (before drops).
+        labels: (E, N) int64 output, canonical component labels.
         n_components: (E,) int64 output.
-        known: (M, K) bool, what each robot knows now.
-        acc: (M, K) bool scratch.
-        ring: (L, M, K) bool latency buffer (L >= 1; unused when ``ring_state[2] == 0``).
-        ring_state: (3,) int64 head, filled, latency L.
-        shared: (M, K) bool scratch for this step's component knowledge when L > 0.
-        out: (M, K) bool output, the knowledge after the step.
+        out: (E, N, K) bool output, the knowledge after the step (``known | S_{t-L}``).
 
     Returns:
-        P', the surviving pairs (the first P' columns of ``pairs``).
+        ``DONE``, ``NEED_DRAWS`` (call stage 1), ``GROW`` (``pairs`` too small for
+        ``iwork[I_PAIRS]`` pairs: call stage 0 again with a larger one) or ``NOT_FINITE``.
     """
+    n_envs, n_robots, k = known.shape
+    m = n_envs * n_robots
+    if stage == 0:
+        n_pairs = pairs_kernel(pos, r, pairs, counts)
+        iwork[I_PAIRS] = n_pairs
+        if n_pairs < 0:
+            return NOT_FINITE
+        if n_pairs > pairs.shape[1]:
+            return GROW
+        if drop > 0.0:
+            return NEED_DRAWS
+    n_pairs = iwork[I_PAIRS]
     kept = n_pairs
     if drop > 0.0:
         kept = 0
         for p in range(n_pairs):
-            if uniforms[p] >= drop:
+            if draws[p] >= drop:
                 pairs[0, kept] = pairs[0, p]
                 pairs[1, kept] = pairs[1, p]
                 pairs[2, kept] = pairs[2, p]
                 kept += 1
-    c = components_kernel(n_robots, pairs, kept, parent, labels, n_components)
-    latency = ring_state[2]
-    if latency == 0:
-        _or_over_labels(known, labels, c, acc, out)
-        return kept
-    _or_over_labels(known, labels, c, acc, shared)
-    _deliver(known, shared, ring, ring_state, out)
-    return kept
+    iwork[I_KEPT] = kept
+    lab = labels.reshape(m)
+    c = components_kernel(n_robots, pairs, kept, iwork[I_PARENT:I_PARENT + m], lab, n_components)
+    kn = known.reshape(m, k)
+    acc = work[0].reshape(m, k)
+    o2 = out.reshape(m, k)
+    if iwork[I_LATENCY] == 0:
+        _or_over_labels(kn, lab, c, acc, o2)
+        return DONE
+    shared = work[1].reshape(m, k)
+    _or_over_labels(kn, lab, c, acc, shared)
+    _deliver(kn, shared, work, iwork, o2)
+    return DONE
 
 
 @njit(cache=True, error_model="numpy")
-def _deliver(known, shared, ring, ring_state, out):
-    """Post ``shared`` and return in ``out`` what arrives now: ``known | S_{t-L}`` once L are queued."""
-    head, filled, latency = ring_state[0], ring_state[1], ring_state[2]
+def _deliver(known, shared, work, iwork, out):
+    """Post ``shared`` and return in ``out`` what arrives now: ``known | S_{t-L}`` once L are queued.
+
+    The ring slots are ``work[2:]``; ``iwork`` holds the head, the fill and L.
+    """
+    head, filled, latency = iwork[I_HEAD], iwork[I_FILLED], iwork[I_LATENCY]
     m, f = known.shape
     if filled == latency:
+        slot = work[2 + head].reshape(m, f)
         for a in range(m):
-            for k in range(f):
-                out[a, k] = known[a, k] or ring[head, a, k]
-        ring[head, :, :] = shared
-        ring_state[0] = (head + 1) % latency
+            for q in range(f):
+                out[a, q] = known[a, q] or slot[a, q]
+                slot[a, q] = shared[a, q]
+        iwork[I_HEAD] = (head + 1) % latency
     else:
-        ring[(head + filled) % latency, :, :] = shared
-        ring_state[1] = filled + 1
+        work[2 + (head + filled) % latency].reshape(m, f)[:, :] = shared
+        iwork[I_FILLED] = filled + 1
         out[:, :] = known
 
 
 @njit(cache=True, error_model="numpy")
-def deliver_kernel(known, shared, ring, ring_state, out):
-    """:func:`_deliver` on its own (the no-link case: ``shared`` is ``known``)."""
-    if ring_state[2] == 0:
-        out[:, :] = shared
+def deliver_kernel(known, work, iwork, out):
+    """Delivery without links (each robot alone: its component knowledge is its own).
+
+    Args:
+        known: (E, N, K) bool.
+        work, iwork: the workspaces of :func:`radio_kernel`.
+        out: (E, N, K) bool output.
+    """
+    m = known.shape[0] * known.shape[1]
+    k = known.shape[2]
+    kn = known.reshape(m, k)
+    if iwork[I_LATENCY] == 0:
+        out.reshape(m, k)[:, :] = kn
         return
-    _deliver(known, shared, ring, ring_state, out)
+    _deliver(kn, kn, work, iwork, out.reshape(m, k))
