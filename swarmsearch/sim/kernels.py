@@ -29,7 +29,8 @@ from numba import njit
 from ..world.cover import cover_robot, refresh, unchanged
 from ..world.mirror import bounce_walls, clear_step
 
-__all__ = ["KERNELS", "KINDS", "MODES", "STATE_DIM", "StepActions", "StepOut", "cover_bounced", "observation_kernel"]
+__all__ = ["KERNELS", "KINDS", "MODES", "STATE_DIM", "Scratch", "StepActions", "StepOut", "cover_bounced",
+           "observation_kernel"]
 
 #: Oscillator families with a compiled vector field, by registry name.
 KINDS = {"lorenz": 0, "arnold": 1, "rossler": 2, "nscroll": 3, "chua": 3, "hamilton": 4}
@@ -129,14 +130,11 @@ class StepActions(NamedTuple):
 
 
 class StepOut(NamedTuple):
-    """Where the step writes (fresh arrays each step, so that views of the last state stay valid).
+    """Where the step writes the new state (fresh arrays each step, so that arrays held from the last
+    step keep their values).
 
     Attributes:
-        pos: ``(E, N, 2)``; sigma, phi, theta: ``(E, N)``; x: ``(E, N, 4)`` oscillator states;
-        nbs: ``(E, N)`` bounces of this step; travelled: ``(E, N)``;
-        contact, before: ``(E, N, 2)`` the last contact and the start of its sub-step (safety rule);
-        flags: ``(2 + G,)`` int: non-finite step, robots that bounced, then per compiled group 1 where
-        its states stayed finite.
+        pos: ``(E, N, 2)``; sigma, phi, theta: ``(E, N)``; x: ``(E, N, 4)`` oscillator states.
     """
 
     pos: np.ndarray
@@ -144,6 +142,18 @@ class StepOut(NamedTuple):
     phi: np.ndarray
     theta: np.ndarray
     x: np.ndarray
+
+
+class Scratch(NamedTuple):
+    """Per-step work arrays, reused from step to step.
+
+    Attributes:
+        nbs: ``(E, N)`` int, bounces of this step; travelled: ``(E, N)`` [m];
+        contact, before: ``(E, N, 2)`` the last contact and the start of its sub-step (safety rule);
+        flags: ``(2 + G,)`` int: non-finite step, robots that bounced, then per compiled group 1 where
+            its states stayed finite.
+    """
+
     nbs: np.ndarray
     travelled: np.ndarray
     contact: np.ndarray
@@ -152,12 +162,13 @@ class StepOut(NamedTuple):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, klit):
+def _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr, klit):
     """One step of every robot (see the module docstring); ``klit`` is a constant in each caller."""
     pw, pg, rb, gr = walls, grid, robots, groups
-    pos, theta, sigma, phi, x_in, covered, visits, footprint, anchor, bounces, path_length = state
+    pos, theta, sigma, phi, x_in, covered, visits, footprint, anchor, bounces, path_length, counts, maps = state
+    use_maps = maps.shape[2] > 0
     end, sigma_out, phi_out, theta_out, x_out = out.pos, out.sigma, out.phi, out.theta, out.x
-    flags_out = out.flags
+    flags_out = scr.flags
     E, N = pos.shape[0], pos.shape[1]
     gtab, gpar, gh, A, b = gr.table, gr.params, gr.h, gr.A, gr.b
     G = gtab.shape[0]
@@ -205,11 +216,11 @@ def _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, kl
             else:
                 ex, ey, trav, par, off, nb = bounce_walls(pw.walls, pw.wi, pw.wf, pw.cell_start, pw.cell_walls,
                                                           sx, sy, rx, ry, max_bounces, trace)
-                out.contact[e, n, 0], out.contact[e, n, 1] = trace[0], trace[1]
-                out.before[e, n, 0], out.before[e, n, 1] = trace[2], trace[3]
+                scr.contact[e, n, 0], scr.contact[e, n, 1] = trace[0], trace[1]
+                scr.before[e, n, 0], scr.before[e, n, 1] = trace[2], trace[3]
             end[e, n, 0], end[e, n, 1] = ex, ey
-            out.travelled[e, n] = trav
-            out.nbs[e, n] = nb
+            scr.travelled[e, n] = trav
+            scr.nbs[e, n] = nb
             bounces[e, n] += nb
             parity = act.cpar[e, n] * par
             offset = par * act.coff[e, n] + off
@@ -222,8 +233,8 @@ def _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, kl
             else:
                 path_length[e, n] += trav
                 if not unchanged(anchor, e, n, ex, ey):
-                    refresh(ex, ey, rb.r2[n], pg.gf, pg.gi, pg.padded, pg.offsets, footprint, anchor, e, n, scratch,
-                            covered, visits)
+                    refresh(ex, ey, rb.r2[n], pg, footprint, anchor, e, n, scratch, covered, visits, counts, maps,
+                            use_maps)
     for e in range(E):
         for n in range(N):
             g = rb.group[n]
@@ -242,51 +253,53 @@ def _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, kl
 
 
 @njit(cache=True, error_model="numpy")
-def _step_mixed(walls, grid, robots, groups, dt, max_bounces, state, act, out):
-    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, -1)
+def _step_mixed(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr):
+    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr, -1)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_lorenz(walls, grid, robots, groups, dt, max_bounces, state, act, out):
-    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, 0)
+def _step_lorenz(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr):
+    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr, 0)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_arnold(walls, grid, robots, groups, dt, max_bounces, state, act, out):
-    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, 1)
+def _step_arnold(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr):
+    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr, 1)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_rossler(walls, grid, robots, groups, dt, max_bounces, state, act, out):
-    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, 2)
+def _step_rossler(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr):
+    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr, 2)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_nscroll(walls, grid, robots, groups, dt, max_bounces, state, act, out):
-    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, 3)
+def _step_nscroll(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr):
+    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr, 3)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_hamilton(walls, grid, robots, groups, dt, max_bounces, state, act, out):
-    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, 4)
+def _step_hamilton(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr):
+    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr, 4)
 
 
 #: The step kernel compiled for each oscillator kind (``-1``: any mix, read per group), called as
-#: ``KERNELS[model.kind](walls, grid, robots, groups, dt, max_bounces, state, actions, out)``.
+#: ``KERNELS[model.kind](walls, grid, robots, groups, dt, max_bounces, state, actions, out, scratch)``.
 KERNELS = {-1: _step_mixed, 0: _step_lorenz, 1: _step_arnold, 2: _step_rossler, 3: _step_nscroll,
            4: _step_hamilton}
 
 
 @njit(cache=True, error_model="numpy")
-def cover_bounced(env, robot, grid, r2, end, travelled, path_length, covered, visits, footprint, anchor):
+def cover_bounced(env, robot, grid, r2, end, travelled, state):
     """Path length and coverage of the robots ``(env[i], robot[i])`` that bounced (after the safety
     rule has checked their end points, which needs the arena's inside test)."""
+    _, _, _, _, _, covered, visits, footprint, anchor, _, path_length, counts, maps = state
+    use_maps = maps.shape[2] > 0
     scratch = np.empty(footprint.shape[2], dtype=np.int64)
     for i in range(env.shape[0]):
         e, n = env[i], robot[i]
         path_length[e, n] += travelled[e, n]
-        cover_robot(end[e, n, 0], end[e, n, 1], r2[n], grid.gf, grid.gi, grid.padded, grid.offsets, footprint, anchor,
-                    e, n, scratch, covered, visits)
+        cover_robot(end[e, n, 0], end[e, n, 1], r2[n], grid, footprint, anchor, e, n, scratch, covered, visits,
+                    counts, maps, use_maps)
 
 
 @njit(cache=True, error_model="numpy")

@@ -41,6 +41,8 @@ from ..team.steering import coverage_bias_turn
 from .kernels import STATE_DIM, StepActions
 from .model import build_model
 from .state import State
+from .kernels import KERNELS
+from .step import BoundKernel, new_scratch
 from .step import step as compiled_step
 
 __all__ = ["BACKENDS", "Simulator", "Trajectory", "resolve_backend"]
@@ -114,6 +116,7 @@ class Simulator:
             merged over its communication component every step when ``[comms] share_coverage`` is
             on — kept when maps are shared or a group uses ``coverage_bias``, else ``None`` (then only
             the team map ``covered`` exists).
+        n_covered: ``(E,)`` covered cells.
     """
 
     def __init__(self, scenario: Scenario, n_envs: int = 1, seed: int | None = None,
@@ -156,6 +159,7 @@ class Simulator:
                                  group_slices=self.group_slices, live=[lv is not None for lv in self._live_coupling],
                                  speed=self.speed, gain=self.gain, sensor_radius=self.sensor_radius, mirror=mirror)
         self._compiled_groups = [i for i, ok in enumerate(self.model.compiled) if ok]
+        self._kernel = BoundKernel(KERNELS[self.model.kind])
         self.reset(seed)
 
     # ------------------------------------------------------------------ setup
@@ -204,15 +208,15 @@ class Simulator:
         visits = np.zeros((E, self.grid.n_cells), dtype=np.int64)
         footprint = self.grid.footprint(positions, self.sensor_radius)
         self.grid.mark(covered, visits, footprint, None)
+        keep_maps = self.scenario.comms.share_coverage or self._biased
         self.state = State(positions=positions, theta=np.zeros((E, N)), sigma=np.ones((E, N)), phi=phi, x=x,
                            path_length=np.zeros((E, N)), bounces=np.zeros((E, N), dtype=np.int64),
                            covered=covered, visits=visits, footprint=footprint,
-                           anchor=np.full((E, N, 3), -1.0))
+                           anchor=np.full((E, N, 3), -1.0), n_covered=covered.sum(axis=1),
+                           robot_maps=np.zeros((E, N, self.grid.n_cells) if keep_maps else (1, 1, 0), dtype=bool))
         self._views: list[np.ndarray | None] = [None] * len(self.states)
         self._pack_states()
-        self.robot_map = None
-        if self.scenario.comms.share_coverage or self._biased:
-            self.robot_map = np.zeros((E, N, self.grid.n_cells), dtype=bool)
+        if keep_maps:
             self._mark_robot_maps()
         self.discovery = Discovery(self.scenario, E, N, self.sensor_radius)
         c = self.scenario.comms
@@ -222,28 +226,57 @@ class Simulator:
         shape = (E, N)
         self._ones, self._zeros, self._no_delta = np.ones(shape), np.zeros(shape), np.zeros(shape + (2,))
         self._has_field = bool(self.discovery.has_field.any())
+        self._scratch = new_scratch(self.model, E)
+        self._flags = {(s, k, b): np.array([s, k, b], dtype=np.int64) for s in (0, 1) for k in (0, 1) for b in (0, 1)}
+        self._plain = StepActions(flags=self._flags[0, 0, 0], scale=self._ones, turn=self._zeros, delta=self._no_delta,
+                                  cpar=self._ones, coff=self._zeros)
 
     # ------------------------------------------------------------------ state
     positions = property(lambda self: self.state.positions,
-                         lambda self, v: setattr(self.state, "positions", np.asarray(v, dtype=float)),
+                         lambda self, v: setattr(self.state, "positions", np.ascontiguousarray(v, dtype=float)),
                          doc="``(E, N, 2)`` robot positions [m].")
-    sigma = property(lambda self: self.state.sigma, lambda self, v: setattr(self.state, "sigma", v),
+    sigma = property(lambda self: self.state.sigma,
+                     lambda self, v: setattr(self.state, "sigma", np.ascontiguousarray(v, dtype=float)),
                      doc="``(E, N)`` mirror parity of the heading maps.")
-    phi = property(lambda self: self.state.phi, lambda self, v: setattr(self.state, "phi", v),
+    phi = property(lambda self: self.state.phi,
+                   lambda self, v: setattr(self.state, "phi", np.ascontiguousarray(v, dtype=float)),
                    doc="``(E, N)`` heading offsets of the heading maps [rad].")
-    covered = property(lambda self: self.state.covered, lambda self, v: setattr(self.state, "covered", v),
-                       doc="``(E, n_cells)`` bool, the team's coverage grid.")
-    visits = property(lambda self: self.state.visits, lambda self, v: setattr(self.state, "visits", v),
+    @property
+    def covered(self) -> np.ndarray:
+        """``(E, n_cells)`` bool, the team's coverage grid."""
+        return self.state.covered
+
+    @covered.setter
+    def covered(self, value: np.ndarray) -> None:
+        self.state.covered = np.ascontiguousarray(value, dtype=bool)
+        self.state.n_covered = np.count_nonzero(value, axis=1).astype(np.int64)
+
+    @property
+    def robot_map(self) -> np.ndarray | None:
+        """``(E, N, n_cells)`` bool, each robot's own coverage map (``None`` when no robot keeps one)."""
+        return self.state.robot_maps if self.state.robot_maps.shape[2] else None
+
+    @robot_map.setter
+    def robot_map(self, value: np.ndarray) -> None:
+        self.state.robot_maps = np.ascontiguousarray(value, dtype=bool)
+    visits = property(lambda self: self.state.visits,
+                      lambda self, v: setattr(self.state, "visits", np.ascontiguousarray(v, dtype=np.int64)),
                       doc="``(E, n_cells)`` visit counts.")
     path_length = property(lambda self: self.state.path_length,
-                           lambda self, v: setattr(self.state, "path_length", v),
+                           lambda self, v: setattr(self.state, "path_length", np.ascontiguousarray(v, dtype=float)),
                            doc="``(E, N)`` distance travelled [m].")
-    bounces = property(lambda self: self.state.bounces, lambda self, v: setattr(self.state, "bounces", v),
+    bounces = property(lambda self: self.state.bounces,
+                       lambda self, v: setattr(self.state, "bounces", np.ascontiguousarray(v, dtype=np.int64)),
                        doc="``(E, N)`` wall reflections so far.")
 
     @property
     def _footprint(self) -> np.ndarray:
         return self.state.footprint
+
+    @property
+    def n_covered(self) -> np.ndarray:
+        """``(E,)`` number of covered cells."""
+        return self.state.n_covered
 
     def _pack_states(self) -> None:
         """Make the compiled groups' ``states`` views of ``state.x`` (states set from outside since the
@@ -275,12 +308,12 @@ class Simulator:
 
     @_headings.setter
     def _headings(self, value: np.ndarray) -> None:
-        self.state.theta = value
+        self.state.theta = np.ascontiguousarray(value, dtype=float)
 
     @property
     def coverage(self) -> np.ndarray:
         """``(E,)`` fraction of free grid cells covered so far."""
-        return self.grid.fraction(self.covered)
+        return self.state.n_covered / max(self.grid.n_free, 1)
 
     @property
     def found(self) -> np.ndarray:
@@ -360,24 +393,27 @@ class Simulator:
             vel = disc.field_velocity(start, vel)
             target_end, cpar, coff = disc.confine(start, start + vel * dt)
             delta = np.ascontiguousarray(target_end - start)
-        flags = np.array([speed_scale is not None, kernel_turn, bent], dtype=np.int64)
-        actions = StepActions(flags=flags, scale=self._ones if speed_scale is None else _as_en(speed_scale, E, N),
-                              turn=_as_en(turn, E, N) if kernel_turn else self._zeros, delta=delta,
-                              cpar=np.ascontiguousarray(cpar, dtype=float), coff=np.ascontiguousarray(coff, dtype=float))
-        out = compiled_step(model, state, actions, self.arena.contains_fast)
+        if speed_scale is None and not kernel_turn and not bent:
+            actions = self._plain
+        else:
+            actions = StepActions(flags=self._flags[int(speed_scale is not None), int(kernel_turn), int(bent)],
+                                  scale=self._ones if speed_scale is None else _as_en(speed_scale, E, N),
+                                  turn=_as_en(turn, E, N) if kernel_turn else self._zeros, delta=delta,
+                                  cpar=np.ascontiguousarray(cpar, dtype=float),
+                                  coff=np.ascontiguousarray(coff, dtype=float))
+        scratch = self._scratch
+        out = compiled_step(model, state, actions, scratch, self.arena.contains_fast, self._kernel)
         self.time = (self.steps_done + 1) * dt
         self.steps_done += 1
         disc.observe(self)
-        if self.robot_map is not None:
-            self._mark_robot_maps()
-            if self.scenario.comms.share_coverage and self.comms.last_labels is not None:
-                self.robot_map = spread(self.robot_map, self.comms.last_labels)
+        if self.scenario.comms.share_coverage and self.comms.last_labels is not None:
+            self.robot_map = spread(self.state.robot_maps, self.comms.last_labels)
         self._adopt(out.x)
         pairs = self.comms.last_pairs
         theta = state.theta
         for gi, (sl, ctrl) in enumerate(zip(self.group_slices, self.controllers)):
             if model.compiled[gi]:
-                ok = out.flags[2 + int(model.robots.group[sl.start])]
+                ok = scratch.flags[2 + int(model.robots.group[sl.start])]
             else:
                 with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is reported just below
                     self.states[gi] = ctrl.advance(self.states[gi], dt, self.noise_rng,
@@ -392,11 +428,12 @@ class Simulator:
                     + state.phi[:, sl]
 
     def _mark_robot_maps(self) -> None:
-        """Each robot marks its own footprint on its own coverage map."""
+        """Each robot marks its own footprint on its own coverage map (at reset; the step marks the cells
+        a footprint enters)."""
         fp = self.state.footprint
         valid = fp >= 0
         e, n, _ = np.nonzero(valid)
-        self.robot_map[e, n, fp[valid]] = True
+        self.state.robot_maps[e, n, fp[valid]] = True
 
     def _coupling_term(self, gi: int, sl: slice, pairs):
         live = self._live_coupling[gi]

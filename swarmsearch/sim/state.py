@@ -21,7 +21,9 @@ class State:
         covered: ``(E, C)`` bool; visits: ``(E, C)`` int; footprint: ``(E, N, S)`` int, the cells under
             each robot's sensor (``-1`` for none), updated in place by the step;
         anchor: ``(E, N, 3)`` where each robot's footprint was last computed and the square of how far it
-            may move before the footprint can change (``-1``: compute it next step).
+            may move before the footprint can change (``-1``: compute it next step);
+        n_covered: ``(E,)`` int, covered cells (``covered.sum(axis=1)``, kept by the step);
+        robot_maps: ``(E, N, C)`` bool, each robot's own coverage map, or ``(1, 1, 0)`` when no robot keeps one.
     """
 
     positions: np.ndarray
@@ -35,8 +37,10 @@ class State:
     visits: np.ndarray
     footprint: np.ndarray
     anchor: np.ndarray
+    n_covered: np.ndarray
+    robot_maps: np.ndarray
 
     def kernel_view(self) -> tuple:
         """The tuple the step kernel reads (and updates in place where it says so)."""
         return (self.positions, self.theta, self.sigma, self.phi, self.x, self.covered, self.visits,
-                self.footprint, self.anchor, self.bounces, self.path_length)
+                self.footprint, self.anchor, self.bounces, self.path_length, self.n_covered, self.robot_maps)

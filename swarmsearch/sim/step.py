@@ -14,53 +14,86 @@ import numpy as np
 
 from ..errors import SwarmsearchError
 from ..world.reflect import repair
-from .kernels import KERNELS, StepActions, StepOut, cover_bounced
+from .kernels import KERNELS, Scratch, StepActions, StepOut, cover_bounced
 from .model import Model
 from .state import State
 
-__all__ = ["StepActions", "StepOut", "new_out", "step"]
+__all__ = ["BoundKernel", "Scratch", "StepActions", "StepOut", "new_out", "new_scratch", "step"]
 
 
-def new_out(model: Model, state: State) -> StepOut:
-    """Fresh output arrays for one step of ``state``'s shape."""
+def new_out(state: State) -> StepOut:
+    """Fresh arrays for the state one step writes."""
     E, N = state.positions.shape[:2]
     return StepOut(pos=np.empty((E, N, 2)), sigma=np.empty((E, N)), phi=np.empty((E, N)), theta=np.empty((E, N)),
-                   x=np.zeros_like(state.x),
-                   nbs=np.empty((E, N), dtype=np.int64), travelled=np.empty((E, N)), contact=np.empty((E, N, 2)),
-                   before=np.empty((E, N, 2)), flags=np.zeros(2 + model.groups.table.shape[0], dtype=np.int64))
+                   x=np.zeros_like(state.x))
 
 
-def step(model: Model, state: State, actions: StepActions, inside: Callable[[np.ndarray], np.ndarray]) -> StepOut:
+def new_scratch(model: Model, n_envs: int) -> Scratch:
+    """The work arrays of a step, made once and reused."""
+    E, N = n_envs, model.n_robots
+    return Scratch(nbs=np.zeros((E, N), dtype=np.int64), travelled=np.zeros((E, N)), contact=np.zeros((E, N, 2)),
+                   before=np.zeros((E, N, 2)), flags=np.zeros(2 + model.groups.table.shape[0], dtype=np.int64))
+
+
+class BoundKernel:
+    """A compiled kernel called without numba's per-call type dispatch.
+
+    The first call goes through the dispatcher (which compiles, or loads from the disk cache, and
+    checks the types); later calls go straight to the machine code compiled for those argument types
+    (about 3 µs instead of 10 µs per call for the step's nested tuples of arrays). The caller owns
+    every array it passes and keeps their dtypes, dimensions and C layout from call to call; the
+    simulator does (its setters make arrays C-contiguous float64).
+    """
+
+    def __init__(self, dispatcher) -> None:
+        self.dispatcher = dispatcher
+        self._entry = None
+
+    def __call__(self, *args):
+        if self._entry is not None:
+            return self._entry(*args)
+        result = self.dispatcher(*args)
+        from numba import typeof
+
+        compiled = self.dispatcher.overloads.get(tuple(typeof(a) for a in args))
+        self._entry = getattr(compiled, "entry_point", None) or self.dispatcher
+        return result
+
+
+def step(model: Model, state: State, actions: StepActions, scratch: Scratch,
+         inside: Callable[[np.ndarray], np.ndarray], kernel: BoundKernel | None = None) -> StepOut:
     """Advance ``state`` by one step of ``model.dt`` in place.
 
     Args:
         model: the static arrays.
-        state: updated in place (its arrays are replaced by the step's fresh outputs).
+        state: updated in place (positions, headings and heading maps are replaced by fresh arrays).
         actions: speed factors, turn rates, a caller's step and concentric-search heading maps.
+        scratch: work arrays from :func:`new_scratch`; after the call, ``scratch.flags`` say which
+            compiled groups stayed finite (``flags[2 + g]``).
         inside: ``(B, 2) -> (B,)`` bool, the arena's exact free-space test (safety rule).
+        kernel: the model's kernel bound by :class:`BoundKernel` (``None``: dispatched each call).
 
     Returns:
-        The :class:`~swarmsearch.sim.kernels.StepOut` of the step (its flags say which compiled groups
-        stayed finite).
+        The :class:`~swarmsearch.sim.kernels.StepOut` of the step (the new oscillator states in ``x``).
 
     Raises:
         SwarmsearchError: a non-finite position or step (nothing is changed then).
     """
-    out = new_out(model, state)
-    KERNELS[model.kind](model.walls, model.grid, model.robots, model.groups, model.dt, model.max_bounces,
-                        state.kernel_view(), actions, out)
-    if out.flags[0]:
+    out = new_out(state)
+    scratch.flags[:] = 0
+    (kernel or KERNELS[model.kind])(model.walls, model.grid, model.robots, model.groups, model.dt, model.max_bounces,
+                                    state.kernel_view(), actions, out, scratch)
+    if scratch.flags[0]:
         raise SwarmsearchError("Arena.move: non-finite start or delta")
-    if out.flags[1]:  # the safety rule for robots that bounced, then their coverage
+    if scratch.flags[1]:  # the safety rule for robots that bounced, then their coverage
         N = state.positions.shape[1]
-        idx = np.flatnonzero(out.nbs.reshape(-1))
-        flat_end, flat_trav = out.pos.reshape(-1, 2), out.travelled.reshape(-1)
+        idx = np.flatnonzero(scratch.nbs.reshape(-1))
+        flat_end, flat_trav = out.pos.reshape(-1, 2), scratch.travelled.reshape(-1)
         bad = idx[~inside(flat_end[idx])]
         if len(bad):
-            repair(flat_end, flat_trav, bad, out.contact.reshape(-1, 2), out.before.reshape(-1, 2),
+            repair(flat_end, flat_trav, bad, scratch.contact.reshape(-1, 2), scratch.before.reshape(-1, 2),
                    state.positions.reshape(-1, 2), float(model.walls.wf[0]), inside)
         e, n = np.divmod(idx, N)
-        cover_bounced(e, n, model.grid, model.robots.r2, out.pos, out.travelled, state.path_length,
-                      state.covered, state.visits, state.footprint, state.anchor)
+        cover_bounced(e, n, model.grid, model.robots.r2, out.pos, scratch.travelled, state.kernel_view())
     state.positions, state.sigma, state.phi, state.theta = out.pos, out.sigma, out.phi, out.theta
     return out

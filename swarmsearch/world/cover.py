@@ -44,14 +44,14 @@ class PackedGrid(NamedTuple):
 
 
 @njit(cache=True, error_model="numpy")
-def footprint_into(px, py, r2, gf, gi, padded, offsets, prev, out):
+def footprint_into(px, py, r2, gf, gi, padded, offsets, prev, e, n, out):
     """Footprint of a robot at ``(px, py)`` with squared radius ``r2`` into ``out`` ``(S,)``.
 
     Returns:
-        ``(changed, slack)``: whether it differs from ``prev`` ``(S,)`` slot by slot, and how far [m]
-        the robot can move before its footprint can change (the distance to the nearest circle
-        ``|p - centre| = r`` of a stencil cell, or to the edge of the robot's cell, whichever is
-        nearer; 0 where the robot is clipped to the grid's edge).
+        ``(changed, slack)``: whether it differs from ``prev[e, n]`` (``prev`` ``(E, N, S)``) slot by
+        slot, and how far [m] the robot can move before its footprint can change (the distance to the
+        nearest circle ``|p - centre| = r`` of a stencil cell, or to the edge of the robot's cell,
+        whichever is nearer; 0 where the robot is clipped to the grid's edge).
     """
     ox, oy, cs = gf[0], gf[1], gf[2]
     nx, ny, pnx, pad, reach = gi[0], gi[1], gi[2], gi[3], gi[4]
@@ -79,9 +79,31 @@ def footprint_into(px, py, r2, gf, gi, padded, offsets, prev, out):
                 c = padded[origin + offsets[iy] * pnx + offsets[ix]]
             slack = min(slack, abs(math.sqrt(d2) - r))
             out[a] = c
-            if c != prev[a]:
+            if c != prev[e, n, a]:
                 changed = True
     return changed, slack
+
+
+@njit(cache=True, error_model="numpy")
+def mark_new(now, prev, e, n, covered, visits, counts):
+    """Mark the cells of footprint ``now`` ``(S,)`` that are not in ``prev[e, n]`` (``prev``
+    ``(E, N, S)``): covered, one visit each, and ``counts[e]`` up by the cells covered for the first
+    time (``covered``, ``visits`` ``(E, C)``, ``counts`` ``(E,)``, in place)."""
+    size = now.shape[0]
+    for a in range(size):
+        c = now[a]
+        if c < 0:
+            continue
+        seen = False
+        for q in range(size):
+            if prev[e, n, q] == c:
+                seen = True
+                break
+        if not seen:
+            if not covered[e, c]:
+                covered[e, c] = True
+                counts[e] += 1
+            visits[e, c] += 1
 
 
 @njit(cache=True, error_model="numpy")
@@ -94,57 +116,45 @@ def unchanged(anchor, e, n, px, py):
 
 
 @njit(cache=True, error_model="numpy")
-def refresh(px, py, r2, gf, gi, padded, offsets, footprint, anchor, e, n, scratch, covered, visits):
+def refresh(px, py, r2, grid, footprint, anchor, e, n, scratch, covered, visits, counts, maps, use_maps):
     """Recompute robot ``(e, n)``'s footprint at ``(px, py)`` in ``footprint`` ``(E, N, S)``, mark its new
-    cells on ``covered``, ``visits`` ``(E, C)``, and set its ``anchor`` (``scratch`` ``(S,)``: work space)."""
-    changed, slack = footprint_into(px, py, r2, gf, gi, padded, offsets, footprint[e, n], scratch)
+    cells on ``covered``, ``visits`` ``(E, C)`` and ``counts`` ``(E,)``, and on its own coverage map
+    ``maps[e, n]`` (``(E, N, C)`` bool) where ``use_maps``; set its ``anchor`` (``grid``: a
+    :class:`PackedGrid`; ``scratch`` ``(S,)``: work space)."""
+    changed, slack = footprint_into(px, py, r2, grid.gf, grid.gi, grid.padded, grid.offsets, footprint, e, n,
+                                    scratch)
     if changed:
-        mark_new(scratch, footprint[e, n], covered[e], visits[e])
+        mark_new(scratch, footprint, e, n, covered, visits, counts)
         for a in range(footprint.shape[2]):
-            footprint[e, n, a] = scratch[a]
-    slack -= SLACK_MARGIN * gf[2]
+            c = scratch[a]
+            footprint[e, n, a] = c
+            if use_maps and c >= 0:
+                maps[e, n, c] = True
+    slack -= SLACK_MARGIN * grid.gf[2]
     anchor[e, n, 0], anchor[e, n, 1], anchor[e, n, 2] = px, py, slack * slack if slack > 0.0 else -1.0
 
 
 @njit(cache=True, error_model="numpy")
-def cover_robot(px, py, r2, gf, gi, padded, offsets, footprint, anchor, e, n, scratch, covered, visits):
+def cover_robot(px, py, r2, grid, footprint, anchor, e, n, scratch, covered, visits, counts, maps, use_maps):
     """The coverage of robot ``(e, n)`` after its step: nothing while :func:`unchanged`, else
     :func:`refresh`. Compiled callers with a loop over robots test :func:`unchanged` themselves."""
     if not unchanged(anchor, e, n, px, py):
-        refresh(px, py, r2, gf, gi, padded, offsets, footprint, anchor, e, n, scratch, covered, visits)
-
-
-@njit(cache=True, error_model="numpy")
-def mark_new(now, prev, covered, visits):
-    """Mark the cells of footprint ``now`` ``(S,)`` that are not in ``prev`` ``(S,)``: covered, and one
-    visit each (``covered``, ``visits``: one env's ``(C,)`` rows, in place)."""
-    size = now.shape[0]
-    for a in range(size):
-        c = now[a]
-        if c < 0:
-            continue
-        seen = False
-        for q in range(size):
-            if prev[q] == c:
-                seen = True
-                break
-        if not seen:
-            covered[c] = True
-            visits[c] += 1
+        refresh(px, py, r2, grid, footprint, anchor, e, n, scratch, covered, visits, counts, maps, use_maps)
 
 
 @njit(cache=True, error_model="numpy")
 def footprints(positions, r2, gf, gi, padded, offsets, out):
     """Footprints of all robots: ``positions`` ``(E, N, 2)``, ``r2`` ``(N,)`` into ``out`` ``(E, N, S)``."""
-    none = np.full(out.shape[2], -2, dtype=np.int64)
+    none = np.full((1, 1, out.shape[2]), -2, dtype=np.int64)
     for e in range(positions.shape[0]):
         for n in range(positions.shape[1]):
-            footprint_into(positions[e, n, 0], positions[e, n, 1], r2[n], gf, gi, padded, offsets, none, out[e, n])
+            footprint_into(positions[e, n, 0], positions[e, n, 1], r2[n], gf, gi, padded, offsets, none, 0, 0,
+                           out[e, n])
 
 
 @njit(cache=True, error_model="numpy")
-def mark_batch(covered, visits, now, prev):
+def mark_batch(covered, visits, counts, now, prev):
     """Mark footprints ``now`` ``(E, N, S)`` against ``prev`` (same shape; all ``-1`` at the start)."""
     for e in range(now.shape[0]):
         for n in range(now.shape[1]):
-            mark_new(now[e, n], prev[e, n], covered[e], visits[e])
+            mark_new(now[e, n], prev, e, n, covered, visits, counts)

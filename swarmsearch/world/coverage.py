@@ -107,8 +107,8 @@ class CoverageGrid:
                 cell is in a robot's footprint now and was not the step before.
         """
         prev = np.full_like(footprint, -1) if previous is None else previous
-        mark_batch(covered, visits, np.ascontiguousarray(footprint, dtype=np.int64),
-                   np.ascontiguousarray(prev, dtype=np.int64))
+        mark_batch(covered, visits, np.zeros(covered.shape[0], dtype=np.int64),
+                   np.ascontiguousarray(footprint, dtype=np.int64), np.ascontiguousarray(prev, dtype=np.int64))
 
     def fraction(self, covered: np.ndarray) -> np.ndarray:
         """Covered fraction of the free cells, ``(E,)``."""
