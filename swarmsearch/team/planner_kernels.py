@@ -6,7 +6,7 @@ Each baseline keeps a small state row per robot and reads a raw heading off it:
 * ``billiard`` (state ``(heading,)``): the heading never changes;
 * ``levy`` (state ``(heading, time left)``): the run clock counts down by ``dt``; when it reaches 0
   the robot takes the new heading and the new run ``t_min (1 - u)^(-1/alpha)`` (Pareto law; both are
-  drawn every step, as the numpy stream has always done, and used only when the run ends);
+  drawn every step for every robot and used only when the run ends);
 * ``lawnmower`` (state ``(waypoint index, time on this leg, time allowed)``): the robot heads for its
   waypoint; it switches to the next one of its cycle when it is within ``0.5001 v dt`` of it or the
   leg took longer than allowed, and the new leg is allowed ``patience d / v + slack`` seconds.
