@@ -187,15 +187,44 @@ def test_job_limit_then_resume(files, serial_run, tmp_path):
     assert main(args + ["--resume", "--duration", "10"]) == 2   # other settings are refused
 
 
-def test_failing_jobs_are_isolated_and_reported(files, tmp_path, capsys):
+ESCAPE = """name = "escape"
+[arena]
+boundary = [[0, 0], [6, 0], [6, 6], [0, 6]]
+[sim]
+dt = 0.05
+duration = 100.0
+cell_size = 0.25
+[[robots]]
+count = 1
+oscillator = "hamilton"
+state = [0.0, 0.0, 0.1531, 0.5714]   # above the escape energy 1/6: leaves the well near t = 97 s
+speed = 1.0
+sensor_radius = 0.3
+start = "random"
+"""
+
+
+def test_a_step_size_that_blows_up_is_refused_before_any_job_runs(files, tmp_path, capsys):
     # dt = 0.2 s is fine for a random walk and blows up the Lorenz system under RK4
     rc = main(["bench", str(files / "coarse.toml"), "--planners", "random_walk,lorenz", "--seeds", "2",
-               "--duration", "10", "--executor", "process", "--workers", "2", "--out", str(tmp_path), "--quiet"])
+               "--duration", "10", "--executor", "serial", "--out", str(tmp_path), "--quiet"])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "coarse.toml: sim.dt: 0.2 s is too large" in err[0] and "lorenz" in err[0]
+    assert not (tmp_path / "results.csv").exists()
+
+
+def test_failing_jobs_are_isolated_and_reported(files, tmp_path, capsys):
+    """A Hénon–Heiles robot above the escape energy passes the step-size check (its first 20 s are
+    bounded) and leaves the well later: its jobs fail in the workers, the others complete."""
+    (files / "escape.toml").write_text(ESCAPE)
+    rc = main(["bench", str(files / "tiny.toml"), str(files / "escape.toml"), "--seeds", "2", "--duration", "100",
+               "--executor", "process", "--workers", "2", "--out", str(tmp_path), "--quiet"])
     assert rc == 1
     rows = read_rows(tmp_path / "results.csv")
     assert len(rows) == 4
     for r in rows:
-        if r["planner"] == "lorenz":
+        if r["scenario"] == "escape":
             assert r["status"] == "failed" and "non-finite" in r["error"] and r["coverage"] == ""
         else:
             assert r["status"] == "ok" and float(r["coverage"]) > 0
