@@ -246,8 +246,7 @@ def _or_over_labels(known, labels, n_labels, acc, out):
     for a in range(m):
         la = labels[a]
         for k in range(f):
-            if known[a, k]:
-                acc[la, k] = True
+            acc[la, k] |= known[a, k]
     for a in range(m):
         la = labels[a]
         for k in range(f):
