@@ -464,3 +464,15 @@ def test_spread_equals_the_plain_reference(m, f, seed, wide):
     known = rng.random((1, m, f)) < 0.3
     labels = rng.integers(-1000, 1000, size=(1, m)) if wide else rng.integers(0, m, size=(1, m))
     assert np.array_equal(spread(known, labels), reference_spread(known, labels))
+
+
+def test_importing_swarmsearch_compiles_no_radio_kernel():
+    import subprocess
+    import sys
+
+    code = ("import swarmsearch, swarmsearch.team.radio as r, swarmsearch.targets.discovery as d\n"
+            "ks = [r.pairs_kernel, r.radio_kernel, r.spread_kernel, r.components_kernel, r.deliver_kernel,\n"
+            "      d._changes_kernel, d._everyone_kernel]\n"
+            "print(sum(len(k.signatures) for k in ks))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "0"
