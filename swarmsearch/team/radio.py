@@ -57,10 +57,14 @@ def _cell_side(pos, r):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _slot(hx, hy, hcell, cx, cy, mask):
-    """Open-addressing slot of cell (cx, cy): its own, or the first free one (``hcell == -1``) on its path."""
-    h = ((cx * 73856093) ^ (cy * 19349663)) & mask
-    while hcell[h] != -1 and not (hx[h] == cx and hy[h] == cy):
+def _slot(table, cx, cy, mask):
+    """Open-addressing slot of cell (cx, cy) in ``table`` (rows cx, cy, cell id): its own, or the
+    first free one (cell id -1) on its probe path."""
+    h = cx * 0x9E3779B97F4A7C1 + cy * 0x2545F4914F6CDD1D  # wraps around in int64
+    h ^= h >> 31
+    h = (h * 0x5851F42D4C957F2D) >> 17
+    h &= mask
+    while table[h, 2] != -1 and not (table[h, 0] == cx and table[h, 1] == cy):
         h = (h + 1) & mask
     return h
 
@@ -128,12 +132,10 @@ def pairs_kernel(pos, r, pairs, counts):
         return n_out
     side = _cell_side(pos, r)
     size = 1
-    while size < 2 * n_robots:
+    while size < 4 * n_robots:  # load factor <= 1/4: short probes, also for absent cells
         size *= 2
     mask = size - 1
-    hx = np.empty(size, dtype=np.int64)
-    hy = np.empty(size, dtype=np.int64)
-    hcell = np.empty(size, dtype=np.int64)
+    table = np.empty((size, 3), dtype=np.int64)  # one row per slot: a probe reads one cache line
     cx = np.empty(n_robots, dtype=np.int64)
     cy = np.empty(n_robots, dtype=np.int64)
     cell_of = np.empty(n_robots, dtype=np.int64)
@@ -142,7 +144,7 @@ def pairs_kernel(pos, r, pairs, counts):
     members = np.empty(n_robots, dtype=np.int64)
     found = np.empty(n_robots, dtype=np.int64)
     for e in range(n_envs):
-        hcell[:] = -1
+        table[:, 2] = -1
         n_cells = 0
         for n in range(n_robots):
             if math.isinf(side):
@@ -150,13 +152,13 @@ def pairs_kernel(pos, r, pairs, counts):
             else:
                 cx[n] = np.int64(math.floor(pos[e, n, 0] / side))
                 cy[n] = np.int64(math.floor(pos[e, n, 1] / side))
-            h = _slot(hx, hy, hcell, cx[n], cy[n], mask)
-            if hcell[h] == -1:
-                hx[h], hy[h], hcell[h] = cx[n], cy[n], n_cells
+            h = _slot(table, cx[n], cy[n], mask)
+            if table[h, 2] == -1:
+                table[h, 0], table[h, 1], table[h, 2] = cx[n], cy[n], n_cells
                 start[n_cells] = 0
                 n_cells += 1
-            cell_of[n] = hcell[h]
-            start[hcell[h]] += 1
+            cell_of[n] = table[h, 2]
+            start[table[h, 2]] += 1
         acc = 0
         for c in range(n_cells):  # counts -> first index of each cell in ``members``
             k = start[c]
@@ -172,10 +174,10 @@ def pairs_kernel(pos, r, pairs, counts):
             k = 0
             for ddx in range(-1, 2):
                 for ddy in range(-1, 2):
-                    h = _slot(hx, hy, hcell, cx[i] + ddx, cy[i] + ddy, mask)
-                    if hcell[h] == -1:
+                    h = _slot(table, cx[i] + ddx, cy[i] + ddy, mask)
+                    c = table[h, 2]
+                    if c == -1:
                         continue
-                    c = hcell[h]
                     for q in range(start[c], start[c + 1]):
                         j = members[q]
                         if j <= i:
