@@ -2,9 +2,10 @@
 
 Every point is put in a square cell of side (at least) the search radius, so two points within
 the radius lie in the same cell or in one of its eight neighbours; each point is compared only
-with the later points of those nine cells. Cells are kept in a hash table keyed by their integer
-coordinates, never in a dense grid, so coordinates may be anywhere (negative, unbounded, far
-apart) and empty space costs nothing. Time and memory are O(M + C), with M the number of points
+with the later points of those nine cells. When the occupied cells of an environment span a
+box of at most about 4 N cells they are a dense grid (a neighbour cell is found by its index);
+otherwise they are kept in a hash table keyed by their integer coordinates, so coordinates may be
+anywhere (negative, unbounded, far apart) and empty space costs nothing. Time and memory are O(M + C), with M the number of points
 and C the candidates examined, a bounded multiple of the pairs actually within range; there is no
 M x M array. Teams of up to :data:`~swarmsearch.team.radio.BRUTE_FORCE_MAX_ROBOTS` robots are
 paired by the direct test of every pair, which is cheaper there (same test, same order).

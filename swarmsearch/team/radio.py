@@ -5,9 +5,11 @@ functions of :mod:`~swarmsearch.team.comms` and :mod:`~swarmsearch.team.neighbor
 input and call these):
 
 * :func:`pairs_kernel` — every unordered pair of robots within range, per environment, with a
-  cell list (a hash table of square cells of side at least the range, so no N x N work and no
-  dense grid) or, for small teams, the direct test of every pair; pairs come out sorted by
-  (env, i, j) and the per-robot neighbour counts (before drops) with them;
+  cell list of square cells of side at least the range (no N x N work): a dense grid of cells
+  when the robots' cells span a box of at most ~4 N cells, else a hash table of the occupied
+  cells (coordinates anywhere, empty space free); for small teams, the direct test of every
+  pair. Pairs come out sorted by (env, i, j), the per-robot neighbour counts (before drops)
+  with them;
 * :func:`components_kernel` — connected components by union-find;
 * :func:`radio_kernel` — one whole step: the pairs, link drops (uniforms drawn by the caller),
   the components, the OR of the knowledge over each component and the latency ring buffer;
@@ -144,14 +146,20 @@ def pairs_kernel(pos, r, pairs, counts):
     members = np.empty(n_robots, dtype=np.int64)
     found = np.empty(n_robots, dtype=np.int64)
     for e in range(n_envs):
-        table[:, 2] = -1
-        n_cells = 0
         for n in range(n_robots):
             if math.isinf(side):
                 cx[n], cy[n] = 0, 0
             else:
                 cx[n] = np.int64(math.floor(pos[e, n, 0] / side))
                 cy[n] = np.int64(math.floor(pos[e, n, 1] / side))
+        x0, x1, y0, y1 = cx.min(), cx.max(), cy.min(), cy.max()
+        if float(x1 - x0 + 1) * float(y1 - y0 + 1) <= 4.0 * n_robots + 64.0:
+            n_out = _dense_cells(pos, e, r2, cx, cy, x0, y0, x1 - x0 + 1, y1 - y0 + 1, members, found, pairs,
+                                 n_out, cap, counts)
+            continue
+        table[:, 2] = -1
+        n_cells = 0
+        for n in range(n_robots):
             h = _slot(table, cx[n], cy[n], mask)
             if table[h, 2] == -1:
                 table[h, 0], table[h, 1], table[h, 2] = cx[n], cy[n], n_cells
@@ -190,6 +198,48 @@ def pairs_kernel(pos, r, pairs, counts):
             _sort_small(found, k)
             for q in range(k):
                 n_out = _emit(pairs, n_out, cap, e, i, found[q], counts)
+    return n_out
+
+
+@njit(cache=True, error_model="numpy")
+def _dense_cells(pos, e, r2, cx, cy, x0, y0, nx, ny, members, found, pairs, n_out, cap, counts):
+    """The pairs of environment ``e`` when its cells span a small box: a dense grid of nx * ny
+    cells (row by row), so a neighbour cell is found by its index, not by a hash probe."""
+    n_robots = cx.shape[0]
+    start = np.zeros(nx * ny + 1, dtype=np.int64)
+    for n in range(n_robots):
+        start[(cy[n] - y0) * nx + (cx[n] - x0) + 1] += 1
+    for c in range(nx * ny):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    for n in range(n_robots):  # members of a cell in increasing robot order
+        c = (cy[n] - y0) * nx + (cx[n] - x0)
+        members[fill[c]] = n
+        fill[c] += 1
+    for i in range(n_robots):
+        xi, yi = pos[e, i, 0], pos[e, i, 1]
+        k = 0
+        for ddy in range(-1, 2):
+            row = cy[i] - y0 + ddy
+            if row < 0 or row >= ny:
+                continue
+            for ddx in range(-1, 2):
+                col = cx[i] - x0 + ddx
+                if col < 0 or col >= nx:
+                    continue
+                c = row * nx + col
+                for q in range(start[c], start[c + 1]):
+                    j = members[q]
+                    if j <= i:
+                        continue
+                    dx = xi - pos[e, j, 0]
+                    dy = yi - pos[e, j, 1]
+                    if dx * dx + dy * dy <= r2:
+                        found[k] = j
+                        k += 1
+        _sort_small(found, k)
+        for q in range(k):
+            n_out = _emit(pairs, n_out, cap, e, i, found[q], counts)
     return n_out
 
 
