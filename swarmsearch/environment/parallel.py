@@ -133,6 +133,8 @@ class SwarmSearchParallelEnv(ParallelEnv):
         self._cell_area = self.sim.grid.cell_size**2
         self._free_mask = self.sim.grid.free_mask
         self._actions = np.empty((n, 2))
+        self._speed_view = self._actions[None, :, 0]
+        self._turn_buf = np.empty((1, n))
         self._neutral = np.array([1.0, 0.0])
         self._act_low, self._act_high = np.array([0.0, -1.0]), np.array([1.0, 1.0])
         self._tail: collections.deque = collections.deque(maxlen=max(int(tail), 1))
@@ -191,7 +193,8 @@ class SwarmSearchParallelEnv(ParallelEnv):
         covered, found = self._covered_cells(), int(np.count_nonzero(self.sim.discovery.found[0]))
         reward = (covered - self._n_covered) * self._cell_area + (found - self._n_found) * self.find_reward
         self._n_covered, self._n_found = covered, found
-        self._tail.append(self.sim.positions[0].copy())
+        if self.render_mode is not None:
+            self._tail.append(self.sim.positions[0].copy())
         self._current = self._obs.build(self.sim)[0]
         done = bool(self.sim.discovery.n_targets > 0 and found == self.sim.discovery.n_targets)
         cut = self._cycles >= self.max_cycles
@@ -209,24 +212,32 @@ class SwarmSearchParallelEnv(ParallelEnv):
     def _action_arrays(self, actions: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """``(speed scale (1, N), turn rate (1, N) [rad/s])`` from an action dict."""
         a = self._actions
-        a[:] = self._neutral
-        if actions:
-            index = self._index
+        if actions and len(actions) == len(self.possible_agents) and list(actions) == self.possible_agents:
+            # the common case: every agent, in order, each a 2-vector: one conversion, one check
             try:
-                for agent, act in actions.items():
-                    if act is None:
-                        continue
-                    i = index.get(agent)
-                    if i is None or type(act) is not np.ndarray or act.size != 2:
-                        return self._action_arrays_checked(actions)
-                    a[i] = act.reshape(2)
+                a[:] = np.asarray(list(actions.values()), dtype=float).reshape(a.shape)
             except (TypeError, ValueError):
                 return self._action_arrays_checked(actions)
             if not np.isfinite(a).all():
                 return self._action_arrays_checked(actions)
+        else:
+            a[:] = self._neutral
+            if actions:
+                index = self._index
+                try:
+                    for agent, act in actions.items():
+                        if act is None:
+                            continue
+                        i = index.get(agent)
+                        if i is None or type(act) is not np.ndarray or act.size != 2:
+                            return self._action_arrays_checked(actions)
+                        a[i] = act.reshape(2)
+                except (TypeError, ValueError):
+                    return self._action_arrays_checked(actions)
+                if not np.isfinite(a).all():
+                    return self._action_arrays_checked(actions)
         np.minimum(np.maximum(a, self._act_low, out=a), self._act_high, out=a)
-        return a[None, :, 0], a[None, :, 1] * self.max_turn_rate
-
+        return self._speed_view, self._turn_rate()
     def _action_arrays_checked(self, actions: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`_action_arrays` agent by agent, raising on the first bad entry."""
         a = self._actions
@@ -242,10 +253,14 @@ class SwarmSearchParallelEnv(ParallelEnv):
                 raise SwarmsearchError(f"action of {agent} is not finite: {v.tolist()}")
             a[i] = v
         np.clip(a, self._act_low, self._act_high, out=a)
-        return a[None, :, 0], a[None, :, 1] * self.max_turn_rate
+        return self._speed_view, self._turn_rate()
+
+    def _turn_rate(self) -> np.ndarray:
+        np.multiply(self._actions[:, 1], self.max_turn_rate, out=self._turn_buf[0])
+        return self._turn_buf
 
     def _covered_cells(self) -> int:
-        return int(np.count_nonzero(self.sim.covered[0] & self._free_mask))
+        return int(self.sim.n_covered[0])
 
     def _observations(self) -> dict[str, np.ndarray]:
         rows = self._current.copy()  # one fresh array per step; each agent gets its own row

@@ -12,9 +12,10 @@ actions, out)`` does:
 5. one explicit Runge–Kutta step of the robot's oscillator (lorenz, arnold, rossler, chua, nscroll,
    hamilton) with the scenario's tableau, and the new heading.
 
-Robots that bounced are left unmarked: the caller checks their end points against the free space
-(the inside test of the safety rule needs the arena's geometry) and marks them with
-:func:`cover_bounced`. The kernel is specialised (compiled once, cached on disk) per oscillator kind;
+A robot that bounced has its end point checked by the compiled free-space test
+(:mod:`swarmsearch.world.inside`); the rare one that is outside or undecided (within the rounding
+margin of a wall) is left to the caller, who settles it exactly with shapely, applies the safety rule
+and marks it with :func:`cover_bounced`. The kernel is specialised (compiled once, cached on disk) per oscillator kind;
 ``-1`` reads the kind per group.
 """
 
@@ -26,89 +27,52 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ..dynamics.fields import field
+from ..dynamics.kinds import ARNOLD, HAMILTON, LORENZ, NSCROLL, ROSSLER, VANDERPOL
+from ..dynamics.rk import rk4_step4, rk_general4
+from ..team.heading import embed, raw_angle
 from ..world.cover import cover_robot, refresh, unchanged
+from ..world.inside import inside_at
 from ..world.mirror import bounce_walls, clear_step
 
-__all__ = ["KERNELS", "KINDS", "MODES", "STATE_DIM", "Scratch", "StepActions", "StepOut", "cover_bounced",
+__all__ = ["KERNELS", "STATE_DIM", "Scratch", "StepActions", "StepOut", "cover_bounced",
            "observation_kernel"]
 
-#: Oscillator families with a compiled vector field, by registry name.
-KINDS = {"lorenz": 0, "arnold": 1, "rossler": 2, "nscroll": 3, "chua": 3, "hamilton": 4}
-#: Heading modes, as in :mod:`swarmsearch.team.heading`.
-MODES = {"state": 0, "phase": 1, "velocity": 2}
 #: Width of the packed oscillator state of every robot.
 STATE_DIM = 4
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _deriv(kind, p, g, y0, y1, y2, y3):
-    """Vector field of one robot's oscillator (group ``g`` of the parameter table ``p``), as 4 scalars."""
-    if kind == 0:  # lorenz: sigma, rho, beta
-        return p[g, 0] * (y1 - y0), y0 * (p[g, 1] - y2) - y1, y0 * y1 - p[g, 2] * y2, 0.0
-    if kind == 1:  # arnold: A, B, C
-        return (p[g, 0] * math.sin(y2) + p[g, 2] * math.cos(y1), p[g, 1] * math.sin(y0) + p[g, 0] * math.cos(y2),
-                p[g, 2] * math.sin(y1) + p[g, 1] * math.cos(y0), 0.0)
-    if kind == 2:  # rossler: a, b, c
-        return -y1 - y2, y0 + p[g, 0] * y1, p[g, 1] + y2 * (y0 - p[g, 2]), 0.0
-    if kind == 3:  # n-scroll: alpha, beta, segments S, m (S), c (S - 1), starts (S), values (S)
-        n_seg = int(p[g, 2])
-        a = abs(y0)
-        k = 0
-        while k < n_seg - 1 and p[g, 3 + n_seg + k] <= a:
-            k += 1
-        sgn = 1.0 if y0 > 0 else (-1.0 if y0 < 0 else 0.0)
-        h = sgn * (p[g, 3 + 3 * n_seg - 1 + k] + p[g, 3 + k] * (a - p[g, 3 + 2 * n_seg - 1 + k]))
-        return p[g, 0] * (y1 - h), y0 - y1 + y2, -p[g, 1] * y1, 0.0
-    # hamilton (Henon-Heiles): lam
-    return y2, y3, -y0 - 2.0 * p[g, 0] * y0 * y1, -y1 - p[g, 0] * (y0 * y0 - y1 * y1)
+def _raw(kind, p, mode, index, pi, pj, x0, x1, x2, x3):
+    """Raw heading of one oscillator state (the embedding of :mod:`swarmsearch.team.heading`)."""
+    if mode == 2:
+        d0, d1, d2, d3 = field(kind, p, x0, x1, x2, x3)
+        dx = (d0, d1, d2, d3)
+        return raw_angle(mode, 0.0, 0.0, 0.0, dx[pi], dx[pj])
+    xs = (x0, x1, x2, x3)
+    return raw_angle(mode, xs[index], xs[pi], xs[pj], 0.0, 0.0)
 
 
-@njit(cache=True, error_model="numpy")
-def _raw(kind, p, g, mode, index, pi, pj, x, e, n, tmp):
-    """Raw heading angle of the state ``x[e, n]`` (``tmp`` (4,) scratch)."""
-    if mode == 0:
-        return x[e, n, index]
-    if mode == 1:
-        return math.atan2(x[e, n, pj], x[e, n, pi])
-    tmp[0], tmp[1], tmp[2], tmp[3] = _deriv(kind, p, g, x[e, n, 0], x[e, n, 1], x[e, n, 2], x[e, n, 3])
-    return math.atan2(tmp[pj], tmp[pi])
-
-
-@njit(cache=True, error_model="numpy")
-def _rk_step(kind, p, g, h, A, b, k, x, out, e, n):
-    """One explicit Runge-Kutta step of ``x[e, n]`` into ``out[e, n]`` (``k`` ``(s, 4)`` scratch).
-
-    Zero tableau entries are skipped and sums run in the same order as :func:`swarmsearch.dynamics.integrate.step`.
-    """
-    x0, x1, x2, x3 = x[e, n, 0], x[e, n, 1], x[e, n, 2], x[e, n, 3]
-    s = b.shape[0]
-    for i in range(s):
-        first = True
-        i0 = i1 = i2 = i3 = 0.0
-        for j in range(i):
-            aij = A[i, j]
-            if aij != 0.0:
-                if first:
-                    i0, i1, i2, i3 = aij * k[j, 0], aij * k[j, 1], aij * k[j, 2], aij * k[j, 3]
-                    first = False
-                else:
-                    i0, i1, i2, i3 = i0 + aij * k[j, 0], i1 + aij * k[j, 1], i2 + aij * k[j, 2], i3 + aij * k[j, 3]
-        if first:
-            y0, y1, y2, y3 = x0, x1, x2, x3
+@njit(cache=True, error_model="numpy", inline="always")
+def _advance(kind, p, h, A, b, rk4, mode, index, pi, pj, d, x_in, x_out, e, lo, hi, sigma_out, phi_out, gain,
+             theta_out, k):
+    """One Runge–Kutta step of robots ``lo..hi-1`` of env ``e`` (one group: family ``kind``, parameter row
+    ``p``) and their new headings; returns False where a state became non-finite. The tableau's path
+    is chosen once for the group (a call per robot to the general path would cost more than the law)."""
+    ok = True
+    for n in range(lo, hi):
+        if rk4:
+            y0, y1, y2, y3 = rk4_step4(kind, p, h, A, b, x_in[e, n, 0], x_in[e, n, 1], x_in[e, n, 2], x_in[e, n, 3])
         else:
-            y0, y1, y2, y3 = x0 + h * i0, x1 + h * i1, x2 + h * i2, x3 + h * i3
-        k[i, 0], k[i, 1], k[i, 2], k[i, 3] = _deriv(kind, p, g, y0, y1, y2, y3)
-    first = True
-    a0 = a1 = a2 = a3 = 0.0
-    for i in range(s):
-        bi = b[i]
-        if bi != 0.0:
-            if first:
-                a0, a1, a2, a3 = bi * k[i, 0], bi * k[i, 1], bi * k[i, 2], bi * k[i, 3]
-                first = False
-            else:
-                a0, a1, a2, a3 = a0 + bi * k[i, 0], a1 + bi * k[i, 1], a2 + bi * k[i, 2], a3 + bi * k[i, 3]
-    out[e, n, 0], out[e, n, 1], out[e, n, 2], out[e, n, 3] = x0 + h * a0, x1 + h * a1, x2 + h * a2, x3 + h * a3
+            y0, y1, y2, y3 = rk_general4(kind, p, h, A, b, x_in[e, n, 0], x_in[e, n, 1], x_in[e, n, 2],
+                                         x_in[e, n, 3], k)
+        x_out[e, n, 0], x_out[e, n, 1], x_out[e, n, 2], x_out[e, n, 3] = y0, y1, y2, y3
+        if not (math.isfinite(y0) and math.isfinite(y1) and (d < 3 or math.isfinite(y2))
+                and (d < 4 or math.isfinite(y3))):
+            ok = False
+        theta_out[e, n] = embed(sigma_out[e, n], gain[n], _raw(kind, p, mode, index, pi, pj, y0, y1, y2, y3),
+                                phi_out[e, n])
+    return ok
 
 
 class StepActions(NamedTuple):
@@ -150,7 +114,10 @@ class Scratch(NamedTuple):
     Attributes:
         nbs: ``(E, N)`` int, bounces of this step; travelled: ``(E, N)`` [m];
         contact, before: ``(E, N, 2)`` the last contact and the start of its sub-step (safety rule);
-        flags: ``(2 + G,)`` int: non-finite step, robots that bounced, then per compiled group 1 where
+        pending: ``(E, N)`` uint8, 1 where a robot bounced and its end point is not certainly in the free
+            space (the caller checks it exactly, repairs it by the safety rule where needed, and marks
+            its coverage);
+        flags: ``(2 + G,)`` int: non-finite step, robots pending, then per compiled group 1 where
             its states stayed finite.
     """
 
@@ -158,11 +125,12 @@ class Scratch(NamedTuple):
     travelled: np.ndarray
     contact: np.ndarray
     before: np.ndarray
+    pending: np.ndarray
     flags: np.ndarray
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr, klit):
+def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, klit):
     """One step of every robot (see the module docstring); ``klit`` is a constant in each caller."""
     pw, pg, rb, gr = walls, grid, robots, groups
     pos, theta, sigma, phi, x_in, covered, visits, footprint, anchor, bounces, path_length, counts, maps = state
@@ -174,7 +142,6 @@ def _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, sc
     G = gtab.shape[0]
     use_scale, use_turn, use_delta = act.flags[0], act.flags[1], act.flags[2]
     k = np.empty((max(b.shape[0], 1), 4))
-    tmp = np.empty(4)
     trace = np.empty(5)
     scratch = np.empty(footprint.shape[2], dtype=np.int64)
     step = np.empty((E, N, 2))
@@ -192,9 +159,13 @@ def _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, sc
                 if use_turn:
                     ph = ph + act.turn[e, n] * dt
                     g = rb.group[n]
-                    kind = klit if klit >= 0 else gtab[g, 0]
-                    raw = _raw(kind, gpar, g, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], x_in, e, n, tmp)
-                    th = sigma[e, n] * rb.gain[n] * raw + ph
+                    if klit >= 0:
+                        raw = _raw(klit, gpar[g], gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], x_in[e, n, 0],
+                                   x_in[e, n, 1], x_in[e, n, 2], x_in[e, n, 3])
+                    else:
+                        raw = _raw(gtab[g, 0], gpar[g], gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], x_in[e, n, 0],
+                                   x_in[e, n, 1], x_in[e, n, 2], x_in[e, n, 3])
+                    th = embed(sigma[e, n], rb.gain[n], raw, ph)
                 pre[e, n] = ph
                 sp = rb.speed[n] * act.scale[e, n] if use_scale else rb.speed[n]
                 tx = px + math.cos(th) * sp * dt
@@ -228,7 +199,9 @@ def _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, sc
                 parity, offset = 1.0, 0.0
             sigma_out[e, n] = sigma[e, n] * parity
             phi_out[e, n] = parity * pre[e, n] + offset
-            if nb > 0:
+            scr.pending[e, n] = 0
+            if nb > 0 and inside_at(free.edges, free.params, ex, ey) != 1:
+                scr.pending[e, n] = 1  # outside or undecided: the caller applies the safety rule
                 n_bounced += 1
             else:
                 path_length[e, n] += trav
@@ -236,56 +209,59 @@ def _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, sc
                     refresh(ex, ey, rb.r2[n], pg, footprint, anchor, e, n, scratch, covered, visits, counts, maps,
                             use_maps)
     for e in range(E):
-        for n in range(N):
-            g = rb.group[n]
-            if g >= 0:
-                kind, d = (klit if klit >= 0 else gtab[g, 0]), gtab[g, 1]
-                if gr.rk4:
-                    _rk4_step(kind, gpar, g, gh[g], A, b, x_in, x_out, e, n)
-                else:
-                    _rk_step(kind, gpar, g, gh[g], A, b, k, x_in, x_out, e, n)
-                for c in range(d):
-                    if not math.isfinite(x_out[e, n, c]):
-                        flags_out[2 + g] = 0
-                raw = _raw(kind, gpar, g, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], x_out, e, n, tmp)
-                theta_out[e, n] = sigma_out[e, n] * rb.gain[n] * raw + phi_out[e, n]
+        for g in range(G):
+            p = gpar[g]
+            lo, hi = gtab[g, 6], gtab[g, 7]
+            if klit >= 0:
+                ok = _advance(klit, p, gh[g], A, b, gr.rk4, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], gtab[g, 1],
+                              x_in, x_out, e, lo, hi, sigma_out, phi_out, rb.gain, theta_out, k)
+            else:
+                ok = _advance(gtab[g, 0], p, gh[g], A, b, gr.rk4, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5],
+                              gtab[g, 1], x_in, x_out, e, lo, hi, sigma_out, phi_out, rb.gain, theta_out, k)
+            if not ok:
+                flags_out[2 + g] = 0
     flags_out[1] = n_bounced
 
 
 @njit(cache=True, error_model="numpy")
-def _step_mixed(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr):
-    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr, -1)
+def _step_mixed(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, -1)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_lorenz(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr):
-    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr, 0)
+def _step_lorenz(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, 0)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_arnold(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr):
-    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr, 1)
+def _step_arnold(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, 1)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_rossler(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr):
-    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr, 2)
+def _step_rossler(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, 2)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_nscroll(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr):
-    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr, 3)
+def _step_nscroll(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, 3)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_hamilton(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr):
-    _step_impl(walls, grid, robots, groups, dt, max_bounces, state, act, out, scr, 4)
+def _step_hamilton(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, 4)
+
+
+@njit(cache=True, error_model="numpy")
+def _step_vanderpol(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, 5)
 
 
 #: The step kernel compiled for each oscillator kind (``-1``: any mix, read per group), called as
-#: ``KERNELS[model.kind](walls, grid, robots, groups, dt, max_bounces, state, actions, out, scratch)``.
-KERNELS = {-1: _step_mixed, 0: _step_lorenz, 1: _step_arnold, 2: _step_rossler, 3: _step_nscroll,
-           4: _step_hamilton}
+#: ``KERNELS[model.kind](walls, free, grid, robots, groups, dt, max_bounces, state, actions, out, scratch)``.
+KERNELS = {-1: _step_mixed, LORENZ: _step_lorenz, ARNOLD: _step_arnold, ROSSLER: _step_rossler,
+           NSCROLL: _step_nscroll, HAMILTON: _step_hamilton, VANDERPOL: _step_vanderpol}
 
 
 @njit(cache=True, error_model="numpy")

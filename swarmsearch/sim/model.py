@@ -18,8 +18,13 @@ from ..team.planners import Controller, OscillatorController
 from ..world.arena import Arena
 from ..world.cover import PackedGrid
 from ..world.coverage import CoverageGrid
+from ..world.inside import PackedFree
 from ..world.mirror import PackedWalls
-from .kernels import KINDS, MODES, STATE_DIM
+from ..dynamics.oscillators.base import pack
+from ..dynamics.rk import is_classical_rk4
+from ..errors import OscillatorError
+from ..team.heading import MODE_CODES
+from .kernels import STATE_DIM
 
 __all__ = ["GroupTable", "Model", "RobotTable", "build_model", "compiled_kind"]
 
@@ -45,8 +50,8 @@ class GroupTable(NamedTuple):
     """The compiled oscillator groups and the tableau.
 
     Attributes:
-        table: ``(G, 7)`` int: kind, state dimension, heading mode, state index, plane i, plane j,
-            first robot.
+        table: ``(G, 8)`` int: family code, state dimension, heading mode, state index, plane i, plane j,
+            first robot, one past the last robot.
         params: ``(G, P)`` float, each group's flat parameter row.
         h: ``(G,)`` oscillator step ``time_scale * dt``.
         A: ``(s, s)``; b: ``(s,)``: the explicit Runge–Kutta tableau.
@@ -67,7 +72,8 @@ class Model:
 
     Attributes:
         dt: robot time step [s]; max_bounces: reflections resolved per step.
-        n_robots: N; walls: :class:`~swarmsearch.world.mirror.PackedWalls`;
+        n_robots: N; walls: :class:`~swarmsearch.world.mirror.PackedWalls`; free: the free-space test
+        (:class:`~swarmsearch.world.inside.PackedFree`);
         grid: :class:`~swarmsearch.world.cover.PackedGrid`; robots: :class:`RobotTable`;
         groups: :class:`GroupTable`; kind: the one oscillator kind of every compiled group (the kernel
         is specialised for it) or ``-1`` for a mix; compiled: ``(Gall,)`` bool per robot group of the
@@ -78,6 +84,7 @@ class Model:
     max_bounces: int
     n_robots: int
     walls: PackedWalls
+    free: PackedFree
     grid: PackedGrid
     robots: RobotTable
     groups: GroupTable
@@ -86,18 +93,15 @@ class Model:
     all_compiled: bool
 
 
-def compiled_kind(controller: Controller, live_coupling: bool) -> int | None:
-    """The kernel's oscillator kind for a controller, ``None`` where the kernel cannot advance it
-    (baselines, coupled networks, user-registered systems: they step through their own ``advance``)."""
+def compiled_kind(controller: Controller, live_coupling: bool) -> tuple[int, np.ndarray] | None:
+    """The kernel's ``(family code, parameter row)`` for a controller, ``None`` where the kernel cannot
+    advance it (baselines, coupled networks, user systems: they step through their own ``advance``)."""
     if type(controller) is not OscillatorController or controller.cells != 1 or live_coupling:
         return None
-    system = controller.system
-    from ..dynamics.oscillators import registry
-
-    name = getattr(system, "name", None)
-    if name not in KINDS or type(system) is not registry.get_class(name):
+    try:
+        return pack(controller.system)
+    except OscillatorError:
         return None
-    return KINDS[name]
 
 
 def build_model(*, dt: float, max_bounces: int, arena: Arena, grid: CoverageGrid, tableau: integrate.Tableau,
@@ -115,25 +119,24 @@ def build_model(*, dt: float, max_bounces: int, arena: Arena, grid: CoverageGrid
     n = len(speed)
     A = np.ascontiguousarray(tableau.a, dtype=float)
     b = np.ascontiguousarray(tableau.b, dtype=float)
-    pattern = np.zeros((4, 4), dtype=bool)
-    pattern[1, 0] = pattern[2, 1] = pattern[3, 2] = True
-    rk4 = int(A.shape == (4, 4) and np.array_equal(A != 0, pattern) and np.all(b != 0))
+    rk4 = int(is_classical_rk4(A, b))
     group = np.full(n, -1, dtype=np.int64)
     rows, pars, steps, compiled = [], [], [], []
     for ctrl, sl, is_live in zip(controllers, group_slices, live):
-        kind = compiled_kind(ctrl, is_live)
-        compiled.append(kind is not None)
-        if kind is None:
+        packed = compiled_kind(ctrl, is_live)
+        compiled.append(packed is not None)
+        if packed is None:
             continue
+        kind, params = packed
         group[sl] = len(rows)
         h = ctrl.heading
-        rows.append([kind, ctrl.cell_dim, MODES[h.mode], h.index, h.plane[0], h.plane[1], sl.start])
-        pars.append(_params(ctrl.system))
+        rows.append([kind, ctrl.cell_dim, MODE_CODES[h.mode], h.index, h.plane[0], h.plane[1], sl.start, sl.stop])
+        pars.append(list(params))
         steps.append(dt * ctrl.time_scale)
     kinds = {r[0] for r in rows}
     width = max([len(p) for p in pars] + [1])
     groups = GroupTable(
-        table=np.array(rows, dtype=np.int64).reshape(-1, 7),
+        table=np.array(rows, dtype=np.int64).reshape(-1, 8),
         params=np.array([list(p) + [0.0] * (width - len(p)) for p in pars], dtype=float).reshape(-1, width),
         h=np.array(steps, dtype=float), A=A, b=b, rk4=rk4)
     robots = RobotTable(speed=np.ascontiguousarray(speed, dtype=float), gain=np.ascontiguousarray(gain, dtype=float),
@@ -141,21 +144,7 @@ def build_model(*, dt: float, max_bounces: int, arena: Arena, grid: CoverageGrid
                         mirror=np.ascontiguousarray(mirror, dtype=np.uint8), group=group)
     assert all(len(p) <= width for p in pars) and STATE_DIM >= max([r[1] for r in rows] + [0])
     return Model(dt=float(dt), max_bounces=int(max_bounces), n_robots=n, walls=arena.wall_set.packed(),
+                 free=arena.packed_free(),
                  grid=grid.packed(), robots=robots, groups=groups, kind=kinds.pop() if len(kinds) == 1 else -1,
                  compiled=tuple(compiled), all_compiled=all(compiled))
 
-
-def _params(system) -> list[float]:
-    """The flat parameter row of a compiled oscillator (the layout ``_deriv`` of the kernel reads)."""
-    name = system.name
-    if name == "lorenz":
-        return [system.sigma, system.rho, system.beta]
-    if name == "arnold":
-        return [system.A, system.B, system.C]
-    if name == "rossler":
-        return [system.a, system.b, system.c]
-    if name == "hamilton":
-        return [system.lam]
-    starts, values = system._h_knots
-    m, c = list(system._m), list(system._c)
-    return [system.alpha, system.beta, float(len(m))] + m + c + list(starts) + list(values)

@@ -32,7 +32,7 @@ def new_scratch(model: Model, n_envs: int) -> Scratch:
     """The work arrays of a step, made once and reused."""
     E, N = n_envs, model.n_robots
     return Scratch(nbs=np.zeros((E, N), dtype=np.int64), travelled=np.zeros((E, N)), contact=np.zeros((E, N, 2)),
-                   before=np.zeros((E, N, 2)), flags=np.zeros(2 + model.groups.table.shape[0], dtype=np.int64))
+                   before=np.zeros((E, N, 2)), pending=np.zeros((E, N), dtype=np.uint8), flags=np.zeros(2 + model.groups.table.shape[0], dtype=np.int64))
 
 
 class BoundKernel:
@@ -81,13 +81,13 @@ def step(model: Model, state: State, actions: StepActions, scratch: Scratch,
     """
     out = new_out(state)
     scratch.flags[:] = 0
-    (kernel or KERNELS[model.kind])(model.walls, model.grid, model.robots, model.groups, model.dt, model.max_bounces,
-                                    state.kernel_view(), actions, out, scratch)
+    (kernel or KERNELS[model.kind])(model.walls, model.free, model.grid, model.robots, model.groups, model.dt,
+                                    model.max_bounces, state.kernel_view(), actions, out, scratch)
     if scratch.flags[0]:
         raise SwarmsearchError("Arena.move: non-finite start or delta")
-    if scratch.flags[1]:  # the safety rule for robots that bounced, then their coverage
+    if scratch.flags[1]:  # the safety rule for robots that bounced out of certain free space, then their coverage
         N = state.positions.shape[1]
-        idx = np.flatnonzero(scratch.nbs.reshape(-1))
+        idx = np.flatnonzero(scratch.pending.reshape(-1))
         flat_end, flat_trav = out.pos.reshape(-1, 2), scratch.travelled.reshape(-1)
         bad = idx[~inside(flat_end[idx])]
         if len(bad):

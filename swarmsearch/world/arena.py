@@ -13,6 +13,7 @@ import shapely
 from shapely.geometry import Point, Polygon, box
 
 from ..errors import ScenarioError, SwarmsearchError
+from .inside import NEAR, PackedFree, inside_many
 from .reflect import MoveResult, WallSet, mirror_move
 from ..schema.spec import ArenaSpec
 
@@ -124,6 +125,7 @@ class Arena:
         self._edge_dir = self.edges[:, 1, :] - self.edges[:, 0, :]
         self._edge_inv_len2 = 1.0 / np.maximum((self._edge_dir ** 2).sum(-1), 1e-300)
         self._near2 = (1e-9 * self.scale) ** 2
+        self._packed_free: PackedFree | None = None
 
     @classmethod
     def from_spec(cls, spec: ArenaSpec, extra_disks: Disks = (), *, broad_phase: bool | None = None) -> "Arena":
@@ -194,12 +196,9 @@ class Arena:
         return shapely.intersects_xy(self.free_prepared, x, y)
 
     def contains_fast(self, points: np.ndarray) -> np.ndarray:
-        """:meth:`contains` in numpy, for the per-step safety rule of the mirror mapping.
-
-        The even-odd crossing number of a ray toward +x over the wall segments decides (for a
-        bounded arena an odd count is inside the free space; for an unbounded one it is inside an
-        obstacle); points within ``1e-9 · scale`` of a wall, where floating point could disagree
-        with shapely's exact predicates, are passed to :meth:`contains`.
+        """:meth:`contains` by the compiled even-odd test (:mod:`swarmsearch.world.inside`), for the
+        per-step safety rule of the mirror mapping; points within ``1e-9 · scale`` of a wall, where
+        floating point could disagree with shapely's exact predicates, are passed to :meth:`contains`.
 
         Args:
             points: ``(B, 2)``.
@@ -207,27 +206,25 @@ class Arena:
         Returns:
             ``(B,)`` bool, equal to ``contains(points)``.
         """
-        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        pts = np.ascontiguousarray(np.asarray(points, dtype=float).reshape(-1, 2))
         if pts.shape[0] == 0 or len(self.edges) == 0:
             return self.contains(pts)
-        chunk = max(1, 200_000 // len(self.edges))  # bounded memory: at most ~2e5 point-edge pairs at once
-        if pts.shape[0] > chunk:
-            return np.concatenate([self.contains_fast(pts[k:k + chunk]) for k in range(0, pts.shape[0], chunk)])
-        a, d = self._edge_start, self._edge_dir
-        rel = pts[:, None, :] - a[None]                                   # (B, M, 2)
-        t = np.clip((rel * d).sum(-1) * self._edge_inv_len2, 0.0, 1.0)
-        gap = rel - t[..., None] * d
-        near = ((gap * gap).sum(-1) <= self._near2).any(axis=1)
-        py = pts[:, 1:2]
-        y1, y2 = a[:, 1], a[:, 1] + d[:, 1]
-        spans = (y1 > py) != (y2 > py)
-        dy = np.where(d[:, 1] == 0.0, 1.0, d[:, 1])
-        x_cross = a[:, 0] + (py - y1) * d[:, 0] / dy
-        odd = (spans & (pts[:, 0:1] < x_cross)).sum(axis=1) % 2 == 1
-        inside = ~odd if self.unbounded else odd
+        verdict = np.empty(pts.shape[0], dtype=np.int64)
+        pf = self.packed_free()
+        inside_many(pf.edges, pf.params, pts, verdict)
+        inside = verdict == 1
+        near = verdict == NEAR
         if near.any():
             inside[near] = self.contains(pts[near])
         return inside
+
+    def packed_free(self) -> PackedFree:
+        """The walls of the compiled free-space test (built once, then kept)."""
+        if self._packed_free is None:
+            edges = np.column_stack([self._edge_start, self._edge_dir, self._edge_inv_len2])
+            self._packed_free = PackedFree(np.ascontiguousarray(edges.reshape(-1, 5), dtype=float),
+                                           np.array([self._near2, 1.0 if self.unbounded else 0.0]))
+        return self._packed_free
 
     def sample_free(self, rng: np.random.Generator, n: int, margin: float = 0.0) -> np.ndarray:
         """Uniform points in the free space (inside the window), at least ``margin`` from any wall.
