@@ -34,4 +34,5 @@ nav:
       - Benchmarks: benchmarks.md
       - Chaotic search tuning: search-tuning.md
       - Performance: performance.md
+      - Architecture: architecture.md
   - Contributing: contributing.md
