@@ -133,7 +133,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
         self._cell_area = self.sim.grid.cell_size**2
         self._free_mask = self.sim.grid.free_mask
         self._actions = np.empty((n, 2))
-        self._speed_view = self._actions[None, :, 0]
+        self._speed_view = np.empty((1, n))
         self._turn_buf = np.empty((1, n))
         self._neutral = np.array([1.0, 0.0])
         self._act_low, self._act_high = np.array([0.0, -1.0]), np.array([1.0, 1.0])
@@ -237,6 +237,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
                 if not np.isfinite(a).all():
                     return self._action_arrays_checked(actions)
         np.minimum(np.maximum(a, self._act_low, out=a), self._act_high, out=a)
+        self._speed_view[0] = a[:, 0]
         return self._speed_view, self._turn_rate()
     def _action_arrays_checked(self, actions: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`_action_arrays` agent by agent, raising on the first bad entry."""
@@ -253,6 +254,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
                 raise SwarmsearchError(f"action of {agent} is not finite: {v.tolist()}")
             a[i] = v
         np.clip(a, self._act_low, self._act_high, out=a)
+        self._speed_view[0] = a[:, 0]
         return self._speed_view, self._turn_rate()
 
     def _turn_rate(self) -> np.ndarray:

@@ -226,6 +226,7 @@ class Simulator:
         shape = (E, N)
         self._ones, self._zeros, self._no_delta = np.ones(shape), np.zeros(shape), np.zeros(shape + (2,))
         self._has_field = bool(self.discovery.has_field.any())
+        self._can_search = self.discovery.n_targets > 0 and self.scenario.search.on_found != "release"
         self._scratch = new_scratch(self.model, E)
         self._flags = {(s, k, b): np.array([s, k, b], dtype=np.int64) for s in (0, 1) for k in (0, 1) for b in (0, 1)}
         self._plain = StepActions(flags=self._flags[0, 0, 0], scale=self._ones, turn=self._zeros, delta=self._no_delta,
@@ -379,7 +380,7 @@ class Simulator:
                                       self.bias_lookahead, self.bias_angle)
             turn = bias if turn is None else turn + bias
         disc = self.discovery
-        bent = self._has_field or bool(disc.searching.any())
+        bent = self._has_field or (self._can_search and bool(disc.searching.any()))
         kernel_turn = turn is not None and model.all_compiled and not bent
         if turn is not None and not kernel_turn:
             state.phi = state.phi + turn * dt
@@ -497,7 +498,7 @@ class Simulator:
 def _as_en(values, n_envs: int, n_robots: int) -> np.ndarray:
     """A per-robot action as a contiguous ``(E, N)`` float array."""
     if isinstance(values, np.ndarray) and values.shape == (n_envs, n_robots) and values.dtype == np.float64:
-        return np.ascontiguousarray(values)
+        return values if values.flags.c_contiguous else np.ascontiguousarray(values)
     return np.ascontiguousarray(np.broadcast_to(np.asarray(values, dtype=float), (n_envs, n_robots)))
 
 

@@ -24,8 +24,11 @@ __all__ = ["BoundKernel", "Scratch", "StepActions", "StepOut", "new_out", "new_s
 def new_out(state: State) -> StepOut:
     """Fresh arrays for the state one step writes."""
     E, N = state.positions.shape[:2]
-    return StepOut(pos=np.empty((E, N, 2)), sigma=np.empty((E, N)), phi=np.empty((E, N)), theta=np.empty((E, N)),
-                   x=np.zeros_like(state.x))
+    en = E * N
+    block = np.empty(en * 5)  # one allocation; each array a C-contiguous part of it
+    x = np.zeros_like(state.x)
+    return StepOut(pos=block[:2 * en].reshape(E, N, 2), sigma=block[2 * en:3 * en].reshape(E, N),
+                   phi=block[3 * en:4 * en].reshape(E, N), theta=block[4 * en:].reshape(E, N), x=x)
 
 
 def new_scratch(model: Model, n_envs: int) -> Scratch:
