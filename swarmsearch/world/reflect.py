@@ -209,21 +209,27 @@ CLEAR_CELLS = 128
 
 def _build_clear(edges: np.ndarray, pad: float):
     """The clear-space grid: ``(origin (2,), cell, (nx, ny), clear (nx * ny,) bool)``."""
-    import shapely
-
     lo = edges.reshape(-1, 2).min(axis=0) - 2 * pad
     hi = edges.reshape(-1, 2).max(axis=0) + 2 * pad
     cell = float(np.max(hi - lo)) / CLEAR_CELLS
     nx, ny = (int(v) for v in np.maximum(1, np.ceil((hi - lo) / cell)))
+    cell_idx, _ = _cells_near_walls(edges, lo, cell, nx, ny, pad)
+    clear = np.ones(nx * ny, dtype=bool)
+    clear[cell_idx] = False
+    return lo, cell, (nx, ny), clear
+
+
+def _cells_near_walls(edges: np.ndarray, lo: np.ndarray, cell: float, nx: int, ny: int, pad: float):
+    """``(cell (P,), wall (P,))``: the pairs of a grid cell (origin ``lo``, side ``cell``, flat index
+    ``iy * nx + ix``) and a wall segment within ``pad`` of it (shapely STRtree)."""
+    import shapely
+
     ix, iy = np.meshgrid(np.arange(nx), np.arange(ny))
     x0 = lo[0] + ix.ravel() * cell
     y0 = lo[1] + iy.ravel() * cell
     boxes = shapely.box(x0 - pad, y0 - pad, x0 + cell + pad, y0 + cell + pad)
     tree = shapely.STRtree(shapely.linestrings(edges))
-    cell_idx, _ = tree.query(boxes, predicate="intersects")
-    clear = np.ones(nx * ny, dtype=bool)
-    clear[cell_idx] = False
-    return lo, cell, (nx, ny), clear
+    return tree.query(boxes, predicate="intersects")
 
 
 def _build_grid(edges: np.ndarray, cells_per_edge: float, pad: float):
@@ -233,8 +239,6 @@ def _build_grid(edges: np.ndarray, cells_per_edge: float, pad: float):
         ``(origin (2,), cell, (nx, ny), start (nx*ny + 2,), walls (P,))``: the walls of cell ``i``
         are ``walls[start[i]:start[i + 1]]`` (cell ``nx*ny`` is an empty sentinel).
     """
-    import shapely
-
     lo = edges.reshape(-1, 2).min(axis=0) - 2 * pad
     hi = edges.reshape(-1, 2).max(axis=0) + 2 * pad
     span = np.maximum(hi - lo, 1e-9)
@@ -243,12 +247,7 @@ def _build_grid(edges: np.ndarray, cells_per_edge: float, pad: float):
     cell = min(cell, float(np.median(length)))
     cell = max(cell, float(span.max()) / 1024.0)
     nx, ny = (int(v) for v in np.maximum(1, np.ceil(span / cell)))
-    ix, iy = np.meshgrid(np.arange(nx), np.arange(ny))
-    x0 = lo[0] + ix.ravel() * cell
-    y0 = lo[1] + iy.ravel() * cell
-    boxes = shapely.box(x0 - pad, y0 - pad, x0 + cell + pad, y0 + cell + pad)
-    tree = shapely.STRtree(shapely.linestrings(edges))
-    cell_idx, edge_idx = tree.query(boxes, predicate="intersects")
+    cell_idx, edge_idx = _cells_near_walls(edges, lo, cell, nx, ny, pad)
     order = np.lexsort((edge_idx, cell_idx))
     counts = np.bincount(cell_idx, minlength=nx * ny + 1)
     start = np.concatenate([[0], np.cumsum(counts)]).astype(np.intp)
