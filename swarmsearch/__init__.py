@@ -21,7 +21,7 @@ _LAZY = {
     "list_scenarios": ("swarmsearch.config.scenario", "list_scenarios"),
     "load_scenario": ("swarmsearch.config.scenario", "load_scenario"),
     "Simulator": ("swarmsearch.sim.simulator", "Simulator"),
-    "Trajectory": ("swarmsearch.sim.simulator", "Trajectory"),
+    "Trajectory": ("swarmsearch.sim.recording", "Trajectory"),
 }
 
 

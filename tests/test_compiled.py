@@ -19,7 +19,7 @@ import pytest
 import swarmsearch as ss
 from swarmsearch.errors import SwarmsearchError
 from swarmsearch.config.scenario import load_scenario_dict
-from swarmsearch.sim.simulator import Simulator, resolve_backend
+from swarmsearch.sim import Simulator, resolve_backend
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 from oracles import make_step_reference as ref  # noqa: E402

@@ -22,76 +22,28 @@ at the start of the step); its length is exactly ``v dt`` and is preserved by th
 
 from __future__ import annotations
 
-import os
-import warnings
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..dynamics import integrate
 from ..dynamics import oscillators as osc
-from ..world.arena import Arena
-from ..team.comms import CommsState, spread
-from ..world.coverage import CoverageGrid
-from ..targets.discovery import Discovery
-from ..errors import IntegrationError, SwarmsearchError, did_you_mean
-from ..team.planners import Controller, make_controller
+from ..dynamics.network import network_rk_step
+from ..errors import IntegrationError, OscillatorError
 from ..schema.spec import Scenario
+from ..targets.discovery import Discovery
+from ..team.comms import CommsState, spread
+from ..team.planners import Controller, OscillatorController, make_controller
 from ..team.steering import coverage_bias_turn
-from .kernels import STATE_DIM, StepActions
+from ..world.arena import Arena
+from ..world.coverage import CoverageGrid
+from .backend import BACKENDS, resolve_backend
+from .kernels import KERNELS, STATE_DIM, StepActions
 from .model import build_model
+from .recording import Trajectory, record
 from .state import State
-from .kernels import KERNELS
 from .step import BoundKernel, new_scratch
 from .step import step as compiled_step
 
 __all__ = ["BACKENDS", "Simulator", "Trajectory", "resolve_backend"]
-
-#: Accepted values of the former ``backend`` argument: the step is compiled whatever it says.
-BACKENDS = ("numba", "auto", "numpy")
-
-
-def resolve_backend(backend: str | None = None) -> str:
-    """The step backend: always ``"numba"`` (the compiled step is the only step).
-
-    Args:
-        backend: one of :data:`BACKENDS` or ``None``; ``"numpy"`` (the removed numpy step) is
-            accepted with a ``DeprecationWarning`` and runs the compiled step, which gives the same
-            results to rounding.
-
-    Raises:
-        SwarmsearchError: an unknown name.
-    """
-    source = "backend"
-    if backend is None:
-        backend, source = os.environ.get("SWARMSEARCH_BACKEND", "").strip() or "numba", "SWARMSEARCH_BACKEND"
-    if backend not in BACKENDS:
-        raise SwarmsearchError(f"{source}: unknown backend {backend!r}{did_you_mean(str(backend), BACKENDS)}; "
-                               f"choose from {', '.join(BACKENDS)}")
-    if backend == "numpy":
-        warnings.warn(f"{source}='numpy': the numpy step was removed; the compiled step runs (same results "
-                      "to rounding)", DeprecationWarning, stacklevel=3)
-    return "numba"
-
-
-@dataclass(frozen=True)
-class Trajectory:
-    """Recorded samples of a run.
-
-    Attributes:
-        t: ``(T,)`` times [s].
-        positions: ``(T, E, N, 2)``.
-        headings: ``(T, E, N)`` radians.
-        coverage: ``(T, E)`` covered fraction.
-        found: ``(T, E, K)`` bool.
-    """
-
-    t: np.ndarray
-    positions: np.ndarray
-    headings: np.ndarray
-    coverage: np.ndarray
-    found: np.ndarray
-
 
 class Simulator:
     """Batched simulator of a scenario.
@@ -159,6 +111,8 @@ class Simulator:
                                  group_slices=self.group_slices, live=[lv is not None for lv in self._live_coupling],
                                  speed=self.speed, gain=self.gain, sensor_radius=self.sensor_radius, mirror=mirror)
         self._compiled_groups = [i for i, ok in enumerate(self.model.compiled) if ok]
+        #: per group, the compiled coupled network (hyperchaos) it is advanced with, else None
+        self._networks = [self._network_of(ctrl) for ctrl in self.controllers]
         self._kernel = BoundKernel(KERNELS[self.model.kind])
         self.reset(seed)
 
@@ -178,6 +132,18 @@ class Simulator:
         system = osc.make("hyperchaos", cells=group.count, coupling=c.component, strength=c.strength,
                           graph=graph, **params)
         return system, None
+
+    @staticmethod
+    def _network_of(ctrl: Controller):
+        """The compiled form of a controller's coupled network (:mod:`swarmsearch.dynamics.network`)."""
+        system = getattr(ctrl, "system", None)
+        if type(ctrl) is not OscillatorController or getattr(ctrl, "cells", 1) < 2 or \
+                not hasattr(system, "pack_network"):
+            return None
+        try:
+            return system.pack_network()
+        except OscillatorError:
+            return None
 
     def reset(self, seed: int | None = None) -> None:
         """Restart from t = 0. A new ``seed`` reseeds; ``None`` keeps the current seed sequence, so
@@ -415,6 +381,9 @@ class Simulator:
         for gi, (sl, ctrl) in enumerate(zip(self.group_slices, self.controllers)):
             if model.compiled[gi]:
                 ok = scratch.flags[2 + int(model.robots.group[sl.start])]
+            elif self._networks[gi] is not None:
+                self.states[gi] = self._advance_network(gi, sl, ctrl, pairs)
+                ok = np.isfinite(self.states[gi]).all()
             else:
                 with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is reported just below
                     self.states[gi] = ctrl.advance(self.states[gi], dt, self.noise_rng,
@@ -436,11 +405,26 @@ class Simulator:
         e, n, _ = np.nonzero(valid)
         self.state.robot_maps[e, n, fp[valid]] = True
 
-    def _coupling_term(self, gi: int, sl: slice, pairs):
-        live = self._live_coupling[gi]
-        if live is None or pairs is None:
-            return None
-        edges, strength, comp = live
+    def _advance_network(self, gi: int, sl: slice, ctrl, pairs) -> np.ndarray:
+        """One compiled Runge–Kutta step of a coupled network group (fixed graph, or the live graph:
+        an edge couples in the envs where its two robots are linked this step)."""
+        net, live = self._networks[gi], self._live_coupling[gi]
+        strength, weights = net.strength, net.weights
+        if live is not None:
+            strength, weights = live[1], self._live_weights(gi, sl, pairs)
+        x = np.ascontiguousarray(self.states[gi], dtype=float)
+        out = np.empty_like(x)
+        with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is reported by the caller
+            network_rk_step(net.params, strength, net.comp, net.edges, weights, self.dt * ctrl.time_scale,
+                            self.model.groups.A, self.model.groups.b, x, out)
+        return out
+
+    def _live_weights(self, gi: int, sl: slice, pairs) -> np.ndarray:
+        """``(E, M)``: 1.0 where edge ``m`` of group ``gi``'s network links robots in range in env ``e``."""
+        edges = self._live_coupling[gi][0]
+        weights = np.zeros((self.n_envs, len(edges)))
+        if pairs is None:
+            return weights
         env, i, j = pairs
         inside = (i >= sl.start) & (i < sl.stop) & (j >= sl.start) & (j < sl.stop)
         env, a, b = env[inside], i[inside] - sl.start, j[inside] - sl.start
@@ -448,8 +432,16 @@ class Simulator:
         lookup = np.full((n, n), -1, dtype=np.int64)
         lookup[edges[:, 0], edges[:, 1]] = np.arange(len(edges))
         lookup[edges[:, 1], edges[:, 0]] = np.arange(len(edges))
-        weights = np.zeros((self.n_envs, len(edges)))
         weights[env, lookup[a, b]] = 1.0
+        return weights
+
+    def _coupling_term(self, gi: int, sl: slice, pairs):
+        """The live coupling term of a group that is not a compiled network, for its ``advance``."""
+        live = self._live_coupling[gi]
+        if live is None or pairs is None:
+            return None
+        edges, strength, comp = live
+        weights = self._live_weights(gi, sl, pairs)
         from ..dynamics.oscillators.coupled import diffusive_coupling
 
         def term(x: np.ndarray) -> np.ndarray:
@@ -465,34 +457,9 @@ class Simulator:
         last step (also when ``n_steps`` is not a multiple of ``record_every``).
 
         Returns:
-            The :class:`Trajectory` of the samples.
+            The :class:`~swarmsearch.sim.recording.Trajectory` of the samples.
         """
-        n_steps, record_every = int(n_steps), max(1, int(record_every))
-        chunks = [record_every] * (n_steps // record_every)
-        if n_steps % record_every:
-            chunks.append(n_steps % record_every)
-        samples = len(chunks) + 1
-        E, N = self.n_envs, self.n_robots
-        K = self.discovery.n_targets
-        t = np.empty(samples)
-        pos = np.empty((samples, E, N, 2))
-        head = np.empty((samples, E, N))
-        cov = np.empty((samples, E))
-        found = np.empty((samples, E, K), dtype=bool)
-        bar = _progress(samples - 1) if progress else None
-
-        def record(s: int) -> None:
-            t[s], pos[s], head[s], cov[s], found[s] = self.time, self.positions, self.headings, self.coverage, self.discovery.found
-
-        record(0)
-        for s, chunk in enumerate(chunks, start=1):
-            self.step(chunk)
-            record(s)
-            if bar is not None:
-                bar.update(1)
-        if bar is not None:
-            bar.close()
-        return Trajectory(t, pos, head, cov, found)
+        return record(self, n_steps, record_every, progress)
 
 
 def _as_en(values, n_envs: int, n_robots: int) -> np.ndarray:
@@ -500,11 +467,3 @@ def _as_en(values, n_envs: int, n_robots: int) -> np.ndarray:
     if isinstance(values, np.ndarray) and values.shape == (n_envs, n_robots) and values.dtype == np.float64:
         return values if values.flags.c_contiguous else np.ascontiguousarray(values)
     return np.ascontiguousarray(np.broadcast_to(np.asarray(values, dtype=float), (n_envs, n_robots)))
-
-
-def _progress(total: int):
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover - tqdm is in the dev extra
-        return None
-    return tqdm(total=total, unit="sample", leave=False, mininterval=0.5)
