@@ -108,11 +108,9 @@ class ObservationBuilder:
         self._nb = self.slices["neighbours"].start
         self._clip_lo = np.full(2, -(pad - h), dtype=np.int64)
         self._grid = np.array([g.origin[0], g.origin[1], g.cell_size], dtype=float)
-        self._kernel = None
-        if getattr(sim, "backend", "numpy") == "numba":
-            from ..sim.kernels import observation_kernel
+        from .observation_kernel import observation_kernel
 
-            self._kernel = observation_kernel
+        self._kernel = observation_kernel
 
     def build(self, sim: "Simulator") -> np.ndarray:
         """The observations of all robots.
@@ -127,17 +125,9 @@ class ObservationBuilder:
         out = np.zeros((E, N, self.size), dtype=np.float32)  # float64 values are rounded on assignment
         pos = sim.positions
         p0 = self._pos0
-        if self._kernel is not None:
-            self._kernel(pos, sim.headings, self._lo, self._span, not self._unbounded, self._grid, self._padded,
-                         self._pnx, self._pad, self._clip_lo, self._clip, self._stencil_flat, sim.covered, out, p0,
-                         self._patch_sl.start)
-        else:
-            norm = 2.0 * (pos - self._lo) / self._span - 1.0
-            out[..., p0:p0 + 2] = norm if self._unbounded else np.clip(norm, -1.0, 1.0)
-            theta = sim.headings
-            out[..., p0 + 2] = np.cos(theta)
-            out[..., p0 + 3] = np.sin(theta)
-            out[..., self._patch_sl] = self._patch(sim)
+        self._kernel(pos, sim.headings, self._lo, self._span, not self._unbounded, self._grid, self._padded,
+                     self._pnx, self._pad, self._clip_lo, self._clip, self._stencil_flat, sim.covered, out, p0,
+                     self._patch_sl.start)
         o0 = self._osc0
         for sl, x in zip(sim.group_slices, sim.states):
             w = min(x.shape[-1], _OSC_WIDTH)
@@ -162,17 +152,6 @@ class ObservationBuilder:
         nearest = np.take_along_axis(rel, k[..., None, None], axis=2)[:, :, 0]   # (E, N, 2)
         offset = np.where(any_[..., None], np.clip(nearest / self._span, -1.0, 1.0), 0.0)
         return offset, any_[..., None].astype(float)
-
-    def _patch(self, sim: "Simulator") -> np.ndarray:
-        """``(E, N, P²)`` bool coverage patch, True for covered, blocked or outside cells."""
-        g = sim.grid
-        base = np.floor((sim.positions - g.origin) / g.cell_size).astype(np.int64)   # (E, N, 2)
-        # robots far off the grid are clipped to a cell whose whole patch is off it, as theirs is
-        np.clip(base, -(self._pad - self.patch // 2), self._clip, out=base)
-        origin = (base[..., 1] + self._pad) * self._pnx + base[..., 0] + self._pad     # (E, N)
-        flat = self._padded[origin[..., None] + self._stencil_flat]                   # (E, N, P²)
-        env = np.arange(sim.n_envs)[:, None, None]
-        return (flat < 0) | sim.covered[env, flat]
 
     def _neighbours(self, sim: "Simulator") -> np.ndarray:
         """``(E, N)`` fraction of the other robots within communication range (links before drops).

@@ -35,8 +35,7 @@ from ..world.cover import cover_robot, refresh, unchanged
 from ..world.inside import inside_at
 from ..world.mirror import bounce_walls, clear_step
 
-__all__ = ["KERNELS", "STATE_DIM", "Scratch", "StepActions", "StepOut", "cover_bounced",
-           "observation_kernel"]
+__all__ = ["KERNELS", "STATE_DIM", "Scratch", "StepActions", "StepOut", "cover_bounced"]
 
 #: Width of the packed oscillator state of every robot.
 STATE_DIM = 4
@@ -276,52 +275,3 @@ def cover_bounced(env, robot, grid, r2, end, travelled, state):
         path_length[e, n] += travelled[e, n]
         cover_robot(end[e, n, 0], end[e, n, 1], r2[n], grid, footprint, anchor, e, n, scratch, covered, visits,
                     counts, maps, use_maps)
-
-
-@njit(cache=True, error_model="numpy")
-def observation_kernel(pos, theta, lo, span, clip, gf, padded, pnx, pad, clip_lo, clip_hi, stencil, covered, out,
-                       p0, q0):
-    """Position, heading and coverage-patch fields of the observations (see :mod:`swarmsearch.environment.observation`).
-
-    Args:
-        pos: ``(E, N, 2)``; theta: ``(E, N)``; lo, span: ``(2,)`` the window; clip: clip positions to [-1, 1].
-        gf: coverage grid origin (2) and cell size; padded, pnx, pad: the observation's padded lookup;
-            clip_lo, clip_hi: ``(2,)`` cell clip; stencil: ``(P²,)`` flat offsets; covered: ``(E, C)``.
-        out: ``(E, N, D)`` float32, written at ``p0`` (position, heading) and ``q0`` (patch).
-    """
-    E, N = pos.shape[0], pos.shape[1]
-    S = stencil.shape[0]
-    for e in range(E):
-        for n in range(N):
-            px, py = pos[e, n, 0], pos[e, n, 1]
-            ux = 2.0 * (px - lo[0]) / span[0] - 1.0
-            uy = 2.0 * (py - lo[1]) / span[1] - 1.0
-            if clip:
-                ux, uy = min(max(ux, -1.0), 1.0), min(max(uy, -1.0), 1.0)
-            out[e, n, p0], out[e, n, p0 + 1] = ux, uy
-            out[e, n, p0 + 2], out[e, n, p0 + 3] = math.cos(theta[e, n]), math.sin(theta[e, n])
-            bx = min(max(math.floor((px - gf[0]) / gf[2]), clip_lo[0]), clip_hi[0])
-            by = min(max(math.floor((py - gf[1]) / gf[2]), clip_lo[1]), clip_hi[1])
-            origin = (by + pad) * pnx + bx + pad
-            for a in range(S):
-                c = padded[origin + stencil[a]]
-                out[e, n, q0 + a] = 1.0 if c < 0 or covered[e, c] else 0.0
-
-
-@njit(cache=True, error_model="numpy")
-def _rk4_step(kind, p, g, h, A, b, x, out, e, n):
-    """The classical RK4 step of :func:`_rk_step`, unrolled (the same operations in the same order)."""
-    x0, x1, x2, x3 = x[e, n, 0], x[e, n, 1], x[e, n, 2], x[e, n, 3]
-    a1, a2, a3 = A[1, 0], A[2, 1], A[3, 2]
-    k00, k01, k02, k03 = _deriv(kind, p, g, x0, x1, x2, x3)
-    k10, k11, k12, k13 = _deriv(kind, p, g, x0 + h * (a1 * k00), x1 + h * (a1 * k01), x2 + h * (a1 * k02),
-                                x3 + h * (a1 * k03))
-    k20, k21, k22, k23 = _deriv(kind, p, g, x0 + h * (a2 * k10), x1 + h * (a2 * k11), x2 + h * (a2 * k12),
-                                x3 + h * (a2 * k13))
-    k30, k31, k32, k33 = _deriv(kind, p, g, x0 + h * (a3 * k20), x1 + h * (a3 * k21), x2 + h * (a3 * k22),
-                                x3 + h * (a3 * k23))
-    b0, b1, b2, b3 = b[0], b[1], b[2], b[3]
-    out[e, n, 0] = x0 + h * (b0 * k00 + b1 * k10 + b2 * k20 + b3 * k30)
-    out[e, n, 1] = x1 + h * (b0 * k01 + b1 * k11 + b2 * k21 + b3 * k31)
-    out[e, n, 2] = x2 + h * (b0 * k02 + b1 * k12 + b2 * k22 + b3 * k32)
-    out[e, n, 3] = x3 + h * (b0 * k03 + b1 * k13 + b2 * k23 + b3 * k33)
