@@ -5,6 +5,8 @@ Four envs, each stepped with random actions drawn up front, episodes reset outsi
 - ``swarmsearch_radio``: 8 Lorenz robots in the 20 m square with a 5 m radio (``[comms] range = 5``,
   ``share_coverage``: the coverage patch of the observation is the team's knowledge, and the
   neighbour count is filled in), one substep per env step, coverage on;
+- ``swarmsearch_radio_knowledge``: the same radio without shared coverage maps (team knowledge of
+  targets and the neighbour count in the observation, no per-robot maps merged);
 - ``swarmsearch_no_radio``: the same 8 robots without radio;
 - ``dsse``: DSSE ``DroneSwarmSearch``, 8 drones on a 40 x 40 grid (the README's search setup: 4
   persons drifting from (15, 15), 300 steps an episode, drones placed by ``reset`` options; its
@@ -13,7 +15,8 @@ Four envs, each stepped with random actions drawn up front, episodes reset outsi
 
 A peer that is not installed (``pip install DSSE mpe2``, see ``benchmarks/README.md``) or fails is
 reported under ``missing`` with its rate and ratios ``null``. The ratios are env steps per second of
-the swarmsearch env over the peer's: ``radio_vs_dsse``, ``radio_vs_mpe2``, ``no_radio_vs_mpe2``.
+the swarmsearch env over the peer's: ``radio_vs_dsse``, ``radio_vs_mpe2`` (shared maps),
+``radio_knowledge_vs_dsse``, ``radio_knowledge_vs_mpe2``, ``no_radio_vs_mpe2``.
 
 Usage: ``python benchmarks/perf_env.py [--steps 2000]``; ``--profile`` prints a pyinstrument profile
 of the radio env instead (needs ``pip install pyinstrument``): the call tree, then the top 10
@@ -79,9 +82,11 @@ def _actions_for(env, steps: int, seed: int = 0, options: dict | None = None):
     return lambda k: {a: table[a][k] for a in env.agents}
 
 
-def swarmsearch_env(radio: bool, max_cycles: int = 100_000):
-    """The 8-robot swarmsearch ParallelEnv: with the 5 m radio, or the same square without it."""
-    scenario = pc.radio_scenario(ROBOTS, comm_range=RADIO_RANGE) if radio else pc.square_scenario(ROBOTS)
+def swarmsearch_env(radio: bool, max_cycles: int = 100_000, share_coverage: bool = True):
+    """The 8-robot swarmsearch ParallelEnv: with the 5 m radio (merging coverage maps or not), or the
+    same square without it."""
+    scenario = (pc.radio_scenario(ROBOTS, comm_range=RADIO_RANGE, share_coverage=share_coverage) if radio
+                else pc.square_scenario(ROBOTS))
     return ss.parallel_env(scenario=scenario, max_cycles=max_cycles, substeps=1)
 
 
@@ -191,9 +196,11 @@ def main() -> None:
         return
     rates: dict[str, float | None] = {}
     envs = {"swarmsearch_radio": f"swarmsearch {ROBOTS} robots, 20 m square, {RADIO_RANGE:g} m radio, shared coverage",
+            "swarmsearch_radio_knowledge": f"swarmsearch {ROBOTS} robots, 20 m square, {RADIO_RANGE:g} m radio",
             "swarmsearch_no_radio": f"swarmsearch {ROBOTS} robots, 20 m square, no radio"}
-    for name, radio in (("swarmsearch_radio", True), ("swarmsearch_no_radio", False)):
-        env = swarmsearch_env(radio)
+    for name, radio, share in (("swarmsearch_radio", True, True), ("swarmsearch_radio_knowledge", True, False),
+                               ("swarmsearch_no_radio", False, False)):
+        env = swarmsearch_env(radio, share_coverage=share)
         rates[name] = _rate(env, a.steps, _actions_for(env, a.steps))
     missing: dict[str, str] = {}
     for name, (make, dist, what) in PEERS.items():
@@ -219,6 +226,8 @@ def main() -> None:
         out[f"{name}_env_steps_per_s"] = rate
     out["radio_vs_dsse"] = ratio("swarmsearch_radio", "dsse")
     out["radio_vs_mpe2"] = ratio("swarmsearch_radio", "mpe2")
+    out["radio_knowledge_vs_dsse"] = ratio("swarmsearch_radio_knowledge", "dsse")
+    out["radio_knowledge_vs_mpe2"] = ratio("swarmsearch_radio_knowledge", "mpe2")
     out["no_radio_vs_mpe2"] = ratio("swarmsearch_no_radio", "mpe2")
     out["missing"] = missing
     print(json.dumps(out, indent=1))
