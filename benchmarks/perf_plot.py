@@ -29,11 +29,11 @@ def main(src: str, dst: str) -> None:
         y = [1e9 * row["s_per_robot_step"] for row in rows]
         ax.plot(x, y, "o-")
         ax.set_xscale("log")
-        ax.set_yscale("log")
+        ax.set_ylim(0, 1.15 * max(y))  # from zero: the growth reads as it is
         ax.set_xlabel(label)
         ax.set_ylabel("ns per robot-step")
         ax.grid(True, which="both", alpha=0.3)
-    fig.suptitle(f"Simulator.step cost, {data['machine']['cpu']} ({data['machine']['cores']} cores), numpy path")
+    fig.suptitle(f"Simulator.step cost, {data['machine']['cpu']} ({data['machine']['cores']} cores), compiled step")
     fig.savefig(dst, dpi=110)
 
 
