@@ -138,3 +138,24 @@ def test_loading_a_scenario_compiles_nothing():
             "print(sum(len(f.signatures) for f in fns))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "0"
+
+
+def test_arrays_set_from_outside_keep_the_compiled_types():
+    """The step calls its kernel's compiled entry point directly after the first call, so what a user
+    assigns is converted to the owned C-contiguous float64 arrays: a float32 or strided assignment
+    steps exactly as the float64 copy does."""
+    a = Simulator(ss.load_scenario("fig6-lorenz-walls"), 2, seed=5)
+    b = Simulator(ss.load_scenario("fig6-lorenz-walls"), 2, seed=5)
+    for s in (a, b):
+        s.step(20)
+    wide = np.zeros((2, 1, 4))
+    wide[..., ::2] = a.positions.astype(np.float32)  # a strided float32 view's values
+    a.positions = wide[..., ::2]
+    b.positions = np.ascontiguousarray(wide[..., ::2], dtype=float)
+    a.phi = a.phi.astype(np.float32)
+    b.phi = b.phi.astype(np.float32).astype(float)
+    for s in (a, b):
+        s.step(50)
+    assert a.positions.dtype == np.float64 and a.positions.flags.c_contiguous
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.visits, b.visits)
