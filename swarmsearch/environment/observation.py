@@ -108,9 +108,19 @@ class ObservationBuilder:
         self._nb = self.slices["neighbours"].start
         self._clip_lo = np.full(2, -(pad - h), dtype=np.int64)
         self._grid = np.array([g.origin[0], g.origin[1], g.cell_size], dtype=float)
+        from ..sim.step import BoundKernel
         from .observation_kernel import observation_kernel
 
-        self._kernel = observation_kernel
+        self._kernel = BoundKernel(observation_kernel)
+        # robots whose oscillator states the step keeps get their tanh field from the kernel
+        compiled = getattr(sim.model, "compiled", (False,) * len(sim.group_slices))
+        self._widths = np.zeros(sim.n_robots, dtype=np.int64)
+        self._other_groups = []
+        for gi, (sl, ok) in enumerate(zip(sim.group_slices, compiled)):
+            if ok:
+                self._widths[sl] = min(sim.states[gi].shape[-1], _OSC_WIDTH)
+            else:
+                self._other_groups.append(gi)
 
     def build(self, sim: "Simulator") -> np.ndarray:
         """The observations of all robots.
@@ -125,11 +135,12 @@ class ObservationBuilder:
         out = np.zeros((E, N, self.size), dtype=np.float32)  # float64 values are rounded on assignment
         pos = sim.positions
         p0 = self._pos0
+        o0 = self._osc0
         self._kernel(pos, sim.headings, self._lo, self._span, not self._unbounded, self._grid, self._padded,
                      self._pnx, self._pad, self._clip_lo, self._clip, self._stencil_flat, sim.covered, out, p0,
-                     self._patch_sl.start)
-        o0 = self._osc0
-        for sl, x in zip(sim.group_slices, sim.states):
+                     self._patch_sl.start, sim.state.x, self._widths, self.state_scale, o0)
+        for gi in self._other_groups:
+            sl, x = sim.group_slices[gi], sim.states[gi]
             w = min(x.shape[-1], _OSC_WIDTH)
             out[:, sl, o0:o0 + w] = np.tanh(x[..., :w] / self.state_scale)
         out[..., self._search] = sim.discovery.searching

@@ -27,6 +27,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from ..errors import SwarmsearchError, did_you_mean
+from .action_kernel import clip_actions
 from .observation import ObservationBuilder
 from ..sim.simulator import Simulator
 from ..schema.spec import Scenario
@@ -213,12 +214,10 @@ class SwarmSearchParallelEnv(ParallelEnv):
         """``(speed scale (1, N), turn rate (1, N) [rad/s])`` from an action dict."""
         a = self._actions
         if actions and len(actions) == len(self.possible_agents) and list(actions) == self.possible_agents:
-            # the common case: every agent, in order, each a 2-vector: one conversion, one check
+            # the common case: every agent, in order, each a 2-vector: one conversion, one compiled clip
             try:
                 a[:] = np.asarray(list(actions.values()), dtype=float).reshape(a.shape)
             except (TypeError, ValueError):
-                return self._action_arrays_checked(actions)
-            if not np.isfinite(a).all():
                 return self._action_arrays_checked(actions)
         else:
             a[:] = self._neutral
@@ -234,11 +233,10 @@ class SwarmSearchParallelEnv(ParallelEnv):
                         a[i] = act.reshape(2)
                 except (TypeError, ValueError):
                     return self._action_arrays_checked(actions)
-                if not np.isfinite(a).all():
-                    return self._action_arrays_checked(actions)
-        np.minimum(np.maximum(a, self._act_low, out=a), self._act_high, out=a)
-        self._speed_view[0] = a[:, 0]
-        return self._speed_view, self._turn_rate()
+        if not clip_actions(a, self._act_low, self._act_high, self.max_turn_rate, self._speed_view, self._turn_buf):
+            return self._action_arrays_checked(actions)
+        return self._speed_view, self._turn_buf
+
     def _action_arrays_checked(self, actions: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`_action_arrays` agent by agent, raising on the first bad entry."""
         a = self._actions
@@ -253,13 +251,8 @@ class SwarmSearchParallelEnv(ParallelEnv):
             if not np.isfinite(v).all():
                 raise SwarmsearchError(f"action of {agent} is not finite: {v.tolist()}")
             a[i] = v
-        np.clip(a, self._act_low, self._act_high, out=a)
-        self._speed_view[0] = a[:, 0]
-        return self._speed_view, self._turn_rate()
-
-    def _turn_rate(self) -> np.ndarray:
-        np.multiply(self._actions[:, 1], self.max_turn_rate, out=self._turn_buf[0])
-        return self._turn_buf
+        clip_actions(a, self._act_low, self._act_high, self.max_turn_rate, self._speed_view, self._turn_buf)
+        return self._speed_view, self._turn_buf
 
     def _covered_cells(self) -> int:
         return int(self.sim.n_covered[0])

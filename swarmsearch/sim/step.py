@@ -26,7 +26,7 @@ def new_out(state: State) -> StepOut:
     E, N = state.positions.shape[:2]
     en = E * N
     block = np.empty(en * 5)  # one allocation; each array a C-contiguous part of it
-    x = np.zeros_like(state.x)
+    x = np.empty_like(state.x)  # the kernel writes the robots it advances; the others' rows are unused
     return StepOut(pos=block[:2 * en].reshape(E, N, 2), sigma=block[2 * en:3 * en].reshape(E, N),
                    phi=block[3 * en:4 * en].reshape(E, N), theta=block[4 * en:].reshape(E, N), x=x)
 
