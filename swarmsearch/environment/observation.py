@@ -112,6 +112,7 @@ class ObservationBuilder:
         from .observation_kernel import observation_kernel
 
         self._kernel = BoundKernel(observation_kernel)
+        self._no_counts = np.zeros((sim.n_envs, sim.n_robots), dtype=np.int64)
         # robots whose oscillator states the step keeps get their tanh field from the kernel
         compiled = getattr(sim.model, "compiled", (False,) * len(sim.group_slices))
         self._widths = np.zeros(sim.n_robots, dtype=np.int64)
@@ -138,7 +139,7 @@ class ObservationBuilder:
         o0 = self._osc0
         self._kernel(pos, sim.headings, self._lo, self._span, not self._unbounded, self._grid, self._padded,
                      self._pnx, self._pad, self._clip_lo, self._clip, self._stencil_flat, sim.covered, out, p0,
-                     self._patch_sl.start, sim.state.x, self._widths, self.state_scale, o0)
+                     self._patch_sl.start, sim.state.x, self._widths, self.state_scale, o0, *self._neighbour_counts(sim))
         for gi in self._other_groups:
             sl, x = sim.group_slices[gi], sim.states[gi]
             w = min(x.shape[-1], _OSC_WIDTH)
@@ -146,8 +147,6 @@ class ObservationBuilder:
         out[..., self._search] = sim.discovery.searching
         if len(self._target_centres):
             out[..., self.slices["target_offset"]], out[..., self.slices["target_flag"]] = self._nearest_target(sim)
-        if N > 1 and sim.scenario.comms.range > 0:
-            out[..., self._nb] = self._neighbours(sim)
         return out
 
     def _nearest_target(self, sim: "Simulator") -> tuple[np.ndarray, np.ndarray]:
@@ -164,13 +163,10 @@ class ObservationBuilder:
         offset = np.where(any_[..., None], np.clip(nearest / self._span, -1.0, 1.0), 0.0)
         return offset, any_[..., None].astype(float)
 
-    def _neighbours(self, sim: "Simulator") -> np.ndarray:
-        """``(E, N)`` fraction of the other robots within communication range (links before drops).
-
-        The counts are those the communication step kept for the current positions
-        (:meth:`~swarmsearch.team.comms.CommsState.counts_for`), so no pair is searched again.
-        """
-        E, N = sim.n_envs, sim.n_robots
-        if N < 2:
-            return np.zeros((E, N))
-        return sim.comms.counts_for(sim.positions) / (N - 1)
+    def _neighbour_counts(self, sim: "Simulator") -> tuple[np.ndarray, float, int]:
+        """``(counts (E, N), N - 1, field index)`` of the neighbour field for the kernel; 0 other robots
+        (one robot, or no radio) leaves the field 0."""
+        N = sim.n_robots
+        if N < 2 or sim.scenario.comms.range <= 0:
+            return self._no_counts, 0.0, self._nb
+        return sim.comms.counts_for(sim.positions), float(N - 1), self._nb

@@ -201,9 +201,9 @@ class SwarmSearchParallelEnv(ParallelEnv):
         cut = self._cycles >= self.max_cycles
         agents = self.agents
         obs, infos = self._observations(), self._infos()
-        rewards = {a: float(reward) for a in agents}
-        terminations = {a: done for a in agents}
-        truncations = {a: cut for a in agents}
+        rewards = dict.fromkeys(agents, float(reward))
+        terminations = dict.fromkeys(agents, done)
+        truncations = dict.fromkeys(agents, cut)
         if done or cut:
             self.agents = []
         if self.render_mode == "human":
@@ -259,6 +259,8 @@ class SwarmSearchParallelEnv(ParallelEnv):
 
     def _observations(self) -> dict[str, np.ndarray]:
         rows = self._current.copy()  # one fresh array per step; each agent gets its own row
+        if len(self.agents) == len(rows):  # every agent alive, in order: the rows as they come
+            return dict(zip(self.agents, rows))
         index = self._index
         return {a: rows[index[a]] for a in self.agents}
 
