@@ -194,6 +194,7 @@ class Simulator:
         self._has_field = bool(self.discovery.has_field.any())
         self._can_search = self.discovery.n_targets > 0 and self.scenario.search.on_found != "release"
         self._scratch = new_scratch(self.model, E)
+        self._last_actions: StepActions | None = None
         self._flags = {(s, k, b): np.array([s, k, b], dtype=np.int64) for s in (0, 1) for k in (0, 1) for b in (0, 1)}
         self._plain = StepActions(flags=self._flags[0, 0, 0], scale=self._ones, turn=self._zeros, delta=self._no_delta,
                                   cpar=self._ones, coff=self._zeros)
@@ -362,12 +363,17 @@ class Simulator:
             delta = np.ascontiguousarray(target_end - start)
         if speed_scale is None and not kernel_turn and not bent:
             actions = self._plain
+        elif not bent and kernel_turn and self._last_actions is not None and \
+                self._last_actions.scale is speed_scale and self._last_actions.turn is turn:
+            actions = self._last_actions  # the same action buffers as the last step (an env's): reused
         else:
             actions = StepActions(flags=self._flags[int(speed_scale is not None), int(kernel_turn), int(bent)],
                                   scale=self._ones if speed_scale is None else _as_en(speed_scale, E, N),
                                   turn=_as_en(turn, E, N) if kernel_turn else self._zeros, delta=delta,
                                   cpar=np.ascontiguousarray(cpar, dtype=float),
                                   coff=np.ascontiguousarray(coff, dtype=float))
+            if not bent and kernel_turn:
+                self._last_actions = actions
         scratch = self._scratch
         out = compiled_step(model, state, actions, scratch, self.arena.contains_fast, self._kernel)
         self.time = (self.steps_done + 1) * dt
