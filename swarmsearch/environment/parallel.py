@@ -191,7 +191,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
         speed, turn = self._action_arrays(actions)
         self.sim.step(self.substeps, speed_scale=speed, turn=turn)
         self._cycles += 1
-        covered, found = self._covered_cells(), int(np.count_nonzero(self.sim.discovery.found[0]))
+        covered, found = self._covered_cells(), self._found_targets()
         reward = (covered - self._n_covered) * self._cell_area + (found - self._n_found) * self.find_reward
         self._n_covered, self._n_found = covered, found
         if self.render_mode is not None:
@@ -253,6 +253,10 @@ class SwarmSearchParallelEnv(ParallelEnv):
             a[i] = v
         clip_actions(a, self._act_low, self._act_high, self.max_turn_rate, self._speed_view, self._turn_buf)
         return self._speed_view, self._turn_buf
+
+    def _found_targets(self) -> int:
+        found = self.sim.discovery.found
+        return int(np.count_nonzero(found[0])) if found.shape[1] else 0
 
     def _covered_cells(self) -> int:
         return int(self.sim.n_covered[0])

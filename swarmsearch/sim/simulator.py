@@ -382,6 +382,8 @@ class Simulator:
         if self.scenario.comms.share_coverage and self.comms.last_labels is not None:
             self.robot_map = spread(self.state.robot_maps, self.comms.last_labels)
         self._adopt(out.x)
+        if model.all_compiled and scratch.flags[2:].all():
+            return  # every group was advanced by the kernel and stayed finite
         pairs = self.comms.last_pairs
         theta = state.theta
         for gi, (sl, ctrl) in enumerate(zip(self.group_slices, self.controllers)):
