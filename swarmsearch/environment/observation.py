@@ -139,12 +139,12 @@ class ObservationBuilder:
         o0 = self._osc0
         self._kernel(pos, sim.headings, self._lo, self._span, not self._unbounded, self._grid, self._padded,
                      self._pnx, self._pad, self._clip_lo, self._clip, self._stencil_flat, sim.covered, out, p0,
-                     self._patch_sl.start, sim.state.x, self._widths, self.state_scale, o0, *self._neighbour_counts(sim))
+                     self._patch_sl.start, sim.state.x, self._widths, self.state_scale, o0, *self._neighbour_counts(sim),
+                     sim.discovery.searching, self._search)
         for gi in self._other_groups:
             sl, x = sim.group_slices[gi], sim.states[gi]
             w = min(x.shape[-1], _OSC_WIDTH)
             out[:, sl, o0:o0 + w] = np.tanh(x[..., :w] / self.state_scale)
-        out[..., self._search] = sim.discovery.searching
         if len(self._target_centres):
             out[..., self.slices["target_offset"]], out[..., self.slices["target_flag"]] = self._nearest_target(sim)
         return out

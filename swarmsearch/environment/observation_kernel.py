@@ -11,7 +11,7 @@ __all__ = ["observation_kernel"]
 
 @njit(cache=True, error_model="numpy")
 def observation_kernel(pos, theta, lo, span, clip, gf, padded, pnx, pad, clip_lo, clip_hi, stencil, covered, out,
-                       p0, q0, x, widths, scale, o0, counts, others, nb):
+                       p0, q0, x, widths, scale, o0, counts, others, nb, searching, s0):
     """Position, heading and coverage-patch fields of the observations (see :mod:`swarmsearch.environment.observation`).
 
     Args:
@@ -22,7 +22,8 @@ def observation_kernel(pos, theta, lo, span, clip, gf, padded, pnx, pad, clip_lo
         x: ``(E, N, 4)`` the oscillator states the step keeps; widths: ``(N,)`` int, how many of a
             robot's components go to the oscillator field at ``o0`` as ``tanh(x / scale)`` (0: the
             caller fills them); counts: ``(E, N)`` int, robots in radio range of each robot, written at
-            ``nb`` divided by the number of other robots ``others`` (0: the field stays 0).
+            ``nb`` divided by the number of other robots ``others`` (0: the field stays 0); searching:
+            ``(E, N)`` bool, written at ``s0`` as 1.0 / 0.0.
     """
     E, N = pos.shape[0], pos.shape[1]
     S = stencil.shape[0]
@@ -45,3 +46,4 @@ def observation_kernel(pos, theta, lo, span, clip, gf, padded, pnx, pad, clip_lo
                 out[e, n, o0 + c] = math.tanh(x[e, n, c] / scale)
             if others > 0.0:
                 out[e, n, nb] = counts[e, n] / others
+            out[e, n, s0] = 1.0 if searching[e, n] else 0.0
