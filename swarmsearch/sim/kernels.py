@@ -116,7 +116,8 @@ class Scratch(NamedTuple):
         pending: ``(E, N)`` uint8, 1 where a robot bounced and its end point is not certainly in the free
             space (the caller checks it exactly, repairs it by the safety rule where needed, and marks
             its coverage);
-        flags: ``(2 + G,)`` int: non-finite step, robots pending, then per compiled group 1 where
+        flags: ``(3 + G,)`` int: non-finite step, robots pending, compiled groups that did not stay
+            finite, then per compiled group 1 where
             its states stayed finite.
     """
 
@@ -177,7 +178,7 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
     n_bounced = 0
     n_walls = pw.walls.shape[0]
     for g in range(G):
-        flags_out[2 + g] = 1
+        flags_out[3 + g] = 1
     for e in range(E):
         for n in range(N):
             sx, sy, rx, ry = pos[e, n, 0], pos[e, n, 1], step[e, n, 0], step[e, n, 1]
@@ -218,7 +219,8 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
                 ok = _advance(gtab[g, 0], p, gh[g], A, b, gr.rk4, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5],
                               gtab[g, 1], x_in, x_out, e, lo, hi, sigma_out, phi_out, rb.gain, theta_out, k)
             if not ok:
-                flags_out[2 + g] = 0
+                flags_out[3 + g] = 0
+                flags_out[2] += 1
     flags_out[1] = n_bounced
 
 

@@ -382,13 +382,13 @@ class Simulator:
         if self.scenario.comms.share_coverage and self.comms.last_labels is not None:
             self.robot_map = spread(self.state.robot_maps, self.comms.last_labels)
         self._adopt(out.x)
-        if model.all_compiled and scratch.flags[2:].all():
+        if model.all_compiled and not scratch.flags[2]:
             return  # every group was advanced by the kernel and stayed finite
         pairs = self.comms.last_pairs
         theta = state.theta
         for gi, (sl, ctrl) in enumerate(zip(self.group_slices, self.controllers)):
             if model.compiled[gi]:
-                ok = scratch.flags[2 + int(model.robots.group[sl.start])]
+                ok = scratch.flags[3 + int(model.robots.group[sl.start])]
             elif self._networks[gi] is not None:
                 self.states[gi] = self._advance_network(gi, sl, ctrl, pairs)
                 ok = np.isfinite(self.states[gi]).all()

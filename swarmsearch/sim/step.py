@@ -25,17 +25,20 @@ def new_out(state: State) -> StepOut:
     """Fresh arrays for the state one step writes."""
     E, N = state.positions.shape[:2]
     en = E * N
-    block = np.empty(en * 5)  # one allocation; each array a C-contiguous part of it
-    x = np.empty_like(state.x)  # the kernel writes the robots it advances; the others' rows are unused
+    d = state.x.shape[2]
+    # one allocation, each array a C-contiguous part of it; the kernel writes the oscillator rows of the
+    # robots it advances (the others' rows are unused)
+    block = np.empty(en * (5 + d))
     return StepOut(pos=block[:2 * en].reshape(E, N, 2), sigma=block[2 * en:3 * en].reshape(E, N),
-                   phi=block[3 * en:4 * en].reshape(E, N), theta=block[4 * en:].reshape(E, N), x=x)
+                   phi=block[3 * en:4 * en].reshape(E, N), theta=block[4 * en:5 * en].reshape(E, N),
+                   x=block[5 * en:].reshape(E, N, d))
 
 
 def new_scratch(model: Model, n_envs: int) -> Scratch:
     """The work arrays of a step, made once and reused."""
     E, N = n_envs, model.n_robots
     return Scratch(nbs=np.zeros((E, N), dtype=np.int64), travelled=np.zeros((E, N)), contact=np.zeros((E, N, 2)),
-                   before=np.zeros((E, N, 2)), pending=np.zeros((E, N), dtype=np.uint8), flags=np.zeros(2 + model.groups.table.shape[0], dtype=np.int64))
+                   before=np.zeros((E, N, 2)), pending=np.zeros((E, N), dtype=np.uint8), flags=np.zeros(3 + model.groups.table.shape[0], dtype=np.int64))
 
 
 class BoundKernel:
@@ -72,7 +75,7 @@ def step(model: Model, state: State, actions: StepActions, scratch: Scratch,
         state: updated in place (positions, headings and heading maps are replaced by fresh arrays).
         actions: speed factors, turn rates, a caller's step and concentric-search heading maps.
         scratch: work arrays from :func:`new_scratch`; after the call, ``scratch.flags`` say which
-            compiled groups stayed finite (``flags[2 + g]``).
+            compiled groups stayed finite (``flags[3 + g]``; ``flags[2]`` counts those that did not).
         inside: ``(B, 2) -> (B,)`` bool, the arena's exact free-space test (safety rule).
         kernel: the model's kernel bound by :class:`BoundKernel` (``None``: dispatched each call).
 
