@@ -262,7 +262,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
         return int(self.sim.n_covered[0])
 
     def _observations(self) -> dict[str, np.ndarray]:
-        rows = self._current.copy()  # one fresh array per step; each agent gets its own row
+        rows = self._current  # a fresh array each step (the builder's); each agent gets its own row
         if len(self.agents) == len(rows):  # every agent alive, in order: the rows as they come
             return dict(zip(self.agents, rows))
         index = self._index

@@ -258,10 +258,12 @@ class CommsState:
             deliver_kernel(kn, self._work, self._iwork, out)
             return out
         iw = self._iwork
-        pairs = np.empty((3, self._capacity), dtype=np.int64)
-        counts = np.empty(self._en, dtype=np.int64)
-        labels = np.empty(self._en, dtype=np.int64)
-        n_comp = np.empty(self.n_envs, dtype=np.int64)
+        en = self.n_envs * self.n_robots
+        block = np.empty(3 * self._capacity + 2 * en + self.n_envs, dtype=np.int64)  # fresh, one allocation
+        pairs = block[:3 * self._capacity].reshape(3, self._capacity)
+        counts = block[3 * self._capacity:3 * self._capacity + en].reshape(self._en)
+        labels = block[3 * self._capacity + en:3 * self._capacity + 2 * en].reshape(self._en)
+        n_comp = block[3 * self._capacity + 2 * en:]
         args = (kn, self._work, iw, pairs, counts, labels, n_comp, out)
         status = radio_kernel(pos, self.comm_range, _NO_DRAWS, self.drop, 0, *args)
         if status == GROW:
