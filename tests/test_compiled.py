@@ -159,3 +159,17 @@ def test_arrays_set_from_outside_keep_the_compiled_types():
     assert a.positions.dtype == np.float64 and a.positions.flags.c_contiguous
     np.testing.assert_array_equal(a.positions, b.positions)
     np.testing.assert_array_equal(a.visits, b.visits)
+
+
+def test_a_simulator_pickles_and_copies_with_its_bound_kernels():
+    import copy
+    import pickle
+
+    sim = Simulator(ss.load_scenario("office"), 2, seed=3)
+    sim.step(5)
+    twins = [pickle.loads(pickle.dumps(sim)), copy.deepcopy(sim)]
+    sim.step(20)
+    for twin in twins:
+        twin.step(20)
+        np.testing.assert_array_equal(twin.positions, sim.positions)
+        np.testing.assert_array_equal(twin.known, sim.known)

@@ -108,7 +108,7 @@ class ObservationBuilder:
         self._nb = self.slices["neighbours"].start
         self._clip_lo = np.full(2, -(pad - h), dtype=np.int64)
         self._grid = np.array([g.origin[0], g.origin[1], g.cell_size], dtype=float)
-        from ..sim.step import BoundKernel
+        from ..compiled import BoundKernel
         from .observation_kernel import observation_kernel
 
         self._kernel = BoundKernel(observation_kernel)

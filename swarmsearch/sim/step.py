@@ -12,6 +12,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..compiled import BoundKernel
 from ..errors import SwarmsearchError
 from ..world.reflect import repair
 from .kernels import KERNELS, Scratch, StepActions, StepOut, cover_bounced
@@ -39,31 +40,6 @@ def new_scratch(model: Model, n_envs: int) -> Scratch:
     E, N = n_envs, model.n_robots
     return Scratch(nbs=np.zeros((E, N), dtype=np.int64), travelled=np.zeros((E, N)), contact=np.zeros((E, N, 2)),
                    before=np.zeros((E, N, 2)), pending=np.zeros((E, N), dtype=np.uint8), flags=np.zeros(3 + model.groups.table.shape[0], dtype=np.int64))
-
-
-class BoundKernel:
-    """A compiled kernel called without numba's per-call type dispatch.
-
-    The first call goes through the dispatcher (which compiles, or loads from the disk cache, and
-    checks the types); later calls go straight to the machine code compiled for those argument types
-    (about 3 µs instead of 10 µs per call for the step's nested tuples of arrays). The caller owns
-    every array it passes and keeps their dtypes, dimensions and C layout from call to call; the
-    simulator does (its setters make arrays C-contiguous float64).
-    """
-
-    def __init__(self, dispatcher) -> None:
-        self.dispatcher = dispatcher
-        self._entry = None
-
-    def __call__(self, *args):
-        if self._entry is not None:
-            return self._entry(*args)
-        result = self.dispatcher(*args)
-        from numba import typeof
-
-        compiled = self.dispatcher.overloads.get(tuple(typeof(a) for a in args))
-        self._entry = getattr(compiled, "entry_point", None) or self.dispatcher
-        return result
 
 
 def step(model: Model, state: State, actions: StepActions, scratch: Scratch,

@@ -20,6 +20,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
+from ..compiled import BoundKernel
 from ..errors import SwarmsearchError
 from .neighbors import neighbor_counts, neighbor_pairs, pair_capacity
 from .radio import (GROW, I_KEPT, I_LATENCY, I_PAIRS, I_PARENT, NEED_DRAWS, NOT_FINITE, components_kernel,
@@ -200,6 +201,7 @@ class CommsState:
         self._iwork = np.zeros(I_PARENT + m, dtype=np.int64)
         self._iwork[I_LATENCY] = self.latency
         self._capacity = pair_capacity(self.n_envs, self.n_robots)
+        self._radio = BoundKernel(radio_kernel)  # the same argument types every step
         self._singletons: np.ndarray | None = None
         self._counted: np.ndarray | None = None
         self.reset()
@@ -265,18 +267,18 @@ class CommsState:
         labels = block[3 * self._capacity + en:3 * self._capacity + 2 * en].reshape(self._en)
         n_comp = block[3 * self._capacity + 2 * en:]
         args = (kn, self._work, iw, pairs, counts, labels, n_comp, out)
-        status = radio_kernel(pos, self.comm_range, _NO_DRAWS, self.drop, 0, *args)
+        status = self._radio(pos, self.comm_range, _NO_DRAWS, self.drop, 0, *args)
         if status == GROW:
             self._capacity = int(iw[I_PAIRS]) + int(iw[I_PAIRS]) // 4
             pairs = np.empty((3, self._capacity), dtype=np.int64)
             args = (kn, self._work, iw, pairs, counts, labels, n_comp, out)
-            status = radio_kernel(pos, self.comm_range, _NO_DRAWS, self.drop, 0, *args)
+            status = self._radio(pos, self.comm_range, _NO_DRAWS, self.drop, 0, *args)
         if status == NOT_FINITE:
             raise SwarmsearchError("positions contain NaN or infinite coordinates")
         if status == NEED_DRAWS:
             n = int(iw[I_PAIRS])
             draws = self.rng.random(n) if n > 0 else _NO_DRAWS
-            radio_kernel(pos, self.comm_range, draws, self.drop, 1, *args)
+            self._radio(pos, self.comm_range, draws, self.drop, 1, *args)
         kept = int(iw[I_KEPT])
         self.last_pairs = (pairs[0, :kept], pairs[1, :kept], pairs[2, :kept])
         self.last_labels = labels

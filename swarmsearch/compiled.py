@@ -1,0 +1,34 @@
+"""Calling compiled code: a numba kernel bound to the machine code of its first call's types."""
+
+from __future__ import annotations
+
+__all__ = ["BoundKernel"]
+
+
+class BoundKernel:
+    """A compiled kernel called without numba's per-call type dispatch.
+
+    The first call goes through the dispatcher (which compiles, or loads from the disk cache, and
+    checks the types); later calls go straight to the machine code compiled for those argument types
+    (about 3 µs instead of 10 µs per call for the step's nested tuples of arrays). The caller owns
+    every array it passes and keeps their dtypes, dimensions and C layout from call to call; the
+    simulator does (its setters make arrays C-contiguous float64).
+    """
+
+    def __init__(self, dispatcher) -> None:
+        self.dispatcher = dispatcher
+        self._entry = None
+
+    def __getstate__(self) -> dict:
+        """Pickled and copied without the entry point (bound again on the first call)."""
+        return {"dispatcher": self.dispatcher, "_entry": None}
+
+    def __call__(self, *args):
+        if self._entry is not None:
+            return self._entry(*args)
+        result = self.dispatcher(*args)
+        from numba import typeof
+
+        compiled = self.dispatcher.overloads.get(tuple(typeof(a) for a in args))
+        self._entry = getattr(compiled, "entry_point", None) or self.dispatcher
+        return result
