@@ -31,6 +31,7 @@ from ..errors import IntegrationError, OscillatorError
 from ..schema.spec import Scenario
 from ..targets.discovery import Discovery
 from ..team.comms import CommsState, spread
+from ..team.heading import embed
 from ..team.planners import Controller, OscillatorController, make_controller
 from ..team.steering import coverage_bias_turn
 from ..world.arena import Arena
@@ -324,7 +325,7 @@ class Simulator:
         raw = np.empty((self.n_envs, self.n_robots))
         for sl, ctrl, x in zip(self.group_slices, self.controllers, self.states):
             raw[:, sl] = ctrl.raw_heading(x, self.positions[:, sl])
-        return self.sigma * self.gain * raw + self.phi
+        return embed(self.sigma, self.gain, raw, self.phi)
 
     def step(self, n: int = 1, speed_scale: np.ndarray | None = None, turn: np.ndarray | None = None) -> None:
         """Advance ``n`` steps of ``dt``.
@@ -402,8 +403,8 @@ class Simulator:
                 raise IntegrationError(f"{name}: state became non-finite at t={self.time:g} s; "
                                        f"dt={dt:g} (time_scale included) is too large for {self.tableau.name}")
             if not model.compiled[gi]:
-                theta[:, sl] = state.sigma[:, sl] * self.gain[sl] * ctrl.raw_heading(self.states[gi], state.positions[:, sl]) \
-                    + state.phi[:, sl]
+                theta[:, sl] = embed(state.sigma[:, sl], self.gain[sl], ctrl.raw_heading(self.states[gi], state.positions[:, sl]),
+                                     state.phi[:, sl])
 
     def _mark_robot_maps(self) -> None:
         """Each robot marks its own footprint on its own coverage map (at reset; the step marks the cells
