@@ -206,11 +206,18 @@ class CommsState:
         self._counted: np.ndarray | None = None
         self.reset()
 
+    @property
+    def last_pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(env, i, j)``, each ``(P,)``: the graph of the last update after drops (empty before one)."""
+        if self._last_pairs is None:
+            self._last_pairs = (self._pairs[0], self._pairs[1], self._pairs[2])
+        return self._last_pairs
+
     def reset(self) -> None:
         """Forget every message in transit and the last graph (the rng is left as it is)."""
         self._iwork[:I_LATENCY] = 0
-        z = np.zeros(0, dtype=np.int64)
-        self.last_pairs: tuple[np.ndarray, np.ndarray, np.ndarray] = (z, z.copy(), z.copy())
+        self._pairs = np.zeros((3, 0), dtype=np.int64)  # the last graph: (env, i, j) rows, kept columns
+        self._last_pairs: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.last_labels: np.ndarray | None = None
         self.n_components = np.full(self.n_envs, self.n_robots, dtype=np.int64)
         self.neighbor_counts: np.ndarray | None = None
@@ -280,7 +287,7 @@ class CommsState:
             draws = self.rng.random(n) if n > 0 else _NO_DRAWS
             self._radio(pos, self.comm_range, draws, self.drop, 1, *args)
         kept = int(iw[I_KEPT])
-        self.last_pairs = (pairs[0, :kept], pairs[1, :kept], pairs[2, :kept])
+        self._pairs, self._last_pairs = pairs[:, :kept], None
         self.last_labels = labels
         self.n_components = n_comp
         self.neighbor_counts = counts
