@@ -141,6 +141,7 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
     gtab, gpar, gh, A, b = gr.table, gr.params, gr.h, gr.A, gr.b
     G = gtab.shape[0]
     use_scale, use_turn, use_delta = act.flags[0], act.flags[1], act.flags[2]
+    flags_out[0], flags_out[1] = 0, 0
     k = np.empty((max(b.shape[0], 1), 4))
     trace = np.empty(5)
     scratch = np.empty(footprint.shape[2], dtype=np.int64)
@@ -177,6 +178,7 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
             step[e, n, 0], step[e, n, 1] = dx, dy
     n_bounced = 0
     n_walls = pw.walls.shape[0]
+    flags_out[2] = 0
     for g in range(G):
         flags_out[3 + g] = 1
     for e in range(E):

@@ -25,14 +25,9 @@ __all__ = ["BoundKernel", "Scratch", "StepActions", "StepOut", "new_out", "new_s
 def new_out(state: State) -> StepOut:
     """Fresh arrays for the state one step writes."""
     E, N = state.positions.shape[:2]
-    en = E * N
-    d = state.x.shape[2]
-    # one allocation, each array a C-contiguous part of it; the kernel writes the oscillator rows of the
-    # robots it advances (the others' rows are unused)
-    block = np.empty(en * (5 + d))
-    return StepOut(pos=block[:2 * en].reshape(E, N, 2), sigma=block[2 * en:3 * en].reshape(E, N),
-                   phi=block[3 * en:4 * en].reshape(E, N), theta=block[4 * en:5 * en].reshape(E, N),
-                   x=block[5 * en:].reshape(E, N, d))
+    sigma, phi, theta = np.empty((3, E, N))  # three C-contiguous (E, N) rows of one allocation
+    # the kernel writes the oscillator rows of the robots it advances (the others' rows are unused)
+    return StepOut(pos=np.empty((E, N, 2)), sigma=sigma, phi=phi, theta=theta, x=np.empty_like(state.x))
 
 
 def new_scratch(model: Model, n_envs: int) -> Scratch:
@@ -62,7 +57,6 @@ def step(model: Model, state: State, actions: StepActions, scratch: Scratch,
         SwarmsearchError: a non-finite position or step (nothing is changed then).
     """
     out = new_out(state)
-    scratch.flags[:] = 0
     (kernel or KERNELS[model.kind])(model.walls, model.free, model.grid, model.robots, model.groups, model.dt,
                                     model.max_bounces, state.kernel_view(), actions, out, scratch)
     if scratch.flags[0]:
