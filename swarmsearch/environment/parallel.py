@@ -270,9 +270,10 @@ class SwarmSearchParallelEnv(ParallelEnv):
 
     def _infos(self) -> dict[str, dict]:
         n_free = max(self.sim.grid.n_free, 1)
-        info = {"coverage": self._n_covered / n_free, "covered_area": self._n_covered * self._cell_area,
-                "targets_found": self._n_found, "time": float(self.sim.time), "cycle": self._cycles}
-        return {a: dict(info) for a in self.agents}
+        coverage, area = self._n_covered / n_free, self._n_covered * self._cell_area
+        found, time, cycle = self._n_found, float(self.sim.time), self._cycles
+        return {a: {"coverage": coverage, "covered_area": area, "targets_found": found, "time": time, "cycle": cycle}
+                for a in self.agents}
 
     def observe(self, agent: str) -> np.ndarray:
         """The current observation of one agent (a copy)."""
