@@ -1,6 +1,6 @@
 """Target 2: ``ParallelEnv.step`` against its PettingZoo peers (DSSE, MPE2), all in the same run.
 
-Four envs, each stepped with random actions drawn up front, episodes reset outside the timed loop:
+The envs, each stepped with random actions drawn up front, episodes reset outside the timed loop:
 
 - ``swarmsearch_radio``: 8 Lorenz robots in the 20 m square with a 5 m radio (``[comms] range = 5``,
   ``share_coverage``: the coverage patch of the observation is the team's knowledge, and the
@@ -11,7 +11,9 @@ Four envs, each stepped with random actions drawn up front, episodes reset outsi
 - ``dsse``: DSSE ``DroneSwarmSearch``, 8 drones on a 40 x 40 grid (the README's search setup: 4
   persons drifting from (15, 15), 300 steps an episode, drones placed by ``reset`` options; its
   persons and detections draw from Python's ``random``, which ``reset(seed=...)`` does not seed);
-- ``mpe2``: MPE2 ``simple_spread_v4``, ``N = 8``, continuous actions, 25 steps an episode.
+- ``mpe2``: MPE2 ``simple_spread_v4``, ``N = 8``, continuous actions, 25 steps an episode;
+- ``vmas``: VMAS ``discovery`` (8 agents searching targets), one env on the CPU, through VMAS's own
+  API (VMAS is built to batch thousands of envs; one env is the PettingZoo-like use).
 
 A peer that is not installed (``pip install DSSE mpe2``, see ``benchmarks/README.md``) or fails is
 reported under ``missing`` with its rate and ratios ``null``. The ratios are env steps per second of
@@ -109,6 +111,27 @@ def mpe2_env():
     from mpe2 import simple_spread_v4
 
     return simple_spread_v4.parallel_env(N=ROBOTS, max_cycles=25, continuous_actions=True), None
+
+
+def vmas_rate(steps: int) -> float:
+    """Env steps per second of VMAS ``discovery`` (8 agents searching targets, one env on the CPU,
+    continuous actions), stepped through VMAS's own API (a list of per-agent action tensors), random
+    actions drawn up front, best of 3 blocks."""
+    import torch
+    import vmas
+
+    env = vmas.make_env(scenario="discovery", num_envs=1, device="cpu", continuous_actions=True,
+                        n_agents=ROBOTS, max_steps=None, seed=0)
+    env.reset(seed=0)
+    gen = torch.Generator().manual_seed(0)
+    table = [[torch.rand(1, 2, generator=gen) * 2 - 1 for _ in range(ROBOTS)] for _ in range(min(steps, 500))]
+    best = 0.0
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for k in range(steps):
+            env.step(table[k % len(table)])
+        best = max(best, steps / (time.perf_counter() - t0))
+    return best
 
 
 PEERS = {
@@ -216,11 +239,21 @@ def main() -> None:
             rates[name] = None
             missing[name] = f"failed: {type(e).__name__}: {e}"
 
+    envs["vmas"] = f"VMAS discovery {ROBOTS} agents, 1 env on the CPU, its own batched API"
+    try:
+        rates["vmas"] = vmas_rate(a.steps)
+    except ImportError as e:
+        rates["vmas"] = None
+        missing["vmas"] = f"not installed ({e}); pip install vmas"
+    except Exception as e:  # reported, not fatal
+        rates["vmas"] = None
+        missing["vmas"] = f"failed: {type(e).__name__}: {e}"
+
     def ratio(ours: str, peer: str) -> float | None:
         return rates[ours] / rates[peer] if rates[ours] and rates[peer] else None
 
     out = {"machine": pc.machine(), "steps": a.steps,
-           "versions": {d: _version(d) for d in ("swarmsearch", "pettingzoo", "DSSE", "mpe2")},
+           "versions": {d: _version(d) for d in ("swarmsearch", "pettingzoo", "DSSE", "mpe2", "vmas", "torch")},
            "envs": envs}
     for name, rate in rates.items():
         out[f"{name}_env_steps_per_s"] = rate
@@ -228,6 +261,7 @@ def main() -> None:
     out["radio_vs_mpe2"] = ratio("swarmsearch_radio", "mpe2")
     out["radio_knowledge_vs_dsse"] = ratio("swarmsearch_radio_knowledge", "dsse")
     out["radio_knowledge_vs_mpe2"] = ratio("swarmsearch_radio_knowledge", "mpe2")
+    out["radio_knowledge_vs_vmas"] = ratio("swarmsearch_radio_knowledge", "vmas")
     out["no_radio_vs_mpe2"] = ratio("swarmsearch_no_radio", "mpe2")
     out["missing"] = missing
     print(json.dumps(out, indent=1))
