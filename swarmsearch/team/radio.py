@@ -186,19 +186,27 @@ def pairs_kernel(pos, r, pairs, counts):
                     c = table[h, 2]
                     if c == -1:
                         continue
-                    for q in range(start[c], start[c + 1]):
-                        j = members[q]
-                        if j <= i:
-                            continue
-                        dx = xi - pos[e, j, 0]
-                        dy = yi - pos[e, j, 1]
-                        if dx * dx + dy * dy <= r2:
-                            found[k] = j
-                            k += 1
+                    k = _scan_cell(pos, e, i, xi, yi, r2, members, start[c], start[c + 1], found, k)
             _sort_small(found, k)
             for q in range(k):
                 n_out = _emit(pairs, n_out, cap, e, i, found[q], counts)
     return n_out
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _scan_cell(pos, e, i, xi, yi, r2, members, lo, hi, found, k):
+    """Append to ``found`` (from slot ``k``) the robots ``j > i`` among ``members[lo:hi]`` within
+    ``sqrt(r2)`` of robot ``i`` at ``(xi, yi)``; returns the new count."""
+    for q in range(lo, hi):
+        j = members[q]
+        if j <= i:
+            continue
+        dx = xi - pos[e, j, 0]
+        dy = yi - pos[e, j, 1]
+        if dx * dx + dy * dy <= r2:
+            found[k] = j
+            k += 1
+    return k
 
 
 @njit(cache=True, error_model="numpy")
@@ -228,15 +236,7 @@ def _dense_cells(pos, e, r2, cx, cy, x0, y0, nx, ny, members, found, pairs, n_ou
                 if col < 0 or col >= nx:
                     continue
                 c = row * nx + col
-                for q in range(start[c], start[c + 1]):
-                    j = members[q]
-                    if j <= i:
-                        continue
-                    dx = xi - pos[e, j, 0]
-                    dy = yi - pos[e, j, 1]
-                    if dx * dx + dy * dy <= r2:
-                        found[k] = j
-                        k += 1
+                k = _scan_cell(pos, e, i, xi, yi, r2, members, start[c], start[c + 1], found, k)
         _sort_small(found, k)
         for q in range(k):
             n_out = _emit(pairs, n_out, cap, e, i, found[q], counts)
