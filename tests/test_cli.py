@@ -74,3 +74,17 @@ def test_list_names_scenarios_oscillators_planners(capsys):
     out = capsys.readouterr().out
     for word in ("fig6-lorenz-walls", "lorenz", "hyperchaos", "random_walk"):
         assert word in out
+
+
+def test_the_readme_main_job_shows_a_team_finding_targets(tmp_path, capsys):
+    """``swarmsearch run cluttered`` (the README's first command): the four robots cover the yard,
+    bounce off its obstacles and find both hidden targets within the scenario's 600 s."""
+    assert main(["run", "cluttered", "--out", str(tmp_path / "run"), "--plot", str(tmp_path / "cluttered.png")]) == 0
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["n_robots"] == 4 and summary["targets"] == 2
+    assert summary["found"] == [[True, True]]
+    assert max(summary["time_to_find"][0]) < 600.0
+    assert summary["bounces"] > 50 and summary["coverage"][0] > 0.9
+    assert (tmp_path / "cluttered.png").stat().st_size > 10_000
+    out = capsys.readouterr().out
+    assert "2/2 targets found" in out

@@ -166,7 +166,7 @@ def test_a_wrong_option_is_caught():
 def test_quick_start_commands_match_the_readme():
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     home = (DOCS / "index.md").read_text(encoding="utf-8")
-    for cmd in ('python -m pip install -e ".[dev]" && swarmsearch run fig6-lorenz-walls --plot runs/fig6.png',
+    for cmd in ('python -m pip install -e ".[dev]" && swarmsearch run cluttered --plot runs/cluttered.png',
                 "python -m pytest"):
         assert cmd in readme and cmd in home
 
