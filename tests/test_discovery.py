@@ -174,7 +174,7 @@ def test_the_compiled_distance_tests_equal_plain_numpy(seed):
     for dwell in (True, False):
         new_t, new_o = np.empty((E, N, K), bool), np.empty((E, N, O), bool)
         ended, counts = np.empty((E, N), bool), np.zeros(3, dtype=np.int64)
-        _changes_kernel(pos, centres, radii, K, sensor, known, sensed, searching, until, dwell, 1.0,
+        _changes_kernel(pos, centres, radii, K, sensor, known, sensed, searching, until, dwell, np.full(E, 1.0),
                         new_t, new_o, ended, counts)
         ref_t, ref_o, ref_end = _plain_changes(pos, centres, radii, K, sensor, known, sensed, searching, until,
                                                dwell, 1.0)

@@ -22,18 +22,22 @@ at the start of the step); its length is exactly ``v dt`` and is preserved by th
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from ..dynamics import integrate
 from ..dynamics import oscillators as osc
 from ..dynamics.network import network_rk_step
-from ..errors import IntegrationError, OscillatorError
+from ..errors import IntegrationError, OscillatorError, SwarmsearchError
 from ..schema.spec import Scenario
 from ..targets.discovery import Discovery
 from ..team.comms import CommsState, spread
+from ..team.radio import I_FILLED, I_HEAD
 from ..team.heading import embed
 from ..team.planners import Controller, OscillatorController, make_controller
 from ..team.steering import coverage_bias_turn
+from ..team.streams import EnvStreams
 from ..world.arena import Arena
 from ..world.coverage import CoverageGrid
 from .backend import BACKENDS, resolve_backend
@@ -54,13 +58,18 @@ class Simulator:
         n_envs: number of independent environments E stepped together.
         seed: seed of the one generator of this simulator (``None``: fresh entropy). Independent streams
             are spawned from it for initial conditions, controller noise and communication, so adding
-            draws to one does not shift the others.
+            draws to one does not shift the others. A sequence of E ints seeds each env on its own:
+            env ``e`` then runs exactly like ``Simulator(scenario, n_envs=1, seed=seed[e])``, and
+            :meth:`reset_envs` can restart some envs while the others go on.
         backend: kept for old callers; the step is compiled whatever it says (see :func:`resolve_backend`).
 
     Attributes:
         model: the static :class:`~swarmsearch.sim.model.Model`; state: the :class:`~swarmsearch.sim.state.State`.
-        time: current time [s].
-        steps_done: number of steps taken.
+        time: current time [s] since the last :meth:`reset`.
+        steps_done: number of steps taken since the last :meth:`reset`.
+        env_steps: ``(E,)`` int, steps each env has taken since it was last reset (:meth:`reset_envs`).
+        env_time: ``(E,)`` each env's own time [s], ``env_steps * dt``; detection, dwell timers and
+            events run on it.
         positions: ``(E, N, 2)`` robot positions [m].
         sigma, phi: ``(E, N)`` mirror parity of each robot's heading map.
         covered: ``(E, n_cells)`` bool coverage grid; ``visits`` ``(E, n_cells)`` visit counts.
@@ -115,6 +124,8 @@ class Simulator:
         #: per group, the compiled coupled network (hyperchaos) it is advanced with, else None
         self._networks = [self._network_of(ctrl) for ctrl in self.controllers]
         self._kernel = BoundKernel(KERNELS[self.model.kind])
+        self._static_keys = tuple(vars(self)) + ("_static_keys",)  # what reset() leaves as it is
+        self._fresh_sims: dict[int, Simulator] = {}
         self.reset(seed)
 
     # ------------------------------------------------------------------ setup
@@ -146,30 +157,52 @@ class Simulator:
         except OscillatorError:
             return None
 
-    def reset(self, seed: int | None = None) -> None:
-        """Restart from t = 0. A new ``seed`` reseeds; ``None`` keeps the current seed sequence, so
-        ``reset()`` replays the same run."""
+    def reset(self, seed: int | Sequence[int] | None = None) -> None:
+        """Restart every env from t = 0. A new ``seed`` reseeds; ``None`` keeps the current seed
+        sequence(s), so ``reset()`` replays the same run.
+
+        ``seed`` may be a sequence of E ints: env ``e`` then draws its initial conditions, controller
+        noise and radio drops from streams of its own, and runs exactly like
+        ``Simulator(scenario, n_envs=1, seed=seed[e])``.
+        """
         if seed is not None or not hasattr(self, "_seed_seq"):
-            self._seed_seq = np.random.SeedSequence(seed)
-            self.seed = self._seed_seq.entropy if seed is None else seed
-            self._children = tuple(self._seed_seq.spawn(3))
-        init_seq, noise_seq, comms_seq = self._children
-        init_rng = np.random.Generator(np.random.PCG64(init_seq))
-        self.noise_rng = np.random.Generator(np.random.PCG64(noise_seq))
-        comms_rng = np.random.Generator(np.random.PCG64(comms_seq))
+            if seed is not None and not isinstance(seed, (int, np.integer)):
+                seeds = [int(s) for s in seed]
+                if len(seeds) != self.n_envs:
+                    raise SwarmsearchError(f"seed: {len(seeds)} seeds given for {self.n_envs} envs")
+                self._seed_seq = [np.random.SeedSequence(s) for s in seeds]
+                self.seed = seeds
+                self._children = [tuple(q.spawn(3)) for q in self._seed_seq]
+            else:
+                self._seed_seq = np.random.SeedSequence(seed)
+                self.seed = self._seed_seq.entropy if seed is None else seed
+                self._children = tuple(self._seed_seq.spawn(3))
+        if isinstance(self._children, list):  # one set of streams per env
+            init = [_generator(c[0]) for c in self._children]
+            self.noise_rng = EnvStreams([_generator(c[1]) for c in self._children])
+            comms_rng = EnvStreams([_generator(c[2]) for c in self._children])
+        else:
+            init_seq, noise_seq, comms_seq = self._children
+            init = [_generator(init_seq)]
+            self.noise_rng = _generator(noise_seq)
+            comms_rng = _generator(comms_seq)
         E, N = self.n_envs, self.n_robots
         self.time = 0.0
         self.steps_done = 0
+        self.env_steps = np.zeros(E, dtype=np.int64)
+        self.env_time = np.zeros(E)
         positions = np.empty((E, N, 2))
         x = np.zeros((E, N, STATE_DIM))
-        self.states: list[np.ndarray] = []
-        for gi, (g, sl, ctrl) in enumerate(zip(self.scenario.robots, self.group_slices, self.controllers)):
-            if isinstance(g.start, str):
-                margin = float(min(g.sensor_radius, 0.5 * self.scenario.sim.cell_size))
-                positions[:, sl] = self.arena.sample_free(init_rng, E * g.count, margin=margin).reshape(E, g.count, 2)
-            else:
-                positions[:, sl] = np.asarray(g.start, dtype=float)[None]
-            self.states.append(ctrl.initial_state(init_rng, E, g.count))
+        self.states: list[np.ndarray] = [None] * len(self.controllers)  # type: ignore[list-item]
+        rows = E // len(init)  # all envs from one stream, or one env from each
+        for k, rng in enumerate(init):
+            envs = slice(k * rows, (k + 1) * rows)
+            pos_k, states_k = self._draw_initial(rng, rows)
+            positions[envs] = pos_k
+            for gi, st in enumerate(states_k):
+                if self.states[gi] is None:
+                    self.states[gi] = np.empty((E,) + st.shape[1:], dtype=st.dtype)
+                self.states[gi][envs] = st
         phi = np.concatenate([np.full(g.count, g.heading.offset, float) for g in self.scenario.robots])[None].repeat(E, 0)
         covered = np.zeros((E, self.grid.n_cells), dtype=bool)
         visits = np.zeros((E, self.grid.n_cells), dtype=np.int64)
@@ -199,6 +232,113 @@ class Simulator:
         self._flags = {(s, k, b): np.array([s, k, b], dtype=np.int64) for s in (0, 1) for k in (0, 1) for b in (0, 1)}
         self._plain = StepActions(flags=self._flags[0, 0, 0], scale=self._ones, turn=self._zeros, delta=self._no_delta,
                                   cpar=self._ones, coff=self._zeros)
+
+    def reset_envs(self, envs: Sequence[int] | np.ndarray, seeds: Sequence[int] | None = None) -> None:
+        """Restart some envs from their own t = 0 while the others go on.
+
+        Env ``envs[j]`` becomes exactly what env 0 of ``Simulator(scenario, n_envs=1, seed=seeds[j])`` is
+        after construction — positions, oscillator states, headings, parity, coverage, visits,
+        footprints, robot maps, targets found and known, searches, messages in transit on the radio,
+        its random streams and its clock (:attr:`env_steps`, :attr:`env_time`); the other envs are not
+        touched, so they go on exactly as in a batch that was never reset. The graph of the last radio
+        update (``comms.last_pairs``, ``last_labels``) keeps the reset envs' old links until the next step.
+
+        Args:
+            envs: ``(k,)`` distinct env indices.
+            seeds: ``k`` ints, the new seeds of those envs (``None``: each env's current seed again).
+
+        Raises:
+            SwarmsearchError: the simulator was not seeded per env (``seed`` a sequence of E ints), or
+                bad indices or seeds.
+        """
+        if not isinstance(self._children, list):
+            raise SwarmsearchError("reset_envs needs a simulator seeded per env (seed = a list of n_envs ints)")
+        idx = np.asarray(envs, dtype=np.int64).reshape(-1)
+        if len(idx) == 0:
+            return
+        if len(np.unique(idx)) != len(idx) or idx.min() < 0 or idx.max() >= self.n_envs:
+            raise SwarmsearchError(f"reset_envs: envs must be distinct indices in 0..{self.n_envs - 1}, "
+                                   f"got {idx.tolist()}")
+        new_seeds = [self.seed[e] for e in idx] if seeds is None else [int(s) for s in seeds]
+        if len(new_seeds) != len(idx):
+            raise SwarmsearchError(f"reset_envs: {len(new_seeds)} seeds given for {len(idx)} envs")
+        fresh = self._fresh_batch(len(idx))
+        fresh.reset(new_seeds)
+        self._take_rows(idx, fresh)
+
+    def _fresh_batch(self, n_envs: int) -> "Simulator":
+        """A simulator of ``n_envs`` envs sharing this one's model, arena and controllers (built once per
+        size, then only reset)."""
+        sim = self._fresh_sims.get(n_envs)
+        if sim is None:
+            sim = object.__new__(Simulator)
+            sim.__dict__.update({k: self.__dict__[k] for k in self._static_keys})
+            sim.n_envs = n_envs
+            sim._fresh_sims = {}
+            if len(self._fresh_sims) >= 8:
+                self._fresh_sims.pop(next(iter(self._fresh_sims)))
+            self._fresh_sims[n_envs] = sim
+        return sim
+
+    def _take_rows(self, idx: np.ndarray, fresh: "Simulator") -> None:
+        """Make envs ``idx`` of this simulator the envs of ``fresh`` (same order)."""
+        self._pack_states()
+        st, fs = self.state, fresh.state
+        for name in ("positions", "theta", "sigma", "phi", "x", "path_length", "bounces", "covered", "visits",
+                     "footprint", "anchor", "n_covered"):
+            getattr(st, name)[idx] = getattr(fs, name)
+        if st.robot_maps.shape[2]:
+            st.robot_maps[idx] = fs.robot_maps
+        for gi in range(len(self.states)):
+            self.states[gi][idx] = fresh.states[gi]
+        d, fd = self.discovery, fresh.discovery
+        for name in ("found", "found_time", "all_known_time", "searching", "search_target", "search_until"):
+            getattr(d, name)[idx] = getattr(fd, name)
+        if d.known.base is d._shared and d.sensed.base is d._shared:
+            d._shared[idx] = fd._shared
+        else:
+            d.known[idx], d.sensed[idx] = fd.known, fd.sensed
+        d._pending = int(np.isnan(d.all_known_time).sum())
+        d.events.extend({**ev, "env": int(idx[ev["env"]])} for ev in fd.events)
+        c, fc = self.comms, fresh.comms
+        L = c.latency
+        if L > 0 and c.n_targets > 0:
+            ring, fring = c._work[2:], fc._work[2:]
+            last = (c._iwork[I_HEAD] + c._iwork[I_FILLED] - 1) % L
+            flast = (fc._iwork[I_HEAD] + fc._iwork[I_FILLED] - 1) % L
+            ring[:, idx] = False  # nothing of the old episode is delivered any more
+            if fc._iwork[I_FILLED] > 0:  # the message posted at the fresh env's t = 0, read L updates on
+                ring[last, idx] = fring[flast]
+        c.n_components = c.n_components.copy()
+        c.n_components[idx] = fc.n_components
+        if c.neighbor_counts is not None and fc.neighbor_counts is not None:
+            c.neighbor_counts = c.neighbor_counts.copy()
+            c.neighbor_counts[idx] = fc.neighbor_counts
+        else:
+            c._counted = None
+        for streams, fstreams in ((self.noise_rng, fresh.noise_rng), (c.rng, fc.rng)):
+            for j, e in enumerate(idx):
+                streams.generators[e] = fstreams.generators[j]
+        for j, e in enumerate(idx):
+            self.seed[e] = fresh.seed[j]
+            self._seed_seq[e], self._children[e] = fresh._seed_seq[j], fresh._children[j]
+        self.env_steps[idx] = 0
+        self.env_time[idx] = 0.0
+        self._last_actions = None
+
+    def _draw_initial(self, rng: np.random.Generator, n_envs: int) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The initial positions ``(n_envs, N, 2)`` and controller states (one ``(n_envs, Ng, d)`` per
+        group) of ``n_envs`` envs drawn from one stream, group by group."""
+        positions = np.empty((n_envs, self.n_robots, 2))
+        states = []
+        for g, sl, ctrl in zip(self.scenario.robots, self.group_slices, self.controllers):
+            if isinstance(g.start, str):
+                margin = float(min(g.sensor_radius, 0.5 * self.scenario.sim.cell_size))
+                positions[:, sl] = self.arena.sample_free(rng, n_envs * g.count, margin=margin).reshape(n_envs, g.count, 2)
+            else:
+                positions[:, sl] = np.asarray(g.start, dtype=float)[None]
+            states.append(ctrl.initial_state(rng, n_envs, g.count))
+        return positions, states
 
     # ------------------------------------------------------------------ state
     positions = property(lambda self: self.state.positions,
@@ -379,6 +519,8 @@ class Simulator:
         out = compiled_step(model, state, actions, scratch, self.arena.contains_fast, self._kernel)
         self.time = (self.steps_done + 1) * dt
         self.steps_done += 1
+        self.env_steps += 1
+        self.env_time = self.env_steps * dt
         disc.observe(self)
         if self.scenario.comms.share_coverage and self.comms.last_labels is not None:
             self.robot_map = spread(self.state.robot_maps, self.comms.last_labels)
@@ -469,6 +611,10 @@ class Simulator:
             The :class:`~swarmsearch.sim.recording.Trajectory` of the samples.
         """
         return record(self, n_steps, record_every, progress)
+
+
+def _generator(seq: np.random.SeedSequence) -> np.random.Generator:
+    return np.random.Generator(np.random.PCG64(seq))
 
 
 def _as_en(values, n_envs: int, n_robots: int) -> np.ndarray:

@@ -138,7 +138,7 @@ class Discovery:
             if comms.comm_range > 0:  # nothing to share, but the graph is still needed
                 comms.update(pos, self._shared)
             return
-        t = sim.time
+        t = sim.env_time  # (E,): each env's own clock (envs of a batch may have been reset apart)
         counts = self._counts
         _changes_kernel(np.ascontiguousarray(pos, dtype=np.float64), self.centres, self.radii, self.n_targets,
                         self.sensor_radius, self.known, self.sensed, self.searching, self.search_until,
@@ -146,12 +146,12 @@ class Discovery:
         if counts[0]:
             ended = self._ended
             for e, n in zip(*np.nonzero(ended)):
-                self._event(t, e, n, self.search_target[e, n], "search_end")
+                self._event(t[e], e, n, self.search_target[e, n], "search_end")
             self.searching &= ~ended
         if counts[1]:
             newly = self._new_o
             for e, n, o in zip(*np.nonzero(newly)):
-                self._event(t, e, n, o, "sensed")
+                self._event(t[e], e, n, o, "sensed")
             self.sensed |= newly
         if counts[2]:
             self._on_detect(t, self._new_t, pos)
@@ -168,18 +168,18 @@ class Discovery:
             if n_new:
                 self._pending -= n_new
                 for e, k in zip(*np.nonzero(self._everyone)):
-                    self.all_known_time[e, k] = t
-                    self._event(t, e, -1, k, "all_known")
+                    self.all_known_time[e, k] = t[e]
+                    self._event(t[e], e, -1, k, "all_known")
 
-    def _on_detect(self, t: float, new: np.ndarray, pos: np.ndarray) -> None:
+    def _on_detect(self, t: np.ndarray, new: np.ndarray, pos: np.ndarray) -> None:
         first_find = new.any(axis=1) & ~self.found
         for e, k in zip(*np.nonzero(first_find)):
             n = int(np.argmax(new[e, :, k]))
-            self.found_time[e, k] = t
-            self._event(t, e, n, k, "found")
+            self.found_time[e, k] = t[e]
+            self._event(t[e], e, n, k, "found")
         self.found |= new.any(axis=1)
         for e, n, k in zip(*np.nonzero(new)):
-            self._event(t, e, n, k, "detect")
+            self._event(t[e], e, n, k, "detect")
         self.known |= new
         if self.search.on_found == "release":
             return
@@ -188,7 +188,7 @@ class Discovery:
             d = np.linalg.norm(pos[:, :, None, :] - self.centres[None, None, : self.n_targets], axis=-1)
             d = np.where(new, d, np.inf)
             self.search_target = np.where(starts, d.argmin(axis=2), self.search_target)
-            until = np.inf if self.search.on_found == "stay" else t + self.search.dwell
+            until = np.inf if self.search.on_found == "stay" else (t + self.search.dwell)[:, None]
             self.search_until = np.where(starts, until, self.search_until)
             self.searching |= starts
 
@@ -208,7 +208,7 @@ def _changes_kernel(pos, centres, radii, n_targets, sensor_radius, known, sensed
         sensor_radius: (N,).
         known: (E, N, K) bool; sensed: (E, N, Ko) bool.
         searching: (E, N) bool; search_until: (E, N) [s]; dwell: whether searches end.
-        t: the time.
+        t: (E,) each env's time [s].
         new_t: (E, N, K) output, robot within the target's radius and not knowing it found.
         new_o: (E, N, Ko) output, hidden obstacle rim within the robot's sensor, not yet sensed.
         ended: (E, N) output, the robot's dwell is over.
@@ -219,7 +219,7 @@ def _changes_kernel(pos, centres, radii, n_targets, sensor_radius, known, sensed
     n_end, n_obs_new, n_new = 0, 0, 0
     for e in range(n_envs):
         for n in range(n_robots):
-            stop = dwell and searching[e, n] and search_until[e, n] <= t + 1e-12
+            stop = dwell and searching[e, n] and search_until[e, n] <= t[e] + 1e-12
             ended[e, n] = stop
             n_end += stop
             px, py = pos[e, n, 0], pos[e, n, 1]

@@ -22,6 +22,7 @@ from scipy.sparse import csgraph
 
 from ..compiled import BoundKernel
 from ..errors import SwarmsearchError
+from .streams import EnvStreams
 from .neighbors import neighbor_counts, neighbor_pairs, pair_capacity
 from .radio import (GROW, I_KEPT, I_LATENCY, I_PAIRS, I_PARENT, NEED_DRAWS, NOT_FINITE, components_kernel,
                     deliver_kernel, radio_kernel, spread_kernel)
@@ -123,8 +124,16 @@ def drop_edges(env: np.ndarray, i: np.ndarray, j: np.ndarray, drop: float,
         return env, i, j
     if rng is None:
         raise SwarmsearchError("link drops need an rng (np.random.Generator)")
-    keep = rng.random(len(env)) >= drop
+    keep = _uniforms(rng, env) >= drop
     return env[keep], i[keep], j[keep]
+
+
+def _uniforms(rng, env: np.ndarray) -> np.ndarray:
+    """One uniform per edge: from the one generator, or each env's edges from its own
+    (:class:`~swarmsearch.team.streams.EnvStreams`)."""
+    if isinstance(rng, EnvStreams):
+        return rng.random_by_env(env)
+    return rng.random(len(env))
 
 
 def _check_drop(drop: float) -> float:
@@ -159,7 +168,8 @@ class CommsState:
         comm_range: disk radius (m); ``<= 0`` means no links, ``inf`` links everyone.
         latency: L >= 0 steps.
         drop: probability that a given link is absent at a given step.
-        rng: generator for the drops (the simulator passes a dedicated stream); needed when
+        rng: generator for the drops (the simulator passes a dedicated stream), or an
+            :class:`~swarmsearch.team.streams.EnvStreams` (each env's pairs drawn from its own); needed when
             ``drop > 0``. Each update with ``drop > 0`` and at least one disk pair draws one
             uniform per disk pair, in (env, i, j) order.
 
@@ -284,7 +294,7 @@ class CommsState:
             raise SwarmsearchError("positions contain NaN or infinite coordinates")
         if status == NEED_DRAWS:
             n = int(iw[I_PAIRS])
-            draws = self.rng.random(n) if n > 0 else _NO_DRAWS
+            draws = _uniforms(self.rng, pairs[0, :n]) if n > 0 else _NO_DRAWS
             self._radio(pos, self.comm_range, draws, self.drop, 1, *args)
         kept = int(iw[I_KEPT])
         self._pairs, self._last_pairs = pairs[:, :kept], None
