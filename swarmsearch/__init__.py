@@ -22,6 +22,7 @@ _LAZY = {
     "load_scenario": ("swarmsearch.config.scenario", "load_scenario"),
     "Simulator": ("swarmsearch.sim.simulator", "Simulator"),
     "Trajectory": ("swarmsearch.sim.recording", "Trajectory"),
+    "vector_env": ("swarmsearch.environment.vector", "vector_env"),
 }
 
 
@@ -54,6 +55,7 @@ __all__ = [
     "lyapunov_spectrum",
     "oscillators",
     "parallel_env",
+    "vector_env",
 ]
 
 

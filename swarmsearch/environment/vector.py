@@ -1,0 +1,272 @@
+"""A batched vector env: E sub-envs × N robots over one :class:`~swarmsearch.sim.simulator.Simulator`.
+
+The same env as :class:`~swarmsearch.environment.parallel.SwarmSearchParallelEnv`, with arrays in
+place of per-agent dicts: sub-env ``i`` of ``vector_env(scenario, E, seed=seeds)`` is exactly
+``parallel_env(scenario, seed=seeds[i])`` under the same actions, bit for bit — the same
+observation layout (:mod:`~swarmsearch.environment.observation`), the same clipped actions
+(:mod:`~swarmsearch.environment.action_kernel`), the same reward, termination and ``max_cycles``
+truncation, and the same episode seeds (:mod:`~swarmsearch.environment.seeding`).
+
+Shapes (float32 observations, float64 rewards):
+
+- ``reset(seed=None, options=None) -> (obs (E, N, D), infos)``;
+- ``step(actions (E, N, 2)) -> (obs (E, N, D), rewards (E, N), terminated (E,), truncated (E,), infos)``.
+
+Autoreset: Gymnasium's ``SAME_STEP`` mode (``metadata["autoreset_mode"]``). A sub-env that terminates
+or is truncated at a step is reset within that step: the observation returned for it is the first
+observation of its next episode; the last observation of the finished episode is in
+``infos["final_obs"]`` (``(E, N, D)``, zeros in the rows of sub-envs that did not finish) with the mask
+``infos["_final_obs"]`` ``(E,)``, and the finished episode's info entries are in
+``infos["final_info"]`` (a dict of ``(E,)`` arrays) with the mask ``infos["_final_info"]``. The rewards,
+``terminated`` and ``truncated`` of that step are those of the finished episode. The others go on.
+
+Seeding: the sub-envs' root seeds are :func:`~swarmsearch.environment.seeding.sub_env_roots` of
+``seed`` (an int ``s``: roots ``s, s + 1, …``; a list of E ints: those; ``None``: fresh entropy). Each
+sub-env runs its episodes ``0, 1, 2, …`` with :func:`~swarmsearch.environment.seeding.episode_seed`
+``(root, k)``, whether a new episode starts by ``reset()`` or by an autoreset.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+
+from ..errors import SwarmsearchError
+from ..schema.spec import Scenario
+from ..sim.simulator import Simulator
+from .action_kernel import clip_actions
+from .observation import ObservationBuilder
+from .parallel import resolve_scenario
+from .seeding import EpisodeSeeds, sub_env_roots
+
+__all__ = ["SwarmSearchVectorEnv", "vector_env"]
+
+#: The info entries of every step, each an ``(E,)`` array.
+INFO_KEYS = ("coverage", "covered_area", "targets_found", "time", "cycle")
+
+
+class SwarmSearchVectorEnv(VectorEnv):
+    """E copies of a scenario's team, stepped together as one batch.
+
+    Args:
+        scenario: a Scenario, a packaged scenario name or a ``.toml`` path.
+        n_envs: E, the number of sub-envs.
+        seed: root seeds of the sub-envs: an int ``s`` (sub-env ``i`` gets ``s + i``), a list of E ints,
+            or ``None`` (fresh entropy).
+        max_cycles: episode length in env steps (``None``: the scenario's duration).
+        substeps: simulator steps of ``dt`` per env step (the action is held over them).
+        max_turn_rate: heading-offset rate at ``turn = ±1`` [rad/s].
+        find_reward: team reward per newly found target.
+        state_scale: divisor inside ``tanh`` for the oscillator entries of the observation.
+        patch: side of the local coverage patch in the observation (odd).
+        backend: kept for old callers; the simulator's step is compiled whatever it says.
+        **overrides: scenario overrides, e.g. ``sim__dt=0.05``, ``robots__0__count=4``.
+
+    Attributes:
+        num_envs: E; n_agents: N robots per sub-env; possible_agents: their names.
+        sim: the :class:`~swarmsearch.sim.simulator.Simulator` of all E sub-envs.
+        single_observation_space, single_action_space: Boxes ``(N, D)`` and ``(N, 2)`` of one sub-env;
+        observation_space, action_space: the batched Boxes ``(E, N, D)`` and ``(E, N, 2)``;
+        agent_observation_space, agent_action_space: Boxes ``(D,)`` and ``(2,)`` of one robot (the
+            spaces of :class:`~swarmsearch.environment.parallel.SwarmSearchParallelEnv`'s agents).
+        seeds: one :class:`~swarmsearch.environment.seeding.EpisodeSeeds` per sub-env.
+        cycles: ``(E,)`` env steps of each sub-env's current episode.
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+
+    def __init__(self, scenario: Scenario | str | os.PathLike, n_envs: int, seed: int | Sequence[int] | None = None, *,
+                 max_cycles: int | None = None, substeps: int = 1, max_turn_rate: float = 1.0,
+                 find_reward: float = 10.0, state_scale: float = 10.0, patch: int = 5, backend: str | None = None,
+                 **overrides: Any):
+        if isinstance(n_envs, bool) or int(n_envs) != n_envs or n_envs < 1:
+            raise SwarmsearchError(f"n_envs must be a whole number >= 1, got {n_envs!r}")
+        if int(substeps) != substeps or substeps < 1:
+            raise SwarmsearchError(f"substeps must be a whole number >= 1, got {substeps!r}")
+        for name, value in (("max_turn_rate", max_turn_rate), ("find_reward", find_reward)):
+            if not np.isfinite(float(value)):
+                raise SwarmsearchError(f"{name} must be finite, got {value!r}")
+        self.scenario = resolve_scenario(scenario, **overrides)
+        self.num_envs = E = int(n_envs)
+        self.substeps = int(substeps)
+        if max_cycles is None:
+            max_cycles = max(1, self.scenario.sim.steps // self.substeps)
+        if int(max_cycles) != max_cycles or max_cycles < 1:
+            raise SwarmsearchError(f"max_cycles must be a whole number >= 1, got {max_cycles!r}")
+        self.max_cycles = int(max_cycles)
+        self.max_turn_rate = float(max_turn_rate)
+        self.find_reward = float(find_reward)
+        self.seeds = [EpisodeSeeds(r) for r in _roots(seed, E)]
+        self.sim = Simulator(self.scenario, n_envs=E, seed=[s.root for s in self.seeds], backend=backend)
+        self._obs = ObservationBuilder(self.sim, state_scale=state_scale, patch=patch)
+        N, D = self.sim.n_robots, self._obs.size
+        self.n_agents = N
+        self.possible_agents = [f"robot_{i}" for i in range(N)]
+        low, high = self._obs.low, self._obs.high
+        self.agent_observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.agent_action_space = spaces.Box(np.array([0.0, -1.0], np.float32), np.array([1.0, 1.0], np.float32),
+                                             dtype=np.float32)
+        self.single_observation_space = spaces.Box(np.tile(low, (N, 1)), np.tile(high, (N, 1)), dtype=np.float32)
+        self.single_action_space = spaces.Box(np.tile(self.agent_action_space.low, (N, 1)),
+                                              np.tile(self.agent_action_space.high, (N, 1)), dtype=np.float32)
+        self.observation_space = spaces.Box(np.tile(low, (E, N, 1)), np.tile(high, (E, N, 1)), dtype=np.float32)
+        self.action_space = spaces.Box(np.tile(self.agent_action_space.low, (E, N, 1)),
+                                       np.tile(self.agent_action_space.high, (E, N, 1)), dtype=np.float32)
+        self.render_mode = None
+        self._cell_area = self.sim.grid.cell_size ** 2
+        self._n_free = max(self.sim.grid.n_free, 1)
+        self._n_targets = self.sim.discovery.n_targets
+        self._actions = np.empty((E * N, 2))
+        self._speed = np.empty((E, N))
+        self._turn = np.empty((E, N))
+        self._act_low, self._act_high = np.array([0.0, -1.0]), np.array([1.0, 1.0])
+        self.cycles = np.zeros(E, dtype=np.int64)
+        self._started = False
+        self._count()
+
+    # ------------------------------------------------------------------ episodes
+    def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
+        """Start a new episode in every sub-env.
+
+        Args:
+            seed: ``None``: each sub-env starts its next episode (the first ``reset`` after
+                construction runs episode 0 of the roots given there); an int or a list of E ints:
+                new roots (:func:`~swarmsearch.environment.seeding.sub_env_roots`), episode 0.
+            options: ``{"replay": True}`` runs every sub-env's last episode again; no other key.
+
+        Returns:
+            ``(obs (E, N, D) float32, infos)``: infos is a dict of ``(E,)`` arrays.
+        """
+        replay = False
+        if options:
+            unknown = [k for k in options if k != "replay"]
+            if unknown:
+                raise SwarmsearchError(f"reset options: unknown key {unknown[0]!r}; the only option is 'replay'")
+            replay = bool(options["replay"])
+        if replay and seed is not None:
+            raise SwarmsearchError("reset: give either a seed or options={'replay': True}, not both")
+        if replay:
+            episode = [s.last if s.last is not None else s.next() for s in self.seeds]
+        elif seed is not None:
+            episode = [s.next(r) for s, r in zip(self.seeds, _roots(seed, self.num_envs))]
+        else:
+            episode = [s.next() for s in self.seeds]
+        self._started = True
+        self.sim.reset(episode)
+        self.cycles[:] = 0
+        self._count()
+        return self._obs.build(self.sim), self._infos()
+
+    def step(self, actions: np.ndarray):
+        """One env step of every sub-env; finished sub-envs restart (``SAME_STEP`` autoreset).
+
+        Args:
+            actions: ``(E, N, 2)`` ``(speed scale, turn)`` per robot, clipped to the action box.
+
+        Returns:
+            ``(obs (E, N, D) float32, rewards (E, N) float64, terminated (E,) bool, truncated (E,) bool,
+            infos)``.
+
+        Raises:
+            SwarmsearchError: actions of another shape, or not finite.
+        """
+        if not self._started:
+            self._started = True
+            for s in self.seeds:  # stepping without a reset runs episode 0, as built
+                s.next()
+        speed, turn = self._action_arrays(actions)
+        sim = self.sim
+        sim.step(self.substeps, speed_scale=speed, turn=turn)
+        self.cycles += 1
+        covered, found = sim.n_covered, self._found()
+        team = (covered - self._n_covered) * self._cell_area + (found - self._n_found) * self.find_reward
+        rewards = np.repeat(team[:, None], self.n_agents, axis=1)
+        self._n_covered, self._n_found = covered.copy(), found
+        obs = self._obs.build(sim)
+        terminated = (found == self._n_targets) if self._n_targets else np.zeros(self.num_envs, dtype=bool)
+        truncated = self.cycles >= self.max_cycles
+        infos = self._infos()
+        done = terminated | truncated
+        if done.any():
+            idx = np.flatnonzero(done)
+            final_obs = np.zeros_like(obs)
+            final_obs[idx] = obs[idx]
+            final_info = {k: np.where(done, v, np.zeros_like(v)) for k, v in infos.items()}
+            sim.reset_envs(idx, [self.seeds[e].next() for e in idx])
+            self.cycles[idx] = 0
+            self._n_covered[idx] = sim.n_covered[idx]
+            self._n_found[idx] = self._found()[idx]
+            obs = self._obs.build(sim)
+            infos = self._infos()
+            infos.update(final_obs=final_obs, _final_obs=done, final_info=final_info, _final_info=done)
+        return obs, rewards, terminated, truncated, infos
+
+    def _action_arrays(self, actions) -> tuple[np.ndarray, np.ndarray]:
+        """``(speed scale (E, N), turn rate (E, N) [rad/s])`` from the ``(E, N, 2)`` actions."""
+        E, N = self.num_envs, self.n_agents
+        a = np.asarray(actions)
+        if a.shape != (E, N, 2):
+            raise SwarmsearchError(f"actions must have shape ({E}, {N}, 2) (envs, robots, (speed scale, turn)), "
+                                   f"got {a.shape}")
+        buf = self._actions
+        try:
+            buf[:] = a.reshape(E * N, 2)
+        except (TypeError, ValueError):
+            raise SwarmsearchError(f"actions must be numbers, got dtype {a.dtype}") from None
+        if not clip_actions(buf, self._act_low, self._act_high, self.max_turn_rate,
+                            self._speed.reshape(1, E * N), self._turn.reshape(1, E * N)):
+            e, n = divmod(int(np.flatnonzero(~np.isfinite(buf).all(axis=1))[0]), N)
+            raise SwarmsearchError(f"action of env {e}, robot_{n} is not finite: {buf[e * N + n].tolist()}")
+        return self._speed, self._turn
+
+    def _found(self) -> np.ndarray:
+        found = self.sim.discovery.found
+        return np.count_nonzero(found, axis=1) if found.shape[1] else np.zeros(self.num_envs, dtype=np.int64)
+
+    def _count(self) -> None:
+        self._n_covered = self.sim.n_covered.copy()
+        self._n_found = self._found()
+
+    def _infos(self) -> dict[str, np.ndarray]:
+        """The info entries of the ParallelEnv's agents, one ``(E,)`` array each."""
+        n = self._n_covered
+        return {"coverage": n / self._n_free, "covered_area": n * self._cell_area, "targets_found": self._n_found.copy(),
+                "time": self.sim.env_time.copy(), "cycle": self.cycles.copy()}
+
+    def close(self, **kwargs: Any) -> None:
+        """Nothing to release (no window, no worker)."""
+
+    def __repr__(self) -> str:
+        return f"SwarmSearchVectorEnv({self.scenario.name!r}, n_envs={self.num_envs}, n_agents={self.n_agents})"
+
+
+def _roots(seed, n_envs: int) -> list[int]:
+    """The sub-envs' root seeds, with one-line errors for bad input."""
+    if isinstance(seed, bool) or (isinstance(seed, (int, np.integer)) and seed < 0):
+        raise SwarmsearchError(f"seed must be a whole number >= 0, a list of {n_envs} of them, or None; got {seed!r}")
+    if seed is not None and not isinstance(seed, (int, np.integer)):
+        try:
+            seeds = list(seed)
+        except TypeError:
+            raise SwarmsearchError(f"seed must be a whole number >= 0, a list of {n_envs} of them, or None; "
+                                   f"got {seed!r}") from None
+        if any(isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0 for s in seeds):
+            raise SwarmsearchError(f"seed: every seed must be a whole number >= 0, got {seeds!r}")
+        if len(seeds) != n_envs:
+            raise SwarmsearchError(f"seed: {len(seeds)} seeds given for {n_envs} envs")
+    return sub_env_roots(seed, n_envs)
+
+
+def vector_env(scenario: Scenario | str | os.PathLike, n_envs: int, seed: int | Sequence[int] | None = None,
+               **kwargs: Any) -> SwarmSearchVectorEnv:
+    """The batched vector env of a scenario: ``vector_env("open-square", 512, seed=0)``.
+
+    The keyword arguments are those of :class:`SwarmSearchVectorEnv` (``max_cycles``, ``substeps``, …)
+    and scenario overrides (``sim__dt=0.05``).
+    """
+    return SwarmSearchVectorEnv(scenario, n_envs, seed, **kwargs)
