@@ -140,3 +140,24 @@ def test_reset_envs_needs_per_env_seeds_and_valid_indices():
         sim.reset_envs([1], seeds=[1, 2])
     with pytest.raises(ss.SwarmsearchError, match="2 seeds given for 3"):
         ss.Simulator(mixed(), n_envs=3, seed=[1, 2])
+
+
+@pytest.mark.parametrize("name", ["cluttered", "office", "fig10b-lorenz-hidden"])
+def test_placing_robots_from_several_streams_equals_each_stream_alone(name):
+    import shapely
+
+    from swarmsearch.world.clearance import CLEAR, NEAR, clearance_codes
+
+    arena = ss.Simulator(ss.load_scenario(name), seed=0).arena
+    for margin in (0.0, 0.25, 0.6):
+        together = arena.sample_free_each([np.random.default_rng(s) for s in range(6)], 7, margin)
+        for s in range(6):
+            alone = arena.sample_free(np.random.default_rng(s), 7, margin)
+            assert np.array_equal(together[s], alone)
+        # the compiled first pass never contradicts shapely's exact test
+        x0, y0, x1, y1 = arena.bounds
+        pts = np.random.default_rng(1).uniform((x0, y0), (x1, y1), size=(4000, 2))
+        exact = shapely.dwithin(arena.walls, shapely.points(pts), margin)
+        code = clearance_codes(pts, arena.edges, margin, 1e-9 * arena.scale)
+        assert not (exact & (code == CLEAR)).any() and not (~exact & (code == NEAR)).any()
+        assert (code == CLEAR).sum() > 1000

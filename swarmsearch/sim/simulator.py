@@ -191,18 +191,9 @@ class Simulator:
         self.steps_done = 0
         self.env_steps = np.zeros(E, dtype=np.int64)
         self.env_time = np.zeros(E)
-        positions = np.empty((E, N, 2))
         x = np.zeros((E, N, STATE_DIM))
-        self.states: list[np.ndarray] = [None] * len(self.controllers)  # type: ignore[list-item]
-        rows = E // len(init)  # all envs from one stream, or one env from each
-        for k, rng in enumerate(init):
-            envs = slice(k * rows, (k + 1) * rows)
-            pos_k, states_k = self._draw_initial(rng, rows)
-            positions[envs] = pos_k
-            for gi, st in enumerate(states_k):
-                if self.states[gi] is None:
-                    self.states[gi] = np.empty((E,) + st.shape[1:], dtype=st.dtype)
-                self.states[gi][envs] = st
+        # all envs from one stream, or one env from each
+        positions, self.states = self._draw_initial(init, E // len(init))
         phi = np.concatenate([np.full(g.count, g.heading.offset, float) for g in self.scenario.robots])[None].repeat(E, 0)
         covered = np.zeros((E, self.grid.n_cells), dtype=bool)
         visits = np.zeros((E, self.grid.n_cells), dtype=np.int64)
@@ -326,18 +317,22 @@ class Simulator:
         self.env_time[idx] = 0.0
         self._last_actions = None
 
-    def _draw_initial(self, rng: np.random.Generator, n_envs: int) -> tuple[np.ndarray, list[np.ndarray]]:
-        """The initial positions ``(n_envs, N, 2)`` and controller states (one ``(n_envs, Ng, d)`` per
-        group) of ``n_envs`` envs drawn from one stream, group by group."""
-        positions = np.empty((n_envs, self.n_robots, 2))
+    def _draw_initial(self, rngs: list[np.random.Generator], rows: int) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The initial positions ``(k * rows, N, 2)`` and controller states (one ``(k * rows, Ng, d)`` per
+        group) of ``rows`` envs from each of the ``k`` streams ``rngs``, group by group; each stream
+        draws exactly what it draws alone (the free-space tests of all streams are batched)."""
+        k = len(rngs)
+        positions = np.empty((k * rows, self.n_robots, 2))
         states = []
         for g, sl, ctrl in zip(self.scenario.robots, self.group_slices, self.controllers):
             if isinstance(g.start, str):
                 margin = float(min(g.sensor_radius, 0.5 * self.scenario.sim.cell_size))
-                positions[:, sl] = self.arena.sample_free(rng, n_envs * g.count, margin=margin).reshape(n_envs, g.count, 2)
+                pts = self.arena.sample_free_each(rngs, rows * g.count, margin=margin)
+                positions[:, sl] = pts.reshape(k * rows, g.count, 2)
             else:
                 positions[:, sl] = np.asarray(g.start, dtype=float)[None]
-            states.append(ctrl.initial_state(rng, n_envs, g.count))
+            parts = [ctrl.initial_state(rng, rows, g.count) for rng in rngs]
+            states.append(parts[0] if k == 1 else np.concatenate(parts))
         return positions, states
 
     # ------------------------------------------------------------------ state

@@ -8,11 +8,14 @@ off obstacles only, and its ``extent`` is merely the coverage and plotting windo
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon, box
 
 from ..errors import ScenarioError, SwarmsearchError
+from .clearance import NEAR as NEAR_WALL, UNSURE, clearance_codes
 from .inside import NEAR, PackedFree, inside_many
 from .reflect import MoveResult, WallSet, mirror_move
 from ..schema.spec import ArenaSpec
@@ -126,6 +129,7 @@ class Arena:
         self._edge_inv_len2 = 1.0 / np.maximum((self._edge_dir ** 2).sum(-1), 1e-300)
         self._near2 = (1e-9 * self.scale) ** 2
         self._packed_free: PackedFree | None = None
+        self._regions: dict[float, object] = {}  # margin -> the free space at least that far from the walls
 
     @classmethod
     def from_spec(cls, spec: ArenaSpec, extra_disks: Disks = (), *, broad_phase: bool | None = None) -> "Arena":
@@ -240,26 +244,71 @@ class Arena:
         Raises:
             SwarmsearchError: no room at that margin.
         """
-        region = self.free
-        if margin > 0 and len(self.edges):
-            region = self.free.difference(self.walls.buffer(margin))
+        return self.sample_free_each([rng], n, margin)[0]
+
+    def sample_free_each(self, rngs: Sequence[np.random.Generator], n: int, margin: float = 0.0) -> np.ndarray:
+        """:meth:`sample_free` from each of several streams, ``(k, n, 2)``: row ``j`` is exactly
+        ``sample_free(rngs[j], n, margin)``; the point tests of all streams run in one shapely call.
+
+        Each stream draws rounds of candidate points (64 or more, doubling) until ``n`` of them are
+        inside the free space and clear of the walls; the first ``n`` of those are its points.
+        """
+        region = self._regions.get(margin)
+        if region is None:
+            region = self.free
+            if margin > 0 and len(self.edges):
+                region = self.free.difference(self.walls.buffer(margin))
+            self._regions[margin] = region
         if region.is_empty or region.area <= 0:
             raise SwarmsearchError(f"arena: cannot place {n} points at least {margin} m from the walls")
         x0, y0, x1, y1 = region.bounds
-        out = np.empty((0, 2))
-        batch = max(64, int(2 * n * (x1 - x0) * (y1 - y0) / region.area))
+        k = len(rngs)
+        out = [np.empty((0, 2))] * k
+        batch = [max(64, int(2 * n * (x1 - x0) * (y1 - y0) / region.area))] * k
+        walls = margin > 0 and len(self.edges)
+        pending = list(range(k))
         for _ in range(100):
-            if len(out) >= n:
+            pending = [j for j in pending if len(out[j]) < n]
+            if not pending:
                 break
-            pts = rng.uniform((x0, y0), (x1, y1), size=(batch, 2))
-            keep = shapely.contains_xy(self.free_prepared, pts[:, 0], pts[:, 1])
-            if margin > 0 and len(self.edges):
-                keep &= ~shapely.dwithin(self.walls, shapely.points(pts), margin)
-            out = np.concatenate([out, pts[keep]])
-            batch = min(2 * batch, 1 << 20)
-        if len(out) < n:
+            pts = [rngs[j].uniform((x0, y0), (x1, y1), size=(batch[j], 2)) for j in pending]
+            # a round's points are tested in order, a prefix first: the first n points kept are the
+            # same whether the rest of the round is tested or not
+            tested = [0] * len(pending)
+            kept = [[] for _ in pending]
+            want = [min(len(p), 2 * (n - len(out[j])) + 8) for j, p in zip(pending, pts)]
+            while True:
+                todo = [(q, tested[q], want[q]) for q in range(len(pending)) if want[q] > tested[q]]
+                if not todo:
+                    break
+                flat = np.concatenate([pts[q][a:b] for q, a, b in todo])
+                keep = self._clear(flat, margin, walls)
+                at = 0
+                for q, a, b in todo:
+                    kept[q].append(pts[q][a:b][keep[at:at + b - a]])
+                    at += b - a
+                    tested[q] = b
+                    have = len(out[pending[q]]) + sum(len(c) for c in kept[q])
+                    want[q] = b if have >= n else len(pts[q])  # enough, or the rest of the round
+            for q, j in enumerate(pending):
+                out[j] = np.concatenate([out[j], *kept[q]])
+                batch[j] = min(2 * batch[j], 1 << 20)
+        if any(len(o) < n for o in out):
             raise SwarmsearchError(f"arena: cannot place {n} points at least {margin} m from the walls")
-        return out[:n]
+        return np.stack([o[:n] for o in out]) if k else np.empty((0, n, 2))
+
+    def _clear(self, pts: np.ndarray, margin: float, walls: bool) -> np.ndarray:
+        """``(B,)`` bool: the points ``(B, 2)`` are in the free space and, with ``walls``, farther than
+        ``margin`` from every wall."""
+        keep = shapely.contains_xy(self.free_prepared, pts[:, 0], pts[:, 1])
+        if walls and keep.any():
+            at = np.flatnonzero(keep)
+            code = clearance_codes(pts[at], self.edges, margin, 1e-9 * self.scale)
+            keep[at[code == NEAR_WALL]] = False
+            unsure = at[code == UNSURE]
+            if len(unsure):  # within a hair of the margin: shapely's exact answer
+                keep[unsure] = ~shapely.dwithin(self.walls, shapely.points(pts[unsure]), margin)
+        return keep
 
     def move_traced(self, start: np.ndarray, delta: np.ndarray, max_bounces: int = 8) -> MoveResult:
         """:meth:`move` with the diagnostics of :class:`swarmsearch.world.reflect.MoveResult`.
