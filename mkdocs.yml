@@ -31,6 +31,7 @@ nav:
       - Scenario format: scenario-format.md
       - Simulator: simulator.md
       - PettingZoo environment: environment.md
+      - Vector environment: vector-env.md
       - Benchmarks: benchmarks.md
       - Chaotic search tuning: search-tuning.md
       - Performance: performance.md
