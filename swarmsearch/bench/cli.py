@@ -52,7 +52,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("targets", nargs="+", metavar="SUITE|SCENARIO",
                    help="suite names (benchmarks/suites) or files, scenario names or files")
     p.add_argument("--planners", type=_csv_of(str, "--planners"), default=None, metavar="a,b",
-                   help="planners for every robot group (default: the suite's, else the scenario's own)")
+                   help="planners for every robot group (default: the suite's, else the scenario's own); "
+                        "policy:FILE.py:CALLABLE or policy:module:CALLABLE runs a policy on the env's observations")
     p.add_argument("--robots", type=_csv_of(int, "--robots"), default=None, metavar="1,4,8",
                    help="team sizes: the first group's settings with N robots started at random")
     p.add_argument("--seeds", type=_pos(int), default=None, metavar="N", help="seeds per configuration")

@@ -10,6 +10,7 @@ import hashlib
 import math
 import time
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,6 +18,7 @@ import numpy as np
 from ..errors import SwarmsearchError, did_you_mean
 from ..schema.spec import HeadingSpec, Scenario, table_dict
 from . import metrics as mx
+from .policy import is_policy, load_policy
 
 __all__ = ["Job", "COLUMNS", "KEY", "derive_seed", "with_planner", "with_robots", "own_planner",
            "run_job", "CURVE_POINTS"]
@@ -44,6 +46,11 @@ def derive_seed(suite: str, scenario: str, planner: str, robots: int, seed_index
 def _check_planner(name: str) -> None:
     from ..team.planners import planner_names
     from ..config.presets import list_presets
+    from .policy import is_policy, load_policy
+
+    if is_policy(name):
+        load_policy(name)  # a bad file, module or callable fails before anything runs
+        return
 
     names = planner_names() + list_presets()
     if name not in names and not name.endswith(".toml"):
@@ -125,7 +132,7 @@ class Job:
         s = self.scenario
         if self.robots is not None:
             s = with_robots(s, self.robots)
-        if self.planner is not None:
+        if self.planner is not None and not is_policy(self.planner):
             s = with_planner(s, self.planner)
         from ..config.scenario import derive
 
@@ -164,8 +171,10 @@ def _topology(sim) -> dict:
     return topology_metrics(sim.n_robots, i[sel], j[sel])
 
 
-def measure(sim, steps: int) -> dict:
+def measure(sim, steps: int, advance: Callable[[], None] | None = None) -> dict:
     """Step a one-env simulator ``steps`` times and compute the metrics of :mod:`.metrics`.
+
+    ``advance`` makes one step (default ``sim.step()``; a policy's env step for ``policy:`` planners).
 
     Returns:
         A dict with the metric columns and ``curve_t``, ``curve`` (``CURVE_POINTS + 1`` samples),
@@ -182,8 +191,9 @@ def measure(sim, steps: int) -> dict:
     pick = np.unique(np.round(np.linspace(0, steps, CURVE_POINTS + 1)).astype(int))
     topo_at = set(pick.tolist())
     topo: list[dict] = [_topology(sim)] if 0 in topo_at else []
+    advance = advance or sim.step
     for k in range(1, steps + 1):
-        sim.step()
+        advance()
         cov[k] = sim.coverage[0]
         cells[k] = mx.coarse_cells(sim.positions[0], sim.arena.bounds, coarse)
         if k in topo_at:
@@ -220,6 +230,22 @@ def measure(sim, steps: int) -> dict:
     }
 
 
+def _policy_run(variant: Scenario, job: Job, steps: int):
+    """The simulator of a one-env vector env driven by the job's policy, and its step: the policy sees
+    the env's observations ``(1, N, D)`` and its actions ``(1, N, 2)`` are clipped as the env clips them.
+    The episode is not cut short: no autoreset, no truncation before ``steps``."""
+    from ..environment.vector import SwarmSearchVectorEnv
+
+    act = load_policy(job.planner)
+    venv = SwarmSearchVectorEnv(variant, 1, seed=[job.seed], max_cycles=steps + 1, autoreset=False)
+    state = {"obs": venv.reset()[0]}
+
+    def advance() -> None:
+        state["obs"] = venv.step(act(state["obs"]))[0]
+
+    return venv.sim, advance
+
+
 def run_job(job: Job) -> dict:
     """Run one job; never raises for a failing simulation.
 
@@ -237,8 +263,12 @@ def run_job(job: Job) -> dict:
     try:
         variant = job.variant()
         extra["scenario_hash"] = variant.hash
-        sim = Simulator(variant, n_envs=1, seed=job.seed)
-        m = measure(sim, int(round(job.duration / variant.sim.dt)))
+        steps = int(round(job.duration / variant.sim.dt))
+        if is_policy(job.planner):
+            sim, advance = _policy_run(variant, job, steps)
+        else:
+            sim, advance = Simulator(variant, n_envs=1, seed=job.seed), None
+        m = measure(sim, steps, advance)
     except Exception as exc:  # a failing job is a result, not a crash of the benchmark
         row.update({c: None for c in COLUMNS if c not in row})
         msg = " ".join(f"{type(exc).__name__}: {exc}".split())

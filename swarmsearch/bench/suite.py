@@ -24,6 +24,7 @@ from pathlib import Path
 from ..errors import ScenarioError, SwarmsearchError, did_you_mean
 from ..schema.suite import Suite
 from .jobs import Job
+from .policy import resolve_policy
 
 __all__ = ["SUITE_DIR", "Suite", "SuiteError", "list_suites", "load_suite", "build_jobs", "DEFAULT_SEEDS"]
 
@@ -91,7 +92,8 @@ def load_suite(name_or_path: str) -> Suite:
     base = path.parent
     scenarios = tuple(str(base / s) if (s.endswith(".toml") or "/" in s) and not os.path.isabs(s) else s
                       for s in suite.scenarios)
-    return dataclasses.replace(suite, scenarios=scenarios, source=str(path))
+    planners = None if suite.planners is None else tuple(resolve_policy(p, base) for p in suite.planners)
+    return dataclasses.replace(suite, scenarios=scenarios, planners=planners, source=str(path))
 
 
 def build_jobs(targets: list[str], planners: list[str] | None = None, robots: list[int] | None = None,

@@ -64,6 +64,9 @@ class SwarmSearchVectorEnv(VectorEnv):
         find_reward: team reward per newly found target.
         state_scale: divisor inside ``tanh`` for the oscillator entries of the observation.
         patch: side of the local coverage patch in the observation (odd).
+        autoreset: ``True``: finished sub-envs restart in the same step (``SAME_STEP``); ``False``
+            (``DISABLED``): they are reported terminated or truncated and go on stepping as they are
+            (the simulator does not stop), until the caller resets — for evaluations over a fixed time.
         backend: kept for old callers; the simulator's step is compiled whatever it says.
         **overrides: scenario overrides, e.g. ``sim__dt=0.05``, ``robots__0__count=4``.
 
@@ -82,8 +85,8 @@ class SwarmSearchVectorEnv(VectorEnv):
 
     def __init__(self, scenario: Scenario | str | os.PathLike, n_envs: int, seed: int | Sequence[int] | None = None, *,
                  max_cycles: int | None = None, substeps: int = 1, max_turn_rate: float = 1.0,
-                 find_reward: float = 10.0, state_scale: float = 10.0, patch: int = 5, backend: str | None = None,
-                 **overrides: Any):
+                 find_reward: float = 10.0, state_scale: float = 10.0, patch: int = 5, autoreset: bool = True,
+                 backend: str | None = None, **overrides: Any):
         if isinstance(n_envs, bool) or int(n_envs) != n_envs or n_envs < 1:
             raise SwarmsearchError(f"n_envs must be a whole number >= 1, got {n_envs!r}")
         if int(substeps) != substeps or substeps < 1:
@@ -118,6 +121,9 @@ class SwarmSearchVectorEnv(VectorEnv):
         self.action_space = spaces.Box(np.tile(self.agent_action_space.low, (E, N, 1)),
                                        np.tile(self.agent_action_space.high, (E, N, 1)), dtype=np.float32)
         self.render_mode = None
+        self.autoreset = bool(autoreset)
+        if not self.autoreset:
+            self.metadata = {**type(self).metadata, "autoreset_mode": AutoresetMode.DISABLED}
         self._cell_area = self.sim.grid.cell_size ** 2
         self._n_free = max(self.sim.grid.n_free, 1)
         self._n_targets = self.sim.discovery.n_targets
@@ -192,7 +198,7 @@ class SwarmSearchVectorEnv(VectorEnv):
         truncated = self.cycles >= self.max_cycles
         infos = self._infos()
         done = terminated | truncated
-        if done.any():
+        if self.autoreset and done.any():
             idx = np.flatnonzero(done)
             final_obs = np.zeros_like(obs)
             final_obs[idx] = obs[idx]

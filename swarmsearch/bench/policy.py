@@ -1,0 +1,102 @@
+"""Policies as planners of the bench: ``policy:FILE.py:CALLABLE`` and ``policy:package.module:CALLABLE``.
+
+A policy is a callable ``act(obs) -> actions`` over the :func:`~swarmsearch.environment.vector.vector_env`'s
+arrays: ``obs`` ``(E, N, D)`` float32 (the observation layout of
+:mod:`swarmsearch.environment.observation`), ``actions`` ``(E, N, 2)`` ``(speed scale, turn)``, clipped
+to the action box. The bench runs it on the scenario's own robots — the policy modulates their chaotic
+controllers — for the job's duration, and measures it like every planner.
+
+A policy is user code, run in the bench's worker processes: it is accepted from the command line
+(``--planners``) and from suite files, never from scenario files (whose ``oscillator`` names only
+built-in systems and planners).
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SwarmsearchError
+
+__all__ = ["PREFIX", "chaotic", "is_policy", "load_policy", "policy_target", "resolve_policy"]
+
+#: The planner names that are policies start with this.
+PREFIX = "policy:"
+
+
+def is_policy(name: str | None) -> bool:
+    """Whether a planner name names a policy."""
+    return isinstance(name, str) and name.startswith(PREFIX)
+
+
+def policy_target(name: str) -> tuple[str, str]:
+    """``(file or module, callable name)`` of ``policy:TARGET:CALLABLE``.
+
+    Raises:
+        SwarmsearchError: not of that form.
+    """
+    body = name[len(PREFIX):]
+    target, sep, attr = body.rpartition(":")
+    if not sep or not target or not attr.isidentifier():
+        raise SwarmsearchError(f"planner {name!r}: expected policy:FILE.py:CALLABLE or policy:package.module:CALLABLE")
+    return target, attr
+
+
+def resolve_policy(name: str, base: str | os.PathLike | None) -> str:
+    """``name`` with a relative ``FILE.py`` made relative to ``base`` (a suite file's folder)."""
+    if not is_policy(name) or base is None:
+        return name
+    target, attr = policy_target(name)
+    if target.endswith(".py") and not os.path.isabs(target):
+        return f"{PREFIX}{Path(base) / target}:{attr}"
+    return name
+
+
+def load_policy(name: str) -> Callable[[np.ndarray], np.ndarray]:
+    """The callable a ``policy:`` planner names (importing its file or module runs its top level).
+
+    Raises:
+        SwarmsearchError: malformed name, no such file or module, an import that fails, or no
+            callable of that name — one line, naming the planner.
+    """
+    target, attr = policy_target(name)
+    if target.endswith(".py"):
+        path = Path(target)
+        if not path.is_file():
+            raise SwarmsearchError(f"planner {name!r}: no such file {target}")
+        mod_name = f"_swarmsearch_policy_{abs(hash(str(path.resolve())))}"
+        module = sys.modules.get(mod_name)
+        if module is None:
+            spec = importlib.util.spec_from_file_location(mod_name, path)
+            module = importlib.util.module_from_spec(spec)
+            try:
+                spec.loader.exec_module(module)
+            except Exception as exc:
+                raise SwarmsearchError(f"planner {name!r}: importing {target} failed: "
+                                       f"{type(exc).__name__}: {exc}") from None
+            sys.modules[mod_name] = module
+    else:
+        try:
+            module = importlib.import_module(target)
+        except ImportError as exc:
+            raise SwarmsearchError(f"planner {name!r}: cannot import module {target!r} ({exc})") from None
+        except Exception as exc:
+            raise SwarmsearchError(f"planner {name!r}: importing {target} failed: {type(exc).__name__}: {exc}") from None
+    act = getattr(module, attr, None)
+    if not callable(act):
+        raise SwarmsearchError(f"planner {name!r}: {target} has no callable {attr!r}")
+    return act
+
+
+def chaotic(obs: np.ndarray) -> np.ndarray:
+    """The neutral policy: full speed, no turn, for every robot — the pure chaotic robots
+    (``policy:swarmsearch.bench.policy:chaotic``, a reference and an example)."""
+    out = np.zeros(obs.shape[:2] + (2,), dtype=np.float32)
+    out[..., 0] = 1.0
+    return out
