@@ -11,6 +11,11 @@
 from __future__ import annotations
 
 from importlib import metadata as _metadata
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the real names and signatures, for type checkers (resolved lazily below)
+    from .environment.parallel import env, parallel_env
+    from .environment.vector import vector_env
 
 from .errors import IntegrationError, OscillatorError, ScenarioError, SwarmsearchError
 
@@ -23,6 +28,9 @@ _LAZY = {
     "Simulator": ("swarmsearch.sim.simulator", "Simulator"),
     "Trajectory": ("swarmsearch.sim.recording", "Trajectory"),
     "vector_env": ("swarmsearch.environment.vector", "vector_env"),
+    # the env factories themselves (their real signatures for help() and inspect): ss.parallel_env("office")
+    "parallel_env": ("swarmsearch.environment.parallel", "parallel_env"),
+    "env": ("swarmsearch.environment.parallel", "env"),
 }
 
 
@@ -58,16 +66,3 @@ __all__ = [
     "vector_env",
 ]
 
-
-def parallel_env(**kwargs):
-    """The PettingZoo ``ParallelEnv`` of a scenario (see :mod:`swarmsearch.environment.parallel`)."""
-    from .environment.parallel import parallel_env as _parallel_env
-
-    return _parallel_env(**kwargs)
-
-
-def env(**kwargs):
-    """The PettingZoo AEC env of a scenario (``parallel_to_aec`` of :func:`parallel_env`)."""
-    from .environment.parallel import env as _env
-
-    return _env(**kwargs)

@@ -222,17 +222,21 @@ def test_unbounded_arena_position_is_not_clipped():
 
 
 # ---------------------------------------------------------------------- seeding
-def test_reset_without_seed_replays_and_a_new_seed_reseeds():
+def test_reset_without_seed_continues_a_new_seed_reseeds_and_replay_replays():
     env = ss.parallel_env(scenario="cluttered", max_cycles=100, seed=11)
     first, _ = env.reset()
     for _ in range(30):
         env.step({})
-    again, _ = env.reset()
+    again, _ = env.reset(options={"replay": True})
     assert all(np.array_equal(first[a], again[a]) for a in first)
+    second, _ = env.reset()  # the next episode of the stream
+    assert not all(np.array_equal(first[a], second[a]) for a in first)
     other, _ = env.reset(seed=12)
     assert not all(np.array_equal(first[a], other[a]) for a in first)
     back, _ = env.reset(seed=11)
     assert all(np.array_equal(first[a], back[a]) for a in first)
+    next_, _ = env.reset()  # and the stream again
+    assert all(np.array_equal(second[a], next_[a]) for a in first)
 
 
 # ---------------------------------------------------------------------- rendering

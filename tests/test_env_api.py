@@ -70,10 +70,10 @@ class _LeakyEnv(SwarmSearchParallelEnv):
 
 
 class _SeedBlindEnv(SwarmSearchParallelEnv):
-    """Ignores the seed given to reset: every seed gives the same run."""
+    """Ignores the seed given to reset: every reset replays the first episode."""
 
     def reset(self, seed=None, options=None):
-        return super().reset(seed=None, options=options)
+        return super().reset(seed=None, options={"replay": True})
 
     def step(self, actions):
         return super().step({})  # and ignores the actions, so random actions cannot tell seeds apart

@@ -9,32 +9,48 @@ modulates the chaotic controller through a speed scale and a heading-offset rate
   at ``speed scale × v`` and its heading offset phi changes at ``turn × max_turn_rate`` rad/s.
   Actions are clipped to the box; a missing agent's action (or ``None``) is the neutral ``(1, 0)``,
   which reproduces the pure chaotic robot bit for bit.
-- Reward (shared by the team): the newly covered free area [m²] since the last step plus
-  ``find_reward`` per target found for the first time.
+- Reward (:mod:`swarmsearch.environment.rewards`): by default shared by the team, the newly covered
+  free area [m²] since the last step plus ``find_reward`` per target found for the first time;
+  ``reward_credit="own"`` gives each robot its own share, ``time_cost`` charges every step.
 - Terminations: all ``True`` once every target is found (scenarios with targets only);
   truncations: all ``True`` after ``max_cycles`` steps; then ``agents`` becomes ``[]``.
-- Seeding (Gymnasium convention): ``reset(seed=s)`` reseeds; ``reset()`` replays the current seed.
+- Seeding (Gymnasium convention, :mod:`swarmsearch.environment.seeding`): ``reset(seed=s)``
+  reproduces, ``reset()`` starts a new episode, ``reset(options={"replay": True})`` replays the last.
 """
 
 from __future__ import annotations
 
 import collections
 import os
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from gymnasium import spaces
-from pettingzoo import ParallelEnv
+from pettingzoo import AECEnv, ParallelEnv
 
 from ..errors import SwarmsearchError, did_you_mean
 from .action_kernel import clip_actions
 from .observation import ObservationBuilder
+from .rewards import RewardSpec, Rewards, combine, team_terms
+from .seeding import EpisodeSeeds, fresh_root
 from ..sim.simulator import Simulator
 from ..schema.spec import Scenario
 
-__all__ = ["SwarmSearchParallelEnv", "parallel_env", "env", "resolve_scenario"]
+__all__ = ["INFOS", "SwarmSearchParallelEnv", "parallel_env", "env", "resolve_scenario"]
 
 _NON_INTERACTIVE = ("agg", "pdf", "ps", "svg", "pgf", "cairo", "template")
+
+#: What the info dicts carry: every step, only at the episode's last step, or nothing.
+INFOS = ("full", "final", "none")
+
+
+def require_matplotlib(render_mode: str) -> None:
+    """Raise a one-line error naming the extra when the render mode's dependency is missing."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise SwarmsearchError(f"render_mode={render_mode!r} needs matplotlib, which is not installed: "
+                               f'pip install "swarmsearch[plot]"') from None
 
 
 def resolve_scenario(scenario: Scenario | str | os.PathLike, **overrides: Any) -> Scenario:
@@ -70,9 +86,17 @@ class SwarmSearchParallelEnv(ParallelEnv):
         max_cycles: episode length in env steps (``None``: the scenario's duration).
         render_mode: ``None``, ``"rgb_array"`` or ``"human"``.
         substeps: simulator steps of ``dt`` per env step (the action is held over them).
-        seed: seed of the simulator's generator (``None``: fresh entropy).
+        seed: root seed of the episodes (:class:`~swarmsearch.environment.seeding.EpisodeSeeds`):
+            the first episode runs the simulator with this seed, the next ones continue the stream;
+            ``None``: fresh entropy.
         max_turn_rate: heading-offset rate at ``turn = ±1`` [rad/s].
-        find_reward: team reward per newly found target.
+        reward_credit: ``"team"`` (every robot gets the team's reward) or ``"own"`` (each robot its
+            share of the new area and the targets it found), see :mod:`swarmsearch.environment.rewards`.
+        area_reward: reward per m² of newly covered free area.
+        find_reward: reward per newly found target.
+        time_cost: cost paid by every robot at every env step.
+        infos: ``"full"`` (the team's entries in every agent's info, every step), ``"final"`` (only
+            at the episode's last step; empty dicts before) or ``"none"`` (always empty dicts).
         state_scale: divisor inside ``tanh`` for the oscillator entries of the observation.
         patch: side of the local coverage patch in the observation (odd).
         tail: recent positions kept for rendering (env steps).
@@ -90,19 +114,30 @@ class SwarmSearchParallelEnv(ParallelEnv):
     metadata = {"name": "swarmsearch_v0", "render_modes": ["human", "rgb_array"], "is_parallelizable": True,
                 "render_fps": 100}
 
-    def __init__(self, scenario: Scenario | str | os.PathLike, max_cycles: int | None = None,
-                 render_mode: str | None = None, substeps: int = 1, seed: int | None = None,
-                 max_turn_rate: float = 1.0, find_reward: float = 10.0, state_scale: float = 10.0,
+    def __init__(self, scenario: Scenario | str | os.PathLike = "fig6-lorenz-walls", *,
+                 max_cycles: int | None = None, render_mode: Literal["human", "rgb_array"] | None = None,
+                 substeps: int = 1, seed: int | None = None, max_turn_rate: float = 1.0,
+                 reward_credit: Literal["team", "own"] = "team", area_reward: float = 1.0,
+                 find_reward: float = 10.0, time_cost: float = 0.0,
+                 infos: Literal["full", "final", "none"] = "full", state_scale: float = 10.0,
                  patch: int = 5, tail: int = 50, render_size: int = 480, backend: str | None = None,
                  **overrides: Any):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise SwarmsearchError(f"render_mode {render_mode!r} is not one of None, 'human', 'rgb_array'"
                                    f"{did_you_mean(render_mode, self.metadata['render_modes'])}")
+        if render_mode is not None:
+            require_matplotlib(render_mode)
+        if infos not in INFOS:
+            raise SwarmsearchError(f"infos {infos!r} is not one of {', '.join(map(repr, INFOS))}"
+                                   f"{did_you_mean(str(infos), INFOS)}")
         if int(substeps) != substeps or substeps < 1:
             raise SwarmsearchError(f"substeps must be a whole number >= 1, got {substeps!r}")
-        for name, value in (("max_turn_rate", max_turn_rate), ("find_reward", find_reward)):
-            if not np.isfinite(float(value)):
-                raise SwarmsearchError(f"{name} must be finite, got {value!r}")
+        if not np.isfinite(float(max_turn_rate)):
+            raise SwarmsearchError(f"max_turn_rate must be finite, got {max_turn_rate!r}")
+        self.reward_spec = RewardSpec(credit=reward_credit, area_reward=area_reward, find_reward=find_reward,
+                                      time_cost=time_cost)
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+            raise SwarmsearchError(f"seed must be a whole number >= 0 or None, got {seed!r}")
         if int(tail) != tail or tail < 0:
             raise SwarmsearchError(f"tail must be a whole number >= 0, got {tail!r}")
         self.scenario = resolve_scenario(scenario, **overrides)
@@ -114,9 +149,16 @@ class SwarmSearchParallelEnv(ParallelEnv):
         self.max_cycles = int(max_cycles)
         self.render_mode = render_mode
         self.max_turn_rate = float(max_turn_rate)
-        self.find_reward = float(find_reward)
+        self.find_reward = self.reward_spec.find_reward
+        self.infos_mode = infos
         self.render_size = int(render_size)
-        self.sim = Simulator(self.scenario, n_envs=1, seed=seed, backend=backend)
+        self.seeds = EpisodeSeeds(seed)
+        #: whether a seed was ever given (construction or reset); copies of an env never seeded draw
+        #: their own root, so that copies do not run the same episodes
+        self._seeded = seed is not None
+        self.sim = Simulator(self.scenario, n_envs=1, seed=self.seeds.root, backend=backend)
+        #: own credit: the batch rewards of the simulator (one env); team credit: the same formulas on ints
+        self._rewards = None if self.reward_spec.credit == "team" else Rewards(self.sim, self.reward_spec)
         self._obs = ObservationBuilder(self.sim, state_scale=state_scale, patch=patch)
         n = self.sim.n_robots
         self.possible_agents = [f"robot_{i}" for i in range(n)]
@@ -145,6 +187,19 @@ class SwarmSearchParallelEnv(ParallelEnv):
         self._n_covered = self._covered_cells()
         self._n_found = int(self.sim.discovery.found[0].sum())
 
+    # ------------------------------------------------------------------ copies
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_figure"] = None  # a window does not travel
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        if not self._seeded:
+            # nobody asked for reproducible episodes: this copy goes on with the episode under way
+            # and then runs its own (a pickled or deep-copied unseeded env does not clone its future)
+            self.seeds.root = fresh_root()
+
     # ------------------------------------------------------------------ spaces
     def observation_space(self, agent: str) -> spaces.Box:
         """The (cached) observation Box of an agent."""
@@ -161,12 +216,31 @@ class SwarmSearchParallelEnv(ParallelEnv):
 
     # ------------------------------------------------------------------ episode
     def reset(self, seed: int | None = None, options: dict | None = None):
-        """Start an episode. ``seed`` reseeds the simulator; ``None`` replays the current seed.
+        """Start an episode.
+
+        Args:
+            seed: ``None`` starts the next episode of the env's seed stream (a new episode at every
+                call); an int restarts the stream at that root, so ``reset(seed=s)`` reproduces.
+            options: ``{"replay": True}`` runs the last episode again (same simulator seed as the
+                last reset); other keys are ignored (PettingZoo's ``api_test`` passes one).
 
         Returns:
             ``(observations, infos)``: dicts keyed by agent.
         """
-        self.sim.reset(seed)
+        replay = bool(options.get("replay", False)) if options else False
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+            raise SwarmsearchError(f"seed must be a whole number >= 0 or None, got {seed!r}")
+        if replay and seed is not None:
+            raise SwarmsearchError("reset: give either a seed or options={'replay': True}, not both")
+        if replay and self.seeds.last is not None:
+            episode_seed = self.seeds.last
+        else:
+            if seed is not None:
+                self._seeded = True
+            episode_seed = self.seeds.next(seed)
+        self.sim.reset(episode_seed)
+        if self._rewards is not None:
+            self._rewards.reset(self.sim)
         self.agents = list(self.possible_agents)
         self._cycles = 0
         self._n_covered = self._covered_cells()
@@ -174,7 +248,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
         self._tail.clear()
         self._tail.append(self.sim.positions[0].copy())
         self._current = self._obs.build(self.sim)[0]
-        return self._observations(), self._infos()
+        return self._observations(), self._infos(False)
 
     def step(self, actions: dict[str, Any]):
         """Advance ``substeps`` simulator steps with the given actions.
@@ -189,10 +263,20 @@ class SwarmSearchParallelEnv(ParallelEnv):
         if not self.agents:
             raise SwarmsearchError("step() after the episode ended; call reset() first")
         speed, turn = self._action_arrays(actions)
-        self.sim.step(self.substeps, speed_scale=speed, turn=turn)
+        own = self._rewards
+        if own is None:
+            self.sim.step(self.substeps, speed_scale=speed, turn=turn)
+        else:  # own credit reads the sensors' cells after every simulator step
+            for _ in range(self.substeps):
+                self.sim.step(1, speed_scale=speed, turn=turn)
+                own.substep(self.sim)
         self._cycles += 1
         covered, found = self._covered_cells(), self._found_targets()
-        reward = (covered - self._n_covered) * self._cell_area + (found - self._n_found) * self.find_reward
+        if own is None:
+            reward = combine(self.reward_spec, *team_terms(covered, self._n_covered, found, self._n_found,
+                                                           self._cell_area))
+        else:
+            reward = own.step(self.sim)[0]
         self._n_covered, self._n_found = covered, found
         if self.render_mode is not None:
             self._tail.append(self.sim.positions[0].copy())
@@ -200,8 +284,11 @@ class SwarmSearchParallelEnv(ParallelEnv):
         done = bool(self.sim.discovery.n_targets > 0 and found == self.sim.discovery.n_targets)
         cut = self._cycles >= self.max_cycles
         agents = self.agents
-        obs, infos = self._observations(), self._infos()
-        rewards = dict.fromkeys(agents, float(reward))
+        obs, infos = self._observations(), self._infos(done or cut)
+        if own is None:
+            rewards = dict.fromkeys(agents, float(reward))
+        else:
+            rewards = dict(zip(self.possible_agents, reward.tolist()))
         terminations = dict.fromkeys(agents, done)
         truncations = dict.fromkeys(agents, cut)
         if done or cut:
@@ -268,7 +355,11 @@ class SwarmSearchParallelEnv(ParallelEnv):
         index = self._index
         return {a: rows[index[a]] for a in self.agents}
 
-    def _infos(self) -> dict[str, dict]:
+    def _infos(self, last: bool) -> dict[str, dict]:
+        """The info dicts: the team's entries in each (``infos="full"``, or ``"final"`` at the last step)."""
+        mode = self.infos_mode
+        if mode != "full" and (mode == "none" or not last):
+            return {a: {} for a in self.agents}
         n_free = max(self.sim.grid.n_free, 1)
         coverage, area = self._n_covered / n_free, self._n_covered * self._cell_area
         found, time, cycle = self._n_found, float(self.sim.time), self._cycles
@@ -344,19 +435,40 @@ class SwarmSearchParallelEnv(ParallelEnv):
             self._figure = None
 
 
-def parallel_env(scenario: Scenario | str | os.PathLike = "fig6-lorenz-walls", max_cycles: int | None = None,
-                 render_mode: str | None = None, substeps: int = 1, seed: int | None = None,
-                 **kwargs: Any) -> SwarmSearchParallelEnv:
-    """The PettingZoo ``ParallelEnv`` of a scenario (arguments of :class:`SwarmSearchParallelEnv`)."""
+def parallel_env(scenario: Scenario | str | os.PathLike = "fig6-lorenz-walls", *,
+                 max_cycles: int | None = None, render_mode: Literal["human", "rgb_array"] | None = None,
+                 substeps: int = 1, seed: int | None = None, max_turn_rate: float = 1.0,
+                 reward_credit: Literal["team", "own"] = "team", area_reward: float = 1.0,
+                 find_reward: float = 10.0, time_cost: float = 0.0,
+                 infos: Literal["full", "final", "none"] = "full", state_scale: float = 10.0,
+                 patch: int = 5, tail: int = 50, render_size: int = 480, backend: str | None = None,
+                 **overrides: Any) -> SwarmSearchParallelEnv:
+    """The PettingZoo ``ParallelEnv`` of a scenario: ``parallel_env("office", seed=0)``.
+
+    The arguments are those of :class:`SwarmSearchParallelEnv`; ``**overrides`` are scenario
+    overrides (``sim__dt=0.05``, ``robots__0__count=4``).
+    """
     return SwarmSearchParallelEnv(scenario, max_cycles=max_cycles, render_mode=render_mode, substeps=substeps,
-                                  seed=seed, **kwargs)
+                                  seed=seed, max_turn_rate=max_turn_rate, reward_credit=reward_credit,
+                                  area_reward=area_reward, find_reward=find_reward, time_cost=time_cost,
+                                  infos=infos, state_scale=state_scale, patch=patch, tail=tail,
+                                  render_size=render_size, backend=backend, **overrides)
 
 
-def env(scenario: Scenario | str | os.PathLike = "fig6-lorenz-walls", max_cycles: int | None = None,
-        render_mode: str | None = None, substeps: int = 1, seed: int | None = None, **kwargs: Any):
-    """The AEC env of a scenario: ``parallel_to_aec`` of :func:`parallel_env` (order-enforcing wrapped)."""
+def env(scenario: Scenario | str | os.PathLike = "fig6-lorenz-walls", *,
+        max_cycles: int | None = None, render_mode: Literal["human", "rgb_array"] | None = None,
+        substeps: int = 1, seed: int | None = None, max_turn_rate: float = 1.0,
+        reward_credit: Literal["team", "own"] = "team", area_reward: float = 1.0,
+        find_reward: float = 10.0, time_cost: float = 0.0,
+        infos: Literal["full", "final", "none"] = "full", state_scale: float = 10.0,
+        patch: int = 5, tail: int = 50, render_size: int = 480, backend: str | None = None,
+        **overrides: Any) -> "AECEnv":
+    """The AEC env of a scenario: ``parallel_to_aec`` of :func:`parallel_env` (order-enforcing wrapped),
+    with the same arguments."""
     from pettingzoo.utils.conversions import parallel_to_aec
 
-    return parallel_to_aec(parallel_env(scenario, max_cycles=max_cycles, render_mode=render_mode,
-                                        substeps=substeps, seed=seed, **kwargs))
-
+    return parallel_to_aec(parallel_env(scenario, max_cycles=max_cycles, render_mode=render_mode, substeps=substeps,
+                                        seed=seed, max_turn_rate=max_turn_rate, reward_credit=reward_credit,
+                                        area_reward=area_reward, find_reward=find_reward, time_cost=time_cost,
+                                        infos=infos, state_scale=state_scale, patch=patch, tail=tail,
+                                        render_size=render_size, backend=backend, **overrides))
