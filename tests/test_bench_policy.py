@@ -114,3 +114,37 @@ def test_scenario_files_cannot_name_a_policy():
     with pytest.raises(ScenarioError, match="unknown oscillator 'policy:x.py:act'"):
         load_scenario_dict({"name": "x", "arena": {"boundary": [[0, 0], [5, 0], [5, 5], [0, 5]]},
                             "robots": [{"count": 1, "oscillator": "policy:x.py:act"}]})
+
+
+def test_a_saved_sb3_model_is_a_policy_with_one_shared_network(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    from swarmsearch.bench.policy import load_policy
+    from swarmsearch.environment.vector import vector_env
+
+    venv = vector_env("open-square", 2, seed=0)
+
+    class OneRobot(gym.Env):  # the spaces of one robot: what an SB3 model of the vector env sees
+        observation_space, action_space = venv.agent_observation_space, venv.agent_action_space
+
+        def reset(self, seed=None, options=None):
+            return self.observation_space.sample(), {}
+
+        def step(self, action):
+            return self.observation_space.sample(), 0.0, False, False, {}
+
+    model = PPO("MlpPolicy", OneRobot(), n_steps=64, batch_size=32, seed=0, device="cpu")
+    path = tmp_path / "ppo.zip"
+    model.save(path)
+    act = load_policy(f"policy:{path}:PPO")
+    obs, _ = venv.reset()
+    actions = act(obs)
+    assert actions.shape == (2, venv.n_agents, 2)
+    ref, _ = model.predict(obs.reshape(-1, obs.shape[-1]), deterministic=True)
+    assert np.array_equal(actions.reshape(-1, 2), ref)
+    row = run_job(Job("", load_scenario("open-square"), f"policy:{path}:PPO", None, 0, 2.0))
+    assert row["status"] == "ok", row["error"]
+    with pytest.raises(Exception, match="names its algorithm"):
+        load_policy(f"policy:{path}:act")

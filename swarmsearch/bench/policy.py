@@ -1,4 +1,5 @@
-"""Policies as planners of the bench: ``policy:FILE.py:CALLABLE`` and ``policy:package.module:CALLABLE``.
+"""Policies as planners of the bench: ``policy:FILE.py:CALLABLE``, ``policy:package.module:CALLABLE`` and
+``policy:MODEL.zip:ALGORITHM`` (a saved Stable-Baselines3 model, e.g. ``policy:runs/ppo.zip:PPO``).
 
 A policy is a callable ``act(obs) -> actions`` over the :func:`~swarmsearch.environment.vector.vector_env`'s
 arrays: ``obs`` ``(E, N, D)`` float32 (the observation layout of
@@ -24,7 +25,7 @@ import numpy as np
 
 from ..errors import SwarmsearchError
 
-__all__ = ["PREFIX", "chaotic", "is_policy", "load_policy", "policy_target", "resolve_policy"]
+__all__ = ["PREFIX", "SB3_ALGORITHMS", "chaotic", "is_policy", "load_policy", "policy_target", "resolve_policy"]
 
 #: The planner names that are policies start with this.
 PREFIX = "policy:"
@@ -53,7 +54,7 @@ def resolve_policy(name: str, base: str | os.PathLike | None) -> str:
     if not is_policy(name) or base is None:
         return name
     target, attr = policy_target(name)
-    if target.endswith(".py") and not os.path.isabs(target):
+    if target.endswith((".py", ".zip")) and not os.path.isabs(target):
         return f"{PREFIX}{Path(base) / target}:{attr}"
     return name
 
@@ -66,6 +67,8 @@ def load_policy(name: str) -> Callable[[np.ndarray], np.ndarray]:
             callable of that name — one line, naming the planner.
     """
     target, attr = policy_target(name)
+    if target.endswith(".zip"):
+        return _sb3_policy(name, target, attr)
     if target.endswith(".py"):
         path = Path(target)
         if not path.is_file():
@@ -91,6 +94,42 @@ def load_policy(name: str) -> Callable[[np.ndarray], np.ndarray]:
     act = getattr(module, attr, None)
     if not callable(act):
         raise SwarmsearchError(f"planner {name!r}: {target} has no callable {attr!r}")
+    return act
+
+
+#: The Stable-Baselines3 algorithms a saved model may be loaded with (``policy:MODEL.zip:PPO``).
+SB3_ALGORITHMS = ("A2C", "DDPG", "PPO", "SAC", "TD3")
+
+
+def _sb3_policy(name: str, target: str, algorithm: str) -> Callable[[np.ndarray], np.ndarray]:
+    """A saved Stable-Baselines3 model as a policy: one shared policy for every robot of every env
+    (the layout of :func:`swarmsearch.rl.to_sb3`), deterministic actions."""
+    path = Path(target)
+    if not path.is_file():
+        raise SwarmsearchError(f"planner {name!r}: no such file {target}")
+    if algorithm not in SB3_ALGORITHMS:
+        raise SwarmsearchError(f"planner {name!r}: a saved model names its algorithm, one of "
+                               f"{', '.join(SB3_ALGORITHMS)} (policy:MODEL.zip:PPO)")
+    try:
+        import stable_baselines3
+    except ImportError:
+        raise SwarmsearchError(f"planner {name!r}: loading a saved model needs stable-baselines3: "
+                               f'pip install "swarmsearch[rl]"') from None
+    try:
+        model = getattr(stable_baselines3, algorithm).load(str(path), device="cpu")
+    except Exception as exc:
+        raise SwarmsearchError(f"planner {name!r}: cannot load {target} as {algorithm}: "
+                               f"{type(exc).__name__}: {' '.join(str(exc).split())}") from None
+    shape = tuple(model.observation_space.shape or ())
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        E, N, D = obs.shape
+        if shape != (D,) or tuple(model.action_space.shape or ()) != (2,):
+            raise SwarmsearchError(f"planner {name!r}: the model takes observations of shape {shape} and "
+                                   f"actions of shape {model.action_space.shape}; the env's are ({D},) and (2,)")
+        actions, _ = model.predict(obs.reshape(E * N, D), deterministic=True)
+        return np.asarray(actions).reshape(E, N, 2)
+
     return act
 
 
