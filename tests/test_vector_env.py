@@ -29,10 +29,11 @@ def small(comms=None):
     })
 
 
-def test_each_sub_env_is_its_parallel_env_across_autoresets():
-    E, T, max_cycles = 4, 260, 90
+@pytest.mark.parametrize("kwargs", [{}, {"reward_credit": "own", "time_cost": 0.01, "area_reward": 2.0, "substeps": 2}])
+def test_each_sub_env_is_its_parallel_env_across_autoresets(kwargs):
+    E, T, max_cycles = 4, 260, 90 // kwargs.get("substeps", 1)
     roots = [21, 3, 1000, 77]
-    venv = ss.vector_env(small(), E, seed=roots, max_cycles=max_cycles, max_turn_rate=2.0)
+    venv = ss.vector_env(small(), E, seed=roots, max_cycles=max_cycles, max_turn_rate=2.0, **kwargs)
     assert venv.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
     rng = np.random.default_rng(5)
     actions = rng.uniform(-0.3, 1.3, size=(T, E, venv.n_agents, 2))  # some outside the box: clipped alike
@@ -49,9 +50,9 @@ def test_each_sub_env_is_its_parallel_env_across_autoresets():
     assert terms.any() and truncs.any(), "both ways of ending an episode are exercised"
     assert (terms | truncs).sum(axis=0).min() >= 2, "every sub-env ran at least three episodes"
     for i, root in enumerate(roots):
-        penv = ss.parallel_env(scenario=small(), seed=root, max_cycles=max_cycles, max_turn_rate=2.0)
+        penv = ss.parallel_env(small(), seed=root, max_cycles=max_cycles, max_turn_rate=2.0, **kwargs)
         episode = 0
-        pobs, _ = penv.reset(seed=root)
+        pobs, _ = penv.reset()
         agents = penv.possible_agents
         assert np.array_equal(np.stack([pobs[a] for a in agents]), record["obs"][0][i])
         for t in range(T):
@@ -62,10 +63,14 @@ def test_each_sub_env_is_its_parallel_env_across_autoresets():
             if pterm[agents[0]] or ptrunc[agents[0]]:
                 assert np.array_equal(last, record["final"][t][i]), (i, t)
                 episode += 1
-                # the ParallelEnv's next episode of this root (its reset() continues the same stream)
-                pobs, _ = penv.reset(seed=episode_seed(root, episode))
+                pobs, _ = penv.reset()  # the ParallelEnv's next episode: reset() continues its stream
+                assert penv.seeds.last == episode_seed(root, episode)
                 last = np.stack([pobs[a] for a in agents])
             assert np.array_equal(last, record["obs"][t + 1][i]), (i, t)
+        assert venv.seeds[i].episode == episode and venv.seeds[i].last == episode_seed(root, episode)
+    rew = np.array(record["rew"])
+    if kwargs.get("reward_credit") == "own":  # the robots' own shares really differ
+        assert (rew.max(axis=2) != rew.min(axis=2)).any()
 
 
 def test_the_final_observation_is_masked_and_the_new_episode_starts_in_the_same_step():

@@ -42,6 +42,7 @@ from ..sim.simulator import Simulator
 from .action_kernel import clip_actions
 from .observation import ObservationBuilder
 from .parallel import resolve_scenario
+from .rewards import RewardSpec, Rewards
 from .seeding import EpisodeSeeds, sub_env_roots
 
 __all__ = ["SwarmSearchVectorEnv", "vector_env"]
@@ -61,7 +62,11 @@ class SwarmSearchVectorEnv(VectorEnv):
         max_cycles: episode length in env steps (``None``: the scenario's duration).
         substeps: simulator steps of ``dt`` per env step (the action is held over them).
         max_turn_rate: heading-offset rate at ``turn = ±1`` [rad/s].
-        find_reward: team reward per newly found target.
+        reward_credit: ``"team"`` (every robot gets the team's reward) or ``"own"`` (each robot its
+            share of the new area and the targets it found), see :mod:`swarmsearch.environment.rewards`.
+        area_reward: reward per m² of newly covered free area.
+        find_reward: reward per newly found target.
+        time_cost: cost paid by every robot at every env step.
         state_scale: divisor inside ``tanh`` for the oscillator entries of the observation.
         patch: side of the local coverage patch in the observation (odd).
         autoreset: ``True``: finished sub-envs restart in the same step (``SAME_STEP``); ``False``
@@ -85,15 +90,17 @@ class SwarmSearchVectorEnv(VectorEnv):
 
     def __init__(self, scenario: Scenario | str | os.PathLike, n_envs: int, seed: int | Sequence[int] | None = None, *,
                  max_cycles: int | None = None, substeps: int = 1, max_turn_rate: float = 1.0,
-                 find_reward: float = 10.0, state_scale: float = 10.0, patch: int = 5, autoreset: bool = True,
+                 reward_credit: str = "team", area_reward: float = 1.0, find_reward: float = 10.0,
+                 time_cost: float = 0.0, state_scale: float = 10.0, patch: int = 5, autoreset: bool = True,
                  backend: str | None = None, **overrides: Any):
         if isinstance(n_envs, bool) or int(n_envs) != n_envs or n_envs < 1:
             raise SwarmsearchError(f"n_envs must be a whole number >= 1, got {n_envs!r}")
         if int(substeps) != substeps or substeps < 1:
             raise SwarmsearchError(f"substeps must be a whole number >= 1, got {substeps!r}")
-        for name, value in (("max_turn_rate", max_turn_rate), ("find_reward", find_reward)):
-            if not np.isfinite(float(value)):
-                raise SwarmsearchError(f"{name} must be finite, got {value!r}")
+        if not np.isfinite(float(max_turn_rate)):
+            raise SwarmsearchError(f"max_turn_rate must be finite, got {max_turn_rate!r}")
+        self.reward_spec = RewardSpec(credit=reward_credit, area_reward=area_reward, find_reward=find_reward,
+                                      time_cost=time_cost)
         self.scenario = resolve_scenario(scenario, **overrides)
         self.num_envs = E = int(n_envs)
         self.substeps = int(substeps)
@@ -103,10 +110,11 @@ class SwarmSearchVectorEnv(VectorEnv):
             raise SwarmsearchError(f"max_cycles must be a whole number >= 1, got {max_cycles!r}")
         self.max_cycles = int(max_cycles)
         self.max_turn_rate = float(max_turn_rate)
-        self.find_reward = float(find_reward)
+        self.find_reward = self.reward_spec.find_reward
         self.seeds = [EpisodeSeeds(r) for r in _roots(seed, E)]
         self.sim = Simulator(self.scenario, n_envs=E, seed=[s.root for s in self.seeds], backend=backend)
         self._obs = ObservationBuilder(self.sim, state_scale=state_scale, patch=patch)
+        self._rewards = Rewards(self.sim, self.reward_spec)
         N, D = self.sim.n_robots, self._obs.size
         self.n_agents = N
         self.possible_agents = [f"robot_{i}" for i in range(N)]
@@ -166,6 +174,7 @@ class SwarmSearchVectorEnv(VectorEnv):
         self.sim.reset(episode)
         self.cycles[:] = 0
         self._count()
+        self._rewards.reset(self.sim)
         return self._obs.build(self.sim), self._infos()
 
     def step(self, actions: np.ndarray):
@@ -187,12 +196,16 @@ class SwarmSearchVectorEnv(VectorEnv):
                 s.next()
         speed, turn = self._action_arrays(actions)
         sim = self.sim
-        sim.step(self.substeps, speed_scale=speed, turn=turn)
+        if self.reward_spec.per_substep:  # own credit reads the sensors' cells after every simulator step
+            for _ in range(self.substeps):
+                sim.step(1, speed_scale=speed, turn=turn)
+                self._rewards.substep(sim)
+        else:
+            sim.step(self.substeps, speed_scale=speed, turn=turn)
         self.cycles += 1
-        covered, found = sim.n_covered, self._found()
-        team = (covered - self._n_covered) * self._cell_area + (found - self._n_found) * self.find_reward
-        rewards = np.repeat(team[:, None], self.n_agents, axis=1)
-        self._n_covered, self._n_found = covered.copy(), found
+        rewards = self._rewards.step(sim)
+        found = self._found()
+        self._n_covered, self._n_found = sim.n_covered.copy(), found
         obs = self._obs.build(sim)
         terminated = (found == self._n_targets) if self._n_targets else np.zeros(self.num_envs, dtype=bool)
         truncated = self.cycles >= self.max_cycles
@@ -207,6 +220,7 @@ class SwarmSearchVectorEnv(VectorEnv):
             self.cycles[idx] = 0
             self._n_covered[idx] = sim.n_covered[idx]
             self._n_found[idx] = self._found()[idx]
+            self._rewards.reset(sim, idx)
             obs = self._obs.build(sim)
             infos = self._infos()
             infos.update(final_obs=final_obs, _final_obs=done, final_info=final_info, _final_info=done)
