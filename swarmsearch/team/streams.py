@@ -41,13 +41,25 @@ class EnvStreams:
         row = (1,) + size[1:]
         return np.concatenate([draw(g, row) for g in self.generators], axis=0)
 
+    def _fill(self, method: str, size) -> np.ndarray:
+        """Draws written row by row into one array (``random``, ``standard_normal``: they take ``out``)."""
+        size = (size,) if isinstance(size, (int, np.integer)) else tuple(size)
+        if not size or size[0] != len(self.generators):
+            raise ValueError(f"per-env draws need a size whose first entry is the {len(self.generators)} envs, "
+                             f"got {size}")
+        out = np.empty(size)
+        rows = out.reshape(len(self.generators), -1)
+        for g, row in zip(self.generators, rows):
+            getattr(g, method)(out=row)
+        return out
+
     def random(self, size) -> np.ndarray:
         """Uniform [0, 1) floats of shape ``size`` (``size[0] = E``)."""
-        return self._rows(lambda g, s: g.random(s), size)
+        return self._fill("random", size)
 
     def standard_normal(self, size) -> np.ndarray:
         """Standard normal floats of shape ``size`` (``size[0] = E``)."""
-        return self._rows(lambda g, s: g.standard_normal(s), size)
+        return self._fill("standard_normal", size)
 
     def uniform(self, low=0.0, high=1.0, size=None) -> np.ndarray:
         """Uniform floats in ``[low, high)`` of shape ``size`` (``size[0] = E``; scalar bounds)."""
