@@ -282,11 +282,17 @@ def _roots(seed, n_envs: int) -> list[int]:
     return sub_env_roots(seed, n_envs)
 
 
-def vector_env(scenario: Scenario | str | os.PathLike, n_envs: int, seed: int | Sequence[int] | None = None,
-               **kwargs: Any) -> SwarmSearchVectorEnv:
+def vector_env(scenario: Scenario | str | os.PathLike, n_envs: int, seed: int | Sequence[int] | None = None, *,
+               max_cycles: int | None = None, substeps: int = 1, max_turn_rate: float = 1.0,
+               reward_credit: str = "team", area_reward: float = 1.0, find_reward: float = 10.0,
+               time_cost: float = 0.0, state_scale: float = 10.0, patch: int = 5, autoreset: bool = True,
+               backend: str | None = None, **overrides: Any) -> SwarmSearchVectorEnv:
     """The batched vector env of a scenario: ``vector_env("open-square", 512, seed=0)``.
 
-    The keyword arguments are those of :class:`SwarmSearchVectorEnv` (``max_cycles``, ``substeps``, …)
-    and scenario overrides (``sim__dt=0.05``).
+    The arguments are those of :class:`SwarmSearchVectorEnv`; ``**overrides`` are scenario overrides
+    (``sim__dt=0.05``, ``robots__0__count=8``).
     """
-    return SwarmSearchVectorEnv(scenario, n_envs, seed, **kwargs)
+    return SwarmSearchVectorEnv(scenario, n_envs, seed, max_cycles=max_cycles, substeps=substeps,
+                                max_turn_rate=max_turn_rate, reward_credit=reward_credit, area_reward=area_reward,
+                                find_reward=find_reward, time_cost=time_cost, state_scale=state_scale, patch=patch,
+                                autoreset=autoreset, backend=backend, **overrides)
