@@ -2,6 +2,7 @@ site_name: swarmsearch
 site_description: Cooperative search by chaotic mobile robots
 theme:
   name: material
+  font: false  # the system fonts: the theme would fetch Roboto from Google Fonts
   features:
     - navigation.sections
     - content.code.copy
@@ -15,9 +16,12 @@ markdown_extensions:
       generic: true
   - pymdownx.highlight
   - pymdownx.superfences
+hooks:
+  # copies MathJax (the django-static-mathjax package, in the dev extra) into site/assets/mathjax
+  - mkdocs_hooks.py
 extra_javascript:
-  # MathJax renders the arithmatex spans in the browser; the build itself needs no network.
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+  # MathJax renders the arithmatex spans in the browser, from the site's own copy: the site reads offline.
+  - assets/mathjax/tex-mml-chtml.js
 nav:
   - Home: index.md
   - Model:

@@ -11,7 +11,7 @@ The envs, each stepped with random actions drawn up front, episodes reset outsid
 - ``dsse``: DSSE ``DroneSwarmSearch``, 8 drones on a 40 x 40 grid (the README's search setup: 4
   persons drifting from (15, 15), 300 steps an episode, drones placed by ``reset`` options; its
   persons and detections draw from Python's ``random``, which ``reset(seed=...)`` does not seed);
-- ``mpe2``: MPE2 ``simple_spread_v4``, ``N = 8``, continuous actions, 25 steps an episode;
+- ``mpe2``: MPE2 ``simple_spread_v4`` (``simple_spread_v3`` where an older mpe2 has only that), ``N = 8``, continuous actions, 25 steps an episode;
 - ``vmas``: VMAS ``discovery`` (8 agents searching targets), one env on the CPU, through VMAS's own
   API (VMAS is built to batch thousands of envs; one env is the PettingZoo-like use).
 
@@ -106,11 +106,24 @@ def dsse_env():
     return env, options
 
 
-def mpe2_env():
-    """``(env, None)`` for MPE2 ``simple_spread_v4`` with 8 agents and continuous actions."""
-    from mpe2 import simple_spread_v4
+def mpe2_spread():
+    """MPE2's ``simple_spread`` module: ``simple_spread_v4`` (mpe2 >= 1.2, which dropped v3), else
+    ``simple_spread_v3`` (older releases). ImportError when mpe2 is missing or has neither."""
+    import importlib
 
-    return simple_spread_v4.parallel_env(N=ROBOTS, max_cycles=25, continuous_actions=True), None
+    for version in ("v4", "v3"):
+        try:
+            return importlib.import_module(f"mpe2.simple_spread_{version}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"mpe2.simple_spread_{version}":
+                raise  # mpe2 itself, or one of its dependencies, is missing
+    raise ImportError("mpe2 has neither simple_spread_v4 nor simple_spread_v3")
+
+
+def mpe2_env():
+    """``(env, None)`` for MPE2 ``simple_spread`` (v4, or v3 where only that is installed) with 8 agents
+    and continuous actions."""
+    return mpe2_spread().parallel_env(N=ROBOTS, max_cycles=25, continuous_actions=True), None
 
 
 def vmas_rate(steps: int) -> float:
@@ -136,7 +149,7 @@ def vmas_rate(steps: int) -> float:
 
 PEERS = {
     "dsse": (dsse_env, "DSSE", f"DSSE DroneSwarmSearch {ROBOTS} drones 40x40, random discrete actions"),
-    "mpe2": (mpe2_env, "mpe2", f"MPE2 simple_spread_v4 N={ROBOTS} continuous actions"),
+    "mpe2": (mpe2_env, "mpe2", f"MPE2 simple_spread (v4, else v3) N={ROBOTS} continuous actions"),
 }
 
 
@@ -230,6 +243,8 @@ def main() -> None:
         envs[name] = what
         try:
             env, options = make()
+            if name == "mpe2":  # name the simple_spread version that ran
+                envs[name] = f"MPE2 {env.metadata['name']} N={ROBOTS} continuous actions"
             with contextlib.redirect_stdout(io.StringIO()):
                 rates[name] = _rate(env, a.steps, _actions_for(env, a.steps, options=options), options)
         except ImportError as e:

@@ -214,27 +214,66 @@ def cmd_run(args) -> int:
 
         args.plot.parent.mkdir(parents=True, exist_ok=True)
         plot_run(sim, traj, args.plot)
+    written = [out / "trajectory.npz", out / "summary.json"] + ([args.plot] if args.plot else [])
     if args.animate:
-        from .environment.render import animate_run
+        from .environment.animation import write_gif
 
         args.animate.parent.mkdir(parents=True, exist_ok=True)
-        animate_run(sim, traj, args.animate)
-    _print_summary(summary, out)
+        write_gif(sim, traj, args.animate)
+        written.append(args.animate)
+    _print_report(sim, summary, written)
     return 0
 
 
-def _print_summary(s: dict, out: Path) -> None:
+def _robot_list(robots: list[int]) -> str:
+    """``0-5`` for a run of robots, ``0, 2`` otherwise."""
+    if len(robots) > 2 and robots == list(range(robots[0], robots[-1] + 1)):
+        return f"{robots[0]}-{robots[-1]}"
+    return ", ".join(str(n) for n in robots)
+
+
+def _print_report(sim, s: dict, written: list[Path]) -> None:
+    """What the run did: the team, coverage, and per env which targets were found, when, by whom, how
+    many robots knew and when all knew, and the bounces."""
+    from .environment.animation import robot_labels
+
+    sc = sim.scenario
     print(f"{s['scenario']}: {s['n_robots']} robot(s) x {s['n_envs']} env(s), {s['steps']} steps of "
           f"{s['dt']:g} s = {s['duration']:g} s simulated in {s['wall_time_s']:.1f} s")
-    print(f"  coverage: {s['coverage_mean']:.1%} of {s['free_area']:.1f} m2 free space "
-          f"({s['free_cells']} cells of {s['cell_size']:g} m)")
-    if s["targets"]:
-        for e, (row, times) in enumerate(zip(s["found"], s["time_to_find"])):
-            txt = ", ".join(f"target {k}: {'t = %.1f s' % t if t is not None else 'not found'}"
-                            for k, t in enumerate(times))
-            print(f"  env {e}: {sum(row)}/{len(row)} targets found ({txt})")
-    print(f"  wall bounces: {s['bounces']}, mean path length {s['path_length_mean']:.1f} m")
-    print(f"  wrote {out / 'trajectory.npz'} and {out / 'summary.json'}")
+    labels = robot_labels(sim)
+    team = []
+    for g, sl in zip(sc.robots, sim.group_slices):
+        what = f"{g.count} {g.oscillator} (robot{'s' if g.count > 1 else ''} {_robot_list(list(range(sl.start, sl.stop)))}"
+        if g.oscillator == "hyperchaos" and g.count > 1 and sc.coupling.strength:
+            over = "the live radio graph" if sc.coupling.graph == "comms" else f"a {sc.coupling.graph} graph" \
+                if isinstance(sc.coupling.graph, str) else "an edge list"
+            what += f", coupled on {sc.coupling.component} over {over}, D = {sc.coupling.strength:g}"
+        team.append(what + ")")
+    radio = f"; radio range {sc.comms.range:g} m" if sc.comms.range > 0 else "; no radio"
+    print(f"  team: {', '.join(team)}{radio}")
+    d = sim.discovery
+    for e in range(sim.n_envs):
+        head = f"  env {e}: " if sim.n_envs > 1 else "  "
+        print(f"{head}coverage {sim.coverage[e]:.1%} of {s['free_area']:.1f} m2 free space "
+              f"({s['free_cells']} cells of {s['cell_size']:g} m)")
+        if d.n_targets:
+            found_by = {ev["target"]: ev["robot"] for ev in sim.events if ev["env"] == e and ev["kind"] == "found"}
+            print(f"{head}targets found: {int(d.found[e].sum())}/{d.n_targets}")
+            for k in range(d.n_targets):
+                x, y = d.centres[k]
+                what = f"    target {k} at ({x:g}, {y:g}){', hidden' if d.hidden[k] else ''}: "
+                if not d.found[e, k]:
+                    print(what + f"not found in {s['duration']:g} s")
+                    continue
+                n = found_by[k]
+                knew = int(d.known[e, :, k].sum())
+                all_knew = d.all_known_time[e, k]
+                when_all = f"all by t = {all_knew:.1f} s" if np.isfinite(all_knew) else "not all by the end"
+                print(what + f"found at t = {d.found_time[e, k]:.1f} s by robot {n} ({labels[n]}); "
+                      f"{knew}/{sim.n_robots} robots knew, {when_all}")
+        print(f"{head}bounces off walls and obstacles: {int(sim.bounces[e].sum())}, "
+              f"mean path length {float(sim.path_length[e].mean()):.1f} m")
+    print(f"  wrote {', '.join(str(p) for p in written)}")
 
 
 def cmd_chaos(args) -> int:

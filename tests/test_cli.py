@@ -1,6 +1,8 @@
 """The command line: run writes what it promises; every bad input is one line and exit 2."""
 
 import json
+import pathlib
+import re
 import subprocess
 import sys
 
@@ -76,15 +78,50 @@ def test_list_names_scenarios_oscillators_planners(capsys):
         assert word in out
 
 
-def test_the_readme_main_job_shows_a_team_finding_targets(tmp_path, capsys):
-    """``swarmsearch run cluttered`` (the README's first command): the four robots cover the yard,
-    bounce off its obstacles and find both hidden targets within the scenario's 600 s."""
-    assert main(["run", "cluttered", "--out", str(tmp_path / "run"), "--plot", str(tmp_path / "cluttered.png")]) == 0
-    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
-    assert summary["n_robots"] == 4 and summary["targets"] == 2
-    assert summary["found"] == [[True, True]]
-    assert max(summary["time_to_find"][0]) < 600.0
-    assert summary["bounces"] > 50 and summary["coverage"][0] > 0.9
-    assert (tmp_path / "cluttered.png").stat().st_size > 10_000
-    out = capsys.readouterr().out
-    assert "2/2 targets found" in out
+def test_the_readme_main_job_shows_the_mission(tmp_path):
+    """``swarmsearch run yard-team --plot ... --animate ...`` (the README's first command), run as a
+    user runs it: eight robots, six of them hyperchaos coupled over the live radio graph, find the
+    three hidden targets well inside the 300 s, the report says when, by whom and how many robots
+    knew, and the numbers it prints are the run's own."""
+    from PIL import Image
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    run, png, gif = tmp_path / "run", tmp_path / "yard-team.png", tmp_path / "yard-team.gif"
+    proc = subprocess.run([sys.executable, "-m", "swarmsearch", "run", "yard-team", "--out", str(run),
+                           "--plot", str(png), "--animate", str(gif)], cwd=root, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    out = proc.stdout
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["n_robots"] == 8 and summary["targets"] == 3 and summary["duration"] == pytest.approx(300.0)
+    assert "team: 6 hyperchaos (robots 0-5, coupled on y over the live radio graph, D = 0.01), " \
+           "2 arnold (robots 6, 7); radio range 6 m" in out
+    assert "targets found: 3/3" in out
+    lines = re.findall(r"target (\d) at \(([-\d.]+), ([-\d.]+)\), hidden: found at t = ([\d.]+) s by robot (\d+) "
+                       r"\((\w+)\); (\d+)/8 robots knew, all by t = ([\d.]+) s", out)
+    assert [int(k) for k, *_ in lines] == [0, 1, 2], out
+    traj = np.load(run / "trajectory.npz")
+    step = traj["t"][1] - traj["t"][0]
+    for k, x, y, t_found, robot, kind, knew, t_all in lines:
+        t_found, t_all, robot = float(t_found), float(t_all), int(robot)
+        assert t_found < 200.0  # well inside the 300 s
+        assert summary["time_to_find"][0][int(k)] == pytest.approx(t_found, abs=0.05)
+        assert kind == ("hyperchaos" if robot < 6 else "arnold")
+        assert int(knew) == 8 and t_found <= t_all < 300.0
+        # the finder was there: within the target's 0.5 m radius (plus one sample's travel at 1 m/s)
+        i = int(np.argmin(np.abs(traj["t"] - t_found)))
+        assert np.hypot(*(traj["positions"][i, 0, robot] - [float(x), float(y)])) <= 0.5 + step + 1e-9
+    coverage = float(re.search(r"coverage ([\d.]+)% of", out).group(1))
+    assert coverage == pytest.approx(100 * summary["coverage"][0], abs=0.05) and coverage > 90.0
+    bounces = int(re.search(r"bounces off walls and obstacles: (\d+)", out).group(1))
+    assert bounces == summary["bounces"] > 100
+    assert png.stat().st_size > 10_000
+    with Image.open(gif) as im:
+        assert im.n_frames >= 60
+        im.seek(0)
+        first = np.asarray(im.convert("RGB"), dtype=int)
+        im.seek(im.n_frames - 1)
+        last = np.asarray(im.convert("RGB"), dtype=int)
+    # the run is drawn: the end differs from the start over a good part of the picture (covered ground)
+    assert first.shape == last.shape and (np.abs(first - last).sum(axis=-1) > 30).mean() > 0.2
+    assert f"wrote {run / 'trajectory.npz'}, {run / 'summary.json'}, {png}, {gif}" in out

@@ -166,7 +166,8 @@ def test_a_wrong_option_is_caught():
 def test_quick_start_commands_match_the_readme():
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     home = (DOCS / "index.md").read_text(encoding="utf-8")
-    for cmd in ('python -m pip install -e ".[dev]" && swarmsearch run cluttered --plot runs/cluttered.png',
+    for cmd in ('python -m pip install -e ".[dev]" && swarmsearch run yard-team --plot runs/yard-team.png '
+                '--animate runs/yard-team.gif',
                 "python -m pytest"):
         assert cmd in readme and cmd in home
 
@@ -182,12 +183,110 @@ def test_every_page_is_in_the_nav():
         assert required in nav
 
 
-def test_mkdocs_build_is_strict(tmp_path):
+@pytest.fixture(scope="module")
+def site(tmp_path_factory) -> pathlib.Path:
+    """The site, built once with ``mkdocs build --strict`` (as CI does)."""
     pytest.importorskip("mkdocs")
     pytest.importorskip("material")
-    proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
+    out = tmp_path_factory.mktemp("site") / "site"
+    proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(out)],
                           cwd=ROOT, capture_output=True, text=True, timeout=120,
                           env={**os.environ, "NO_MKDOCS_2_WARNING": "1"})
     assert proc.returncode == 0, proc.stderr[-3000:]
-    assert (tmp_path / "site" / "model" / "index.html").is_file()
-    assert (tmp_path / "site" / "gallery" / "fig6-lorenz-walls.png").is_file()
+    return out
+
+
+def test_mkdocs_build_is_strict(site):
+    assert (site / "model" / "index.html").is_file()
+    assert (site / "gallery" / "fig6-lorenz-walls.png").is_file()
+
+
+#: a tag that makes a browser fetch a script, a stylesheet or a font: ``<script src>``, ``<link href>``
+#: (stylesheets, preloads, fonts), ``<iframe src>``; and, in CSS, ``url(...)`` and ``@import``
+_FETCHING_TAG = re.compile(r"<(script|link|iframe)\b[^>]*?\b(src|href)\s*=\s*[\"']([^\"']+)[\"']", re.I)
+_CSS_URL = re.compile(r"(?:url\(\s*[\"']?|@import\s+[\"'])([^\"')]+)", re.I)
+_EXTERNAL = re.compile(r"^(https?:)?//", re.I)
+
+
+def test_the_site_reads_offline_no_page_fetches_from_the_network(site):
+    pages = sorted(site.rglob("*.html"))
+    assert len(pages) > 10
+    external = []
+    for page in pages:
+        for tag, _, url in _FETCHING_TAG.findall(page.read_text(encoding="utf-8")):
+            if _EXTERNAL.match(url) and not (tag.lower() == "link" and "canonical" in url):
+                external.append(f"{page.relative_to(site)}: <{tag}> {url}")
+    for css in site.rglob("*.css"):
+        for url in _CSS_URL.findall(css.read_text(encoding="utf-8", errors="replace")):
+            if _EXTERNAL.match(url.strip()):
+                external.append(f"{css.relative_to(site)}: {url}")
+    assert not external, "\n".join(external[:20])
+    # the renderer every page loads is the site's own copy, with the fonts it asks for beside it
+    model = (site / "model" / "index.html").read_text(encoding="utf-8")
+    assert 'src="../assets/mathjax/tex-mml-chtml.js"' in model
+    assert (site / "assets" / "mathjax" / "tex-mml-chtml.js").stat().st_size > 500_000
+    assert (site / "assets" / "mathjax" / "output" / "chtml" / "fonts" / "woff-v2" / "MathJax_Main-Regular.woff").is_file()
+    assert (site / "assets" / "mathjax" / "input" / "tex" / "extensions" / "boldsymbol.js").is_file()
+
+
+def _equations(site: pathlib.Path) -> dict[str, list[tuple[str, bool]]]:
+    """Every arithmatex equation of the site, ``{page: [(tex, display), ...]}``."""
+    import html
+
+    span = re.compile(r'<(?:span|div) class="arithmatex">(.*?)</(?:span|div)>', re.S)
+    out = {}
+    for page in sorted(site.rglob("*.html")):
+        found = []
+        for body in span.findall(page.read_text(encoding="utf-8")):
+            tex = html.unescape(body).strip()
+            if tex.startswith("\\(") and tex.endswith("\\)"):
+                found.append((tex[2:-2], False))
+            elif tex.startswith("\\[") and tex.endswith("\\]"):
+                found.append((tex[2:-2], True))
+            else:
+                raise AssertionError(f"{page.relative_to(site)}: an equation MathJax would not see: {tex[:60]}")
+        if found:
+            out[str(page.relative_to(site))] = found
+    return out
+
+
+_TYPESET = r"""
+const root = process.argv[1];
+require(root + '/es5/node-main.js').init({loader: {load: ['input/tex', 'output/svg']}}).then(async (MathJax) => {
+  const out = [];
+  for (const [tex, display] of JSON.parse(require('fs').readFileSync(0, 'utf8'))) {
+    const node = await MathJax.tex2svgPromise(tex, {display});
+    const svg = MathJax.startup.adaptor.outerHTML(node);
+    out.push(/data-mjx-error|<merror/.test(svg) ? 'error' : (svg.includes('<path') ? 'ok' : 'empty'));
+  }
+  console.log(JSON.stringify(out));
+}).catch(e => { console.error(e.message); process.exit(1); });
+"""
+
+
+def test_every_equation_of_the_site_typesets_with_the_bundled_mathjax(site):
+    """The site's equations, typeset by the MathJax the site ships (run under node, which reads the
+    same package offline): each gives glyphs and no TeX error; eq. 1 of the model page is among them."""
+    import json
+    import shutil
+
+    sys.path.insert(0, str(ROOT))
+    try:
+        from mkdocs_hooks import mathjax_source
+    finally:
+        sys.path.remove(str(ROOT))
+    node = shutil.which("node")
+    if node is None:
+        pytest.skip("node is not installed")
+    eqs = _equations(site)
+    # eq. 1, the robot, as docs/model.md writes it: a display equation of the model page
+    assert (r"\dot x = v \cos\theta, \qquad \dot y = v \sin\theta, \qquad \dot\theta = \omega .", True) in \
+        [(tex.strip(), display) for tex, display in eqs["model/index.html"]]
+    flat = [(page, tex, display) for page, items in eqs.items() for tex, display in items]
+    assert len(flat) > 50
+    proc = subprocess.run([node, "-e", _TYPESET, str(mathjax_source())], input=json.dumps([[t, d] for _, t, d in flat]),
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    results = json.loads(proc.stdout)
+    bad = [f"{page}: {tex}" for (page, tex, _), r in zip(flat, results) if r != "ok"]
+    assert not bad, "\n".join(bad[:20])

@@ -19,6 +19,8 @@ class Trajectory:
         headings: ``(T, E, N)`` radians.
         coverage: ``(T, E)`` covered fraction.
         found: ``(T, E, K)`` bool.
+        known: ``(T, E, N, K)`` bool, robot n knows that target k has been found (``None`` in a
+            trajectory built without it).
     """
 
     t: np.ndarray
@@ -26,6 +28,7 @@ class Trajectory:
     headings: np.ndarray
     coverage: np.ndarray
     found: np.ndarray
+    known: np.ndarray | None = None
 
 
 def record(sim, n_steps: int, record_every: int = 1, progress: bool = False) -> Trajectory:
@@ -47,10 +50,12 @@ def record(sim, n_steps: int, record_every: int = 1, progress: bool = False) -> 
     head = np.empty((samples, E, N))
     cov = np.empty((samples, E))
     found = np.empty((samples, E, K), dtype=bool)
+    known = np.empty((samples, E, N, K), dtype=bool)
     bar = _progress(samples - 1) if progress else None
 
     def record(s: int) -> None:
         t[s], pos[s], head[s], cov[s], found[s] = sim.time, sim.positions, sim.headings, sim.coverage, sim.discovery.found
+        known[s] = sim.discovery.known
 
     record(0)
     for s, chunk in enumerate(chunks, start=1):
@@ -60,7 +65,7 @@ def record(sim, n_steps: int, record_every: int = 1, progress: bool = False) -> 
             bar.update(1)
     if bar is not None:
         bar.close()
-    return Trajectory(t, pos, head, cov, found)
+    return Trajectory(t, pos, head, cov, found, known)
 
 
 def _progress(total: int):
