@@ -127,7 +127,14 @@ def write_gif(sim: "Simulator", traj: "Trajectory", path, env: int = 0, frames: 
         handles.append(Line2D([], [], ls="", marker="o", mfc=plt.cm.Reds(1.0), mec="0.3", label=f"knows all {K}"))
     if comm_range > 0:
         handles.append(Line2D([], [], color="tab:purple", lw=0.7, label=f"in radio range ({comm_range:g} m)"))
-    title = ax.set_title("", fontsize=8.5)
+    if sim.arena.unbounded:  # a free plane: frame the whole recorded path, as plot_run does
+        p = traj.positions[:, env].reshape(-1, 2)
+        lo, hi = p.min(axis=0), p.max(axis=0)
+        pad = 0.05 * (hi - lo).max() + 0.5
+        x0, y0, x1, y1 = sim.arena.bounds
+        ax.set_xlim(min(x0, lo[0] - pad), max(x1, hi[0] + pad))
+        ax.set_ylim(min(y0, lo[1] - pad), max(y1, hi[1] + pad))
+    title = ax.set_title("t\nt" if K else "t", fontsize=8.5)  # the lines the frames' titles take
     fig.tight_layout(rect=(0, 0.06, 1, 1))
     fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=7, frameon=False)
     known = traj.known
