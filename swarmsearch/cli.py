@@ -166,6 +166,7 @@ def cmd_run(args) -> int:
     from . import __version__
     from .config.scenario import load_scenario
     from .sim.simulator import Simulator
+    from .sim.summary import run_summary
 
     overrides = {} if args.duration is None else {"sim__duration": args.duration}
     scenario = load_scenario(args.scenario, **overrides)
@@ -182,32 +183,7 @@ def cmd_run(args) -> int:
                         coverage=traj.coverage, found=traj.found,
                         covered=sim.covered.reshape(sim.n_envs, g.ny, g.nx), free=g.free_mask.reshape(g.ny, g.nx),
                         origin=g.origin, cell_size=g.cell_size)
-    summary = {
-        "scenario": scenario.name,
-        "scenario_hash": scenario.hash,
-        "source": scenario.source,
-        "seed": args.seed,
-        "n_envs": sim.n_envs,
-        "n_robots": sim.n_robots,
-        "dt": sim.dt,
-        "steps": sim.steps_done,
-        "duration": sim.time,
-        "record_every": every,
-        "coverage": sim.coverage.tolist(),
-        "coverage_mean": float(sim.coverage.mean()),
-        "covered_cells": sim.covered[:, g.free_mask].sum(axis=1).tolist(),
-        "free_cells": g.n_free,
-        "cell_size": g.cell_size,
-        "free_area": sim.arena.area,
-        "targets": sim.discovery.n_targets,
-        "found": sim.discovery.found.tolist(),
-        "time_to_find": [[None if np.isnan(v) else float(v) for v in row] for row in sim.discovery.found_time],
-        "bounces": int(sim.bounces.sum()),
-        "path_length_mean": float(sim.path_length.mean()),
-        "events": len(sim.events),
-        "wall_time_s": wall,
-        "version": __version__,
-    }
+    summary = run_summary(sim, seed=args.seed, record_every=every, wall_time=wall, version=__version__)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if args.plot:
         from .environment.render import plot_run
@@ -271,7 +247,9 @@ def _print_report(sim, s: dict, written: list[Path]) -> None:
                 when_all = f"all by t = {all_knew:.1f} s" if np.isfinite(all_knew) else "not all by the end"
                 print(what + f"found at t = {d.found_time[e, k]:.1f} s by robot {n} ({labels[n]}); "
                       f"{knew}/{sim.n_robots} robots knew, {when_all}")
-        print(f"{head}bounces off walls and obstacles: {int(sim.bounces[e].sum())}, "
+        by_wall = s["envs"][e]["bounces"]["by_wall"]
+        walls = f" ({', '.join(f'{name} {n}' for name, n in by_wall.items())})" if len(by_wall) > 1 else ""
+        print(f"{head}bounces off walls and obstacles: {int(sim.bounces[e].sum())}{walls}, "
               f"mean path length {float(sim.path_length[e].mean()):.1f} m")
     print(f"  wrote {', '.join(str(p) for p in written)}")
 

@@ -174,8 +174,21 @@ def test_the_compiled_distance_tests_equal_plain_numpy(seed):
     for dwell in (True, False):
         new_t, new_o = np.empty((E, N, K), bool), np.empty((E, N, O), bool)
         ended, counts = np.empty((E, N), bool), np.zeros(3, dtype=np.int64)
+        reach = radii[None, :] + sensor[:, None]
+        influence = radii + rng.uniform(0.0, 3.0, size=K + O)
+        field_hidden = (rng.random((2, K + O)) < 0.6).astype(np.uint8)
+        sensed_time, absorbed_time = np.full((E, K + O), np.nan), np.full((E, K + O), np.nan)
+        sensed_time[0, 0] = absorbed_time[0, 0] = 0.5  # set before: kept
         _changes_kernel(pos, centres, radii, K, sensor, known, sensed, searching, until, dwell, np.full(E, 1.0),
-                        new_t, new_o, ended, counts)
+                        new_t, new_o, ended, counts, reach, influence, field_hidden, sensed_time, absorbed_time)
+        d = np.linalg.norm(pos[:, :, None] - centres[None, None], axis=-1)  # (E, N, K + O)
+        acts = np.concatenate([~known & ~field_hidden[1, :K].astype(bool), sensed | (d[..., K:] <= reach[:, K:])],
+                              axis=-1) & field_hidden[0].astype(bool)
+        want_s = np.where((d <= reach).any(axis=1), 1.0, np.nan)
+        want_a = np.where(((d <= influence) & acts).any(axis=1), 1.0, np.nan)
+        want_s[0, 0] = want_a[0, 0] = 0.5
+        np.testing.assert_array_equal(sensed_time, want_s)
+        np.testing.assert_array_equal(absorbed_time, want_a)
         ref_t, ref_o, ref_end = _plain_changes(pos, centres, radii, K, sensor, known, sensed, searching, until,
                                                dwell, 1.0)
         assert np.array_equal(new_t, ref_t) and np.array_equal(new_o, ref_o) and np.array_equal(ended, ref_end)

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import SwarmsearchError, did_you_mean
 from ..schema.spec import HeadingSpec, Scenario, table_dict
+from ..sim.summary import bench_events
 from . import metrics as mx
 from .policy import is_policy, load_policy
 
@@ -28,7 +29,7 @@ KEY: tuple[str, ...] = ("scenario", "planner", "robots", "seed")
 COLUMNS: tuple[str, ...] = KEY + (
     "coverage", "t50", "t90", "t99", "targets_found", "t_first_target", "t_all_targets", "t_all_known",
     "redundancy", "uniformity", "entropy_rate", "path_length", "wall_time", "koopman_t90", "sweep_t90",
-    "components", "connectivity", "status", "error")
+    "components", "connectivity", "bounces", "status", "error")
 #: Points of the recorded coverage curve C(t).
 CURVE_POINTS = 200
 #: Side of the entropy rate's coarse cells, in sensor radii (4 r: two footprint widths).
@@ -227,6 +228,7 @@ def measure(sim, steps: int, advance: Callable[[], None] | None = None) -> dict:
         "rate": rate, "area": area, "n_targets": int(d.n_targets),
         "visits": visits.reshape(g.ny, g.nx), "free": free.reshape(g.ny, g.nx),
         "bounds": list(sim.arena.bounds), "cell_size": g.cell_size,
+        **bench_events(sim),
     }
 
 

@@ -7,7 +7,7 @@ actions, out)`` does:
 2. the chord ``v dt (cos theta, sin theta)`` (or a step given by the caller when target fields or
    concentric search bend it);
 3. the mirror mapping off the walls (eqs. 11–12, :func:`swarmsearch.world.mirror.bounce`), flipping
-   ``(sigma, phi)``;
+   ``(sigma, phi)`` and counting the bounces per robot and per (env, reflecting object);
 4. the coverage footprint and its marks (:mod:`swarmsearch.world.cover`);
 5. one explicit Runge–Kutta step of the robot's oscillator (lorenz, arnold, rossler, chua, nscroll,
    hamilton) with the scenario's tableau, and the new heading.
@@ -133,7 +133,7 @@ class Scratch(NamedTuple):
 def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, klit):
     """One step of every robot (see the module docstring); ``klit`` is a constant in each caller."""
     pw, pg, rb, gr = walls, grid, robots, groups
-    pos, theta, sigma, phi, x_in, covered, visits, footprint, anchor, bounces, path_length, counts, maps = state
+    pos, theta, sigma, phi, x_in, covered, visits, footprint, anchor, bounces, path_length, counts, maps, hits = state
     use_maps = maps.shape[2] > 0
     end, sigma_out, phi_out, theta_out, x_out = out.pos, out.sigma, out.phi, out.theta, out.x
     flags_out = scr.flags
@@ -188,7 +188,7 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
                 ex, ey, trav, par, off, nb = sx + rx, sy + ry, math.hypot(rx, ry), 1.0, 0.0, 0
             else:
                 ex, ey, trav, par, off, nb = bounce_walls(pw.walls, pw.wi, pw.wf, pw.cell_start, pw.cell_walls,
-                                                          sx, sy, rx, ry, max_bounces, trace)
+                                                          sx, sy, rx, ry, max_bounces, trace, pw.label, hits, e)
                 scr.contact[e, n, 0], scr.contact[e, n, 1] = trace[0], trace[1]
                 scr.before[e, n, 0], scr.before[e, n, 1] = trace[2], trace[3]
             end[e, n, 0], end[e, n, 1] = ex, ey
@@ -271,7 +271,7 @@ KERNELS = {-1: _step_mixed, LORENZ: _step_lorenz, ARNOLD: _step_arnold, ROSSLER:
 def cover_bounced(env, robot, grid, r2, end, travelled, state):
     """Path length and coverage of the robots ``(env[i], robot[i])`` that bounced (after the safety
     rule has checked their end points, which needs the arena's inside test)."""
-    _, _, _, _, _, covered, visits, footprint, anchor, _, path_length, counts, maps = state
+    _, _, _, _, _, covered, visits, footprint, anchor, _, path_length, counts, maps, _ = state
     use_maps = maps.shape[2] > 0
     scratch = np.empty(footprint.shape[2], dtype=np.int64)
     for i in range(env.shape[0]):

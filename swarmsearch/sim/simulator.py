@@ -204,7 +204,8 @@ class Simulator:
                            path_length=np.zeros((E, N)), bounces=np.zeros((E, N), dtype=np.int64),
                            covered=covered, visits=visits, footprint=footprint,
                            anchor=np.full((E, N, 3), -1.0), n_covered=covered.sum(axis=1),
-                           robot_maps=np.zeros((E, N, self.grid.n_cells) if keep_maps else (1, 1, 0), dtype=bool))
+                           robot_maps=np.zeros((E, N, self.grid.n_cells) if keep_maps else (1, 1, 0), dtype=bool),
+                           wall_bounces=np.zeros((E, len(self.arena.wall_names)), dtype=np.int64))
         self._views: list[np.ndarray | None] = [None] * len(self.states)
         self._pack_states()
         if keep_maps:
@@ -276,14 +277,15 @@ class Simulator:
         self._pack_states()
         st, fs = self.state, fresh.state
         for name in ("positions", "theta", "sigma", "phi", "x", "path_length", "bounces", "covered", "visits",
-                     "footprint", "anchor", "n_covered"):
+                     "footprint", "anchor", "n_covered", "wall_bounces"):
             getattr(st, name)[idx] = getattr(fs, name)
         if st.robot_maps.shape[2]:
             st.robot_maps[idx] = fs.robot_maps
         for gi in range(len(self.states)):
             self.states[gi][idx] = fresh.states[gi]
         d, fd = self.discovery, fresh.discovery
-        for name in ("found", "found_time", "all_known_time", "searching", "search_target", "search_until"):
+        for name in ("found", "found_time", "all_known_time", "searching", "search_target", "search_until",
+                     "sensed_time", "absorbed_time"):
             getattr(d, name)[idx] = getattr(fd, name)
         if d.known.base is d._shared and d.sensed.base is d._shared:
             d._shared[idx] = fd._shared
@@ -372,6 +374,12 @@ class Simulator:
     bounces = property(lambda self: self.state.bounces,
                        lambda self, v: setattr(self.state, "bounces", np.ascontiguousarray(v, dtype=np.int64)),
                        doc="``(E, N)`` wall reflections so far.")
+
+    @property
+    def wall_bounces(self) -> np.ndarray:
+        """``(E, R)`` int, reflections per env and reflecting object, in the order of
+        ``arena.wall_names`` (the outer wall ``"boundary"``, then ``"obstacles[i]"``, ...)."""
+        return self.state.wall_bounces
 
     @property
     def _footprint(self) -> np.ndarray:

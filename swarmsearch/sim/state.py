@@ -24,6 +24,8 @@ class State:
             may move before the footprint can change (``-1``: compute it next step);
         n_covered: ``(E,)`` int, covered cells (``covered.sum(axis=1)``, kept by the step);
         robot_maps: ``(E, N, C)`` bool, each robot's own coverage map, or ``(1, 1, 0)`` when no robot keeps one.
+        wall_bounces: ``(E, R)`` int, reflections per env and reflecting object (the arena's
+            ``wall_names``: the outer wall, each obstacle), counted by the step.
     """
 
     positions: np.ndarray
@@ -39,8 +41,10 @@ class State:
     anchor: np.ndarray
     n_covered: np.ndarray
     robot_maps: np.ndarray
+    wall_bounces: np.ndarray
 
     def kernel_view(self) -> tuple:
         """The tuple the step kernel reads (and updates in place where it says so)."""
         return (self.positions, self.theta, self.sigma, self.phi, self.x, self.covered, self.visits,
-                self.footprint, self.anchor, self.bounces, self.path_length, self.n_covered, self.robot_maps)
+                self.footprint, self.anchor, self.bounces, self.path_length, self.n_covered, self.robot_maps,
+                self.wall_bounces)

@@ -43,9 +43,15 @@ class Discovery:
         sensed: ``(E, N, Ko)`` bool, robot n has sensed VDP obstacle o (always true for visible ones).
         all_known_time: ``(E, K)`` first time every robot knew of target k, NaN until then.
         searching: ``(E, N)`` bool; ``search_target`` ``(E, N)`` int; ``search_until`` ``(E, N)`` [s].
+        sensed_time: ``(E, K + Ko)`` [s], targets then VDP obstacles: the first time a robot's sensor
+            reached the object's rim (distance <= radius + sensor radius), NaN until then.
+        absorbed_time: ``(E, K + Ko)`` [s]: the first time a robot the object's field acts on (a
+            target not yet known to it, a visible or sensed obstacle) came within its influence
+            radius, i.e. entered its Van der Pol field; NaN until then and for objects without a field.
         events: list of ``{"time", "env", "robot", "target", "kind"}`` dicts, kinds ``found`` (first in
             its env), ``detect`` (a robot comes within radius of a target it did not know was found),
-            ``search_end``, ``sensed`` (a hidden obstacle, index in ``target``), ``all_known``.
+            ``search_start``, ``search_end``, ``sensed`` (a hidden obstacle, index in ``target``),
+            ``all_known``.
     """
 
     def __init__(self, scenario: Scenario, n_envs: int, n_robots: int, sensor_radius: np.ndarray):
@@ -87,6 +93,10 @@ class Discovery:
         self.search_target = np.full((E, N), -1, dtype=np.int64)
         self.search_until = np.zeros((E, N))
         self.events: list[dict] = []
+        self.sensed_time = np.full((E, self.n_shared), np.nan)
+        self.absorbed_time = np.full((E, self.n_shared), np.nan)
+        self._reach = self.radii[None, :] + self.sensor_radius[:, None]  # (N, K + Ko)
+        self._field_hidden = np.stack([self.has_field, self.hidden]).astype(np.uint8)  # (2, K + Ko)
 
     # ------------------------------------------------------------------ per step, before the move
     def active(self) -> np.ndarray:
@@ -142,7 +152,8 @@ class Discovery:
         counts = self._counts
         _changes_kernel(np.ascontiguousarray(pos, dtype=np.float64), self.centres, self.radii, self.n_targets,
                         self.sensor_radius, self.known, self.sensed, self.searching, self.search_until,
-                        self._dwell, t, self._new_t, self._new_o, self._ended, counts)
+                        self._dwell, t, self._new_t, self._new_o, self._ended, counts, self._reach, self.influence,
+                        self._field_hidden, self.sensed_time, self.absorbed_time)
         if counts[0]:
             ended = self._ended
             for e, n in zip(*np.nonzero(ended)):
@@ -191,6 +202,8 @@ class Discovery:
             until = np.inf if self.search.on_found == "stay" else (t + self.search.dwell)[:, None]
             self.search_until = np.where(starts, until, self.search_until)
             self.searching |= starts
+            for e, n in zip(*np.nonzero(starts)):
+                self._event(t, e, n, self.search_target[e, n], "search_start")
 
     def _event(self, t: float, e, n, k, kind: str) -> None:
         self.events.append({"time": float(t), "env": int(e), "robot": int(n), "target": int(k), "kind": kind})
@@ -198,7 +211,7 @@ class Discovery:
 
 @njit(cache=True, error_model="numpy")
 def _changes_kernel(pos, centres, radii, n_targets, sensor_radius, known, sensed, searching, search_until, dwell,
-                    t, new_t, new_o, ended, counts):
+                    t, new_t, new_o, ended, counts, reach, influence, field_hidden, sensed_time, absorbed_time):
     """What changes at time ``t``, before any of it is applied.
 
     Args:
@@ -213,6 +226,10 @@ def _changes_kernel(pos, centres, radii, n_targets, sensor_radius, known, sensed
         new_o: (E, N, Ko) output, hidden obstacle rim within the robot's sensor, not yet sensed.
         ended: (E, N) output, the robot's dwell is over.
         counts: (3,) int64 output, the number of True in ended, new_o and new_t.
+        reach: (N, K + Ko) radius + sensor radius; influence: (K + Ko,) field radii.
+        field_hidden: (2, K + Ko) uint8, whether each object has a field, whether it is hidden.
+        sensed_time, absorbed_time: (E, K + Ko), set to the env's time where still NaN and a robot's sensor
+            reaches the object / a robot the field acts on is within its influence radius.
     """
     n_envs, n_robots = pos.shape[0], pos.shape[1]
     n_obs = centres.shape[0] - n_targets
@@ -227,13 +244,28 @@ def _changes_kernel(pos, centres, radii, n_targets, sensor_radius, known, sensed
                 c = n_targets + o
                 dx = px - centres[c, 0]
                 dy = py - centres[c, 1]
-                v = (not sensed[e, n, o]) and math.sqrt(dx * dx + dy * dy) <= radii[c] + sensor_radius[n]
+                d = math.sqrt(dx * dx + dy * dy)
+                v = (not sensed[e, n, o]) and d <= radii[c] + sensor_radius[n]
                 new_o[e, n, o] = v
                 n_obs_new += v
+                if d <= reach[n, c] and math.isnan(sensed_time[e, c]):
+                    sensed_time[e, c] = t[e]
+                if (field_hidden[0, c] and d <= influence[c] and (sensed[e, n, o] or v)
+                        and math.isnan(absorbed_time[e, c])):
+                    absorbed_time[e, c] = t[e]
             for k in range(n_targets):
                 v = (not known[e, n, k]) and detect_at(px, py, centres[k, 0], centres[k, 1], radii[k])
                 new_t[e, n, k] = v
                 n_new += v
+                if math.isnan(sensed_time[e, k]) or math.isnan(absorbed_time[e, k]):
+                    dx = px - centres[k, 0]
+                    dy = py - centres[k, 1]
+                    d = math.sqrt(dx * dx + dy * dy)
+                    if d <= reach[n, k] and math.isnan(sensed_time[e, k]):
+                        sensed_time[e, k] = t[e]
+                    if (field_hidden[0, k] and not field_hidden[1, k] and not known[e, n, k] and d <= influence[k]
+                            and math.isnan(absorbed_time[e, k])):
+                        absorbed_time[e, k] = t[e]
     counts[0], counts[1], counts[2] = n_end, n_obs_new, n_new
 
 

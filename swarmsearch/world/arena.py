@@ -79,6 +79,20 @@ def ring_edges(geometry, free_inside: bool = True) -> np.ndarray:
     return np.stack([xy[:-1][same], xy[1:][same]], axis=1)
 
 
+def _label_edges(edges: np.ndarray, sources) -> tuple[tuple[str, ...], np.ndarray]:
+    """The object each edge lies on: ``(names, labels (M,) int)``, the nearest boundary of ``sources``
+    to the edge's midpoint (shapely, at setup)."""
+    if not sources:
+        return ("walls",), np.zeros(len(edges), dtype=np.int64)
+    names = tuple(name for name, _ in sources)
+    if not len(edges):
+        return names, np.zeros(0, dtype=np.int64)
+    mids = shapely.points(edges.mean(axis=1))
+    rims = np.array([shapely.boundary(g) for _, g in sources], dtype=object)
+    dist = shapely.distance(mids[:, None], rims[None, :])
+    return names, np.argmin(dist, axis=1).astype(np.int64)
+
+
 class Arena:
     """The free space, its reflecting walls and the mirror-mapping step.
 
@@ -91,11 +105,16 @@ class Arena:
         area: free area inside the window [m^2].
         unbounded: no outer wall; only obstacles reflect.
         scale: length scale ``L`` of the tolerances [m].
+        wall_names: the objects whose walls reflect, in the order of the bounce counts per object
+            (``"boundary"`` for the outer wall, then ``"obstacles[i]"``, ``"circles[i]"``,
+            ``"vdp_obstacles[i]"`` as in the scenario; ``("walls",)`` for an arena built from
+            geometry alone).
+        edge_labels: ``(M,)`` int, the index in ``wall_names`` of the object each edge belongs to.
     """
 
     def __init__(self, free, *, obstacles=None, unbounded: bool = False,
                  bounds: tuple[float, float, float, float] | None = None,
-                 broad_phase: bool | None = None):
+                 broad_phase: bool | None = None, sources=None):
         """Build from geometry.
 
         Args:
@@ -104,6 +123,8 @@ class Arena:
             unbounded: whether there is no outer wall.
             bounds: coverage window; defaults to ``free.bounds``.
             broad_phase: force the grid broad phase on or off (``None``: by wall count).
+            sources: ``[(name, geometry), ...]``, the objects whose boundaries the walls lie on (each
+                edge is labelled with the nearest); ``None``: one object, ``"walls"``.
         """
         self.free = free
         shapely.prepare(free)
@@ -123,7 +144,8 @@ class Arena:
         shapely.prepare(self.walls)
         pts = np.concatenate([self.edges.reshape(-1, 2), np.reshape(self.bounds, (2, 2))])
         self.scale = float(max(1.0, np.hypot(*(pts.max(axis=0) - pts.min(axis=0)))))
-        self._ws = WallSet.build(self.edges, self.scale, broad_phase=broad_phase)
+        self.wall_names, self.edge_labels = _label_edges(self.edges, sources)
+        self._ws = WallSet.build(self.edges, self.scale, broad_phase=broad_phase, labels=self.edge_labels)
         self._edge_start = self.edges[:, 0, :].copy()
         self._edge_dir = self.edges[:, 1, :] - self.edges[:, 0, :]
         self._edge_inv_len2 = 1.0 / np.maximum((self._edge_dir ** 2).sum(-1), 1e-300)
@@ -161,10 +183,16 @@ class Arena:
             raise ScenarioError(f"arena: invalid polygon geometry ({exc})") from None
         if free.is_empty or free.area <= 0:
             raise ScenarioError("arena: no free space left (obstacles cover the whole arena)")
+        sources = [] if spec.unbounded else [("boundary", Polygon(spec.boundary))]
+        named = [*(f"obstacles[{i}]" for i in range(len(spec.obstacles))),
+                 *(f"circles[{i}]" for i in range(len(spec.circles))),
+                 *(f"vdp_obstacles[{i}]" for i in range(len(extra_disks)))]
+        sources += list(zip(named, holes))
         if spec.unbounded:
             (x0, y0), (x1, y1) = spec.extent
-            return cls(free, obstacles=obstacles, unbounded=True, bounds=(x0, y0, x1, y1), broad_phase=broad_phase)
-        return cls(free, bounds=Polygon(spec.boundary).bounds, broad_phase=broad_phase)
+            return cls(free, obstacles=obstacles, unbounded=True, bounds=(x0, y0, x1, y1), broad_phase=broad_phase,
+                       sources=sources)
+        return cls(free, bounds=Polygon(spec.boundary).bounds, broad_phase=broad_phase, sources=sources)
 
     @property
     def wall_set(self) -> WallSet:

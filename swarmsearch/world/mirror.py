@@ -44,6 +44,9 @@ class PackedWalls(NamedTuple):
         cell_start: ``(nx ny + 2,)`` int, CSR starts of the walls of each grid cell.
         cell_walls: ``(P,)`` int, the walls of the cells.
         clear: ``(cnx cny,)`` uint8, 1 where no wall is within reach of the clear-grid cell.
+        label: ``(M,)`` int, the object each wall belongs to (an index into the arena's
+            :attr:`~swarmsearch.world.arena.Arena.wall_names`: the outer wall, each obstacle), which
+            :func:`bounce_walls` counts bounces by.
     """
 
     walls: np.ndarray
@@ -52,6 +55,7 @@ class PackedWalls(NamedTuple):
     cell_start: np.ndarray
     cell_walls: np.ndarray
     clear: np.ndarray
+    label: np.ndarray
 
 
 @njit(cache=True, error_model="numpy")
@@ -161,12 +165,18 @@ def bounce(walls, wi, wf, cell_start, cell_walls, clear, sx, sy, rx, ry, max_bou
     if walls.shape[0] == 0 or clear_step(wi, wf, clear, sx, sy, sx + rx, sy + ry):
         trace[0], trace[1], trace[2], trace[3], trace[4] = sx, sy, sx, sy, 0.0
         return sx + rx, sy + ry, math.hypot(rx, ry), 1.0, 0.0, 0
-    return bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, rx, ry, max_bounces, trace)
+    return bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, rx, ry, max_bounces, trace,
+                        np.zeros(0, dtype=np.int64), np.zeros((1, 0), dtype=np.int64), 0)
 
 
 @njit(cache=True, error_model="numpy")
-def bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, rx, ry, max_bounces, trace):
-    """:func:`bounce` for a step that may reach a wall: the test against the walls, sub-step by sub-step."""
+def bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, rx, ry, max_bounces, trace, label, hits, env):
+    """:func:`bounce` for a step that may reach a wall: the test against the walls, sub-step by sub-step.
+
+    Each reflection off wall ``j`` adds one to ``hits[env, label[j]]`` (``label``: ``(M,)`` int, the
+    object of each wall; ``hits``: ``(E, R)`` int, bounces per env and object); a ``hits`` with no
+    columns counts nothing."""
+    count = hits.shape[1] > 0
     trace[0], trace[1], trace[2], trace[3], trace[4] = sx, sy, sx, sy, 0.0
     ex, ey = sx + rx, sy + ry
     trav = math.hypot(rx, ry)
@@ -198,6 +208,8 @@ def bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, rx, ry, max_boun
         trace[0], trace[1] = hx, hy
         ppx, ppy = hx, hy
         last = wall
+        if count:
+            hits[env, label[wall]] += 1
         par = -par
         off = walls[wall, 6] - off
         nb += 1

@@ -104,6 +104,7 @@ class WallSet:
         clear_origin, clear_cell, clear_shape: a second, coarse grid over the walls' bounding box.
         clear: ``(nx * ny,)`` bool, no wall within reach of the cell: a step that starts and ends in
             a clear cell stays in it and hits nothing, so it is not tested at all.
+        label: ``(M,)`` int, the object each wall belongs to (bounces are counted per object).
     """
 
     a: np.ndarray
@@ -125,6 +126,7 @@ class WallSet:
     clear_cell: float
     clear_shape: tuple[int, int]
     clear: np.ndarray
+    label: np.ndarray
 
     @property
     def n(self) -> int:
@@ -144,13 +146,14 @@ class WallSet:
                              self.clear_origin[1], self.clear_cell], dtype=float),
                 cell_start=np.ascontiguousarray(self.cell_start, dtype=np.int64),
                 cell_walls=np.ascontiguousarray(self.cell_walls, dtype=np.int64),
-                clear=np.ascontiguousarray(self.clear, dtype=np.uint8))
+                clear=np.ascontiguousarray(self.clear, dtype=np.uint8),
+                label=np.ascontiguousarray(self.label, dtype=np.int64))
             object.__setattr__(self, "_packed", cached)
         return cached
 
     @classmethod
     def build(cls, edges: np.ndarray, scale: float, broad_phase: bool | None = None,
-              cells_per_edge: float = 4.0) -> "WallSet":
+              cells_per_edge: float = 4.0, labels: np.ndarray | None = None) -> "WallSet":
         """Precompute the wall arrays and, for many walls, the grid.
 
         Args:
@@ -160,6 +163,7 @@ class WallSet:
             broad_phase: force the grid on (``True``) or off (``False``); ``None`` picks the grid
                 when ``M > BRUTE_FORCE_MAX_EDGES``.
             cells_per_edge: grid cells per wall (sets the cell size).
+            labels: ``(M,)`` int, the object each segment belongs to (``None``: all 0).
 
         Returns:
             The wall set.
@@ -168,7 +172,8 @@ class WallSet:
         s = edges[:, 1] - edges[:, 0]
         length = np.hypot(s[:, 0], s[:, 1])
         keep = length > 1e-12 * scale
-        edges, s, length = edges[keep], s[keep], length[keep]
+        labels = np.zeros(len(edges), dtype=np.int64) if labels is None else np.asarray(labels, dtype=np.int64)
+        edges, s, length, labels = edges[keep], s[keep], length[keep], labels[keep]
         a = edges[:, 0].copy()
         l2 = length**2
         tol = REL_TOL * scale
@@ -200,6 +205,7 @@ class WallSet:
             clear_cell=clear[1],
             clear_shape=clear[2],
             clear=clear[3],
+            label=labels,
         )
 
 

@@ -1,0 +1,112 @@
+"""What a run did, as numbers that can be checked: the ``summary.json`` of ``swarmsearch run`` and the
+event columns of a bench row.
+
+Everything is read from the simulator's own bookkeeping, written by the compiled step and the
+discovery kernel (no per-step Python here):
+
+* bounces per env and per reflecting object (``sim.wall_bounces``, counted by the mirror mapping in
+  :func:`swarmsearch.world.mirror.bounce_walls`), named as in the scenario (``boundary`` for the
+  outer wall, ``obstacles[i]``, ``circles[i]``, ``vdp_obstacles[i]``);
+* per target: when a robot's sensor first reached it (*sensed*), when a robot it acts on first entered
+  its Van der Pol field (*absorbed*, distance <= influence radius), when it was *found* and by whom,
+  when every robot knew of it, and each concentric search around it (start, end);
+* per VDP obstacle: when it was sensed and when its field first acted on a robot.
+
+Times are seconds of simulated time, ``None`` where the thing did not happen.
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["bench_events", "env_summary", "run_summary"]
+
+
+def _t(v: float) -> float | None:
+    return None if v is None or not math.isfinite(v) else float(v)
+
+
+def env_summary(sim, env: int = 0) -> dict:
+    """The checkable record of one env of a simulator after (part of) a run.
+
+    Returns:
+        ``{"env", "coverage", "bounces": {"total", "by_wall": {name: n}}, "targets": [...],
+        "vdp_obstacles": [...], "searches": [...]}``; a target is ``{"index", "position", "hidden",
+        "sensed", "absorbed", "found", "found_by", "all_known"}``, an obstacle ``{"index", "position",
+        "hidden", "sensed", "absorbed"}``, a search ``{"robot", "target", "start", "end"}`` (``end``
+        ``None`` while it lasts).
+    """
+    d = sim.discovery
+    names = sim.arena.wall_names
+    by_wall = {name: int(n) for name, n in zip(names, sim.wall_bounces[env])}
+    events = [ev for ev in sim.events if ev["env"] == env]
+    found_by = {ev["target"]: ev["robot"] for ev in events if ev["kind"] == "found"}
+    searches: list[dict] = []
+    open_search: dict[int, dict] = {}
+    for ev in events:
+        if ev["kind"] == "search_start":
+            rec = {"robot": ev["robot"], "target": ev["target"], "start": ev["time"], "end": None}
+            searches.append(rec)
+            open_search[ev["robot"]] = rec
+        elif ev["kind"] == "search_end" and ev["robot"] in open_search:
+            open_search.pop(ev["robot"])["end"] = ev["time"]
+    K = d.n_targets
+    targets = [{"index": k, "position": [float(v) for v in d.centres[k]], "hidden": bool(d.hidden[k]),
+                "sensed": _t(d.sensed_time[env, k]), "absorbed": _t(d.absorbed_time[env, k]),
+                "found": _t(d.found_time[env, k]), "found_by": found_by.get(k),
+                "all_known": _t(d.all_known_time[env, k])} for k in range(K)]
+    obstacles = [{"index": o, "position": [float(v) for v in d.centres[K + o]], "hidden": bool(d.hidden[K + o]),
+                  "sensed": _t(d.sensed_time[env, K + o]), "absorbed": _t(d.absorbed_time[env, K + o])}
+                 for o in range(d.n_obstacles)]
+    return {"env": int(env), "coverage": float(sim.coverage[env]),
+            "bounces": {"total": int(sim.bounces[env].sum()), "by_wall": by_wall},
+            "targets": targets, "vdp_obstacles": obstacles, "searches": searches}
+
+
+def run_summary(sim, *, seed=None, record_every: int | None = None, wall_time: float | None = None,
+                version: str | None = None) -> dict:
+    """The ``summary.json`` of a run: the run's setting, its coverage, and :func:`env_summary` per env.
+
+    Args:
+        sim: the simulator after the run.
+        seed: the seed it was built with; record_every: the trajectory's sampling; wall_time: [s];
+        version: the package version.
+    """
+    scenario, g = sim.scenario, sim.grid
+    return {
+        "scenario": scenario.name,
+        "scenario_hash": scenario.hash,
+        "source": scenario.source,
+        "seed": seed,
+        "n_envs": sim.n_envs,
+        "n_robots": sim.n_robots,
+        "dt": sim.dt,
+        "steps": sim.steps_done,
+        "duration": sim.time,
+        "record_every": record_every,
+        "coverage": sim.coverage.tolist(),
+        "coverage_mean": float(sim.coverage.mean()),
+        "covered_cells": sim.covered[:, g.free_mask].sum(axis=1).tolist(),
+        "free_cells": g.n_free,
+        "cell_size": g.cell_size,
+        "free_area": sim.arena.area,
+        "targets": sim.discovery.n_targets,
+        "found": sim.discovery.found.tolist(),
+        "time_to_find": [[_t(v) for v in row] for row in sim.discovery.found_time],
+        "bounces": int(sim.bounces.sum()),
+        "walls": list(sim.arena.wall_names),
+        "path_length_mean": float(sim.path_length.mean()),
+        "events": len(sim.events),
+        "envs": [env_summary(sim, e) for e in range(sim.n_envs)],
+        "wall_time_s": wall_time,
+        "version": version,
+    }
+
+
+def bench_events(sim) -> dict:
+    """The event columns of a bench row (env 0): ``bounces`` (total), ``wall_bounces`` ``{name: n}``
+    and ``target_events``/``obstacle_events`` (the target and obstacle records of :func:`env_summary`)."""
+    s = env_summary(sim, 0)
+    return {"bounces": s["bounces"]["total"], "wall_bounces": s["bounces"]["by_wall"],
+            "target_events": s["targets"], "obstacle_events": s["vdp_obstacles"]}
+
