@@ -236,35 +236,46 @@ def _check_oscillators(sc: Scenario, bad: Report) -> None:
             continue
         params = dict(g.params)
         cells = g.oscillator in CELL_SYSTEMS
+        n_cells = g.cells if cells and g.cells > 1 else g.count
+        if g.cells > 1 and not cells:
+            bad(f"{f}.cells", f"{g.cells}: only {', '.join(CELL_SYSTEMS)} robots carry several cells")
+            continue
+        if cells and g.cells > 1 and coupling.graph == "comms":
+            bad("coupling.graph", f"comms couples robots; robots[{i}] carries its own {g.cells}-cell network "
+                                  "(cells > 1): use path, ring, complete or edges between its cells")
+            continue
         if cells:
             taken = [k for k in _CELL_RESERVED if k in params]
             if taken:
                 bad(f"{f}.params", f"{', '.join(taken)}: set by count and the [coupling] table")
                 continue
             graph = coupling.graph
-            params.update(cells=g.count, coupling=coupling.component, strength=coupling.strength,
+            params.update(cells=n_cells, coupling=coupling.component, strength=coupling.strength,
                           graph="complete" if graph == "comms" else
-                          (graph if isinstance(graph, str) or _edges_fit(graph, g.count) else "path"))
+                          (graph if isinstance(graph, str) or _edges_fit(graph, n_cells) else "path"))
         try:
             system = osc.make(g.oscillator, **params)
         except (SwarmsearchError, TypeError, ValueError) as e:
             bad(f"{f}.params", str(e))
             continue
-        dim = system.dim // g.count if cells else system.dim
+        dim = system.dim // n_cells if cells else system.dim
         what = f"one {g.oscillator} cell" if cells else f"the {g.oscillator} state"
+        heading_dim = system.dim if cells and g.cells > 1 else dim
         x0 = None
         if g.state is not None:
             if len(g.state) != dim:
                 bad(f"{f}.state", f"has {len(g.state)} numbers, expected {dim} ({what})")
                 continue
-            x0 = np.tile(np.asarray(g.state, dtype=float), g.count if cells else 1)
+            x0 = np.tile(np.asarray(g.state, dtype=float), n_cells if cells else 1)
         h = g.heading
         comps = [("index", h.index)] if h.index is not None else []
         comps += [(f"indices[{k}]", j) for k, j in enumerate(h.indices or ())]
+        if heading_dim != dim:
+            what = f"the robot's {g.cells}-cell {g.oscillator} network"
         for name, j in comps:
-            if j >= dim:
-                bad(f"{f}.heading.{name}", f"component {j} does not exist: {what} has {dim} "
-                                           f"components (0..{dim - 1})")
+            if j >= heading_dim:
+                bad(f"{f}.heading.{name}", f"component {j} does not exist: {what} has {heading_dim} "
+                                           f"components (0..{heading_dim - 1})")
         if tableau_ok:
             _check_step(bad, f, system, sim, h.time_scale, x0)
 
@@ -305,7 +316,9 @@ def _check_coupling(sc: Scenario, bad: Report) -> None:
         return
     for g in sc.robots:
         if g.oscillator in CELL_SYSTEMS:
+            n, what = (g.cells, "cell") if g.cells > 1 else (g.count, "robot")
             for k, (i, j) in enumerate(graph):
-                if max(i, j) >= g.count:
-                    bad(f"coupling.graph[{k}]", f"edge [{i}, {j}] names a robot outside the "
-                                                f"{g.count}-robot {g.oscillator} group (0..{g.count - 1})")
+                if max(i, j) >= n:
+                    bad(f"coupling.graph[{k}]", f"edge [{i}, {j}] names a {what} outside the "
+                                                f"{n}-{what} {g.oscillator} " + ("network" if g.cells > 1 else "group")
+                                                + f" (0..{n - 1})")

@@ -229,6 +229,10 @@ class RobotGroupSpec:
             over the communication graph when ``[comms] share_coverage``); 0 disables it.
         bias_lookahead: how far ahead the map is probed [m].
         bias_angle: half-angle between the left and right probes [rad].
+        cells: hyperchaos only: the n-double-scroll cells each robot carries. ``1`` (the framework's
+            extension): one cell per robot, the group's cells coupled across robots by ``[coupling]``;
+            ``2`` or more (the paper's robot, eq. 10): a network of that many cells inside every robot,
+            coupled among themselves by ``[coupling]``, the heading read from the network's state.
     """
 
     count: Integer = Field(1, ge=1, description="robots in the group")
@@ -249,6 +253,10 @@ class RobotGroupSpec:
     coverage_bias: CoverageBias = 0.0
     bias_lookahead: BiasLookahead = 1.0
     bias_angle: BiasAngle = 0.8
+    cells: Integer = Field(1, ge=1, description="hyperchaos only: cells per robot; `1`: one cell per robot, "
+                                                "coupled across robots (the framework's extension); `>= 2`: "
+                                                "the paper's robot, a network of that many cells in every "
+                                                "robot, coupled by `[coupling]` (eq. 10)")
 
 
 Position = Annotated[Point, Field(description="centre; in the free space", json_schema_extra=_unit("m"))]
@@ -395,7 +403,16 @@ class Scenario:
     def _content(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d.pop("source", None)
+        for group in d["robots"]:  # fields added since results were stored count only off their default
+            for key, default in _LATER_FIELDS.items():
+                if group.get(key) == default:
+                    group.pop(key)
         return json.loads(json.dumps(d, default=_jsonable))
+
+
+#: Robot-group fields added after benchmark results were stored (keyed by the hash), with the default
+#: at which they are left out of the hash.
+_LATER_FIELDS = {"cells": 1}
 
 
 def table_dict(table: Any) -> dict[str, Any]:

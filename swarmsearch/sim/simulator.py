@@ -136,6 +136,11 @@ class Simulator:
             return None, None
         c = self.scenario.coupling
         params = dict(group.params)
+        if group.cells > 1:  # the paper's robot: a network of group.cells cells inside every robot
+            graph = [tuple(e) for e in c.graph] if isinstance(c.graph, tuple) else c.graph
+            system = osc.make("hyperchaos", cells=group.cells, coupling=c.component, strength=c.strength,
+                              graph=graph, **params)
+            return system, None
         if c.graph == "comms":
             system = osc.make("hyperchaos", cells=group.count, coupling=c.component, strength=0.0,
                               graph="complete", **params)

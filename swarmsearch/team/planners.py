@@ -435,10 +435,14 @@ def make_controller(group: RobotGroupSpec, tableau: integrate.Tableau, coupling_
         except TypeError as exc:
             raise ScenarioError(f"robots.planner_params: {exc}") from None
     system = coupling_system if coupling_system is not None else osc.make(name, **dict(group.params))
-    cell_dim = 3 if name == "hyperchaos" else system.dim
+    own_network = name == "hyperchaos" and group.cells > 1  # the paper's robot: the whole network per robot
+    cell_dim = system.dim if own_network or name != "hyperchaos" else 3
     cell_proto = system
     hmap = HeadingMap.for_system(cell_proto, group.heading.mode, group.heading.index, group.heading.indices,
                                  cell_dim=cell_dim)
     state = None if group.state is None else np.asarray(group.state, dtype=float)
+    if own_network and state is not None and state.size == 3:
+        # one cell's start for every cell, cell j offset by 1e-3 j (identical cells would stay synchronised)
+        state = (state[None, :] + 1e-3 * np.arange(group.cells)[:, None]).reshape(-1)
     return OscillatorController(system, hmap, tableau, group.heading.time_scale, state, group.state_jitter,
                                 cell_dim=cell_dim)
