@@ -81,3 +81,20 @@ def test_summary_records_sensing_absorption_finding_and_the_search():
         assert first["end"] is None or abs(first["end"] - first["start"] - 5.0) < 0.03
     row = bench_events(sim)
     assert row["bounces"] == int(sim.bounces[0].sum()) and row["wall_bounces"] == s["envs"][0]["bounces"]["by_wall"]
+
+
+def test_a_reset_env_starts_its_counts_and_times_afresh():
+    sc = walled(n=4, vdp_obstacles=[{"position": [7.0, 3.0], "radius": 0.5, "influence": 1.2}],
+                targets=[{"position": [3.0, 7.0], "radius": 0.4, "influence": 1.5}])
+    sim = ss.Simulator(sc, n_envs=2, seed=[5, 6])
+    sim.step(3000)
+    kept = env_summary(sim, 1)
+    sim.reset_envs([0], seeds=[7])
+    fresh = ss.Simulator(sc, n_envs=1, seed=7)
+    assert (sim.wall_bounces[0] == 0).all()
+    np.testing.assert_array_equal(sim.discovery.absorbed_time[0], fresh.discovery.absorbed_time[0])
+    assert env_summary(sim, 1)["bounces"] == kept["bounces"]
+    sim.step(1000)
+    fresh.step(1000)
+    np.testing.assert_array_equal(sim.wall_bounces[0], fresh.wall_bounces[0])
+    np.testing.assert_array_equal(sim.discovery.sensed_time[0], fresh.discovery.sensed_time[0])

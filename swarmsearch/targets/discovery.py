@@ -203,7 +203,7 @@ class Discovery:
             self.search_until = np.where(starts, until, self.search_until)
             self.searching |= starts
             for e, n in zip(*np.nonzero(starts)):
-                self._event(t, e, n, self.search_target[e, n], "search_start")
+                self._event(t[e], e, n, self.search_target[e, n], "search_start")
 
     def _event(self, t: float, e, n, k, kind: str) -> None:
         self.events.append({"time": float(t), "env": int(e), "robot": int(n), "target": int(k), "kind": kind})
