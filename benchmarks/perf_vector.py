@@ -17,11 +17,13 @@ Measured at one size, ``--envs`` sub-envs × 8 robots (default 512 × 8), one CP
   through its own API (a list of per-agent ``(E, 2)`` action tensors drawn up front).
 
 Rates are env steps per second of the whole batch (``batch_steps_per_s``) and agent-steps per second
-(``× E × 8``), each the best of ``--repeats`` blocks of ``--steps`` steps. Ratios:
+(``× E × 8``), each the best of ``--repeats`` blocks of ``--steps`` steps (``--vmas-steps`` for VMAS);
+the blocks are interleaved, one of each configuration per round, so that on a shared machine they all
+meet the same spells of load. Ratios:
 ``vector_vs_vmas`` (radio env over VMAS, target >= 10), ``vector_vs_sim`` (radio env over the
 simulator's step with actions, target >= 0.5), and the same for the env without radio.
 
-Usage: ``python benchmarks/perf_vector.py [--envs 512] [--steps 250] [--repeats 3] [--max-cycles 250]
+Usage: ``python benchmarks/perf_vector.py [--envs 512] [--steps 250] [--repeats 5] [--max-cycles 250]
 [--vmas-steps 40]``; ``--profile``
 prints where one env step of the radio env spends its time (cProfile, top functions by own time).
 """
@@ -49,16 +51,12 @@ def scenario(radio: bool):
     return pc.radio_scenario(ROBOTS, comm_range=RADIO_RANGE) if radio else pc.square_scenario(ROBOTS)
 
 
-def _best(step, steps: int, repeats: int) -> float:
-    """Best steps per second over ``repeats`` blocks of ``steps`` calls ``step(k)``."""
-    best, k = 0.0, 0
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            step(k)
-            k += 1
-        best = max(best, steps / (time.perf_counter() - t0))
-    return best
+def _block(step, steps: int, start: int) -> float:
+    """Steps per second of one block of ``steps`` calls ``step(k)``, ``k`` from ``start``."""
+    t0 = time.perf_counter()
+    for k in range(start, start + steps):
+        step(k)
+    return steps / (time.perf_counter() - t0)
 
 
 def _actions(n_envs: int, count: int = 64, seed: int = 0) -> np.ndarray:
@@ -70,27 +68,27 @@ def _actions(n_envs: int, count: int = 64, seed: int = 0) -> np.ndarray:
     return a
 
 
-def vector_rate(radio: bool, n_envs: int, steps: int, repeats: int, max_cycles: int) -> float:
+def vector_stepper(radio: bool, n_envs: int, max_cycles: int):
     venv = ss.vector_env(scenario(radio), n_envs, seed=0, max_cycles=max_cycles)
     venv.reset()
     table = _actions(n_envs)
     venv.step(table[0])  # compile and warm
-    return _best(lambda k: venv.step(table[k % len(table)]), steps, repeats)
+    return lambda k: venv.step(table[k % len(table)])
 
 
-def sim_rate(radio: bool, n_envs: int, steps: int, repeats: int, actions: bool = True) -> float:
+def sim_stepper(radio: bool, n_envs: int, actions: bool = True):
     sim = ss.Simulator(scenario(radio), n_envs=n_envs, seed=list(range(n_envs)))
     table = _actions(n_envs).astype(np.float64)
     speed = np.ascontiguousarray(table[..., 0])
     turn = np.ascontiguousarray(table[..., 1])
     sim.step(1)
     if not actions:
-        return _best(lambda k: sim.step(1), steps, repeats)
-    return _best(lambda k: sim.step(1, speed_scale=speed[k % len(table)], turn=turn[k % len(table)]), steps, repeats)
+        return lambda k: sim.step(1)
+    return lambda k: sim.step(1, speed_scale=speed[k % len(table)], turn=turn[k % len(table)])
 
 
-def vmas_rate(n_envs: int, steps: int, repeats: int) -> float:
-    """Steps per second of VMAS ``discovery`` with ``n_envs`` envs (its episodes never end here)."""
+def vmas_stepper(n_envs: int):
+    """VMAS ``discovery`` with ``n_envs`` envs (its episodes never end here)."""
     import torch
     import vmas
 
@@ -100,7 +98,7 @@ def vmas_rate(n_envs: int, steps: int, repeats: int) -> float:
     gen = torch.Generator().manual_seed(0)
     table = [[torch.rand(n_envs, 2, generator=gen) * 2 - 1 for _ in range(ROBOTS)] for _ in range(32)]
     env.step(table[0])
-    return _best(lambda k: env.step(table[k % len(table)]), steps, repeats)
+    return lambda k: env.step(table[k % len(table)])
 
 
 def _profile(n_envs: int, steps: int) -> None:
@@ -123,7 +121,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--envs", type=int, default=512)
     p.add_argument("--steps", type=int, default=250)
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--repeats", type=int, default=5, help="rounds of one block of each configuration")
     p.add_argument("--max-cycles", type=int, default=250)
     p.add_argument("--vmas-steps", type=int, default=40, help="steps per VMAS block (it is slow at this size)")
     p.add_argument("--profile", action="store_true")
@@ -138,19 +136,27 @@ def main() -> None:
         _profile(a.envs, a.steps)
         return
     E = a.envs
-    rates = {
-        "vector_radio": vector_rate(True, E, a.steps, a.repeats, a.max_cycles),
-        "vector_no_radio": vector_rate(False, E, a.steps, a.repeats, a.max_cycles),
-        "sim_radio": sim_rate(True, E, a.steps, a.repeats),
-        "sim_no_radio": sim_rate(False, E, a.steps, a.repeats),
-        "sim_radio_plain": sim_rate(True, E, a.steps, a.repeats, actions=False),
+    steppers = {
+        "vector_radio": (vector_stepper(True, E, a.max_cycles), a.steps),
+        "vector_no_radio": (vector_stepper(False, E, a.max_cycles), a.steps),
+        "sim_radio": (sim_stepper(True, E), a.steps),
+        "sim_no_radio": (sim_stepper(False, E), a.steps),
+        "sim_radio_plain": (sim_stepper(True, E, actions=False), a.steps),
     }
     missing = {}
     try:
-        rates["vmas"] = vmas_rate(E, a.vmas_steps, a.repeats)
+        steppers["vmas"] = (vmas_stepper(E), a.vmas_steps)
     except ImportError as e:
-        rates["vmas"] = None
         missing["vmas"] = f"not installed ({e}); pip install vmas torch"
+    # one block of each per round, round after round: on a shared machine every configuration meets
+    # the same spells of load; the best block of each is its rate
+    rates: dict[str, float | None] = {k: 0.0 for k in steppers}
+    done = {k: 0 for k in steppers}
+    for _ in range(a.repeats):
+        for name, (step, steps) in steppers.items():
+            rates[name] = max(rates[name], _block(step, steps, done[name]))
+            done[name] += steps
+    rates.setdefault("vmas", None)
 
     def ratio(x: str, y: str) -> float | None:
         return None if rates.get(y) is None else round(rates[x] / rates[y], 3)

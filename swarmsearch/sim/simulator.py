@@ -37,7 +37,7 @@ from ..team.radio import I_FILLED, I_HEAD
 from ..team.heading import embed
 from ..team.planners import Controller, OscillatorController, make_controller
 from ..team.steering import coverage_bias_turn
-from ..team.streams import EnvStreams
+from ..team.streams import Child, EnvStreams
 from ..world.arena import Arena
 from ..world.coverage import CoverageGrid
 from .backend import BACKENDS, resolve_backend
@@ -175,17 +175,17 @@ class Simulator:
                 seeds = [int(s) for s in seed]
                 if len(seeds) != self.n_envs:
                     raise SwarmsearchError(f"seed: {len(seeds)} seeds given for {self.n_envs} envs")
-                self._seed_seq = [np.random.SeedSequence(s) for s in seeds]
                 self.seed = seeds
-                self._children = [tuple(q.spawn(3)) for q in self._seed_seq]
+                # env e's streams: the three children of SeedSequence(seeds[e]), as spawn(3) makes them
+                self._seed_seq = self._children = [_children(s) for s in seeds]
             else:
                 self._seed_seq = np.random.SeedSequence(seed)
                 self.seed = self._seed_seq.entropy if seed is None else seed
                 self._children = tuple(self._seed_seq.spawn(3))
         if isinstance(self._children, list):  # one set of streams per env
-            init = [_generator(c[0]) for c in self._children]
-            self.noise_rng = EnvStreams([_generator(c[1]) for c in self._children])
-            comms_rng = EnvStreams([_generator(c[2]) for c in self._children])
+            init = [_generator(c[0].sequence()) for c in self._children]
+            self.noise_rng = EnvStreams([c[1] for c in self._children])  # generators made on first draw
+            comms_rng = EnvStreams([c[2] for c in self._children])
         else:
             init_seq, noise_seq, comms_seq = self._children
             init = [_generator(init_seq)]
@@ -316,10 +316,10 @@ class Simulator:
             c._counted = None
         for streams, fstreams in ((self.noise_rng, fresh.noise_rng), (c.rng, fc.rng)):
             for j, e in enumerate(idx):
-                streams.generators[e] = fstreams.generators[j]
+                streams.items[e] = fstreams.items[j]
         for j, e in enumerate(idx):
             self.seed[e] = fresh.seed[j]
-            self._seed_seq[e], self._children[e] = fresh._seed_seq[j], fresh._children[j]
+            self._children[e] = fresh._children[j]
         self.env_steps[idx] = 0
         self.env_time[idx] = 0.0
         self._last_actions = None
@@ -338,8 +338,12 @@ class Simulator:
                 positions[:, sl] = pts.reshape(k * rows, g.count, 2)
             else:
                 positions[:, sl] = np.asarray(g.start, dtype=float)[None]
-            parts = [ctrl.initial_state(rng, rows, g.count) for rng in rngs]
-            states.append(parts[0] if k == 1 else np.concatenate(parts))
+            if k == 1:
+                states.append(ctrl.initial_state(rngs[0], rows, g.count))
+            elif ctrl.row_draws and rows == 1:  # one call, each env's rows from its own stream
+                states.append(ctrl.initial_state(EnvStreams(rngs), k, g.count))
+            else:
+                states.append(np.concatenate([ctrl.initial_state(rng, rows, g.count) for rng in rngs]))
         return positions, states
 
     # ------------------------------------------------------------------ state
@@ -623,6 +627,12 @@ class Simulator:
 
 def _generator(seq: np.random.SeedSequence) -> np.random.Generator:
     return np.random.Generator(np.random.PCG64(seq))
+
+
+def _children(seed: int) -> tuple[Child, Child, Child]:
+    """The initial-condition, noise and radio streams of an env seeded ``seed``: the children
+    ``SeedSequence(seed).spawn(3)`` would make, built only when drawn from."""
+    return Child(seed, 0), Child(seed, 1), Child(seed, 2)
 
 
 def _as_en(values, n_envs: int, n_robots: int) -> np.ndarray:

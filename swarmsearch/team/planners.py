@@ -46,6 +46,10 @@ class Controller(ABC):
     #: Whether walls mirror-map the heading map (sigma, phi). A controller that plans its own path
     #: around walls (``lawnmower``) sets this to False and its heading is the raw heading.
     mirror: bool = True
+    #: Whether :meth:`initial_state` draws only arrays whose first axis is the env axis, through
+    #: ``random``, ``uniform`` and ``standard_normal`` (then a batch seeded per env draws it in one
+    #: call on :class:`~swarmsearch.team.streams.EnvStreams`, each env's rows from its own stream).
+    row_draws: bool = False
 
     @abstractmethod
     def initial_state(self, rng: np.random.Generator, n_envs: int, count: int) -> np.ndarray:
@@ -83,6 +87,8 @@ class OscillatorController(Controller):
         state: per-robot (per-cell) initial state, ``None`` for the system's default.
         jitter: half-width of a seeded uniform perturbation added per robot.
     """
+
+    row_draws = True
 
     chaotic = True
 
@@ -145,6 +151,8 @@ def _rows(state: np.ndarray) -> np.ndarray:
 
 class _Baseline(Controller):
     """A baseline planner whose per-robot step is a compiled law of :mod:`~swarmsearch.team.planner_kernels`."""
+
+    row_draws = True
 
     #: Compiled planner code, a value of :data:`~swarmsearch.team.planner_kernels.PLANNER_KINDS`.
     kind: int

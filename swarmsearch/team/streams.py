@@ -11,46 +11,78 @@ unchanged with either a plain generator (one stream for the batch) or an :class:
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["EnvStreams"]
+__all__ = ["Child", "EnvStreams"]
+
+
+@dataclass(frozen=True)
+class Child:
+    """Child ``index`` of ``numpy.random.SeedSequence(seed)``, the one ``spawn`` makes in that place
+    (``SeedSequence(seed, spawn_key=(index,))``), built only when needed."""
+
+    seed: int
+    index: int
+
+    def sequence(self) -> np.random.SeedSequence:
+        return np.random.SeedSequence(self.seed, spawn_key=(self.index,))
 
 
 class EnvStreams:
     """E generators, one per env, drawing batch arrays row by row.
 
     Args:
-        generators: the E generators, env order.
+        generators: the E generators, env order; a ``numpy.random.SeedSequence`` (or a :class:`Child`) in
+            their place is turned into its ``Generator(PCG64(seq))`` when that env first draws (streams that are
+            never drawn from cost nothing; the draws are the same either way).
 
     The draws take a ``size`` whose first entry is E (the env axis): row ``e`` is drawn from
-    ``generators[e]`` with the size of one row, ``(1, *size[1:])``.
+    generator ``e`` with the size of one row, ``(1, *size[1:])``.
+
+    Attributes:
+        items: the E generators or seed sequences as they are now (assign ``items[e]`` to replace one).
     """
 
-    def __init__(self, generators: Sequence[np.random.Generator]):
-        self.generators = list(generators)
+    def __init__(self, generators: Sequence[np.random.Generator | np.random.SeedSequence | Child]):
+        self.items = list(generators)
 
     def __len__(self) -> int:
-        return len(self.generators)
+        return len(self.items)
+
+    def generator(self, e: int) -> np.random.Generator:
+        """The generator of env ``e`` (made from its seed sequence on first use)."""
+        g = self.items[e]
+        if isinstance(g, Child):
+            g = g.sequence()
+        if isinstance(g, np.random.SeedSequence):
+            g = self.items[e] = np.random.Generator(np.random.PCG64(g))
+        return g
+
+    @property
+    def generators(self) -> list[np.random.Generator]:
+        """The E generators (all made)."""
+        return [self.generator(e) for e in range(len(self.items))]
 
     def _rows(self, draw, size) -> np.ndarray:
         size = (size,) if isinstance(size, (int, np.integer)) else tuple(size)
-        if not size or size[0] != len(self.generators):
-            raise ValueError(f"per-env draws need a size whose first entry is the {len(self.generators)} envs, "
+        if not size or size[0] != len(self.items):
+            raise ValueError(f"per-env draws need a size whose first entry is the {len(self.items)} envs, "
                              f"got {size}")
         row = (1,) + size[1:]
-        return np.concatenate([draw(g, row) for g in self.generators], axis=0)
+        return np.concatenate([draw(self.generator(e), row) for e in range(len(self.items))], axis=0)
 
     def _fill(self, method: str, size) -> np.ndarray:
         """Draws written row by row into one array (``random``, ``standard_normal``: they take ``out``)."""
         size = (size,) if isinstance(size, (int, np.integer)) else tuple(size)
-        if not size or size[0] != len(self.generators):
-            raise ValueError(f"per-env draws need a size whose first entry is the {len(self.generators)} envs, "
+        if not size or size[0] != len(self.items):
+            raise ValueError(f"per-env draws need a size whose first entry is the {len(self.items)} envs, "
                              f"got {size}")
         out = np.empty(size)
-        rows = out.reshape(len(self.generators), -1)
-        for g, row in zip(self.generators, rows):
-            getattr(g, method)(out=row)
+        rows = out.reshape(len(self.items), -1)
+        for e, row in enumerate(rows):
+            getattr(self.generator(e), method)(out=row)
         return out
 
     def random(self, size) -> np.ndarray:
@@ -78,7 +110,6 @@ class EnvStreams:
         env = np.asarray(env)
         if len(env) and np.any(env[1:] < env[:-1]):
             raise ValueError("random_by_env needs the entries sorted by env")
-        counts = np.bincount(env, minlength=len(self.generators)) if len(env) else \
-            np.zeros(len(self.generators), dtype=np.int64)
-        parts = [g.random(int(c)) for g, c in zip(self.generators, counts) if c]
+        counts = np.bincount(env, minlength=len(self.items)) if len(env) else np.zeros(len(self.items), dtype=np.int64)
+        parts = [self.generator(e).random(int(c)) for e, c in enumerate(counts) if c]
         return np.concatenate(parts) if parts else np.zeros(0)

@@ -290,6 +290,7 @@ class Arena:
         if region.is_empty or region.area <= 0:
             raise SwarmsearchError(f"arena: cannot place {n} points at least {margin} m from the walls")
         x0, y0, x1, y1 = region.bounds
+        lo, hi = np.array([x0, y0]), np.array([x1, y1])
         k = len(rngs)
         out = [np.empty((0, 2))] * k
         batch = [max(64, int(2 * n * (x1 - x0) * (y1 - y0) / region.area))] * k
@@ -299,7 +300,7 @@ class Arena:
             pending = [j for j in pending if len(out[j]) < n]
             if not pending:
                 break
-            pts = [rngs[j].uniform((x0, y0), (x1, y1), size=(batch[j], 2)) for j in pending]
+            pts = [rngs[j].uniform(lo, hi, size=(batch[j], 2)) for j in pending]
             # a round's points are tested in order, a prefix first: the first n points kept are the
             # same whether the rest of the round is tested or not
             tested = [0] * len(pending)
