@@ -139,3 +139,25 @@ def test_bad_input_is_a_one_line_error():
         ss.vector_env("open-square", 0)
     with pytest.raises(ss.SwarmsearchError, match="only option is 'replay'"):
         venv.reset(options={"replya": True})
+
+
+@pytest.mark.parametrize("name", ["cluttered", "office", "warehouse", "fig12b-hyperchaos-hidden", "fig10a-lorenz-target-obstacle"])
+def test_packaged_scenarios_sub_envs_are_their_parallel_envs(name):
+    """Mixed teams, coupled networks over the live radio, shared maps, hidden targets, VDP fields."""
+    E, T = 2, 60
+    venv = ss.vector_env(name, E, seed=[5, 9], max_cycles=40)
+    actions = np.random.default_rng(1).uniform(-0.2, 1.2, size=(T, E, venv.n_agents, 2))
+    obs, _ = venv.reset()
+    got = [obs]
+    for t in range(T):
+        got.append(venv.step(actions[t])[0])
+    for i, root in enumerate((5, 9)):
+        penv = ss.parallel_env(name, seed=root, max_cycles=40)
+        pobs, _ = penv.reset()
+        agents = penv.possible_agents
+        assert np.array_equal(np.stack([pobs[a] for a in agents]), got[0][i])
+        for t in range(T):
+            pobs, _, pterm, ptrunc, _ = penv.step({a: actions[t, i, n] for n, a in enumerate(agents)})
+            if pterm[agents[0]] or ptrunc[agents[0]]:
+                pobs, _ = penv.reset()
+            assert np.array_equal(np.stack([pobs[a] for a in agents]), got[t + 1][i]), (name, i, t)
