@@ -220,10 +220,15 @@ def _print_report(sim, s: dict, written: list[Path]) -> None:
     team = []
     for g, sl in zip(sc.robots, sim.group_slices):
         what = f"{g.count} {g.oscillator} (robot{'s' if g.count > 1 else ''} {_robot_list(list(range(sl.start, sl.stop)))}"
-        if g.oscillator == "hyperchaos" and g.count > 1 and sc.coupling.strength:
+        cells = getattr(g, "cells", 1)
+        if g.oscillator == "hyperchaos" and cells > 1:  # the paper's robot: the network inside each robot
+            what += f", {'each ' if g.count > 1 else ''}a {cells}-cell network coupled on {sc.coupling.component}, " \
+                    f"D = {sc.coupling.strength:g}"
+        elif g.oscillator == "hyperchaos" and g.count > 1 and sc.coupling.strength:
             over = "the live radio graph" if sc.coupling.graph == "comms" else f"a {sc.coupling.graph} graph" \
                 if isinstance(sc.coupling.graph, str) else "an edge list"
-            what += f", coupled on {sc.coupling.component} over {over}, D = {sc.coupling.strength:g}"
+            what += f", one cell each, coupled on {sc.coupling.component} across robots over {over}, " \
+                    f"D = {sc.coupling.strength:g}"
         team.append(what + ")")
     radio = f"; radio range {sc.comms.range:g} m" if sc.comms.range > 0 else "; no radio"
     print(f"  team: {', '.join(team)}{radio}")

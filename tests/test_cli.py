@@ -94,8 +94,8 @@ def test_the_readme_main_job_shows_the_mission(tmp_path):
     out = proc.stdout
     summary = json.loads((run / "summary.json").read_text())
     assert summary["n_robots"] == 8 and summary["targets"] == 3 and summary["duration"] == pytest.approx(300.0)
-    assert "team: 6 hyperchaos (robots 0-5, coupled on y over the live radio graph, D = 0.01), " \
-           "2 arnold (robots 6, 7); radio range 6 m" in out
+    assert "team: 6 hyperchaos (robots 0-5, one cell each, coupled on y across robots over the live radio graph, " \
+           "D = 0.01), 2 arnold (robots 6, 7); radio range 6 m" in out
     assert "targets found: 3/3" in out
     lines = re.findall(r"target (\d) at \(([-\d.]+), ([-\d.]+)\), hidden: found at t = ([\d.]+) s by robot (\d+) "
                        r"\((\w+)\); (\d+)/8 robots knew, all by t = ([\d.]+) s", out)
@@ -113,8 +113,13 @@ def test_the_readme_main_job_shows_the_mission(tmp_path):
         assert np.hypot(*(traj["positions"][i, 0, robot] - [float(x), float(y)])) <= 0.5 + step + 1e-9
     coverage = float(re.search(r"coverage ([\d.]+)% of", out).group(1))
     assert coverage == pytest.approx(100 * summary["coverage"][0], abs=0.05) and coverage > 90.0
-    bounces = int(re.search(r"bounces off walls and obstacles: (\d+)", out).group(1))
-    assert bounces == summary["bounces"] > 100
+    bounces = re.search(r"bounces off walls and obstacles: (\d+) \((.*)\), mean path", out)
+    assert int(bounces.group(1)) == summary["bounces"] > 100
+    # one count per reflecting object, the outer wall and every obstacle hit, summing to the total
+    by_wall = dict(item.rsplit(" ", 1) for item in bounces.group(2).split(", "))
+    assert by_wall == {k: str(v) for k, v in summary["envs"][0]["bounces"]["by_wall"].items()}
+    assert sum(int(v) for v in by_wall.values()) == summary["bounces"]
+    assert int(by_wall["boundary"]) > 50 and sum(int(v) > 0 for k, v in by_wall.items() if k != "boundary") >= 9
     assert png.stat().st_size > 10_000
     with Image.open(gif) as im:
         assert im.n_frames >= 60
