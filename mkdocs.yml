@@ -36,6 +36,7 @@ nav:
       - Simulator: simulator.md
       - PettingZoo environment: environment.md
       - Vector environment: vector-env.md
+      - "Learning: RL clients": learning.md
       - Benchmarks: benchmarks.md
       - Chaotic search tuning: search-tuning.md
       - Performance: performance.md

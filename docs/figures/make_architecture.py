@@ -58,7 +58,8 @@ def _is_package(graph, name: str) -> bool:
 
 DESCRIPTIONS = {
     "cli": "command line", "tune": "knob tuning", "bench": "benchmark harness", "testing": "shipped checks",
-    "environment": "PettingZoo env, observations, render", "sim": "model · state · one compiled step",
+    "rl": "SB3 and TorchRL adapters",
+    "environment": "PettingZoo and vector envs, rewards, observations, render", "sim": "model · state · one compiled step",
     "config": "loading, checks, presets", "team": "planners, heading, steering, radio",
     "targets": "VDP fields, detection, search", "world": "arena, mirror mapping, coverage",
     "dynamics": "oscillators, Runge–Kutta, Lyapunov", "schema": "scenario data types (pydantic)",
