@@ -161,3 +161,21 @@ def test_packaged_scenarios_sub_envs_are_their_parallel_envs(name):
             if pterm[agents[0]] or ptrunc[agents[0]]:
                 pobs, _ = penv.reset()
             assert np.array_equal(np.stack([pobs[a] for a in agents]), got[t + 1][i]), (name, i, t)
+
+
+def test_copies_go_on_alike_and_unseeded_copies_then_run_their_own_episodes():
+    import copy
+    import pickle
+
+    ones = np.tile([1.0, 0.0], (2, 4, 1))
+    for seed in (3, None):
+        venv = ss.vector_env("open-square", 2, seed=seed, max_cycles=5)
+        venv.reset()
+        venv.step(ones)
+        twins = [copy.deepcopy(venv), pickle.loads(pickle.dumps(venv))]
+        for _ in range(3):  # the episode under way goes on identically (cycles 2-4)
+            obs = venv.step(ones)[0]
+            assert all(np.array_equal(obs, t.step(ones)[0]) for t in twins)
+        obs = venv.step(ones)[0]  # cycle 5: every sub-env autoresets here
+        same = [np.array_equal(obs, t.step(ones)[0]) for t in twins]
+        assert same == ([True, True] if seed is not None else [False, False]), seed

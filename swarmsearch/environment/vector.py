@@ -43,7 +43,7 @@ from .action_kernel import clip_actions
 from .observation import ObservationBuilder
 from .parallel import resolve_scenario
 from .rewards import RewardSpec, Rewards
-from .seeding import EpisodeSeeds, sub_env_roots
+from .seeding import EpisodeSeeds, fresh_root, sub_env_roots
 
 __all__ = ["SwarmSearchVectorEnv", "vector_env"]
 
@@ -112,6 +112,9 @@ class SwarmSearchVectorEnv(VectorEnv):
         self.max_turn_rate = float(max_turn_rate)
         self.find_reward = self.reward_spec.find_reward
         self.seeds = [EpisodeSeeds(r) for r in _roots(seed, E)]
+        #: whether roots were ever given (construction or reset): copies of an env never seeded draw
+        #: their own roots, so that copies do not run the same episodes
+        self._seeded = seed is not None
         self.sim = Simulator(self.scenario, n_envs=E, seed=[s.root for s in self.seeds], backend=backend)
         self._obs = ObservationBuilder(self.sim, state_scale=state_scale, patch=patch)
         self._rewards = Rewards(self.sim, self.reward_spec)
@@ -168,6 +171,7 @@ class SwarmSearchVectorEnv(VectorEnv):
             episode = [s.last if s.last is not None else s.next() for s in self.seeds]
         elif seed is not None:
             episode = [s.next(r) for s, r in zip(self.seeds, _roots(seed, self.num_envs))]
+            self._seeded = True
         else:
             episode = [s.next() for s in self.seeds]
         self._started = True
@@ -257,6 +261,14 @@ class SwarmSearchVectorEnv(VectorEnv):
         n = self._n_covered
         return {"coverage": n / self._n_free, "covered_area": n * self._cell_area, "targets_found": self._n_found.copy(),
                 "time": self.sim.env_time.copy(), "cycle": self.cycles.copy()}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        if not self._seeded:
+            # nobody asked for reproducible episodes: the copy finishes the episodes under way, then
+            # runs its own (a pickled or deep-copied unseeded env does not clone its future)
+            for s in self.seeds:
+                s.root = fresh_root()
 
     def close(self, **kwargs: Any) -> None:
         """Nothing to release (no window, no worker)."""
