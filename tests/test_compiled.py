@@ -41,7 +41,7 @@ def _check(key: str, sim) -> None:
 
 @pytest.mark.parametrize("name", ref.SCENARIOS)
 def test_step_reproduces_the_numpy_step(name):
-    sim = Simulator(ss.load_scenario(name), 2, seed=5)
+    sim = Simulator(ref.scenario(name), 2, seed=5)
     sim.step(2000)
     _check(name, sim)
 

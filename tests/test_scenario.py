@@ -87,13 +87,13 @@ def test_fig3_heading_is_the_velocity_angle_at_energy_below_escape():
     assert energy < 1.0 / 6.0
 
 
-def test_fig4_two_coupled_cells():
+def test_fig4_one_robot_two_coupled_cells():
     sc = load_scenario("fig4-hyperchaos")
     (g,) = sc.robots
-    assert g.count == 2 and g.oscillator == "hyperchaos"
+    assert g.count == 1 and g.cells == 2 and g.oscillator == "hyperchaos"
     assert dict(g.params) == {"alpha": 9.0, "beta": 12.787}
     assert g.state == (0.1, -0.1, 0.1)
-    assert g.start == ((0.0, 0.0), (1.0, 1.0))
+    assert g.start == ((0.0, 0.0),)
     assert (sc.coupling.graph, sc.coupling.component, sc.coupling.strength) == ("path", "y", 0.01)
 
 
@@ -102,6 +102,9 @@ def test_wall_figures_keep_the_free_plane_robots(fig, family):
     free_plane = {"lorenz": "fig2-lorenz", "hamilton": "fig3-hamilton", "hyperchaos": "fig4-hyperchaos"}
     walls = load_scenario(f"fig{fig}-{family}-walls")
     plane = load_scenario(free_plane[family])
+    if family == "hamilton":  # fig. 7 bridges the literal fig. 3 robot by its time scale
+        assert walls.robots[0].heading.time_scale == 0.3 and plane.robots[0].heading.time_scale == 1.0
+        plane = load_scenario(free_plane[family], robots__0__heading__time_scale=0.3)
     assert walls.robots == plane.robots
     assert not walls.arena.unbounded and len(walls.arena.obstacles) == 2
 

@@ -39,7 +39,7 @@ def test_to_dict_round_trips_for_every_preset_applied(preset):
 
 def test_hashes_keep_their_values():
     # content hashes key the committed benchmark results
-    assert load_scenario("fig2-lorenz").hash == "7d5ac9f5219ff26e"
+    assert load_scenario("fig2-lorenz").hash == "c885c4fb91521158"
     assert load_scenario("office").hash == "99de756340b9f32c"
     assert apply_preset(load_scenario("open-square"), load_preset("lorenz-search-team")).hash == "d60567af9ce5712d"
     assert with_robots(with_planner(load_scenario("office"), "levy"), 4).hash == "ed9470b36232952f"
@@ -113,7 +113,8 @@ def test_bench_variations_are_validated():
         with_planner(coarse, "lorenz")
     with pytest.raises(ScenarioError, match=r"sim\.duration: must be > 0"):
         Job("", load_scenario("open-square"), None, None, 0, -5.0).variant()
-    edges = load_scenario("fig4-hyperchaos", coupling__graph=[[0, 1]])
+    edges = load_scenario("fig4-hyperchaos", coupling__graph=[[0, 1]], robots__0__cells=1, robots__0__count=2,
+                          robots__0__start=[[0.0, 0.0], [1.0, 1.0]])
     with pytest.raises(ScenarioError, match=r"coupling\.graph\[0\]: .*outside the 1-robot"):
         with_robots(edges, 1)
 

@@ -1,4 +1,6 @@
-"""Quiver plot of the VDP field of a target (stable cycle) and an obstacle (unstable cycle).
+"""Quiver plot of the VDP field of a target (stable cycle) and an obstacle (unstable cycle), scaled as
+the simulator scales it (the whole limit cycle within the object's radius R), and the blend weights of
+eq. 17 against the distance.
 
 Run from the repository root: ``python docs/figures/make_field.py`` -> docs/figures/vdp_field.png
 """
@@ -13,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from swarmsearch.targets.search import blend_weight, vdp_direction  # noqa: E402
+from swarmsearch.targets.search import blend_weight, cycle_amplitude, cycle_max_radius, vdp_direction  # noqa: E402
 
 
 def _cycle(radius: float, mu: float) -> np.ndarray:
@@ -33,15 +35,18 @@ def _cycle(radius: float, mu: float) -> np.ndarray:
 
 def main(path: Path = Path(__file__).with_name("vdp_field.png")) -> None:
     radius, influence, mu = 1.0, 2.5, 1.0
+    # the simulator's scale (targets.discovery): the field of an object of radius R is the VDP field
+    # scaled to R A / max|u|, so that the whole cycle lies within R (its x extent is 0.71 R at mu = 1)
+    field_radius = radius * cycle_amplitude() / cycle_max_radius(mu)
     g = np.linspace(-2.6, 2.6, 27)
     x, y = np.meshgrid(g, g)
     rel = np.stack([x, y], -1)
     d = np.hypot(x, y)
     w = blend_weight(d, influence)
-    cyc = _cycle(radius, mu)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 5), constrained_layout=True)
-    for ax, stable, title in zip(axes, (True, False), ("target (stable cycle)", "obstacle (unstable cycle)")):
-        f = vdp_direction(rel, radius, mu, stable=stable)
+    cyc = _cycle(field_radius, mu)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5), constrained_layout=True)
+    for ax, stable, title in zip(axes[:2], (True, False), ("target: stable cycle within R", "obstacle: unstable cycle within R")):
+        f = vdp_direction(rel, field_radius, mu, stable=stable)
         n = np.hypot(f[..., 0], f[..., 1])
         n[n == 0] = 1.0
         ax.quiver(x, y, f[..., 0] / n, f[..., 1] / n, w, cmap="viridis", clim=(0, 1), scale=35, width=0.004)
@@ -50,11 +55,21 @@ def main(path: Path = Path(__file__).with_name("vdp_field.png")) -> None:
         ax.plot(radius * np.cos(t), radius * np.sin(t), "k--", lw=1, label="radius R")
         ax.plot(influence * np.cos(t), influence * np.sin(t), "k:", lw=1, label="influence D0")
         ax.set_aspect("equal")
-        ax.set_title(f"VDP {title}, R={radius}, mu={mu}")
+        ax.set_title(f"{title}, R = {radius}, mu = {mu}", fontsize=10)
         ax.set_xlim(-2.7, 2.7)
         ax.set_ylim(-2.7, 2.7)
     axes[0].legend(loc="lower left", fontsize=8)
-    fig.colorbar(axes[1].collections[0], ax=axes, shrink=0.8, label="blend weight w (rising)")
+    fig.colorbar(axes[1].collections[0], ax=axes[:2], shrink=0.8, label="blend weight w (rising)")
+    r = np.linspace(0.0, 3.0, 601)
+    ax = axes[2]
+    for mode in ("force", "rising", "edge", "printed"):
+        ax.plot(r, blend_weight(r, influence, mode, radius=radius), label=mode)
+    ax.axvline(radius, color="k", ls="--", lw=1, label="radius R")
+    ax.axvline(influence, color="k", ls=":", lw=1, label="influence D0")
+    ax.set_xlabel("distance d [m]")
+    ax.set_ylabel("weight w of the field in eq. 17")
+    ax.set_title(f"blend weights, R = {radius}, D0 = {influence}")
+    ax.legend(fontsize=8)
     fig.savefig(path, dpi=110)
 
 

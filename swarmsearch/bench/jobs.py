@@ -88,6 +88,7 @@ def with_planner(scenario: Scenario, name: str) -> Scenario:
         d = table_dict(g)
         if g.oscillator != name:
             d.pop("state", None)
+            d.pop("cells", None)  # the cells of a hyperchaos robot belong to its oscillator
             d.update(oscillator=name, params={}, heading=table_dict(HeadingSpec()), planner_params={})
         groups.append(d)
     return derive(scenario, robots=groups)

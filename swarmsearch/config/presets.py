@@ -105,6 +105,7 @@ def apply_preset(scenario: Scenario, preset: Preset) -> Scenario:
     for g in scenario.robots:
         d = table_dict(g)
         d.pop("state", None)
+        d.pop("cells", None)  # the cells of a hyperchaos robot belong to its oscillator, not the preset's
         d.update(planner, planner_params={}, state_jitter=preset.state_jitter if g.count > 1 else 0.0)
         groups.append(d)
     changes: dict[str, Any] = {"robots": groups}

@@ -30,6 +30,17 @@ BOX = {"name": "box", "arena": {"boundary": [[0, 0], [1, 0], [1, 1], [0, 1]],
                    "state_jitter": 0.5, "start": "random"}]}
 
 
+#: The figure scenarios as they were when the reference was written (the packaged ones have changed
+#: since: their bridging time scales and targets); the other scenarios are the packaged ones.
+FROZEN = pathlib.Path(__file__).with_name("scenarios")
+
+
+def scenario(name: str):
+    """The scenario ``name`` of the reference: its frozen copy where there is one, else the packaged one."""
+    frozen = FROZEN / f"{name}.toml"
+    return ss.load_scenario(str(frozen) if frozen.exists() else name)
+
+
 def _sim(scenario, n_envs, seed):
     try:
         return ss.Simulator(scenario, n_envs, seed=seed, backend="numpy")
@@ -54,7 +65,7 @@ def _record(out: dict, key: str, sim) -> None:
 def runs() -> dict:
     out: dict = {}
     for name in SCENARIOS:
-        sim = _sim(ss.load_scenario(name), 2, 5)
+        sim = _sim(scenario(name), 2, 5)
         sim.step(2000)
         _record(out, name, sim)
     for integrator in ("rk4", "rk38", "heun"):
