@@ -62,12 +62,13 @@ def test_a_neutral_policy_is_the_chaotic_robot_bit_for_bit(policies):
 
 def test_what_a_policy_does_shows_in_the_metrics(policies):
     scenario = load_scenario("fig10c-lorenz-target")
-    rows = {name: run_job(Job("", scenario, f"policy:{policies}:{name}", None, 0, 20.0))
+    # 15 s: before the robot finds the target (18.9 s), so that no search step bends its path
+    rows = {name: run_job(Job("", scenario, f"policy:{policies}:{name}", None, 0, 15.0))
             for name in ("neutral", "parked", "half_speed")}
     assert all(r["status"] == "ok" for r in rows.values()), [r["error"] for r in rows.values()]
     assert rows["parked"]["path_length"] == 0.0 and rows["parked"]["curve"][-1] == rows["parked"]["curve"][0]
-    assert rows["neutral"]["path_length"] == pytest.approx(20.0, rel=1e-9)    # 1 m/s for 20 s
-    assert rows["half_speed"]["path_length"] == pytest.approx(10.0, rel=1e-9)  # the speed scale acts
+    assert rows["neutral"]["path_length"] == pytest.approx(15.0, rel=1e-9)    # 1 m/s for 15 s
+    assert rows["half_speed"]["path_length"] == pytest.approx(7.5, rel=1e-9)  # the speed scale acts
     assert rows["parked"]["coverage"] < rows["half_speed"]["coverage"]
 
 
