@@ -44,8 +44,9 @@ def test_gallery_script_writes_one_png_per_figure(tmp_path):
     written = sorted(p.name for p in tmp_path.glob("*.png"))
     assert written == sorted(f"{name}.png" for name in make.FIGURES.values())
     for name in written:
-        # 6.4 in square at 90 dpi
-        assert _png_size(tmp_path / name) == (576, 576)
+        # 6.4 in square at 90 dpi, two such panels side by side where the gallery compares two runs
+        panels = 2 if name[:-4] in make.COMPARE else 1
+        assert _png_size(tmp_path / name) == (576 * panels, 576)
 
 
 def test_gallery_covers_the_papers_figures_with_packaged_scenarios():

@@ -212,6 +212,7 @@ def make_figure(scenario: str, out: pathlib.Path, *, duration_scale: float = 1.0
     path = out / f"{scenario}.png"
     if len(panels) == 1:
         path.write_bytes(panels[0])
+        _shrink(path)
         return path
     images = [mpimg.imread(io.BytesIO(p), format="png") for p in panels]
     h = max(im.shape[0] for im in images)
@@ -225,7 +226,18 @@ def make_figure(scenario: str, out: pathlib.Path, *, duration_scale: float = 1.0
         x += im.shape[1]
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
+    _shrink(path)
     return path
+
+
+def _shrink(path: pathlib.Path, colours: int = 96) -> None:
+    """Rewrite a PNG with an adaptive palette of ``colours`` colours (the pictures are flat colours and
+    thin lines; a full-colour PNG of a 300 s path is several times larger for no visible gain)."""
+    from PIL import Image
+
+    with Image.open(path) as im:
+        small = im.convert("RGB").quantize(colors=colours, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+    small.save(path, optimize=True)
 
 
 def make_gallery(out: pathlib.Path, *, only: Sequence[str] = (), duration_scale: float = 1.0, seed: int = 0,
