@@ -86,10 +86,13 @@ def test_own_credit_adds_up_to_the_team_reward_and_a_robot_held_still_earns_noth
 
 
 def test_own_credit_pays_the_find_bonus_to_the_finder():
-    probe = ss.Simulator(ss.load_scenario("fig12c-hyperchaos-target"), seed=0)
+    # two robots with one hyperchaos cell each, coupled across robots (the figure has one robot)
+    pair = dict(robots__0__count=2, robots__0__cells=1, robots__0__start=[[0.0, 0.0], [1.0, 1.0]],
+                robots__0__state_jitter=0.001)
+    probe = ss.Simulator(ss.load_scenario("fig12c-hyperchaos-target", **pair), seed=0)
     probe.step(80)
     where = probe.positions[0, 1].tolist()  # where robot 1 is after 0.8 s (robot 0 is 1.4 m away)
-    kw = dict(seed=0, max_cycles=300, targets__0__position=where, targets__0__influence=0.6)
+    kw = dict(seed=0, max_cycles=300, targets__0__position=where, targets__0__influence=0.6, **pair)
     own = ss.parallel_env("fig12c-hyperchaos-target", reward_credit="own", find_reward=7.0, **kw)
     team = ss.parallel_env("fig12c-hyperchaos-target", find_reward=7.0, **kw)
     own.reset()
