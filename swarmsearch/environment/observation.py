@@ -113,15 +113,14 @@ class ObservationBuilder:
 
         self._kernel = BoundKernel(observation_kernel)
         self._no_counts = np.zeros((sim.n_envs, sim.n_robots), dtype=np.int64)
-        # robots whose oscillator states the step keeps get their tanh field from the kernel
+        # the oscillator field of every group by one formula, numpy's vectorised tanh (the kernel's own
+        # tanh, libm's, costs 2.5 times as much per value); one call over the step's packed states when
+        # every group is kept there with the same width
         compiled = getattr(sim.model, "compiled", (False,) * len(sim.group_slices))
-        self._widths = np.zeros(sim.n_robots, dtype=np.int64)
-        self._other_groups = []
-        for gi, (sl, ok) in enumerate(zip(sim.group_slices, compiled)):
-            if ok:
-                self._widths[sl] = min(sim.states[gi].shape[-1], _OSC_WIDTH)
-            else:
-                self._other_groups.append(gi)
+        self._widths = np.zeros(sim.n_robots, dtype=np.int64)  # nothing for the kernel to fill
+        self._tanh_groups = [(gi, min(sim.states[gi].shape[-1], _OSC_WIDTH)) for gi in range(len(sim.group_slices))]
+        widths = {w for _, w in self._tanh_groups}
+        self._tanh_packed = widths.pop() if all(compiled) and len(widths) == 1 else 0
 
     def build(self, sim: "Simulator") -> np.ndarray:
         """The observations of all robots.
@@ -141,10 +140,12 @@ class ObservationBuilder:
                      self._pnx, self._pad, self._clip_lo, self._clip, self._stencil_flat, sim.covered, out, p0,
                      self._patch_sl.start, sim.state.x, self._widths, self.state_scale, o0, *self._neighbour_counts(sim),
                      sim.discovery.searching, self._search)
-        for gi in self._other_groups:
-            sl, x = sim.group_slices[gi], sim.states[gi]
-            w = min(x.shape[-1], _OSC_WIDTH)
-            out[:, sl, o0:o0 + w] = np.tanh(x[..., :w] / self.state_scale)
+        w = self._tanh_packed
+        if w:
+            out[:, :, o0:o0 + w] = np.tanh(sim.state.x[..., :w] / self.state_scale)
+        else:
+            for gi, w in self._tanh_groups:
+                out[:, sim.group_slices[gi], o0:o0 + w] = np.tanh(sim.states[gi][..., :w] / self.state_scale)
         if len(self._target_centres):
             out[..., self.slices["target_offset"]], out[..., self.slices["target_flag"]] = self._nearest_target(sim)
         return out
