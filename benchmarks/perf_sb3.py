@@ -9,7 +9,8 @@ The same agents on both routes: E sub-envs of a scenario × N robots = E·N SB3 
   (``num_cpus=0``; worker processes would only share the same two cores here), with ``infos="none"``
   so that it does not pay for the info entries ``to_sb3`` does not carry.
 
-Two figures per route, best of ``--repeats`` blocks, each after a warm-up:
+Two figures per route, best of ``--repeats`` blocks after a warm-up, the routes' blocks interleaved
+(one of each per round):
 
 - ``env_rate``: agent-steps/s of ``VecEnv.step`` with random actions drawn up front (the env alone);
 - ``rollout_rate``: agent-steps/s of ``PPO.collect_rollouts`` (``MlpPolicy``, ``n_steps``) — policy
@@ -50,22 +51,16 @@ def _supersuit(scenario: str, E: int, max_cycles: int):
     return supersuit.concat_vec_envs_v1(vec, E, num_cpus=0, base_class="stable_baselines3")
 
 
-def _env_rate(vec, steps: int, repeats: int) -> float:
-    rng = np.random.default_rng(0)
-    actions = rng.uniform([0, -1], [1, 1], size=(steps, vec.num_envs, 2)).astype(np.float32)
-    vec.reset()
-    for a in actions[: min(steps, 20)]:  # warm-up
+def _env_block(vec, actions) -> float:
+    """Agent-steps/s of one block of ``VecEnv.step`` with the given actions."""
+    t0 = time.perf_counter()
+    for a in actions:
         vec.step(a)
-    best = 0.0
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for a in actions:
-            vec.step(a)
-        best = max(best, steps * vec.num_envs / (time.perf_counter() - t0))
-    return best
+    return len(actions) * vec.num_envs / (time.perf_counter() - t0)
 
 
-def _rollout_rate(vec, n_steps: int, repeats: int) -> float:
+def _ppo(vec, n_steps: int):
+    """A PPO model on ``vec`` set up for :func:`_rollout_block` (and warmed up)."""
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import CallbackList
@@ -76,13 +71,15 @@ def _rollout_rate(vec, n_steps: int, repeats: int) -> float:
     model._setup_learn(total_timesteps=10**9, callback=None)
     callback = CallbackList([])
     callback.init_callback(model)
-    model.collect_rollouts(model.env, callback, model.rollout_buffer, n_rollout_steps=min(n_steps, 20))  # warm-up
-    best = 0.0
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        model.collect_rollouts(model.env, callback, model.rollout_buffer, n_rollout_steps=n_steps)
-        best = max(best, n_steps * vec.num_envs / (time.perf_counter() - t0))
-    return best
+    model.collect_rollouts(model.env, callback, model.rollout_buffer, n_rollout_steps=min(n_steps, 20))
+    return model, callback
+
+
+def _rollout_block(model, callback, n_steps: int) -> float:
+    """Agent-steps/s of one ``PPO.collect_rollouts`` of ``n_steps``."""
+    t0 = time.perf_counter()
+    model.collect_rollouts(model.env, callback, model.rollout_buffer, n_rollout_steps=n_steps)
+    return n_steps * model.env.num_envs / (time.perf_counter() - t0)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -94,13 +91,24 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     max_cycles = 1000  # longer than a block: resets are rare on both routes, as in training
     routes = {"to_sb3": _ours, "supersuit": _supersuit}
-    out: dict = {"scenario": args.scenario, "envs": args.envs, "steps": args.steps, "machine": pc.machine(),
+    out: dict = {"scenario": args.scenario, "envs": args.envs, "steps": args.steps, "repeats": args.repeats,
+                 "machine": pc.machine(),
                  "versions": {p: metadata.version(p) for p in ("stable-baselines3", "supersuit", "torch")}}
-    for name, make in routes.items():
-        vec = make(args.scenario, args.envs, max_cycles)
-        out[name] = {"agents": vec.num_envs, "env_rate": _env_rate(vec, args.steps, args.repeats),
-                     "rollout_rate": _rollout_rate(make(args.scenario, args.envs, max_cycles), args.steps,
-                                                   args.repeats)}
+    envs = {name: make(args.scenario, args.envs, max_cycles) for name, make in routes.items()}
+    models = {name: _ppo(make(args.scenario, args.envs, max_cycles), args.steps) for name, make in routes.items()}
+    rng = np.random.default_rng(0)
+    actions = rng.uniform([0, -1], [1, 1], size=(args.steps, next(iter(envs.values())).num_envs, 2)).astype(np.float32)
+    for vec in envs.values():
+        vec.reset()
+        for a in actions[:20]:  # warm-up
+            vec.step(a)
+    best = {name: {"env_rate": 0.0, "rollout_rate": 0.0} for name in routes}
+    for _ in range(args.repeats):  # interleaved: one block of each route per round, so load hits both alike
+        for name in routes:
+            best[name]["env_rate"] = max(best[name]["env_rate"], _env_block(envs[name], actions))
+            best[name]["rollout_rate"] = max(best[name]["rollout_rate"], _rollout_block(*models[name], args.steps))
+    for name in routes:
+        out[name] = {"agents": envs[name].num_envs, **best[name]}
     for key in ("env_rate", "rollout_rate"):
         out[f"{key}_ratio"] = out["to_sb3"][key] / out["supersuit"][key]
     print(json.dumps(out, indent=2))
