@@ -12,6 +12,7 @@ import importlib.util
 import pathlib
 import subprocess
 import sys
+import textwrap
 
 import numpy as np
 import pytest
@@ -39,6 +40,31 @@ def test_importing_the_adapters_imports_no_client():
     code = "import sys, swarmsearch.rl; print(sorted(m for m in ('torch', 'torchrl', 'stable_baselines3') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
     assert out == "[]"
+
+
+def test_a_missing_client_is_a_one_line_error_naming_the_extra():
+    code = textwrap.dedent("""
+        import sys
+        class Block:
+            def find_spec(self, name, path=None, target=None):
+                if name.split(".")[0] in ("stable_baselines3", "torchrl"):
+                    raise ModuleNotFoundError(f"No module named {name!r}")
+                return None
+        sys.meta_path.insert(0, Block())
+        import swarmsearch as ss
+        from swarmsearch.errors import SwarmsearchError
+        from swarmsearch.rl import to_sb3, to_torchrl
+        venv = ss.vector_env("open-square", 2, seed=0)
+        for adapt in (to_sb3, to_torchrl):
+            try:
+                adapt(venv)
+            except SwarmsearchError as e:
+                print(e)
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines() == ['stable-baselines3 is not installed: pip install "swarmsearch[rl]"',
+                                       'torchrl is not installed: pip install "swarmsearch[rl]"']
 
 
 # ---------------------------------------------------------------------- Stable-Baselines3
