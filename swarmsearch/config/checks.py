@@ -60,6 +60,9 @@ def check_rules(sc: Scenario, bad: Report) -> None:
     arena_rules(sc.arena, bad)
     for i, g in enumerate(sc.robots):
         group_rules(i, g, bad)
+        if g.radius != sc.robots[0].radius:
+            bad(f"robots[{i}].radius", f"{g.radius:g} m differs from robots[0].radius = {sc.robots[0].radius:g} m "
+                                       "(every group of a team has the same body radius)")
     for key in ("targets", "vdp_obstacles"):
         for i, o in enumerate(getattr(sc, key)):
             object_rules(key, i, o, bad)
@@ -193,12 +196,23 @@ def _check_geometry(sc: Scenario, bad: Report) -> None:
                     return f"inside {name}[{i}]"
         return None
 
+    body = float(sc.robots[0].radius)
+    centres = None
+    if body > 0:
+        from ..world.arena import centre_space
+
+        centres = centre_space(arena, tuple((*o.position, o.radius) for o in vdp), body)[0]
+        if centres.is_empty or centres.area <= 0.0:
+            bad("robots[0].radius", f"a body of radius {body:g} m does not fit in the arena")
+            centres = None
     for i, g in enumerate(sc.robots):
         if isinstance(g.start, tuple):
             for k, p in enumerate(g.start):
                 problem = where(p, with_disks=True)
                 if problem is None and bounded and not free.contains(ShapelyPoint(p)):
                     problem = "not in the free space"
+                if problem is None and centres is not None and not centres.intersects(ShapelyPoint(p)):
+                    problem = f"closer than the body radius {body:g} m to a wall or obstacle"
                 if problem:
                     bad(f"robots[{i}].start[{k}]", f"start point {list(p)} is {problem}")
     for i, t in enumerate(sc.targets):

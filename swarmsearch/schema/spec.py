@@ -233,6 +233,9 @@ class RobotGroupSpec:
             extension): one cell per robot, the group's cells coupled across robots by ``[coupling]``;
             ``2`` or more (the paper's robot, eq. 10): a network of that many cells inside every robot,
             coupled among themselves by ``[coupling]``, the heading read from the network's state.
+        radius: body radius [m] (0: the paper's point robot). Walls and obstacles keep the body's centre
+            this far away (the free space is shrunk once at setup); every group of a scenario has the
+            same radius.
     """
 
     count: Integer = Field(1, ge=1, description="robots in the group")
@@ -257,6 +260,9 @@ class RobotGroupSpec:
                                                 "coupled across robots (the framework's extension); `>= 2`: "
                                                 "the paper's robot, a network of that many cells in every "
                                                 "robot, coupled by `[coupling]` (eq. 10)")
+    radius: Number = Field(0.0, ge=0.0, description="body radius: walls and obstacles keep the centre this far "
+                                                    "away (0: a point robot); the same for every group",
+                           json_schema_extra=_unit("m"))
 
 
 Position = Annotated[Point, Field(description="centre; in the free space", json_schema_extra=_unit("m"))]
@@ -412,7 +418,7 @@ class Scenario:
 
 #: Robot-group fields added after benchmark results were stored (keyed by the hash), with the default
 #: at which they are left out of the hash.
-_LATER_FIELDS = {"cells": 1}
+_LATER_FIELDS = {"cells": 1, "radius": 0.0}
 
 
 def table_dict(table: Any) -> dict[str, Any]:

@@ -92,7 +92,9 @@ class Simulator:
         self.dt = float(scenario.sim.dt)
         self.tableau = integrate.get_tableau(scenario.sim.integrator)
         disks = tuple((o.position[0], o.position[1], o.radius) for o in scenario.vdp_obstacles)
-        self.arena = Arena.from_spec(scenario.arena, extra_disks=disks)
+        #: the robots' body radius [m] (one for the team: the walls of the centres' free space)
+        self.body_radius = float(max(g.radius for g in scenario.robots))
+        self.arena = Arena.from_spec(scenario.arena, extra_disks=disks, body_radius=self.body_radius)
         groups = scenario.robots
         self.group_slices: list[slice] = []
         start = 0
@@ -114,7 +116,7 @@ class Simulator:
             self.controllers.append(make_controller(g, self.tableau, system, arena=self.arena))
             self._live_coupling.append(live)
         mirror = np.concatenate([np.full(g.count, c.mirror) for g, c in zip(groups, self.controllers)])
-        self.grid = CoverageGrid(self.arena.free, self.arena.bounds, scenario.sim.cell_size,
+        self.grid = CoverageGrid(self.arena.space, self.arena.bounds, scenario.sim.cell_size,
                                  float(self.sensor_radius.max()))
         self.model = build_model(dt=self.dt, max_bounces=int(scenario.sim.max_bounces), arena=self.arena,
                                  grid=self.grid, tableau=self.tableau, controllers=self.controllers,

@@ -20,12 +20,16 @@ from .inside import NEAR, PackedFree, inside_many
 from .reflect import MoveResult, WallSet, mirror_move
 from ..schema.spec import ArenaSpec
 
-__all__ = ["free_space", "CIRCLE_RESOLUTION", "Arena", "ring_edges"]
+__all__ = ["free_space", "centre_space", "CIRCLE_RESOLUTION", "BODY_GROW", "Arena", "ring_edges"]
 
 #: Segments per quarter circle when a disk obstacle is turned into a polygon.
 CIRCLE_RESOLUTION = 16
 
 Disks = tuple[tuple[float, float, float], ...]
+
+#: A body of radius ``r`` shrinks the free space by ``r * BODY_GROW``: the rounded corners of the
+#: shapely buffer are polygons whose chords lie at least ``r`` from the corner they go round.
+BODY_GROW = 1.0 / np.cos(np.pi / (4 * CIRCLE_RESOLUTION))
 
 
 def _obstacles(spec: ArenaSpec, extra_disks: Disks = ()) -> list:
@@ -56,6 +60,32 @@ def free_space(spec: ArenaSpec, extra_disks: tuple[tuple[float, float, float], .
     if holes:
         outer = outer.difference(shapely.union_all(holes))
     return shapely.normalize(outer)
+
+
+def centre_space(spec: ArenaSpec, extra_disks: Disks = (), radius: float = 0.0):
+    """Where the centre of a body of ``radius`` may be: ``(free, obstacles)``, the free space shrunk by
+    the body (shapely buffer, once at setup) and, for an unbounded arena, the obstacles grown by it.
+
+    With ``radius = 0`` this is :func:`free_space` and the obstacles as they are. Every point of the
+    shrunk space is at least ``radius`` from every wall and obstacle of the scenario (the buffer's
+    rounded corners are circumscribed, :data:`BODY_GROW`), so the mirror mapping of the body's centre
+    off the shrunk walls is exact for the body.
+    """
+    holes = _obstacles(spec, extra_disks)
+    grow = float(radius) * BODY_GROW
+    if spec.unbounded:
+        if grow > 0:
+            holes = [h.buffer(grow, quad_segs=CIRCLE_RESOLUTION) for h in holes]
+        obstacles = shapely.union_all(holes) if holes else shapely.Polygon()
+        (x0, y0), (x1, y1) = spec.extent
+        free = box(x0, y0, x1, y1)
+        if holes:
+            free = free.difference(obstacles)
+        return shapely.normalize(free), obstacles
+    free = free_space(spec, extra_disks)
+    if grow > 0:
+        free = shapely.normalize(free.buffer(-grow, quad_segs=CIRCLE_RESOLUTION))
+    return free, (shapely.union_all(holes) if holes else shapely.Polygon())
 
 
 def ring_edges(geometry, free_inside: bool = True) -> np.ndarray:
@@ -97,12 +127,16 @@ class Arena:
     """The free space, its reflecting walls and the mirror-mapping step.
 
     Attributes:
-        free: free space (shapely, prepared); for an unbounded arena the extent minus obstacles.
+        free: free space (shapely, prepared) of the robots' centres; for an unbounded arena the extent
+            minus obstacles (grown by the body radius where robots have bodies).
+        space: the free space of the scenario itself (the same object as ``free`` for point robots);
+            coverage cells and the free area are counted on it.
+        body_radius: the robots' body radius [m] (0: point robots).
         free_prepared: the same geometry object, prepared for fast point queries.
         walls: the reflecting walls as a shapely geometry (empty when there are none).
         edges: reflecting wall segments ``[a, b]``, ``(M, 2, 2)`` float64, free side on the left.
         bounds: ``(xmin, ymin, xmax, ymax)`` of the coverage window (boundary bounds, or extent).
-        area: free area inside the window [m^2].
+        area: free area inside the window [m^2] (of ``space``).
         unbounded: no outer wall; only obstacles reflect.
         scale: length scale ``L`` of the tolerances [m].
         wall_names: the objects whose walls reflect, in the order of the bounce counts per object
@@ -114,7 +148,7 @@ class Arena:
 
     def __init__(self, free, *, obstacles=None, unbounded: bool = False,
                  bounds: tuple[float, float, float, float] | None = None,
-                 broad_phase: bool | None = None, sources=None):
+                 broad_phase: bool | None = None, sources=None, space=None, body_radius: float = 0.0):
         """Build from geometry.
 
         Args:
@@ -125,13 +159,17 @@ class Arena:
             broad_phase: force the grid broad phase on or off (``None``: by wall count).
             sources: ``[(name, geometry), ...]``, the objects whose boundaries the walls lie on (each
                 edge is labelled with the nearest); ``None``: one object, ``"walls"``.
+            space: the scenario's free space when ``free`` is that of bodies' centres (``None``: ``free``).
+            body_radius: the radius ``free`` was shrunk by [m].
         """
         self.free = free
         shapely.prepare(free)
         self.free_prepared = free
+        self.space = free if space is None else space
+        self.body_radius = float(body_radius)
         self.unbounded = bool(unbounded)
-        self.bounds = tuple(float(v) for v in (bounds if bounds is not None else free.bounds))
-        self.area = float(free.area)
+        self.bounds = tuple(float(v) for v in (bounds if bounds is not None else self.space.bounds))
+        self.area = float(self.space.area)
         if self.unbounded:
             self._obstacles = obstacles if obstacles is not None else shapely.Polygon()
             shapely.prepare(self._obstacles)
@@ -154,16 +192,19 @@ class Arena:
         self._regions: dict[float, object] = {}  # margin -> the free space at least that far from the walls
 
     @classmethod
-    def from_spec(cls, spec: ArenaSpec, extra_disks: Disks = (), *, broad_phase: bool | None = None) -> "Arena":
+    def from_spec(cls, spec: ArenaSpec, extra_disks: Disks = (), *, broad_phase: bool | None = None,
+                  body_radius: float = 0.0) -> "Arena":
         """The arena of a scenario.
 
         Args:
             spec: the arena table.
             extra_disks: further disk obstacles ``(cx, cy, r)`` (VDP obstacles).
             broad_phase: force the grid broad phase on or off (``None``: by wall count).
+            body_radius: the robots' body radius [m]: the walls become those of :func:`centre_space`.
 
         Raises:
-            ScenarioError: missing boundary or extent, unusable polygons, or no free space left.
+            ScenarioError: missing boundary or extent, unusable polygons, no free space left, or no room
+                for a body of that radius.
         """
         if spec.unbounded and spec.extent is None:
             raise ScenarioError("arena.extent: required when unbounded = true")
@@ -183,6 +224,11 @@ class Arena:
             raise ScenarioError(f"arena: invalid polygon geometry ({exc})") from None
         if free.is_empty or free.area <= 0:
             raise ScenarioError("arena: no free space left (obstacles cover the whole arena)")
+        space = free
+        if body_radius > 0:
+            free, obstacles = centre_space(spec, extra_disks, body_radius)
+            if free.is_empty or free.area <= 0:
+                raise ScenarioError(f"robots.radius: a body of radius {body_radius:g} m does not fit in the arena")
         sources = [] if spec.unbounded else [("boundary", Polygon(spec.boundary))]
         named = [*(f"obstacles[{i}]" for i in range(len(spec.obstacles))),
                  *(f"circles[{i}]" for i in range(len(spec.circles))),
@@ -191,8 +237,9 @@ class Arena:
         if spec.unbounded:
             (x0, y0), (x1, y1) = spec.extent
             return cls(free, obstacles=obstacles, unbounded=True, bounds=(x0, y0, x1, y1), broad_phase=broad_phase,
-                       sources=sources)
-        return cls(free, bounds=Polygon(spec.boundary).bounds, broad_phase=broad_phase, sources=sources)
+                       sources=sources, space=space, body_radius=body_radius)
+        return cls(free, bounds=Polygon(spec.boundary).bounds, broad_phase=broad_phase, sources=sources,
+                   space=space, body_radius=body_radius)
 
     @property
     def wall_set(self) -> WallSet:
