@@ -126,6 +126,8 @@ def group_rules(i: int, g: RobotGroupSpec, bad: Report) -> None:
     f, h = f"robots[{i}]", g.heading
     if isinstance(g.start, tuple) and len(g.start) != g.count:
         bad(f"{f}.start", f"has {len(g.start)} points but count = {g.count}")
+    if g.drive is not None and (g.drive.wheel_base is None) != (g.drive.max_wheel_speed is None):
+        bad(f"{f}.drive", "wheel_base and max_wheel_speed go together (give both or neither)")
     if h.index is not None and h.mode != "state":
         bad(f"{f}.heading.index", f"only used in mode 'state' (mode {h.mode!r} uses indices)")
     if h.indices is not None and h.mode == "state":

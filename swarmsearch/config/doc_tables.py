@@ -35,7 +35,7 @@ def _tables() -> dict[str, type]:
     from ..schema import preset, spec, suite
 
     return {"Scenario": spec.Scenario, "ArenaSpec": spec.ArenaSpec, "SimSpec": spec.SimSpec,
-            "RobotGroupSpec": spec.RobotGroupSpec, "HeadingSpec": spec.HeadingSpec,
+            "RobotGroupSpec": spec.RobotGroupSpec, "HeadingSpec": spec.HeadingSpec, "DriveSpec": spec.DriveSpec,
             "TargetSpec": spec.TargetSpec, "VdpObstacleSpec": spec.VdpObstacleSpec,
             "SearchSpec": spec.SearchSpec, "CommsSpec": spec.CommsSpec, "CouplingSpec": spec.CouplingSpec,
             "Preset": preset.Preset, "PlannerSpec": preset.PlannerSpec, "PresetComms": preset.PresetComms,
@@ -43,7 +43,7 @@ def _tables() -> dict[str, type]:
 
 
 #: Names of the schema tables a marker may name.
-TABLES = ("Scenario", "ArenaSpec", "SimSpec", "RobotGroupSpec", "HeadingSpec", "TargetSpec", "VdpObstacleSpec",
+TABLES = ("Scenario", "ArenaSpec", "SimSpec", "RobotGroupSpec", "HeadingSpec", "DriveSpec", "TargetSpec", "VdpObstacleSpec",
           "SearchSpec", "CommsSpec", "CouplingSpec", "Preset", "PlannerSpec", "PresetComms", "Suite")
 
 

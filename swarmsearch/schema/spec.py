@@ -44,6 +44,7 @@ __all__ = [
     "SimSpec",
     "HeadingSpec",
     "RobotGroupSpec",
+    "DriveSpec",
     "TargetSpec",
     "VdpObstacleSpec",
     "SearchSpec",
@@ -202,6 +203,34 @@ OscillatorName = Annotated[Text, Field(description="a name of `swarmsearch.dynam
 OscillatorParams = Annotated[Params, Field(description="oscillator parameters by name (the system's "
                                                        "defaults when empty), accepted by "
                                                        "`oscillators.make`; not for a baseline planner")]
+@spec
+class DriveSpec:
+    """Drive limits of a two-wheeled robot (eq. 1 with bounded inputs); every field optional.
+
+    The chaotic heading becomes a reference that the robot's own heading follows at a bounded angular
+    velocity; the speed is bounded, and the wheel speeds ``v +- omega wheel_base / 2`` stay within
+    ``max_wheel_speed`` (the robot slows down to turn where it must).
+
+    Attributes:
+        max_turn_rate: bound of the angular velocity [rad/s] (``None``: no bound of its own).
+        max_speed: bound of the forward speed [m/s].
+        wheel_base: distance between the wheels [m] (with ``max_wheel_speed``).
+        max_wheel_speed: bound of each wheel's speed [m/s] (with ``wheel_base``).
+    """
+
+    max_turn_rate: Optional[Number] = Field(None, gt=0.0, description="bound of the angular velocity",
+                                            json_schema_extra={"unit": "rad/s", "doc_default": "none"})
+    max_speed: Optional[Number] = Field(None, gt=0.0, description="bound of the forward speed",
+                                        json_schema_extra={"unit": "m/s", "doc_default": "none"})
+    wheel_base: Optional[Number] = Field(None, gt=0.0, description="distance between the wheels; with "
+                                                                   "`max_wheel_speed`",
+                                         json_schema_extra={"unit": "m", "doc_default": "none"})
+    max_wheel_speed: Optional[Number] = Field(None, gt=0.0, description="bound of each wheel's speed "
+                                                                        "`v +- omega wheel_base / 2`; with "
+                                                                        "`wheel_base`",
+                                              json_schema_extra={"unit": "m/s", "doc_default": "none"})
+
+
 Start = one_of({"name": (Literal["random"], is_text), "points": (tuple[Point, ...], is_array)},
                'expected "random" or a list of [x, y] points', '`"random"` or array of points')
 
@@ -233,6 +262,7 @@ class RobotGroupSpec:
             extension): one cell per robot, the group's cells coupled across robots by ``[coupling]``;
             ``2`` or more (the paper's robot, eq. 10): a network of that many cells inside every robot,
             coupled among themselves by ``[coupling]``, the heading read from the network's state.
+        drive: drive limits (``None``: the ideal robot, whose heading is the chaotic heading).
         radius: body radius [m] (0: the paper's point robot). Walls and obstacles keep the body's centre
             this far away (the free space is shrunk once at setup); every group of a scenario has the
             same radius.
@@ -263,6 +293,8 @@ class RobotGroupSpec:
     radius: Number = Field(0.0, ge=0.0, description="body radius: walls and obstacles keep the centre this far "
                                                     "away (0: a point robot); the same for every group",
                            json_schema_extra=_unit("m"))
+    drive: Optional[DriveSpec] = Field(None, description="drive limits (below); absent: the ideal robot",
+                                       json_schema_extra={"doc_default": "none"})
 
 
 Position = Annotated[Point, Field(description="centre; in the free space", json_schema_extra=_unit("m"))]
@@ -418,7 +450,7 @@ class Scenario:
 
 #: Robot-group fields added after benchmark results were stored (keyed by the hash), with the default
 #: at which they are left out of the hash.
-_LATER_FIELDS = {"cells": 1, "radius": 0.0}
+_LATER_FIELDS = {"cells": 1, "radius": 0.0, "drive": None}
 
 
 def table_dict(table: Any) -> dict[str, Any]:

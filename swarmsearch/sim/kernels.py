@@ -1,13 +1,14 @@
 """The compiled step: one call moves every robot of every env (numba).
 
-For each robot, one call of ``KERNELS[kind](walls, grid, robots, groups, dt, max_bounces, state,
-actions, out)`` does:
+For each robot, one call of ``KERNELS[kind](walls, free, grid, robots, groups, dt, max_bounces, state,
+actions, out, scratch, drive, drive_state)`` does:
 
 1. (with actions) ``phi += turn dt`` and the heading ``theta = sigma gain raw + phi`` (eqs. 7–10);
 2. the chord ``v dt (cos theta, sin theta)`` (or a step given by the caller when target fields or
-   concentric search bend it);
+   concentric search bend it); a robot with drive limits (:mod:`swarmsearch.team.drive`) moves along its
+   own heading ``psi`` instead, turned toward ``theta`` at a bounded rate, at a bounded speed;
 3. the mirror mapping off the walls (eqs. 11–12, :func:`swarmsearch.world.mirror.bounce`), flipping
-   ``(sigma, phi)`` and counting the bounces per robot and per (env, reflecting object);
+   ``(sigma, phi)`` (and a limited robot's own heading, ``psi -> parity psi + offset``) and counting the bounces per robot and per (env, reflecting object);
 4. the coverage footprint and its marks (:mod:`swarmsearch.world.cover`);
 5. one explicit Runge–Kutta step of the robot's oscillator (lorenz, arnold, rossler, chua, nscroll,
    hamilton) with the scenario's tableau, and the new heading.
@@ -30,6 +31,7 @@ from numba import njit
 from ..dynamics.fields import field
 from ..dynamics.kinds import ARNOLD, HAMILTON, LORENZ, NSCROLL, ROSSLER, VANDERPOL
 from ..dynamics.rk import rk4_step4, rk_general4
+from ..team.drive import follow
 from ..team.heading import embed, raw_angle
 from ..world.cover import cover_robot, refresh, unchanged
 from ..world.inside import inside_at
@@ -130,7 +132,7 @@ class Scratch(NamedTuple):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, klit):
+def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, klit):
     """One step of every robot (see the module docstring); ``klit`` is a constant in each caller."""
     pw, pg, rb, gr = walls, grid, robots, groups
     pos, theta, sigma, phi, x_in, covered, visits, footprint, anchor, bounces, path_length, counts, maps, hits = state
@@ -147,6 +149,8 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
     scratch = np.empty(footprint.shape[2], dtype=np.int64)
     step = np.empty((E, N, 2))
     pre = np.empty((E, N))
+    drv = dv.on[0] != 0
+    psin = np.empty((E, N) if drv else (0, 0))  # the limited robots' headings before the mirror mapping
     # the steps first: a non-finite one changes nothing
     for e in range(E):
         for n in range(N):
@@ -154,6 +158,18 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
             if use_delta:
                 dx, dy = act.delta[e, n, 0], act.delta[e, n, 1]
                 pre[e, n] = phi[e, n]
+                if drv:
+                    ln = math.hypot(dx, dy)
+                    ref = math.atan2(dy, dx) if ln > 0.0 else dst.psi[e, n]
+                    if dv.limited[n]:
+                        ps, om, vv, atl = follow(ref, dst.psi[e, n], ln / dt, dt, dv.turn[n], dv.speed[n],
+                                                 dv.half_base[n], dv.wheel[n])
+                        dst.omega[e, n], dst.v[e, n] = om, vv
+                        if atl:
+                            dst.limited_steps[e, n] += 1
+                        dx, dy = math.cos(ps) * vv * dt, math.sin(ps) * vv * dt
+                        ref = ps
+                    psin[e, n] = ref
             else:
                 ph = phi[e, n]
                 th = theta[e, n]
@@ -169,6 +185,14 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
                     th = embed(sigma[e, n], rb.gain[n], raw, ph)
                 pre[e, n] = ph
                 sp = rb.speed[n] * act.scale[e, n] if use_scale else rb.speed[n]
+                if drv:
+                    if dv.limited[n]:  # the robot's own heading follows the chaotic one (team.drive)
+                        th, om, sp, atl = follow(th, dst.psi[e, n], sp, dt, dv.turn[n], dv.speed[n], dv.half_base[n],
+                                                 dv.wheel[n])
+                        dst.omega[e, n], dst.v[e, n] = om, sp
+                        if atl:
+                            dst.limited_steps[e, n] += 1
+                    psin[e, n] = th
                 tx = px + math.cos(th) * sp * dt
                 ty = py + math.sin(th) * sp * dt
                 dx, dy = tx - px, ty - py
@@ -199,6 +223,8 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
             offset = par * act.coff[e, n] + off
             if not rb.mirror[n]:
                 parity, offset = 1.0, 0.0
+            if drv:
+                dst.psi[e, n] = par * psin[e, n] + off
             sigma_out[e, n] = sigma[e, n] * parity
             phi_out[e, n] = parity * pre[e, n] + offset
             scr.pending[e, n] = 0
@@ -227,42 +253,43 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
 
 
 @njit(cache=True, error_model="numpy")
-def _step_mixed(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, -1)
+def _step_mixed(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, -1)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_lorenz(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, 0)
+def _step_lorenz(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, 0)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_arnold(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, 1)
+def _step_arnold(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, 1)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_rossler(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, 2)
+def _step_rossler(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, 2)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_nscroll(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, 3)
+def _step_nscroll(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, 3)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_hamilton(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, 4)
+def _step_hamilton(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, 4)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_vanderpol(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, 5)
+def _step_vanderpol(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, 5)
 
 
 #: The step kernel compiled for each oscillator kind (``-1``: any mix, read per group), called as
-#: ``KERNELS[model.kind](walls, free, grid, robots, groups, dt, max_bounces, state, actions, out, scratch)``.
+#: ``KERNELS[model.kind](walls, free, grid, robots, groups, dt, max_bounces, state, actions, out, scratch,
+#: drive, drive_state)``.
 KERNELS = {-1: _step_mixed, LORENZ: _step_lorenz, ARNOLD: _step_arnold, ROSSLER: _step_rossler,
            NSCROLL: _step_nscroll, HAMILTON: _step_hamilton, VANDERPOL: _step_vanderpol}
 

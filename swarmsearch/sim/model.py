@@ -14,6 +14,7 @@ from typing import NamedTuple, Sequence
 import numpy as np
 
 from ..dynamics import integrate
+from ..team.drive import DriveTable
 from ..team.planners import Controller, OscillatorController
 from ..world.arena import Arena
 from ..world.cover import PackedGrid
@@ -77,7 +78,8 @@ class Model:
         grid: :class:`~swarmsearch.world.cover.PackedGrid`; robots: :class:`RobotTable`;
         groups: :class:`GroupTable`; kind: the one oscillator kind of every compiled group (the kernel
         is specialised for it) or ``-1`` for a mix; compiled: ``(Gall,)`` bool per robot group of the
-        scenario, advanced by the kernel; all_compiled: every group is.
+        scenario, advanced by the kernel; all_compiled: every group is; drive: the robots' drive limits
+        (:class:`~swarmsearch.team.drive.DriveTable`).
     """
 
     dt: float
@@ -91,6 +93,7 @@ class Model:
     kind: int
     compiled: tuple[bool, ...]
     all_compiled: bool
+    drive: DriveTable
 
 
 def compiled_kind(controller: Controller, live_coupling: bool) -> tuple[int, np.ndarray] | None:
@@ -106,7 +109,8 @@ def compiled_kind(controller: Controller, live_coupling: bool) -> tuple[int, np.
 
 def build_model(*, dt: float, max_bounces: int, arena: Arena, grid: CoverageGrid, tableau: integrate.Tableau,
                 controllers: Sequence[Controller], group_slices: Sequence[slice], live: Sequence[bool],
-                speed: np.ndarray, gain: np.ndarray, sensor_radius: np.ndarray, mirror: np.ndarray) -> Model:
+                speed: np.ndarray, gain: np.ndarray, sensor_radius: np.ndarray, mirror: np.ndarray,
+                drive: DriveTable) -> Model:
     """Pack the setup objects of a simulator into a :class:`Model`.
 
     Args:
@@ -115,6 +119,7 @@ def build_model(*, dt: float, max_bounces: int, arena: Arena, grid: CoverageGrid
         controllers, group_slices: each robot group's controller and robots.
         live: per group, whether it couples over the live communication graph.
         speed, gain, sensor_radius: ``(N,)``; mirror: ``(N,)`` bool.
+        drive: the drive limits (:func:`swarmsearch.team.drive.build_drive`).
     """
     n = len(speed)
     A = np.ascontiguousarray(tableau.a, dtype=float)
@@ -146,5 +151,5 @@ def build_model(*, dt: float, max_bounces: int, arena: Arena, grid: CoverageGrid
     return Model(dt=float(dt), max_bounces=int(max_bounces), n_robots=n, walls=arena.wall_set.packed(),
                  free=arena.packed_free(),
                  grid=grid.packed(), robots=robots, groups=groups, kind=kinds.pop() if len(kinds) == 1 else -1,
-                 compiled=tuple(compiled), all_compiled=all(compiled))
+                 compiled=tuple(compiled), all_compiled=all(compiled), drive=drive)
 

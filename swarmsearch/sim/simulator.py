@@ -33,6 +33,7 @@ from ..errors import IntegrationError, OscillatorError, SwarmsearchError
 from ..schema.spec import Scenario
 from ..targets.discovery import Discovery
 from ..team.comms import CommsState, spread
+from ..team.drive import build_drive, new_drive_state
 from ..team.radio import I_FILLED, I_HEAD
 from ..team.heading import embed
 from ..team.planners import Controller, OscillatorController, make_controller
@@ -121,7 +122,8 @@ class Simulator:
         self.model = build_model(dt=self.dt, max_bounces=int(scenario.sim.max_bounces), arena=self.arena,
                                  grid=self.grid, tableau=self.tableau, controllers=self.controllers,
                                  group_slices=self.group_slices, live=[lv is not None for lv in self._live_coupling],
-                                 speed=self.speed, gain=self.gain, sensor_radius=self.sensor_radius, mirror=mirror)
+                                 speed=self.speed, gain=self.gain, sensor_radius=self.sensor_radius, mirror=mirror,
+                                 drive=build_drive([g.drive for g in groups], [g.count for g in groups]))
         self._compiled_groups = [i for i, ok in enumerate(self.model.compiled) if ok]
         #: per group, the compiled coupled network (hyperchaos) it is advanced with, else None
         self._networks = [self._network_of(ctrl) for ctrl in self.controllers]
@@ -212,7 +214,8 @@ class Simulator:
                            covered=covered, visits=visits, footprint=footprint,
                            anchor=np.full((E, N, 3), -1.0), n_covered=covered.sum(axis=1),
                            robot_maps=np.zeros((E, N, self.grid.n_cells) if keep_maps else (1, 1, 0), dtype=bool),
-                           wall_bounces=np.zeros((E, len(self.arena.wall_names)), dtype=np.int64))
+                           wall_bounces=np.zeros((E, len(self.arena.wall_names)), dtype=np.int64),
+                           drive=new_drive_state(self.model.drive, np.zeros((E, N))))
         self._views: list[np.ndarray | None] = [None] * len(self.states)
         self._pack_states()
         if keep_maps:
@@ -222,6 +225,7 @@ class Simulator:
         self.comms = CommsState(E, N, self.discovery.n_shared, c.range, c.latency, c.drop, comms_rng)
         self.discovery.observe(self)
         self.state.theta = self._compute_headings()
+        self.state.drive = new_drive_state(self.model.drive, self.state.theta)
         shape = (E, N)
         self._ones, self._zeros, self._no_delta = np.ones(shape), np.zeros(shape), np.zeros(shape + (2,))
         self._has_field = bool(self.discovery.has_field.any())
@@ -288,6 +292,9 @@ class Simulator:
             getattr(st, name)[idx] = getattr(fs, name)
         if st.robot_maps.shape[2]:
             st.robot_maps[idx] = fs.robot_maps
+        if self.model.drive.on[0]:
+            for a, b in zip(st.drive, fs.drive):
+                a[idx] = b
         for gi in range(len(self.states)):
             self.states[gi][idx] = fresh.states[gi]
         d, fd = self.discovery, fresh.discovery
@@ -424,6 +431,14 @@ class Simulator:
     def headings(self) -> np.ndarray:
         """``(E, N)`` current headings theta [rad]."""
         return self.state.theta
+
+    @property
+    def body_headings(self) -> np.ndarray:
+        """``(E, N)`` the robots' own headings [rad]: those of robots with drive limits follow the chaotic
+        headings :attr:`headings` at a bounded rate (:mod:`swarmsearch.team.drive`); the others are them."""
+        if not self.model.drive.on[0]:
+            return self.state.theta
+        return np.where(self.model.drive.limited.astype(bool), self.state.drive.psi, self.state.theta)
 
     @property
     def _headings(self) -> np.ndarray:

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..team.drive import DriveState
+
 __all__ = ["State"]
 
 
@@ -26,6 +28,8 @@ class State:
         robot_maps: ``(E, N, C)`` bool, each robot's own coverage map, or ``(1, 1, 0)`` when no robot keeps one.
         wall_bounces: ``(E, R)`` int, reflections per env and reflecting object (the arena's
             ``wall_names``: the outer wall, each obstacle), counted by the step.
+        drive: the limited robots' own headings, turn rates and speeds
+            (:class:`~swarmsearch.team.drive.DriveState`; ``(0, 0)`` arrays when no robot is limited).
     """
 
     positions: np.ndarray
@@ -42,6 +46,7 @@ class State:
     n_covered: np.ndarray
     robot_maps: np.ndarray
     wall_bounces: np.ndarray
+    drive: DriveState
 
     def kernel_view(self) -> tuple:
         """The tuple the step kernel reads (and updates in place where it says so)."""

@@ -58,7 +58,8 @@ def step(model: Model, state: State, actions: StepActions, scratch: Scratch,
     """
     out = new_out(state)
     (kernel or KERNELS[model.kind])(model.walls, model.free, model.grid, model.robots, model.groups, model.dt,
-                                    model.max_bounces, state.kernel_view(), actions, out, scratch)
+                                    model.max_bounces, state.kernel_view(), actions, out, scratch, model.drive,
+                                    state.drive)
     if scratch.flags[0]:
         raise SwarmsearchError("Arena.move: non-finite start or delta")
     if scratch.flags[1]:  # the safety rule for robots that bounced out of certain free space, then their coverage
