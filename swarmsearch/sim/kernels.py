@@ -145,7 +145,8 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
     use_scale, use_turn, use_delta = act.flags[0], act.flags[1], act.flags[2]
     flags_out[0], flags_out[1] = 0, 0
     k = np.empty((max(b.shape[0], 1), 4))
-    trace = np.empty(5)
+    trace = np.empty(6 + max_bounces)  # contact, sub-step start, stopped, then the walls reflected off
+    label = pw.label
     scratch = np.empty(footprint.shape[2], dtype=np.int64)
     step = np.empty((E, N, 2))
     pre = np.empty((E, N))
@@ -212,7 +213,9 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
                 ex, ey, trav, par, off, nb = sx + rx, sy + ry, math.hypot(rx, ry), 1.0, 0.0, 0
             else:
                 ex, ey, trav, par, off, nb = bounce_walls(pw.walls, pw.wi, pw.wf, pw.cell_start, pw.cell_walls,
-                                                          sx, sy, rx, ry, max_bounces, trace, pw.label, hits, e)
+                                                          sx, sy, rx, ry, max_bounces, trace)
+                for i in range(nb):
+                    hits[e, label[int(trace[5 + i])]] += 1
                 scr.contact[e, n, 0], scr.contact[e, n, 1] = trace[0], trace[1]
                 scr.before[e, n, 0], scr.before[e, n, 1] = trace[2], trace[3]
             end[e, n, 0], end[e, n, 1] = ex, ey

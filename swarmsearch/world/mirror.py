@@ -154,9 +154,10 @@ def bounce(walls, wi, wf, cell_start, cell_walls, clear, sx, sy, rx, ry, max_bou
         walls, wi, wf, cell_start, cell_walls, clear: the fields of :class:`PackedWalls`.
         sx, sy: start, inside the free space [m]; rx, ry: the unconstrained step [m].
         max_bounces: reflections resolved within the step (``>= 0``).
-        trace: ``(5,)`` float, written: the last contact point (2) and the start of the sub-step
+        trace: ``(5 + K,)`` float, written: the last contact point (2) and the start of the sub-step
             that ended there (2) — the start where there was no bounce — and 1.0 where the step still
-            crossed a wall after ``max_bounces`` reflections (0.0 otherwise).
+            crossed a wall after ``max_bounces`` reflections (0.0 otherwise); then the indices of the
+            first ``K`` walls reflected off (``K >= 0``).
 
     Returns:
         ``(ex, ey, travelled, parity, offset, bounces)``: the end point, the length of the polyline
@@ -165,18 +166,17 @@ def bounce(walls, wi, wf, cell_start, cell_walls, clear, sx, sy, rx, ry, max_bou
     if walls.shape[0] == 0 or clear_step(wi, wf, clear, sx, sy, sx + rx, sy + ry):
         trace[0], trace[1], trace[2], trace[3], trace[4] = sx, sy, sx, sy, 0.0
         return sx + rx, sy + ry, math.hypot(rx, ry), 1.0, 0.0, 0
-    return bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, rx, ry, max_bounces, trace,
-                        np.zeros(0, dtype=np.int64), np.zeros((1, 0), dtype=np.int64), 0)
+    return bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, rx, ry, max_bounces, trace)
 
 
 @njit(cache=True, error_model="numpy")
-def bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, rx, ry, max_bounces, trace, label, hits, env):
+def bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, rx, ry, max_bounces, trace):
     """:func:`bounce` for a step that may reach a wall: the test against the walls, sub-step by sub-step.
 
-    Each reflection off wall ``j`` adds one to ``hits[env, label[j]]`` (``label``: ``(M,)`` int, the
-    object of each wall; ``hits``: ``(E, R)`` int, bounces per env and object); a ``hits`` with no
-    columns counts nothing."""
-    count = hits.shape[1] > 0
+    A ``trace`` longer than 5 also records the walls reflected off, in order: ``trace[5 + i]`` is the
+    index of the wall of reflection ``i`` (as a float; as many as fit), which the step kernel counts
+    per reflecting object."""
+    keep = trace.shape[0] - 5
     trace[0], trace[1], trace[2], trace[3], trace[4] = sx, sy, sx, sy, 0.0
     ex, ey = sx + rx, sy + ry
     trav = math.hypot(rx, ry)
@@ -208,8 +208,8 @@ def bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, rx, ry, max_boun
         trace[0], trace[1] = hx, hy
         ppx, ppy = hx, hy
         last = wall
-        if count:
-            hits[env, label[wall]] += 1
+        if nb < keep:
+            trace[5 + nb] = wall
         par = -par
         off = walls[wall, 6] - off
         nb += 1
