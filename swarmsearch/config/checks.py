@@ -63,6 +63,14 @@ def check_rules(sc: Scenario, bad: Report) -> None:
         if g.radius != sc.robots[0].radius:
             bad(f"robots[{i}].radius", f"{g.radius:g} m differs from robots[0].radius = {sc.robots[0].radius:g} m "
                                        "(every group of a team has the same body radius)")
+    if sc.sim.collisions == "reflect" and sc.robots[0].radius <= 0:
+        bad("sim.collisions", "'reflect' needs bodies: set robots.radius > 0")
+    elif sc.sim.collisions == "reflect":
+        for i, g in enumerate(sc.robots):
+            if g.speed * sc.sim.dt > g.radius:
+                bad(f"robots[{i}].speed", f"a step of speed * dt = {g.speed * sc.sim.dt:g} m is longer than the body "
+                                          f"radius {g.radius:g} m: with collisions = 'reflect' bodies could pass "
+                                          "through each other (lower speed or dt)")
     for key in ("targets", "vdp_obstacles"):
         for i, o in enumerate(getattr(sc, key)):
             object_rules(key, i, o, bad)

@@ -132,6 +132,7 @@ class SimSpec:
         integrator: tableau name for the oscillators (``rk4``, ``heun``, ``euler``, ...).
         max_bounces: reflections resolved within one step before the robot is stopped
             at its last contact point.
+        collisions: ``none`` | ``reflect``: whether bodies that touch are mirror-mapped off each other.
     """
 
     dt: Number = Field(0.01, gt=0.0, description="step of robot time; checked against the stability "
@@ -145,6 +146,9 @@ class SimSpec:
                                                 "(`euler`, `heun`, `midpoint`, `ralston`, `rk3`, `rk38`, `rk4`)")
     max_bounces: Integer = Field(8, ge=1, description="reflections resolved within one step before the "
                                                       "robot stops at its last contact point")
+    collisions: Literal["none", "reflect"] = Field(
+        "none", description="robot-robot contact: `none` (bodies pass through each other) or `reflect` (bodies "
+                            "that touch are mirror-mapped off each other; needs `robots.radius > 0`)")
 
     @property
     def steps(self) -> int:
@@ -441,6 +445,8 @@ class Scenario:
     def _content(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d.pop("source", None)
+        if d["sim"].get("collisions") == "none":  # added since results were stored: off its default only
+            d["sim"].pop("collisions")
         for group in d["robots"]:  # fields added since results were stored count only off their default
             for key, default in _LATER_FIELDS.items():
                 if group.get(key) == default:

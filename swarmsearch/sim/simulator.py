@@ -34,6 +34,8 @@ from ..schema.spec import Scenario
 from ..targets.discovery import Discovery
 from ..team.comms import CommsState, spread
 from ..team.drive import build_drive, new_drive_state
+from ..team.neighbors import disk_pairs, pair_capacity
+from ..world.contact import resolve_contacts
 from ..team.radio import I_FILLED, I_HEAD
 from ..team.heading import embed
 from ..team.planners import Controller, OscillatorController, make_controller
@@ -49,7 +51,12 @@ from .state import State
 from .step import BoundKernel, new_scratch
 from .step import step as compiled_step
 
-__all__ = ["BACKENDS", "Simulator", "Trajectory", "resolve_backend"]
+__all__ = ["BACKENDS", "CONTACT_PASSES", "START_PASSES", "Simulator", "Trajectory", "resolve_backend"]
+
+#: Passes of the contact law per step (each finds the touching pairs anew); they stop when none overlaps.
+CONTACT_PASSES = 200
+#: Passes of the contact law that separate the bodies of random start positions.
+START_PASSES = 2000
 
 class Simulator:
     """Batched simulator of a scenario.
@@ -128,6 +135,7 @@ class Simulator:
         #: per group, the compiled coupled network (hyperchaos) it is advanced with, else None
         self._networks = [self._network_of(ctrl) for ctrl in self.controllers]
         self._kernel = BoundKernel(KERNELS[self.model.kind])
+        self._collide = scenario.sim.collisions == "reflect"
         self._static_keys = tuple(vars(self)) + ("_static_keys",)  # what reset() leaves as it is
         self._fresh_sims: dict[int, Simulator] = {}
         self.reset(seed)
@@ -215,7 +223,8 @@ class Simulator:
                            anchor=np.full((E, N, 3), -1.0), n_covered=covered.sum(axis=1),
                            robot_maps=np.zeros((E, N, self.grid.n_cells) if keep_maps else (1, 1, 0), dtype=bool),
                            wall_bounces=np.zeros((E, len(self.arena.wall_names)), dtype=np.int64),
-                           drive=new_drive_state(self.model.drive, np.zeros((E, N))))
+                           drive=new_drive_state(self.model.drive, np.zeros((E, N))),
+                           contacts=np.zeros(E, dtype=np.int64), contact_steps=np.zeros((E, N), dtype=np.int64))
         self._views: list[np.ndarray | None] = [None] * len(self.states)
         self._pack_states()
         if keep_maps:
@@ -231,6 +240,8 @@ class Simulator:
         self._has_field = bool(self.discovery.has_field.any())
         self._can_search = self.discovery.n_targets > 0 and self.scenario.search.on_found != "release"
         self._scratch = new_scratch(self.model, E)
+        self._contact_counts = np.zeros((E, N), dtype=np.int64)
+        self._contact_capacity = min(pair_capacity(E, N), 4 * E * N + 16)
         self._last_actions: StepActions | None = None
         self._flags = {(s, k, b): np.array([s, k, b], dtype=np.int64) for s in (0, 1) for k in (0, 1) for b in (0, 1)}
         self._plain = StepActions(flags=self._flags[0, 0, 0], scale=self._ones, turn=self._zeros, delta=self._no_delta,
@@ -288,7 +299,7 @@ class Simulator:
         self._pack_states()
         st, fs = self.state, fresh.state
         for name in ("positions", "theta", "sigma", "phi", "x", "path_length", "bounces", "covered", "visits",
-                     "footprint", "anchor", "n_covered", "wall_bounces"):
+                     "footprint", "anchor", "n_covered", "wall_bounces", "contacts", "contact_steps"):
             getattr(st, name)[idx] = getattr(fs, name)
         if st.robot_maps.shape[2]:
             st.robot_maps[idx] = fs.robot_maps
@@ -342,7 +353,8 @@ class Simulator:
         states = []
         for g, sl, ctrl in zip(self.scenario.robots, self.group_slices, self.controllers):
             if isinstance(g.start, str):
-                margin = float(min(g.sensor_radius, 0.5 * self.scenario.sim.cell_size))
+                # a body's radius already keeps its centre off the walls (its free space is shrunk)
+                margin = 0.0 if self.body_radius > 0 else float(min(g.sensor_radius, 0.5 * self.scenario.sim.cell_size))
                 pts = self.arena.sample_free_each(rngs, rows * g.count, margin=margin)
                 positions[:, sl] = pts.reshape(k * rows, g.count, 2)
             else:
@@ -353,7 +365,26 @@ class Simulator:
                 states.append(ctrl.initial_state(EnvStreams(rngs), k, g.count))
             else:
                 states.append(np.concatenate([ctrl.initial_state(rng, rows, g.count) for rng in rngs]))
+        if self._collide:
+            self._separate(positions)
         return positions, states
+
+    def _separate(self, positions: np.ndarray) -> None:
+        """Move the bodies of the start positions ``(E, N, 2)`` apart until none overlaps (the contact law
+        with the headings left out), in place."""
+        E, N = positions.shape[:2]
+        w, r = self.model.walls, self.body_radius
+        counts = np.zeros((E, N), dtype=np.int64)
+        dummy, none = np.zeros((E, N)), np.zeros((0, 0))
+        touched, contacts = np.zeros((E, N), dtype=np.uint8), np.zeros(E, dtype=np.int64)
+        for _ in range(START_PASSES):
+            pairs, n = disk_pairs(positions, 2.0 * r, counts, pair_capacity(E, N))
+            if n == 0 or resolve_contacts(w.walls, w.wi, w.wf, w.cell_start, w.cell_walls, r, pairs, n, positions,
+                                          dummy, dummy, dummy, none, self.model.drive.limited,
+                                          self.model.robots.mirror, touched, contacts, False) == 0:
+                return
+        raise SwarmsearchError(f"robots: cannot place {N} bodies of radius {r:g} m without overlap "
+                               f"(still overlapping after {START_PASSES} passes; fewer robots or a larger arena)")
 
     # ------------------------------------------------------------------ state
     positions = property(lambda self: self.state.positions,
@@ -506,6 +537,26 @@ class Simulator:
         """
         for _ in range(int(n)):
             self._step_once(speed_scale, turn)
+            if self._collide:
+                self._resolve_contacts()
+
+    def _resolve_contacts(self) -> None:
+        """Bodies that touch are mirror-mapped off each other (:mod:`swarmsearch.world.contact`), the
+        touching pairs found by the radio's cell list, pass after pass until none overlaps."""
+        st, w, r = self.state, self.model.walls, self.body_radius
+        touched = np.zeros(st.theta.shape, dtype=np.uint8)
+        d = st.drive
+        for k in range(CONTACT_PASSES):
+            pairs, n = disk_pairs(st.positions, 2.0 * r, self._contact_counts, self._contact_capacity)
+            self._contact_capacity = max(self._contact_capacity, pairs.shape[1])
+            if n == 0:
+                break
+            done = resolve_contacts(w.walls, w.wi, w.wf, w.cell_start, w.cell_walls, r, pairs, n, st.positions,
+                                    st.sigma, st.phi, st.theta, d.psi, self.model.drive.limited,
+                                    self.model.robots.mirror, touched, st.contacts, k == 0)
+            if done == 0:
+                break
+        st.contact_steps += touched
 
     def _step_once(self, speed_scale, turn) -> None:
         dt = self.dt

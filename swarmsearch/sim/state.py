@@ -30,6 +30,8 @@ class State:
             ``wall_names``: the outer wall, each obstacle), counted by the step.
         drive: the limited robots' own headings, turn rates and speeds
             (:class:`~swarmsearch.team.drive.DriveState`; ``(0, 0)`` arrays when no robot is limited).
+        contacts: ``(E,)`` int, robot-robot contacts resolved (``[sim] collisions = "reflect"``), one per
+            touching pair and step; contact_steps: ``(E, N)`` int, steps each robot spent in contact.
     """
 
     positions: np.ndarray
@@ -47,6 +49,8 @@ class State:
     robot_maps: np.ndarray
     wall_bounces: np.ndarray
     drive: DriveState
+    contacts: np.ndarray
+    contact_steps: np.ndarray
 
     def kernel_view(self) -> tuple:
         """The tuple the step kernel reads (and updates in place where it says so)."""
