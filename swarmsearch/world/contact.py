@@ -39,7 +39,7 @@ TOLERANCE = 1e-6
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _push(walls, wi, wf, cell_start, cell_walls, pos, e, n, dx, dy, trace, label, hits):
+def _push(walls, wi, wf, cell_start, cell_walls, pos, e, n, dx, dy, trace):
     """Move robot ``(e, n)`` by ``(dx, dy)``, mirror-mapped off the walls (the push slides along a wall and
     round the corner of a corridor)."""
     sx, sy = pos[e, n, 0], pos[e, n, 1]
@@ -47,7 +47,7 @@ def _push(walls, wi, wf, cell_start, cell_walls, pos, e, n, dx, dy, trace, label
         pos[e, n, 0], pos[e, n, 1] = sx + dx, sy + dy
         return 1.0
     ex, ey, trav, par, off, nb = bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, dx, dy, PUSH_BOUNCES,
-                                              trace, label, hits, 0)
+                                              trace)
     pos[e, n, 0], pos[e, n, 1] = ex, ey
 
 
@@ -80,8 +80,6 @@ def resolve_contacts(walls, wi, wf, cell_start, cell_walls, radius, pairs, n_pai
         The number of pairs that overlapped (by more than ``TOLERANCE radius``) and were separated.
     """
     trace = np.empty(5)
-    label = np.zeros(0, dtype=np.int64)
-    hits = np.zeros((1, 0), dtype=np.int64)
     has_psi = psi.shape[0] > 0
     two_r = 2.0 * radius
     done = 0
@@ -97,7 +95,7 @@ def resolve_contacts(walls, wi, wf, cell_start, cell_walls, radius, pairs, n_pai
         else:  # the same point: any normal separates them
             nx, ny = 1.0, 0.0
         _push(walls, wi, wf, cell_start, cell_walls, pos, e, i, -0.5 * (two_r * (1.0 + GAP) - d) * nx,
-              -0.5 * (two_r * (1.0 + GAP) - d) * ny, trace, label, hits)
+              -0.5 * (two_r * (1.0 + GAP) - d) * ny, trace)
         # j takes what is left (all of it where i was pinned by a wall), then i again where j was pinned
         for who in range(2):
             qx = pos[e, j, 0] - pos[e, i, 0]
@@ -108,7 +106,7 @@ def resolve_contacts(walls, wi, wf, cell_start, cell_walls, radius, pairs, n_pai
                 break
             s_ = left if who == 0 else -left
             m = j if who == 0 else i
-            _push(walls, wi, wf, cell_start, cell_walls, pos, e, m, s_ * qx / dq, s_ * qy / dq, trace, label, hits)
+            _push(walls, wi, wf, cell_start, cell_walls, pos, e, m, s_ * qx / dq, s_ * qy / dq, trace)
         a2 = 2.0 * math.atan2(ny, nx) + math.pi  # twice the direction of the contact line
         a2 = (a2 + math.pi) % (2.0 * math.pi) - math.pi
         hi = psi[e, i] if has_psi and limited[i] else theta[e, i]
