@@ -267,6 +267,8 @@ class RobotGroupSpec:
             ``2`` or more (the paper's robot, eq. 10): a network of that many cells inside every robot,
             coupled among themselves by ``[coupling]``, the heading read from the network's state.
         drive: drive limits (``None``: the ideal robot, whose heading is the chaotic heading).
+        detection_probability: per step, the probability that the robot detects a target whose detection
+            radius it is within (1: always, the paper's sensor).
         radius: body radius [m] (0: the paper's point robot). Walls and obstacles keep the body's centre
             this far away (the free space is shrunk once at setup); every group of a scenario has the
             same radius.
@@ -299,6 +301,9 @@ class RobotGroupSpec:
                            json_schema_extra=_unit("m"))
     drive: Optional[DriveSpec] = Field(None, description="drive limits (below); absent: the ideal robot",
                                        json_schema_extra={"doc_default": "none"})
+    detection_probability: Number = Field(1.0, gt=0.0, le=1.0, description="probability that the robot detects "
+                                                                           "a target it is within reach of, drawn "
+                                                                           "anew every step (seeded)")
 
 
 Position = Annotated[Point, Field(description="centre; in the free space", json_schema_extra=_unit("m"))]
@@ -456,7 +461,7 @@ class Scenario:
 
 #: Robot-group fields added after benchmark results were stored (keyed by the hash), with the default
 #: at which they are left out of the hash.
-_LATER_FIELDS = {"cells": 1, "radius": 0.0, "drive": None}
+_LATER_FIELDS = {"cells": 1, "radius": 0.0, "drive": None, "detection_probability": 1.0}
 
 
 def table_dict(table: Any) -> dict[str, Any]:

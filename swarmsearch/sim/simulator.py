@@ -113,6 +113,8 @@ class Simulator:
         self.speed = np.concatenate([np.full(g.count, g.speed, float) for g in groups])
         self.gain = np.concatenate([np.full(g.count, g.heading.gain, float) for g in groups])
         self.sensor_radius = np.concatenate([np.full(g.count, g.sensor_radius, float) for g in groups])
+        self.detection_probability = np.concatenate([np.full(g.count, g.detection_probability, float)
+                                                     for g in groups])
         self.bias_gain = np.concatenate([np.full(g.count, g.coverage_bias, float) for g in groups])
         self.bias_lookahead = np.concatenate([np.full(g.count, g.bias_lookahead, float) for g in groups])
         self.bias_angle = np.concatenate([np.full(g.count, g.bias_angle, float) for g in groups])
@@ -203,6 +205,7 @@ class Simulator:
             init = [_generator(init_seq)]
             self.noise_rng = _generator(noise_seq)
             comms_rng = _generator(comms_seq)
+        self.sense_rng = self._sense_streams()
         E, N = self.n_envs, self.n_robots
         self.time = 0.0
         self.steps_done = 0
@@ -229,7 +232,8 @@ class Simulator:
         self._pack_states()
         if keep_maps:
             self._mark_robot_maps()
-        self.discovery = Discovery(self.scenario, E, N, self.sensor_radius)
+        self.discovery = Discovery(self.scenario, E, N, self.sensor_radius, self.detection_probability,
+                                   self.sense_rng)
         c = self.scenario.comms
         self.comms = CommsState(E, N, self.discovery.n_shared, c.range, c.latency, c.drop, comms_rng)
         self.discovery.observe(self)
@@ -334,7 +338,8 @@ class Simulator:
             c.neighbor_counts[idx] = fc.neighbor_counts
         else:
             c._counted = None
-        for streams, fstreams in ((self.noise_rng, fresh.noise_rng), (c.rng, fc.rng)):
+        d.missed[idx] = fd.missed
+        for streams, fstreams in ((self.noise_rng, fresh.noise_rng), (c.rng, fc.rng), (self.sense_rng, fresh.sense_rng)):
             for j, e in enumerate(idx):
                 streams.items[e] = fstreams.items[j]
         for j, e in enumerate(idx):
@@ -343,6 +348,15 @@ class Simulator:
         self.env_steps[idx] = 0
         self.env_time[idx] = 0.0
         self._last_actions = None
+
+    def _sense_streams(self):
+        """The sensing stream (imperfect detection): child 3 of each env's seed sequence, beside the
+        initial-condition, noise and radio streams (children 0-2), so that drawing from it shifts none of
+        them; built when first drawn from."""
+        if isinstance(self._children, list):
+            return EnvStreams([Child(c[0].seed, 3) for c in self._children])
+        seq = self._seed_seq
+        return _generator(np.random.SeedSequence(seq.entropy, spawn_key=tuple(seq.spawn_key) + (3,)))
 
     def _draw_initial(self, rngs: list[np.random.Generator], rows: int) -> tuple[np.ndarray, list[np.ndarray]]:
         """The initial positions ``(k * rows, N, 2)`` and controller states (one ``(k * rows, Ng, d)`` per

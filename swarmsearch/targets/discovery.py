@@ -54,7 +54,8 @@ class Discovery:
             ``all_known``.
     """
 
-    def __init__(self, scenario: Scenario, n_envs: int, n_robots: int, sensor_radius: np.ndarray):
+    def __init__(self, scenario: Scenario, n_envs: int, n_robots: int, sensor_radius: np.ndarray,
+                 detection_probability: np.ndarray | None = None, rng=None):
         E, N = n_envs, n_robots
         self.search = scenario.search
         tgts, obs = scenario.targets, scenario.vdp_obstacles
@@ -97,6 +98,12 @@ class Discovery:
         self.absorbed_time = np.full((E, self.n_shared), np.nan)
         self._reach = self.radii[None, :] + self.sensor_radius[:, None]  # (N, K + Ko)
         self._field_hidden = np.stack([self.has_field, self.hidden]).astype(np.uint8)  # (2, K + Ko)
+        #: (N,) per-step detection probability of each robot; (E, K) int, detections missed by chance
+        self.detection_probability = (np.ones(N) if detection_probability is None
+                                      else np.asarray(detection_probability, dtype=float))
+        self._imperfect = bool((self.detection_probability < 1.0).any())
+        self._sense_rng = rng
+        self.missed = np.zeros((E, self.n_targets), dtype=np.int64)
 
     # ------------------------------------------------------------------ per step, before the move
     def active(self) -> np.ndarray:
@@ -164,6 +171,8 @@ class Discovery:
             for e, n, o in zip(*np.nonzero(newly)):
                 self._event(t[e], e, n, o, "sensed")
             self.sensed |= newly
+        if counts[2] and self._imperfect:
+            counts[2] -= self._chance(self._new_t)
         if counts[2]:
             self._on_detect(t, self._new_t, pos)
         if self.known.base is self._shared and self.sensed.base is self._shared:
@@ -181,6 +190,24 @@ class Discovery:
                 for e, k in zip(*np.nonzero(self._everyone)):
                     self.all_known_time[e, k] = t[e]
                     self._event(t[e], e, -1, k, "all_known")
+
+    def _chance(self, new: np.ndarray) -> int:
+        """Imperfect sensing: each robot within reach of a target it does not know detects it with its
+        probability this step (one uniform per such (env, robot, target), from the sensing stream, in
+        the order of the env); the others are removed from ``new`` ``(E, N, K)`` and counted in
+        :attr:`missed`. Returns the number missed."""
+        e, n, k = np.nonzero(new)
+        p = self.detection_probability[n]
+        draw = p < 1.0
+        if not draw.any():
+            return 0
+        e, n, k, p = e[draw], n[draw], k[draw], p[draw]
+        rng = self._sense_rng
+        u = rng.random_by_env(e) if hasattr(rng, "random_by_env") else rng.random(len(e))
+        miss = u >= p
+        new[e[miss], n[miss], k[miss]] = False
+        np.add.at(self.missed, (e[miss], k[miss]), 1)
+        return int(miss.sum())
 
     def _on_detect(self, t: np.ndarray, new: np.ndarray, pos: np.ndarray) -> None:
         first_find = new.any(axis=1) & ~self.found
