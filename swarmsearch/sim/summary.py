@@ -10,7 +10,11 @@ discovery kernel (no per-step Python here):
 * per target: when a robot's sensor first reached it (*sensed*), when a robot it acts on first entered
   its Van der Pol field (*absorbed*, distance <= influence radius), when it was *found* and by whom,
   when every robot knew of it, and each concentric search around it (start, end);
-* per VDP obstacle: when it was sensed and when its field first acted on a robot.
+* per VDP obstacle: when it was sensed and when its field first acted on a robot;
+* robots with bodies, drive limits and imperfect sensors (docs/bodies.md): robot-robot contacts (count
+  and robot-seconds in contact, ``state.contacts``, ``state.contact_steps``), robot-seconds at the
+  turn-rate bound (``state.drive.limited_steps``) and detections missed by chance
+  (``discovery.missed``); all zero for the paper's ideal robots.
 
 Times are seconds of simulated time, ``None`` where the thing did not happen.
 """
@@ -19,7 +23,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["bench_events", "env_summary", "run_summary"]
+__all__ = ["bench_events", "body_counts", "env_summary", "run_summary"]
 
 
 def _t(v: float) -> float | None:
@@ -34,7 +38,7 @@ def env_summary(sim, env: int = 0) -> dict:
         "vdp_obstacles": [...], "searches": [...]}``; a target is ``{"index", "position", "hidden",
         "sensed", "absorbed", "found", "found_by", "all_known"}``, an obstacle ``{"index", "position",
         "hidden", "sensed", "absorbed"}``, a search ``{"robot", "target", "start", "end"}`` (``end``
-        ``None`` while it lasts).
+        ``None`` while it lasts); ``"bodies"``: :func:`body_counts`.
     """
     d = sim.discovery
     names = sim.arena.wall_names
@@ -60,7 +64,18 @@ def env_summary(sim, env: int = 0) -> dict:
                  for o in range(d.n_obstacles)]
     return {"env": int(env), "coverage": float(sim.coverage[env]),
             "bounces": {"total": int(sim.bounces[env].sum()), "by_wall": by_wall},
-            "targets": targets, "vdp_obstacles": obstacles, "searches": searches}
+            "targets": targets, "vdp_obstacles": obstacles, "searches": searches, "bodies": body_counts(sim, env)}
+
+
+def body_counts(sim, env: int = 0) -> dict:
+    """``{"contacts", "contact_time", "turn_limit_time", "missed_detections"}`` of one env: robot-robot
+    contacts (touching pairs separated, one per pair and step), robot-seconds in contact, robot-seconds
+    at the turn-rate bound, detections missed by chance."""
+    st, dt = sim.state, sim.dt
+    limited = st.drive.limited_steps
+    return {"contacts": int(st.contacts[env]), "contact_time": float(st.contact_steps[env].sum() * dt),
+            "turn_limit_time": float(limited[env].sum() * dt) if limited.shape[0] else 0.0,
+            "missed_detections": int(sim.discovery.missed[env].sum())}
 
 
 def run_summary(sim, *, seed=None, record_every: int | None = None, wall_time: float | None = None,
@@ -104,9 +119,10 @@ def run_summary(sim, *, seed=None, record_every: int | None = None, wall_time: f
 
 
 def bench_events(sim) -> dict:
-    """The event columns of a bench row (env 0): ``bounces`` (total), ``wall_bounces`` ``{name: n}``
-    and ``target_events``/``obstacle_events`` (the target and obstacle records of :func:`env_summary`)."""
+    """The event columns of a bench row (env 0): ``bounces`` (total), ``wall_bounces`` ``{name: n}``,
+    ``target_events``/``obstacle_events`` (the target and obstacle records of :func:`env_summary`) and
+    the :func:`body_counts` (``contacts``, ``contact_time``, ``turn_limit_time``, ``missed_detections``)."""
     s = env_summary(sim, 0)
     return {"bounces": s["bounces"]["total"], "wall_bounces": s["bounces"]["by_wall"],
-            "target_events": s["targets"], "obstacle_events": s["vdp_obstacles"]}
+            "target_events": s["targets"], "obstacle_events": s["vdp_obstacles"], **s["bodies"]}
 
