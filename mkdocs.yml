@@ -38,6 +38,7 @@ nav:
       - PettingZoo environment: environment.md
       - Vector environment: vector-env.md
       - "Learning: RL clients": learning.md
+      - A learned baseline: learned-baseline.md
       - Benchmarks: benchmarks.md
       - Chaotic search tuning: search-tuning.md
       - Performance: performance.md
