@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import SwarmsearchError
+from .errors import SwarmsearchError, printable, slug
 
 __all__ = ["build_parser", "main"]
 
@@ -57,6 +57,22 @@ def _nonneg_int(text: str) -> int:
     return value
 
 
+#: Figure formats of ``run --plot``.
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def _suffixed(suffixes: tuple[str, ...], flag: str):
+    """A path argument that must end in one of ``suffixes`` (checked before anything runs)."""
+    def parse(text: str) -> Path:
+        path = Path(text)
+        if path.suffix.lower() not in suffixes or not path.stem:
+            raise argparse.ArgumentTypeError(f"{printable(text)!s}: expected a {' / '.join(suffixes)} file")
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{printable(text)}: is a directory")
+        return path
+    return parse
+
+
 def _param(text: str) -> tuple[str, float | str]:
     """``k=v``: a number where ``v`` parses as one, else the string (``coupling=x``, ``graph=ring``)."""
     key, sep, value = text.partition("=")
@@ -85,8 +101,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--duration", type=_positive_float, default=None, help="seconds (default: the scenario's)")
     r.add_argument("--envs", type=_positive_int, default=1, help="independent environments stepped together")
     r.add_argument("--out", type=Path, default=None, help="output directory (default runs/<scenario>)")
-    r.add_argument("--plot", type=Path, default=None, metavar="PNG")
-    r.add_argument("--animate", type=Path, default=None, metavar="GIF")
+    r.add_argument("--plot", type=_suffixed(PLOT_SUFFIXES, "--plot"), default=None, metavar="PNG",
+                   help="figure file (.png, .pdf, .svg)")
+    r.add_argument("--animate", type=_suffixed((".gif",), "--animate"), default=None, metavar="GIF")
     r.add_argument("--record-every", type=_positive_int, default=None, metavar="K",
                    help="record every K steps (default: at most ~4000 samples)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -156,9 +173,9 @@ def cmd_validate(args) -> int:
         if problems:
             bad += 1
             for line in problems:
-                print(line, file=sys.stderr)
+                print(printable(line), file=sys.stderr)
         else:
-            print(f"{f}: ok")
+            print(printable(f"{f}: ok"))
     return 2 if bad else 0
 
 
@@ -170,7 +187,7 @@ def cmd_run(args) -> int:
 
     overrides = {} if args.duration is None else {"sim__duration": args.duration}
     scenario = load_scenario(args.scenario, **overrides)
-    out = args.out or Path("runs") / scenario.name
+    out = args.out or Path("runs") / slug(scenario.name)
     out.mkdir(parents=True, exist_ok=True)
     sim = Simulator(scenario, n_envs=args.envs, seed=args.seed)
     steps = scenario.sim.steps
@@ -214,7 +231,7 @@ def _print_report(sim, s: dict, written: list[Path]) -> None:
     from .environment.animation import robot_labels
 
     sc = sim.scenario
-    print(f"{s['scenario']}: {s['n_robots']} robot(s) x {s['n_envs']} env(s), {s['steps']} steps of "
+    print(f"{printable(s['scenario'])}: {s['n_robots']} robot(s) x {s['n_envs']} env(s), {s['steps']} steps of "
           f"{s['dt']:g} s = {s['duration']:g} s simulated in {s['wall_time_s']:.1f} s")
     labels = robot_labels(sim)
     team = []
@@ -256,7 +273,7 @@ def _print_report(sim, s: dict, written: list[Path]) -> None:
         walls = f" ({', '.join(f'{name} {n}' for name, n in by_wall.items())})" if len(by_wall) > 1 else ""
         print(f"{head}bounces off walls and obstacles: {int(sim.bounces[e].sum())}{walls}, "
               f"mean path length {float(sim.path_length[e].mean()):.1f} m")
-    print(f"  wrote {', '.join(str(p) for p in written)}")
+    print(printable(f"  wrote {', '.join(str(p) for p in written)}"))
 
 
 def cmd_chaos(args) -> int:
@@ -286,11 +303,11 @@ def cmd_tune(args) -> int:
     if result.best is None:
         print("tune: no candidate satisfied the chaos constraint", file=sys.stderr)
         return 1
-    out = args.out or Path("runs") / "tune" / f"{result.best.name}.toml"
+    out = args.out or Path("runs") / "tune" / f"{slug(result.best.name)}.toml"
     command = "swarmsearch tune " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["tune"] else "swarmsearch tune"
     write_preset(result, out, command)
-    print(f"best: {result.best.description}")
-    print(f"wrote {out}")
+    print(printable(f"best: {result.best.description}"))
+    print(printable(f"wrote {out}"))
     return 0
 
 
@@ -304,10 +321,14 @@ def main(argv: list[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
     except SwarmsearchError as exc:
-        print(f"swarmsearch: error: {_one_line(exc)}", file=sys.stderr)
+        print(printable(f"swarmsearch: error: {_one_line(exc)}"), file=sys.stderr)
         return 2
     except OSError as exc:
-        print(f"swarmsearch: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(printable(f"swarmsearch: error: {where}{exc.strerror or _one_line(exc)}"), file=sys.stderr)
+        return 2
+    except (MemoryError, RecursionError, OverflowError) as exc:  # a last guard: budgets are checked before
+        print(printable(f"swarmsearch: error: {type(exc).__name__}: {_one_line(exc)}"), file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("swarmsearch: interrupted", file=sys.stderr)

@@ -3,7 +3,8 @@ its message on one line and exits with status 2."""
 
 from __future__ import annotations
 
-__all__ = ["SwarmsearchError", "ScenarioError", "OscillatorError", "IntegrationError", "did_you_mean"]
+__all__ = ["SwarmsearchError", "ScenarioError", "OscillatorError", "IntegrationError", "did_you_mean", "slug",
+           "printable"]
 
 
 class SwarmsearchError(ValueError):
@@ -37,3 +38,20 @@ def did_you_mean(name: str, choices) -> str:
 
     close = difflib.get_close_matches(str(name), list(choices), n=1, cutoff=0.6)
     return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def slug(name: str, default: str = "scenario") -> str:
+    """A file-name part made from ``name``: runs of characters other than ``A-Z a-z 0-9 _ . -``
+    become ``_``, leading dots, dashes and underscores are dropped, at most 80 characters
+    (``"../../etc"`` -> ``"etc"``, ``"/abs/dir"`` -> ``"abs_dir"``); ``default`` when nothing is left.
+    Output paths are built from it, never from a raw name."""
+    import re
+
+    s = re.sub(r"[^A-Za-z0-9_.-]+", "_", str(name)).lstrip("._-")[:80].rstrip(".")
+    return s or default
+
+
+def printable(text: str) -> str:
+    """``text`` safe for a terminal: control characters (ANSI escapes, carriage returns, NUL) written
+    as ``\\x1b``-style escapes."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))

@@ -11,7 +11,7 @@ import platform
 import sys
 from pathlib import Path
 
-from ..errors import SwarmsearchError
+from ..errors import SwarmsearchError, printable, slug
 from .executors import EXECUTORS, execute
 from .jobs import Job
 from .store import Journal, atomic_write, row_key, write_csv
@@ -104,8 +104,17 @@ def run_bench(targets: list[str], *, planners=None, robots=None, seeds=None, dur
     if not jobs:
         raise SuiteError("nothing to run")
     name = suites[0].name if suites else jobs[0].scenario.name
-    out = Path(out) if out is not None else Path("runs") / f"bench-{name}"
+    out = Path(out) if out is not None else Path("runs") / f"bench-{slug(name)}"
     journal = Journal(out, resume)
+    try:
+        return _run(journal, out, jobs, suites, executor=executor, scheduler=scheduler, workers=workers,
+                    max_jobs=max_jobs, plots=plots, progress=progress, argv=argv)
+    finally:
+        journal.close()
+
+
+def _run(journal: Journal, out: Path, jobs: list[Job], suites, *, executor, scheduler, workers, max_jobs,
+         plots: bool, progress: bool, argv) -> int:
     _check_resumable(jobs, journal.rows, out)
     todo = [j for j in jobs if journal.rows.get(j.key, {}).get("status") != "ok"]
     if max_jobs is not None:
@@ -132,11 +141,11 @@ def run_bench(targets: list[str], *, planners=None, robots=None, seeds=None, dur
     write_report(out, rows, jobs, suites, figures=plots)
     missing = len(wanted) - len(rows)
     failed = [r for r in rows if r.get("status") != "ok"]
-    print(f"bench: {len(rows)}/{len(wanted)} rows in {out / 'results.csv'}"
+    print(printable(f"bench: {len(rows)}/{len(wanted)} rows in {out / 'results.csv'}")
           + (f", {len(failed)} failed" if failed else "") + (f", {missing} still to run (--resume)" if missing else ""))
     for r in failed[:5]:
-        print(f"  failed: {'/'.join(str(r[k]) for k in ('scenario', 'planner', 'robots', 'seed'))}: {r['error']}",
-              file=sys.stderr)
+        print(printable(f"  failed: {'/'.join(str(r[k]) for k in ('scenario', 'planner', 'robots', 'seed'))}: "
+                        f"{r['error']}"), file=sys.stderr)
     return 1 if failed else 0
 
 
@@ -155,7 +164,7 @@ def _versions() -> dict:
 def _write_json(path: Path, rows: list[dict], jobs: list[Job], suites, executor: str, argv) -> None:
     scen = {}
     for j in jobs:
-        scen.setdefault(j.scenario.name, {"hash": j.scenario.hash, "source": j.scenario.source,
+        scen.setdefault(j.name, {"hash": j.scenario.hash, "source": j.scenario.source,
                                           "variants": {}})
     runs = []
     for r in rows:

@@ -3,7 +3,8 @@
 * ``serial``: in this process, in order;
 * ``process``: a :class:`concurrent.futures.ProcessPoolExecutor` (default one worker per core); a
   worker that dies breaks the pool, so the jobs then unfinished are rerun one pool each, and the one
-  whose worker dies again is recorded as failed;
+  whose worker dies again is recorded as failed; each worker ends itself within a second of its
+  driver's death (a watchdog thread, :func:`_watch_parent`), so a killed bench leaves no workers;
 * ``dask``: a ``distributed`` cluster at ``scheduler``, or a ``LocalCluster`` of ``workers``
   processes; a job whose workers keep dying (``KilledWorker``) is recorded as failed;
 * ``ray``: a Ray cluster at ``scheduler`` (``ray.init(address=...)``), or a local one.
@@ -68,8 +69,25 @@ def execute(jobs: Iterable[Job], on_result: Callable[[dict], None], executor: st
         _ray(jobs, on_result, workers, scheduler)
 
 
+def _watch_parent(parent: int, period: float = 0.5) -> None:
+    """Pool-worker initializer: a daemon thread that ends this process when its parent ``parent``
+    is gone (the driver killed with SIGKILL cannot shut its pool down, and the workers would wait on
+    their queue for ever)."""
+    import threading
+    import time
+
+    def watch() -> None:
+        while True:
+            time.sleep(period)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="swarmsearch-parent-watch", daemon=True).start()
+
+
 def _pool(workers: int) -> ProcessPoolExecutor:
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_watch_parent, initargs=(os.getpid(),))
 
 
 def _process(jobs: list[Job], on_result, workers: int) -> None:

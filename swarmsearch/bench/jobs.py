@@ -119,6 +119,9 @@ class Job:
         seed_index: 0, 1, ...
         duration: simulated seconds.
         keep_visits: whether the row keeps its visit grid (for heatmaps).
+        label: the row's scenario column; ``None`` for the scenario's name. A bench gives scenarios
+            that share a name but not their content or file ``name@<hash8>`` labels, so that their
+            rows are told apart (:func:`swarmsearch.bench.suite.build_jobs`).
     """
 
     suite: str
@@ -128,6 +131,12 @@ class Job:
     seed_index: int
     duration: float
     keep_visits: bool = False
+    label: str | None = None
+
+    @property
+    def name(self) -> str:
+        """The scenario column of its row: ``label``, else the scenario's name."""
+        return self.label if self.label is not None else self.scenario.name
 
     def variant(self) -> Scenario:
         """The scenario actually run."""
@@ -151,11 +160,11 @@ class Job:
     @property
     def key(self) -> tuple[str, str, int, int]:
         """``(scenario, planner, robots, seed)`` of its row."""
-        return (self.scenario.name, self.planner_name, self.team, int(self.seed_index))
+        return (self.name, self.planner_name, self.team, int(self.seed_index))
 
     @property
     def seed(self) -> int:
-        return derive_seed(self.suite, self.scenario.name, self.planner_name, self.team, self.seed_index)
+        return derive_seed(self.suite, self.name, self.planner_name, self.team, self.seed_index)
 
 
 def _num(x: float) -> float | None:

@@ -86,7 +86,7 @@ def write_report(out: Path, rows: list[dict], jobs, suites, figures: bool = True
               f"{', '.join(f'{d:g}' for d in durations)} s per run. Cells: mean ± 95 % interval over the "
               "seeds; `(k/n)`: only k of the n runs reached that event. Reference times to 90 % coverage: "
               "Koopman's random search `A ln10 / (N W v)` and the sweep `0.9 A / (N W v)`, W = 2 r.", ""]
-    for scen in dict.fromkeys(j.scenario.name for j in jobs):
+    for scen in dict.fromkeys(j.name for j in jobs):
         lines += [f"## {scen}", ""]
         by = summary.get(scen, {})
         if not by:

@@ -3,7 +3,12 @@
 Every finished job appends one JSON line to ``DIR/journal.jsonl`` (flushed and fsynced), so an
 interrupted run loses no finished row. ``results.csv`` and ``results.json`` are rewritten from the
 rows through a temporary file and :func:`os.replace`, so they are never half written. A torn last
-line (a process killed while writing) is ignored on reading.
+line (a process killed while writing) is ignored on reading; so is a line that is not UTF-8 JSON,
+with a warning naming its line number (its job runs again on ``--resume``).
+
+While a bench writes ``DIR`` it holds an exclusive lock on ``DIR/.lock`` (``fcntl.flock``, released
+by the kernel when the process ends, however it ends): a second bench on the same ``DIR`` fails at
+once with an error naming the folder, so two benches never mix their rows in the tables.
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ import io
 import json
 import math
 import os
+import sys
 from pathlib import Path
 
 from ..errors import SwarmsearchError
@@ -29,11 +35,15 @@ def row_key(row: dict) -> tuple:
 def atomic_write(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` via a temporary file in the same directory and ``os.replace``."""
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "w", newline="") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "w", newline="") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:  # disk full, interrupted: no temporary file left behind
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def format_value(v) -> str:
@@ -71,8 +81,10 @@ class Journal:
         self.out.mkdir(parents=True, exist_ok=True)
         self.path = self.out / self.NAME
         self.rows: dict[tuple, dict] = {}
+        self._lock = _lock(self.out)
         if self.path.exists() and self.path.stat().st_size > 0:
             if not resume:
+                self.close()
                 raise SwarmsearchError(f"{self.out}: holds results already; pass --resume to complete them "
                                        f"or choose another --out")
             self.rows = self.read(self.path)
@@ -82,14 +94,20 @@ class Journal:
     def read(path: Path) -> dict[tuple, dict]:
         """Rows by key (the last line of a key wins); a torn line is skipped."""
         rows: dict[tuple, dict] = {}
-        with open(path) as fh:
-            for line in fh:
-                try:
-                    row = json.loads(line)
-                except json.JSONDecodeError:
-                    continue
-                if isinstance(row, dict) and all(k in row for k in KEY):
-                    rows[row_key(row)] = row
+        with open(path, "rb") as fh:
+            lines = fh.read().split(b"\n")
+        for n, raw in enumerate(lines, 1):
+            if not raw.strip():
+                continue
+            try:
+                row = json.loads(raw.decode("utf-8"))
+            except (UnicodeDecodeError, json.JSONDecodeError):
+                if n < len(lines) - 1 or raw.endswith(b"}"):  # not merely a torn last line
+                    print(f"swarmsearch: warning: {path}:{n}: not a UTF-8 JSON row; skipped (its job runs again)",
+                          file=sys.stderr)
+                continue
+            if isinstance(row, dict) and all(k in row for k in KEY):
+                rows[row_key(row)] = row
         return rows
 
     def _heal(self) -> None:
@@ -101,6 +119,12 @@ class Journal:
                 if fh.read(1) != b"\n":
                     fh.write(b"\n")
 
+    def close(self) -> None:
+        """Release the folder's lock."""
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
+
     def append(self, row: dict) -> None:
         """Record a finished row durably."""
         line = json.dumps(row, allow_nan=False, default=_plain)
@@ -109,6 +133,30 @@ class Journal:
             fh.flush()
             os.fsync(fh.fileno())
         self.rows[row_key(row)] = row
+
+
+def _lock(out: Path):
+    """An exclusive lock on ``out/.lock``, held by the returned open file.
+
+    Raises:
+        SwarmsearchError: another process holds it.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX: no lock
+        return None
+    fh = open(out / ".lock", "a+")
+    try:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        fh.close()
+        raise SwarmsearchError(f"{out}: another bench is writing this folder; wait for it to finish "
+                               "or choose another --out") from None
+    fh.seek(0)
+    fh.truncate()
+    fh.write(f"{os.getpid()}\n")
+    fh.flush()
+    return fh
 
 
 def _plain(v):

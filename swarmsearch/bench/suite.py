@@ -32,6 +32,8 @@ __all__ = ["SUITE_DIR", "Suite", "SuiteError", "list_suites", "load_suite", "bui
 SUITE_DIR: Path = Path(__file__).resolve().parents[2] / "benchmarks" / "suites"
 #: Seeds per configuration when neither the suite nor ``--seeds`` says.
 DEFAULT_SEEDS = 3
+#: Most jobs one bench command builds (scenarios x planners x team sizes x seeds).
+MAX_JOBS = 100_000
 
 
 class SuiteError(SwarmsearchError):
@@ -125,14 +127,22 @@ def build_jobs(targets: list[str], planners: list[str] | None = None, robots: li
             loose.append(t)
     if loose:
         groups.append(("", loose, None))
+    loaded: list[tuple[str, list, Suite | None]] = []
+    for suite_name, names, suite in groups:
+        scs = [load_scenario(name, **({"sim__dt": suite.dt} if suite and suite.dt else {})) for name in names]
+        loaded.append((suite_name, scs, suite))
+    labels = _labels([sc for _, scs, _ in loaded for sc in scs])
     jobs: list[Job] = []
     seen: set = set()
-    for suite_name, names, suite in groups:
+    for suite_name, scs, suite in loaded:
         p_list = planners or (list(suite.planners) if suite and suite.planners else [None])
         r_list = robots or (list(suite.robots) if suite and suite.robots else [None])
         n_seeds = seeds or (suite.seeds if suite and suite.seeds else DEFAULT_SEEDS)
-        for name in names:
-            scenario = load_scenario(name, **({"sim__dt": suite.dt} if suite and suite.dt else {}))
+        if len(scs) * len(p_list) * len(r_list) * n_seeds > MAX_JOBS:
+            raise SuiteError(f"{suite_name or 'bench'}: {len(scs)} scenarios x {len(p_list)} planners x "
+                             f"{len(r_list)} team sizes x {n_seeds} seeds is over {MAX_JOBS} jobs")
+        for scenario in scs:
+            label = labels[_identity(scenario)]
             for p in p_list:
                 if p is not None:
                     _check_planner(p)  # unknown names fail before anything runs
@@ -141,11 +151,37 @@ def build_jobs(targets: list[str], planners: list[str] | None = None, robots: li
                 for p in p_list:
                     _check_variant(Job(suite_name, scenario, p, r, 0, float(dur)))  # so do invalid variants
                     for k in range(n_seeds):
-                        job = Job(suite_name, scenario, p, r, k, float(dur), keep_visits=(k == 0))
+                        job = Job(suite_name, scenario, p, r, k, float(dur), keep_visits=(k == 0), label=label)
                         if job.key not in seen:
                             seen.add(job.key)
                             jobs.append(job)
     return jobs, suites
+
+
+def _identity(sc) -> tuple[str, str | None]:
+    """What tells two scenarios of a bench apart: their content hash and their file."""
+    return (sc.hash, sc.source)
+
+
+def _labels(scenarios: list) -> dict[tuple, str | None]:
+    """The row label of each scenario identity: ``None`` (its name) when its name is its own, else
+    ``name@<first 8 hex digits of its hash>`` (``-2``, ``-3``, ... added for the same content in
+    several files)."""
+    by_name: dict[str, list[tuple]] = {}
+    for sc in scenarios:
+        ids = by_name.setdefault(sc.name, [])
+        if _identity(sc) not in ids:
+            ids.append(_identity(sc))
+    out: dict[tuple, str | None] = {}
+    for name, ids in by_name.items():
+        if len(ids) == 1:
+            out[ids[0]] = None
+            continue
+        count: dict[str, int] = {}
+        for h, src in ids:
+            count[h] = count.get(h, 0) + 1
+            out[(h, src)] = f"{name}@{h[:8]}" + (f"-{count[h]}" if count[h] > 1 else "")
+    return out
 
 
 def _check_variant(job: Job) -> None:
