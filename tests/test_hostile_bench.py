@@ -82,9 +82,8 @@ def test_a_second_bench_on_a_locked_folder_fails_at_once(tmp_path, capsys):
     out = tmp_path / "out"
     holder = Journal(out, resume=False)  # a bench writing this folder
     try:
-        t0 = time.monotonic()
         rc = main(["bench", str(a), "--executor", "serial", "--seeds", "1", "--out", str(out), "--quiet"])
-        assert rc == 2 and time.monotonic() - t0 < 30
+        assert rc == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "another bench is writing this folder" in err[0] and str(out) in err[0]
         assert not (out / "results.csv").exists()

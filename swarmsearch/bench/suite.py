@@ -139,8 +139,9 @@ def build_jobs(targets: list[str], planners: list[str] | None = None, robots: li
         r_list = robots or (list(suite.robots) if suite and suite.robots else [None])
         n_seeds = seeds or (suite.seeds if suite and suite.seeds else DEFAULT_SEEDS)
         if len(scs) * len(p_list) * len(r_list) * n_seeds > MAX_JOBS:
-            raise SuiteError(f"{suite_name or 'bench'}: {len(scs)} scenarios x {len(p_list)} planners x "
-                             f"{len(r_list)} team sizes x {n_seeds} seeds is over {MAX_JOBS} jobs")
+            where = f"{suite.source}: seeds" if suite else "--seeds"
+            raise SuiteError(f"{where}: {len(scs)} scenarios x {len(p_list)} planners x {len(r_list)} team sizes "
+                             f"x {n_seeds} seeds is over the limit of {MAX_JOBS} jobs per bench")
         for scenario in scs:
             label = labels[_identity(scenario)]
             for p in p_list:

@@ -19,6 +19,7 @@ import copy
 import dataclasses
 import os
 import pathlib
+import stat
 import tomllib
 from typing import Any, Mapping
 
@@ -26,7 +27,7 @@ import numpy as np
 
 from ..errors import ScenarioError, did_you_mean
 from ..schema.spec import Scenario
-from .checks import CELL_SYSTEMS, check_partial, check_scenario
+from .checks import CELL_SYSTEMS, check_partial, check_scenario, limit
 
 __all__ = [
     "SCENARIO_DIR",
@@ -112,11 +113,20 @@ def _read(path: pathlib.Path, file: str) -> dict:
     if path.is_dir():
         raise fail("file", "is a directory, expected a .toml file")
     try:
-        blob = path.read_bytes()
+        st = path.stat()
+        if not stat.S_ISREG(st.st_mode):
+            raise fail("file", "not a regular file (a FIFO, socket or device), expected a .toml file")
+        max_bytes = limit("file_bytes")
+        if st.st_size > max_bytes:
+            raise fail("file", f"{st.st_size} bytes, over the limit of {max_bytes:g} (SWARMSEARCH_MAX_FILE_BYTES)")
+        with open(path, "rb") as fh:
+            blob = fh.read(int(max_bytes) + 1)
     except FileNotFoundError:
         raise fail("file", "no such file") from None
     except OSError as e:
         raise fail("file", f"cannot be read ({e.strerror or e})") from None
+    if len(blob) > max_bytes:
+        raise fail("file", f"over the limit of {max_bytes:g} bytes (SWARMSEARCH_MAX_FILE_BYTES)")
     if b"\x00" in blob:
         raise fail("file", "not a text file (binary content)")
     try:
@@ -124,9 +134,39 @@ def _read(path: pathlib.Path, file: str) -> dict:
     except UnicodeDecodeError as e:
         raise fail("file", f"not UTF-8 text (byte 0x{blob[e.start]:02x} at offset {e.start})") from None
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise fail("syntax", f"TOML syntax error: {e}") from None
+    except RecursionError:
+        raise fail("syntax", f"nested deeper than Python can parse (at most {MAX_DEPTH} levels are allowed)") from None
+    problem = _too_big(data, "", 0)
+    if problem is not None:
+        raise fail(*problem)
+    return data
+
+
+#: Deepest nesting of tables and arrays in a scenario file.
+MAX_DEPTH = 16
+#: Largest integer magnitude in a scenario file (a 64-bit integer).
+MAX_INT = 2**63 - 1
+
+
+def _too_big(value: Any, field: str, depth: int) -> tuple[str, str] | None:
+    """``(field, message)`` of the first value nested deeper than :data:`MAX_DEPTH` or an integer
+    beyond :data:`MAX_INT`, else ``None``."""
+    if depth > MAX_DEPTH:
+        return (field or "file", f"nested deeper than {MAX_DEPTH} levels")
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, int) and abs(value) > MAX_INT:
+        return (field or "file", f"integer of {len(str(abs(value)))} digits, beyond 64 bits")
+    items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
+    for k, v in items:
+        sub = f"{field}[{k}]" if isinstance(k, int) else (f"{field}.{k}" if field else str(k))
+        found = _too_big(v, sub, depth + 1)
+        if found is not None:
+            return found
+    return None
 
 
 def load_scenario(path_or_name: str | os.PathLike, **overrides: Any) -> Scenario:

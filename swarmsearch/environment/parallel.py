@@ -33,6 +33,7 @@ from .action_kernel import clip_actions
 from .observation import ObservationBuilder
 from .rewards import RewardSpec, Rewards, combine, team_terms
 from .seeding import EpisodeSeeds, fresh_root
+from ..sim.arguments import number, whole
 from ..sim.simulator import Simulator
 from ..schema.spec import Scenario
 
@@ -130,22 +131,18 @@ class SwarmSearchParallelEnv(ParallelEnv):
         if infos not in INFOS:
             raise SwarmsearchError(f"infos {infos!r} is not one of {', '.join(map(repr, INFOS))}"
                                    f"{did_you_mean(str(infos), INFOS)}")
-        if int(substeps) != substeps or substeps < 1:
-            raise SwarmsearchError(f"substeps must be a whole number >= 1, got {substeps!r}")
-        if not np.isfinite(float(max_turn_rate)):
-            raise SwarmsearchError(f"max_turn_rate must be finite, got {max_turn_rate!r}")
+        whole("substeps", substeps, 1)
+        number("max_turn_rate", max_turn_rate, 0.0)
         self.reward_spec = RewardSpec(credit=reward_credit, area_reward=area_reward, find_reward=find_reward,
                                       time_cost=time_cost)
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
             raise SwarmsearchError(f"seed must be a whole number >= 0 or None, got {seed!r}")
-        if int(tail) != tail or tail < 0:
-            raise SwarmsearchError(f"tail must be a whole number >= 0, got {tail!r}")
+        whole("tail", tail, 0)
         self.scenario = resolve_scenario(scenario, **overrides)
         self.substeps = int(substeps)
         if max_cycles is None:
             max_cycles = max(1, self.scenario.sim.steps // self.substeps)
-        if int(max_cycles) != max_cycles or max_cycles < 1:
-            raise SwarmsearchError(f"max_cycles must be a whole number >= 1, got {max_cycles!r}")
+        max_cycles = whole("max_cycles", max_cycles, 1)
         self.max_cycles = int(max_cycles)
         self.render_mode = render_mode
         self.max_turn_rate = float(max_turn_rate)
@@ -303,7 +300,10 @@ class SwarmSearchParallelEnv(ParallelEnv):
         if actions and len(actions) == len(self.possible_agents) and list(actions) == self.possible_agents:
             # the common case: every agent, in order, each a 2-vector: one conversion, one compiled clip
             try:
-                a[:] = np.asarray(list(actions.values()), dtype=float).reshape(a.shape)
+                v = np.asarray(list(actions.values()))
+                if v.dtype.kind not in "biuf":  # strings would be parsed, complex cut to the real part
+                    return self._action_arrays_checked(actions)
+                a[:] = v.reshape(a.shape)
             except (TypeError, ValueError):
                 return self._action_arrays_checked(actions)
         else:
@@ -315,7 +315,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
                         if act is None:
                             continue
                         i = index.get(agent)
-                        if i is None or type(act) is not np.ndarray or act.size != 2:
+                        if i is None or type(act) is not np.ndarray or act.size != 2 or act.dtype.kind not in "biuf":
                             return self._action_arrays_checked(actions)
                         a[i] = act.reshape(2)
                 except (TypeError, ValueError):
@@ -332,7 +332,10 @@ class SwarmSearchParallelEnv(ParallelEnv):
             if act is None:
                 continue
             i = self._index[self._check_agent(agent)]
-            v = np.asarray(act, dtype=float).reshape(-1)
+            v = np.asarray(act)
+            if v.dtype.kind not in "biuf":
+                raise SwarmsearchError(f"action of {agent} must be real numbers, got dtype {v.dtype}")
+            v = v.astype(float).reshape(-1)
             if v.shape != (2,):
                 raise SwarmsearchError(f"action of {agent} must have 2 entries (speed scale, turn), got {v.size}")
             if not np.isfinite(v).all():

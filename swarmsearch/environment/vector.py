@@ -38,6 +38,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 
 from ..errors import SwarmsearchError
 from ..schema.spec import Scenario
+from ..sim.arguments import number, whole
 from ..sim.simulator import Simulator
 from .action_kernel import clip_actions
 from .observation import ObservationBuilder
@@ -93,12 +94,9 @@ class SwarmSearchVectorEnv(VectorEnv):
                  reward_credit: str = "team", area_reward: float = 1.0, find_reward: float = 10.0,
                  time_cost: float = 0.0, state_scale: float = 10.0, patch: int = 5, autoreset: bool = True,
                  backend: str | None = None, **overrides: Any):
-        if isinstance(n_envs, bool) or int(n_envs) != n_envs or n_envs < 1:
-            raise SwarmsearchError(f"n_envs must be a whole number >= 1, got {n_envs!r}")
-        if int(substeps) != substeps or substeps < 1:
-            raise SwarmsearchError(f"substeps must be a whole number >= 1, got {substeps!r}")
-        if not np.isfinite(float(max_turn_rate)):
-            raise SwarmsearchError(f"max_turn_rate must be finite, got {max_turn_rate!r}")
+        whole("n_envs", n_envs, 1)
+        whole("substeps", substeps, 1)
+        number("max_turn_rate", max_turn_rate, 0.0)
         self.reward_spec = RewardSpec(credit=reward_credit, area_reward=area_reward, find_reward=find_reward,
                                       time_cost=time_cost)
         self.scenario = resolve_scenario(scenario, **overrides)
@@ -106,8 +104,7 @@ class SwarmSearchVectorEnv(VectorEnv):
         self.substeps = int(substeps)
         if max_cycles is None:
             max_cycles = max(1, self.scenario.sim.steps // self.substeps)
-        if int(max_cycles) != max_cycles or max_cycles < 1:
-            raise SwarmsearchError(f"max_cycles must be a whole number >= 1, got {max_cycles!r}")
+        max_cycles = whole("max_cycles", max_cycles, 1)
         self.max_cycles = int(max_cycles)
         self.max_turn_rate = float(max_turn_rate)
         self.find_reward = self.reward_spec.find_reward
@@ -238,6 +235,8 @@ class SwarmSearchVectorEnv(VectorEnv):
             raise SwarmsearchError(f"actions must have shape ({E}, {N}, 2) (envs, robots, (speed scale, turn)), "
                                    f"got {a.shape}")
         buf = self._actions
+        if a.dtype.kind not in "biuf":  # strings would be parsed, complex numbers cut to their real part
+            raise SwarmsearchError(f"actions must be real numbers, got dtype {a.dtype}")
         try:
             buf[:] = a.reshape(E * N, 2)
         except (TypeError, ValueError):

@@ -43,6 +43,7 @@ from ..team.steering import coverage_bias_turn
 from ..team.streams import Child, EnvStreams
 from ..world.arena import Arena
 from ..world.coverage import CoverageGrid
+from .arguments import real_array, seed_value, whole
 from .backend import BACKENDS, resolve_backend
 from .kernels import KERNELS, STATE_DIM, StepActions
 from .model import build_model
@@ -91,11 +92,13 @@ class Simulator:
 
     def __init__(self, scenario: Scenario, n_envs: int = 1, seed: int | None = None,
                  backend: str | None = None):
+        if not isinstance(scenario, Scenario):
+            raise SwarmsearchError(f"scenario must be a Scenario (swarmsearch.load_scenario(...)), "
+                                   f"got {type(scenario).__name__} {scenario!r:.60}")
         self.backend = resolve_backend(backend)
         self.scenario = scenario
-        self.n_envs = int(n_envs)
-        if self.n_envs < 1:
-            raise ValueError("n_envs must be at least 1")
+        self.n_envs = whole("n_envs", n_envs, 1)
+        _check_seed(seed, self.n_envs)
         self.seed = seed
         self.dt = float(scenario.sim.dt)
         self.tableau = integrate.get_tableau(scenario.sim.integrator)
@@ -184,6 +187,7 @@ class Simulator:
         noise and radio drops from streams of its own, and runs exactly like
         ``Simulator(scenario, n_envs=1, seed=seed[e])``.
         """
+        _check_seed(seed, self.n_envs)
         if seed is not None or not hasattr(self, "_seed_seq"):
             if seed is not None and not isinstance(seed, (int, np.integer)):
                 seeds = [int(s) for s in seed]
@@ -548,8 +552,18 @@ class Simulator:
             n: number of steps.
             speed_scale: optional ``(E, N)`` factor in [0, 1] on each robot's speed (RL actions).
             turn: optional ``(E, N)`` heading-offset rate [rad/s] added to phi (RL actions).
+
+        Raises:
+            SwarmsearchError: ``n`` not a whole number >= 0; ``speed_scale`` or ``turn`` not a real,
+                finite array of shape ``(E, N)`` (or broadcast to it), ``speed_scale`` outside [0, 1].
         """
-        for _ in range(int(n)):
+        n = whole("n", n, 0)
+        shape = (self.n_envs, self.n_robots)
+        if speed_scale is not None:
+            speed_scale = real_array("speed_scale", speed_scale, shape, 0.0, 1.0)
+        if turn is not None:
+            turn = real_array("turn", turn, shape)
+        for _ in range(n):
             self._step_once(speed_scale, turn)
             if self._collide:
                 self._resolve_contacts()
@@ -704,11 +718,23 @@ class Simulator:
         Returns:
             The :class:`~swarmsearch.sim.recording.Trajectory` of the samples.
         """
-        return record(self, n_steps, record_every, progress)
+        return record(self, whole("n_steps", n_steps, 0), whole("record_every", record_every, 1), progress)
 
 
 def _generator(seq: np.random.SeedSequence) -> np.random.Generator:
     return np.random.Generator(np.random.PCG64(seq))
+
+
+def _check_seed(seed, n_envs: int) -> None:
+    """``None``, a seed, or ``n_envs`` seeds (:func:`~swarmsearch.sim.arguments.seed_value`)."""
+    if seed is None or isinstance(seed, (int, np.integer)):
+        if seed is not None:
+            seed_value("seed", seed)
+        return
+    if isinstance(seed, (str, bytes, float, complex)) or not hasattr(seed, "__len__"):
+        raise SwarmsearchError(f"seed must be a whole number >= 0, a list of {n_envs} of them, or None; got {seed!r}")
+    for s in seed:
+        seed_value("seed", s)
 
 
 def _children(seed: int) -> tuple[Child, Child, Child]:

@@ -1,0 +1,87 @@
+"""Checks of the Python API's arguments (:class:`~swarmsearch.sim.simulator.Simulator`, the
+PettingZoo and vector envs): a :class:`~swarmsearch.errors.SwarmsearchError` naming the argument,
+never a numpy or Python error from deep inside, and never a silent conversion (``n_envs=1.5``)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..errors import SwarmsearchError
+
+__all__ = ["whole", "number", "seed_value", "real_array", "MAX_SEED"]
+
+#: Seeds are whole numbers in ``[0, MAX_SEED)`` (the entropy a SeedSequence keeps without loss).
+MAX_SEED = 2**128
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
+def whole(name: str, value: Any, minimum: int = 0) -> int:
+    """``value`` as an int: an int (or a float with an integral value) ``>= minimum``.
+
+    Raises:
+        SwarmsearchError: ``"<name> must be a whole number >= <minimum>, got <value>"``.
+    """
+    ok = _is_int(value) or (isinstance(value, (float, np.floating)) and math.isfinite(value)
+                            and float(value).is_integer())
+    if not ok or value < minimum:
+        raise SwarmsearchError(f"{name} must be a whole number >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def number(name: str, value: Any, low: float | None = None, high: float | None = None) -> float:
+    """``value`` as a finite float within ``[low, high]``.
+
+    Raises:
+        SwarmsearchError: not a real number, not finite or out of range, naming ``name``.
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise SwarmsearchError(f"{name} must be a real number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v) or (low is not None and v < low) or (high is not None and v > high):
+        lo = "" if low is None else f" >= {low:g}"
+        hi = "" if high is None else f"{' and' if lo else ''} <= {high:g}"
+        raise SwarmsearchError(f"{name} must be a finite number{lo}{hi}, got {value!r}")
+    return v
+
+
+def seed_value(name: str, value: Any) -> int:
+    """A seed: a whole number in ``[0, MAX_SEED)``.
+
+    Raises:
+        SwarmsearchError: naming ``name``.
+    """
+    if not _is_int(value) or not 0 <= value < MAX_SEED:
+        raise SwarmsearchError(f"{name} must be a whole number in [0, 2**128), got {value!r}")
+    return int(value)
+
+
+def real_array(name: str, value: Any, shape: tuple[int, ...], low: float | None = None,
+               high: float | None = None) -> np.ndarray:
+    """``value`` as a float array broadcast to ``shape``: real (not string, complex or object),
+    finite, within ``[low, high]``.
+
+    Raises:
+        SwarmsearchError: naming ``name``.
+    """
+    a = np.asarray(value)
+    if a.dtype.kind not in "biuf":
+        raise SwarmsearchError(f"{name} must be an array of real numbers, got dtype {a.dtype}")
+    a = a.astype(float, copy=False)
+    if a.shape != shape:
+        try:
+            a = np.ascontiguousarray(np.broadcast_to(a, shape))
+        except ValueError:
+            raise SwarmsearchError(f"{name} must have shape {shape} (or broadcast to it), got {a.shape}") from None
+    if a.size:
+        lo, hi = a.min(), a.max()  # NaN fails both comparisons below
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise SwarmsearchError(f"{name} must be finite")
+        if (low is not None and lo < low) or (high is not None and hi > high):
+            raise SwarmsearchError(f"{name} must lie in [{low:g}, {high:g}], got values in [{lo:g}, {hi:g}]")
+    return a
