@@ -62,7 +62,6 @@ CASES = [
     ("coordinates 1e300", edit("[10, 10]", "[1e300, 10]"), "arena.boundary"),
     ("levy alpha 0", edit('oscillator = "lorenz"', 'oscillator = "levy"\nplanner_params = {alpha = 0}'),
      "robots[0].planner_params.alpha"),
-    ("speed 0", edit("speed = 1.0", "speed = 0.0"), "robots[0].speed"),
     ("planner_params zzz", edit('oscillator = "lorenz"', 'oscillator = "random_walk"\nplanner_params = {zzz = 1}'),
      "robots[0].planner_params.zzz"),
     ("diffusion -1", edit('oscillator = "lorenz"', 'oscillator = "random_walk"\nplanner_params = {diffusion = -1}'),
@@ -91,6 +90,19 @@ def test_validate_refuses_with_one_line_naming_the_field(files, case, field, cap
     assert rc == 2
     assert err and f"{files[case]}: {field}" in err[0], err
     assert "Traceback" not in "\n".join(err)
+
+
+def test_a_team_that_does_not_move_is_benched_not_failed(tmp_path, capsys):
+    f = tmp_path / "still.toml"
+    f.write_text(edit("speed = 1.0", "speed = 0.0"))
+    out = tmp_path / "out"
+    assert main(["bench", str(f), "--executor", "serial", "--seeds", "1", "--duration", "1", "--out", str(out),
+                 "--quiet", "--no-plots"]) == 0
+    row = (out / "results.csv").read_text().splitlines()[1].split(",")
+    head = (out / "results.csv").read_text().splitlines()[0].split(",")
+    got = dict(zip(head, row))
+    assert got["status"] == "ok" and got["path_length"] == "0.0"
+    assert got["koopman_t90"] == "" and got["sweep_t90"] == ""  # no search rate: never (inf, written empty)
 
 
 def test_estimates_are_the_documented_formulas():

@@ -115,10 +115,11 @@ def reference_rate(sensor_radius: np.ndarray, speed: np.ndarray) -> float:
 
 
 def koopman_time(level: float, rate: float, area: float) -> float:
-    """Time for Koopman's curve ``1 − exp(−R t / A)`` to reach ``level``."""
-    return float(-np.log1p(-level) * area / rate)
+    """Time for Koopman's curve ``1 − exp(−R t / A)`` to reach ``level`` (``inf`` for a team that
+    does not move, ``R = 0``)."""
+    return float(-np.log1p(-level) * area / rate) if rate > 0 else float("inf")
 
 
 def sweep_time(level: float, rate: float, area: float) -> float:
-    """Time for the sweep ``min(1, R t / A)`` to reach ``level``."""
-    return float(level * area / rate)
+    """Time for the sweep ``min(1, R t / A)`` to reach ``level`` (``inf`` when ``R = 0``)."""
+    return float(level * area / rate) if rate > 0 else float("inf")

@@ -292,8 +292,6 @@ def check_budget(sc: Scenario, bad: Report) -> None:
                              f"of {limit('cells'):g} (SWARMSEARCH_MAX_CELLS)")
     for i, g in enumerate(sc.robots):
         f = f"robots[{i}]"
-        if not g.speed > 0:
-            bad(f"{f}.speed", f"{g.speed:g} m/s: a robot must move (speed > 0)")
         foot = np.pi * (g.sensor_radius / sim.cell_size) ** 2
         if foot > limit("footprint"):
             bad(f"{f}.sensor_radius", f"{g.sensor_radius:g} m covers {foot:.3g} cells of {sim.cell_size:g} m, over "
