@@ -12,6 +12,20 @@ import numpy as np
 __all__ = ["make_figures"]
 
 
+def _save(fig, path: Path) -> None:
+    """``fig`` to ``path`` through a temporary file and ``os.replace``: a failed write (a full disk)
+    leaves neither a truncated figure nor the temporary file."""
+    import os
+
+    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
+    try:
+        fig.savefig(tmp, dpi=80)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
 def _slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
 
@@ -60,7 +74,7 @@ def make_figures(out: Path, rows: list[dict]) -> dict[str, list[tuple[str, str]]
         fig.suptitle(scen, fontsize=10)
         fig.tight_layout()
         path = fig_dir / f"{slug}-coverage.png"
-        fig.savefig(path, dpi=80)
+        _save(fig, path)
         plt.close(fig)
         made[scen].append(("coverage curves", f"figures/{path.name}"))
 
@@ -89,7 +103,7 @@ def make_figures(out: Path, rows: list[dict]) -> dict[str, list[tuple[str, str]]
         fig.suptitle(f"{scen} (missing bar: not reached; dashed Koopman, dotted sweep)", fontsize=9)
         fig.tight_layout()
         path = fig_dir / f"{slug}-by-team.png"
-        fig.savefig(path, dpi=80)
+        _save(fig, path)
         plt.close(fig)
         made[scen].append(("time to 90 % and targets by planner and team size", f"figures/{path.name}"))
 
@@ -111,7 +125,7 @@ def make_figures(out: Path, rows: list[dict]) -> dict[str, list[tuple[str, str]]
             fig.suptitle(f"{scen}: log10(1 + visits), {teams[-1]} robot(s)", fontsize=9)
             fig.tight_layout()
             path = fig_dir / f"{slug}-visits.png"
-            fig.savefig(path, dpi=80)
+            _save(fig, path)
             plt.close(fig)
             made[scen].append(("visit heatmaps", f"figures/{path.name}"))
     return made
