@@ -141,6 +141,7 @@ class Simulator:
         self._networks = [self._network_of(ctrl) for ctrl in self.controllers]
         self._kernel = BoundKernel(KERNELS[self.model.kind])
         self._collide = scenario.sim.collisions == "reflect"
+        self._contact_margin = float(max(self.body_radius, 10.0 * self.speed.max(initial=0.0) * self.dt))
         self._static_keys = tuple(vars(self)) + ("_static_keys",)  # what reset() leaves as it is
         self._fresh_sims: dict[int, Simulator] = {}
         self.reset(seed)
@@ -250,6 +251,7 @@ class Simulator:
         self._scratch = new_scratch(self.model, E)
         self._contact_counts = np.zeros((E, N), dtype=np.int64)
         self._contact_capacity = min(pair_capacity(E, N), 4 * E * N + 16)
+        self._verlet, self._verlet_ref = (None, 0), None  # the contact pairs' Verlet list, found on first use
         self._last_actions: StepActions | None = None
         self._flags = {(s, k, b): np.array([s, k, b], dtype=np.int64) for s in (0, 1) for k in (0, 1) for b in (0, 1)}
         self._plain = StepActions(flags=self._flags[0, 0, 0], scale=self._ones, turn=self._zeros, delta=self._no_delta,
@@ -569,14 +571,18 @@ class Simulator:
                 self._resolve_contacts()
 
     def _resolve_contacts(self) -> None:
-        """Bodies that touch are mirror-mapped off each other (:mod:`swarmsearch.world.contact`), the
-        touching pairs found by the radio's cell list, pass after pass until none overlaps."""
+        """Bodies that touch are mirror-mapped off each other (:mod:`swarmsearch.world.contact`), pass after
+        pass until none overlaps. The candidate pairs are a Verlet list found by the radio's cell list:
+        the pairs within ``2 r + m`` (``m``: ten steps of the fastest robot, at least ``r``) of where the
+        robots were when it was found. A pair farther apart then cannot overlap before some robot has
+        moved by ``m / 2`` from there, so the list is found again only when one has (by steps, pushes
+        or positions set from outside)."""
         st, w, r = self.state, self.model.walls, self.body_radius
         touched = np.zeros(st.theta.shape, dtype=np.uint8)
         d = st.drive
         for k in range(CONTACT_PASSES):
-            pairs, n = disk_pairs(st.positions, 2.0 * r, self._contact_counts, self._contact_capacity)
-            self._contact_capacity = max(self._contact_capacity, pairs.shape[1])
+            self._contact_list()
+            pairs, n = self._verlet
             if n == 0:
                 break
             done = resolve_contacts(w.walls, w.wi, w.wf, w.cell_start, w.cell_walls, r, pairs, n, st.positions,
@@ -585,6 +591,19 @@ class Simulator:
             if done == 0:
                 break
         st.contact_steps += touched
+
+    def _contact_list(self) -> None:
+        """Find the Verlet list of :meth:`_resolve_contacts` again where some robot has moved by half the
+        margin since it was found (or it was never found)."""
+        pos, m = self.state.positions, self._contact_margin
+        ref = self._verlet_ref
+        if ref is not None and ref.shape == pos.shape:
+            moved = pos - ref
+            if float(np.max(moved[..., 0] ** 2 + moved[..., 1] ** 2)) <= 0.25 * m * m:
+                return
+        pairs, n = disk_pairs(pos, 2.0 * self.body_radius + m, self._contact_counts, self._contact_capacity)
+        self._contact_capacity = max(self._contact_capacity, pairs.shape[1])
+        self._verlet, self._verlet_ref = (pairs, n), pos.copy()
 
     def _step_once(self, speed_scale, turn) -> None:
         dt = self.dt
