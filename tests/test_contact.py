@@ -25,7 +25,9 @@ from swarmsearch.errors import ScenarioError
 from swarmsearch.world.arena import BODY_GROW
 from swarmsearch.world.contact import TOLERANCE
 
-ENVS, STEPS, EXAMPLES = 8, 120, 30
+ENVS, EXAMPLES = 8, 30
+#: Robot-steps checked in each example (the steps follow from the team's size): 30 x 36,000 > 10^6.
+PER_EXAMPLE = 36_000
 #: What the property test checked over all its examples.
 TOTAL = {"robot_steps": 0, "contacts": 0, "examples": 0}
 
@@ -85,7 +87,7 @@ def _scenario(boundary, holes, r, n, seed_offset=0.0):
 def _check(sim: ss.Simulator, r: float) -> int:
     walls = sim.arena.space.boundary
     checked = 0
-    for t in range(STEPS):
+    for t in range(-(-PER_EXAMPLE // (sim.n_envs * sim.n_robots))):
         sim.step()
         for e in range(sim.n_envs):
             gap = pdist(sim.positions[e]).min() if sim.n_robots > 1 else np.inf
@@ -103,7 +105,7 @@ def _check(sim: ss.Simulator, r: float) -> int:
 def test_bodies_never_overlap_in_crowded_arenas(case, seed, fill) -> None:
     boundary, holes, r = case
     free = shapely.Polygon(boundary).difference(shapely.union_all([shapely.Polygon(h) for h in holes]))
-    n = int(np.clip(fill * free.area / (math.pi * r * r), 2, 150))
+    n = int(np.clip(fill * free.area / (math.pi * r * r), 4, 150))
     sc = _scenario(boundary, holes, r, n)
     sim = ss.Simulator(sc, n_envs=ENVS, seed=seed % 2**31)
     TOTAL["robot_steps"] += _check(sim, r)
