@@ -121,6 +121,7 @@ class ObservationBuilder:
         self._tanh_groups = [(gi, min(sim.states[gi].shape[-1], _OSC_WIDTH)) for gi in range(len(sim.group_slices))]
         widths = {w for _, w in self._tanh_groups}
         self._tanh_packed = widths.pop() if all(compiled) and len(widths) == 1 else 0
+        self._tanh_buf: np.ndarray | None = None  # (E, N, w) scratch of the packed tanh
 
     def build(self, sim: "Simulator") -> np.ndarray:
         """The observations of all robots.
@@ -142,7 +143,11 @@ class ObservationBuilder:
                      sim.discovery.searching, self._search)
         w = self._tanh_packed
         if w:
-            out[:, :, o0:o0 + w] = np.tanh(sim.state.x[..., :w] / self.state_scale)
+            buf = self._tanh_buf
+            if buf is None or buf.shape != (E, N, w):
+                buf = self._tanh_buf = np.empty((E, N, w))
+            np.divide(sim.state.x[..., :w], self.state_scale, out=buf)
+            out[:, :, o0:o0 + w] = np.tanh(buf, out=buf)
         else:
             for gi, w in self._tanh_groups:
                 out[:, sim.group_slices[gi], o0:o0 + w] = np.tanh(sim.states[gi][..., :w] / self.state_scale)

@@ -262,10 +262,10 @@ class SwarmSearchParallelEnv(ParallelEnv):
         speed, turn = self._action_arrays(actions)
         own = self._rewards
         if own is None:
-            self.sim.step(self.substeps, speed_scale=speed, turn=turn)
+            self.sim.advance(self.substeps, speed_scale=speed, turn=turn)
         else:  # own credit reads the sensors' cells after every simulator step
             for _ in range(self.substeps):
-                self.sim.step(1, speed_scale=speed, turn=turn)
+                self.sim.advance(1, speed_scale=speed, turn=turn)
                 own.substep(self.sim)
         self._cycles += 1
         covered, found = self._covered_cells(), self._found_targets()

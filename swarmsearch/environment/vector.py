@@ -199,10 +199,10 @@ class SwarmSearchVectorEnv(VectorEnv):
         sim = self.sim
         if self.reward_spec.per_substep:  # own credit reads the sensors' cells after every simulator step
             for _ in range(self.substeps):
-                sim.step(1, speed_scale=speed, turn=turn)
+                sim.advance(1, speed_scale=speed, turn=turn)
                 self._rewards.substep(sim)
         else:
-            sim.step(self.substeps, speed_scale=speed, turn=turn)
+            sim.advance(self.substeps, speed_scale=speed, turn=turn)
         self.cycles += 1
         rewards = self._rewards.step(sim)
         found = self._found()

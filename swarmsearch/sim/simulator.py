@@ -214,8 +214,7 @@ class Simulator:
         E, N = self.n_envs, self.n_robots
         self.time = 0.0
         self.steps_done = 0
-        self.env_steps = np.zeros(E, dtype=np.int64)
-        self.env_time = np.zeros(E)
+        self._reset_at = np.zeros(E, dtype=np.int64)  # steps_done when each env was last reset
         x = np.zeros((E, N, STATE_DIM))
         # all envs from one stream, or one env from each
         positions, self.states = self._draw_initial(init, E // len(init))
@@ -351,8 +350,7 @@ class Simulator:
         for j, e in enumerate(idx):
             self.seed[e] = fresh.seed[j]
             self._children[e] = fresh._children[j]
-        self.env_steps[idx] = 0
-        self.env_time[idx] = 0.0
+        self._reset_at[idx] = self.steps_done
         self._last_actions = None
 
     def _sense_streams(self):
@@ -547,6 +545,16 @@ class Simulator:
             raw[:, sl] = ctrl.raw_heading(x, self.positions[:, sl])
         return embed(self.sigma, self.gain, raw, self.phi)
 
+    @property
+    def env_steps(self) -> np.ndarray:
+        """``(E,)`` int: steps each env has taken since it was last reset (:meth:`reset`, :meth:`reset_envs`)."""
+        return self.steps_done - self._reset_at
+
+    @property
+    def env_time(self) -> np.ndarray:
+        """``(E,)`` each env's own time [s], ``env_steps * dt``."""
+        return self.env_steps * self.dt
+
     def step(self, n: int = 1, speed_scale: np.ndarray | None = None, turn: np.ndarray | None = None) -> None:
         """Advance ``n`` steps of ``dt``.
 
@@ -565,6 +573,12 @@ class Simulator:
             speed_scale = real_array("speed_scale", speed_scale, shape, 0.0, 1.0)
         if turn is not None:
             turn = real_array("turn", turn, shape)
+        self.advance(n, speed_scale, turn)
+
+    def advance(self, n: int, speed_scale: np.ndarray | None = None, turn: np.ndarray | None = None) -> None:
+        """:meth:`step` without its argument checks, for adapters whose arrays are already checked:
+        ``n`` an int >= 0, ``speed_scale`` and ``turn`` C-contiguous float64 ``(E, N)`` arrays (or
+        ``None``), finite, ``speed_scale`` in [0, 1] (the envs clip their actions to the action box)."""
         for _ in range(n):
             self._step_once(speed_scale, turn)
             if self._collide:
@@ -646,8 +660,6 @@ class Simulator:
         out = compiled_step(model, state, actions, scratch, self.arena.contains_fast, self._kernel)
         self.time = (self.steps_done + 1) * dt
         self.steps_done += 1
-        self.env_steps += 1
-        self.env_time = self.env_steps * dt
         disc.observe(self)
         if self.scenario.comms.share_coverage and self.comms.last_labels is not None:
             self.robot_map = spread(self.state.robot_maps, self.comms.last_labels)
