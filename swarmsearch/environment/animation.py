@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .render import draw_arena
+from .render import draw_arena, frame_path
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..sim.simulator import Simulator, Trajectory
@@ -128,12 +128,7 @@ def write_gif(sim: "Simulator", traj: "Trajectory", path, env: int = 0, frames: 
     if comm_range > 0:
         handles.append(Line2D([], [], color="tab:purple", lw=0.7, label=f"in radio range ({comm_range:g} m)"))
     if sim.arena.unbounded:  # a free plane: frame the whole recorded path, as plot_run does
-        p = traj.positions[:, env].reshape(-1, 2)
-        lo, hi = p.min(axis=0), p.max(axis=0)
-        pad = 0.05 * (hi - lo).max() + 0.5
-        x0, y0, x1, y1 = sim.arena.bounds
-        ax.set_xlim(min(x0, lo[0] - pad), max(x1, hi[0] + pad))
-        ax.set_ylim(min(y0, lo[1] - pad), max(y1, hi[1] + pad))
+        frame_path(ax, sim, traj, env)
     title = ax.set_title("t\nt" if K else "t", fontsize=8.5)  # the lines the frames' titles take
     fig.tight_layout(rect=(0, 0.06, 1, 1))
     fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=7, frameon=False)

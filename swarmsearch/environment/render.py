@@ -85,6 +85,17 @@ def _draw_links(ax, sim: "Simulator", env: int) -> None:
         ax.plot(*np.stack([p[a], p[b]]).T, color="tab:purple", lw=0.7, alpha=0.7, zorder=5)
 
 
+def frame_path(ax, sim: "Simulator", traj: "Trajectory", env: int = 0) -> None:
+    """Set the axes' limits to frame the arena's bounds and the whole recorded path of env ``env`` (for a
+    free plane, where the path may leave any drawn extent)."""
+    p = traj.positions[:, env].reshape(-1, 2)
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    pad = 0.05 * (hi - lo).max() + 0.5
+    x0, y0, x1, y1 = sim.arena.bounds
+    ax.set_xlim(min(x0, lo[0] - pad), max(x1, hi[0] + pad))
+    ax.set_ylim(min(y0, lo[1] - pad), max(y1, hi[1] + pad))
+
+
 def plot_run(sim: "Simulator", traj: "Trajectory | None", path=None, env: int = 0, title: str | None = None,
              links: bool = False):
     """The paper-style figure of a run: arena, coverage, trajectories, targets, robots.
@@ -109,12 +120,7 @@ def plot_run(sim: "Simulator", traj: "Trajectory | None", path=None, env: int = 
         _draw_links(ax, sim, env)
     ax.scatter(sim.positions[env, :, 0], sim.positions[env, :, 1], s=18, c=colours, edgecolors="black", zorder=6)
     if sim.arena.unbounded and traj is not None:
-        p = traj.positions[:, env].reshape(-1, 2)
-        lo, hi = p.min(axis=0), p.max(axis=0)
-        pad = 0.05 * (hi - lo).max() + 0.5
-        x0, y0, x1, y1 = sim.arena.bounds
-        ax.set_xlim(min(x0, lo[0] - pad), max(x1, hi[0] + pad))
-        ax.set_ylim(min(y0, lo[1] - pad), max(y1, hi[1] + pad))
+        frame_path(ax, sim, traj, env)
     ax.set_title(title or f"{sim.scenario.name}  t = {sim.time:.0f} s  coverage {sim.coverage[env]:.1%}", fontsize=10)
     fig.tight_layout()
     if path is None:
