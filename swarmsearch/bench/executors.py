@@ -33,7 +33,7 @@ class ExecutorError(SwarmsearchError):
 def failed_row(job: Job, error: str) -> dict:
     """The row of a job that did not come back (its worker died)."""
     row = {c: None for c in COLUMNS}
-    row.update(dict(zip(("scenario", "planner", "robots", "seed"), job.key)))
+    row.update(dict(zip(("scenario", "planner", "robots", "seed"), job.key)), body=job.body_name)
     row.update(status="failed", error=" ".join(error.split()), suite=job.suite, duration=job.duration,
                seed_value=job.seed, curve_t=[], curve=[])
     return row

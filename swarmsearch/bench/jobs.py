@@ -21,13 +21,13 @@ from ..sim.summary import bench_events
 from . import metrics as mx
 from .policy import is_policy, load_policy
 
-__all__ = ["Job", "COLUMNS", "KEY", "derive_seed", "with_planner", "with_robots", "own_planner",
+__all__ = ["Job", "COLUMNS", "KEY", "derive_seed", "with_planner", "with_robots", "with_body", "own_planner",
            "run_job", "CURVE_POINTS"]
 
 #: Identity columns of a row, then the metrics.
 KEY: tuple[str, ...] = ("scenario", "planner", "robots", "seed")
 COLUMNS: tuple[str, ...] = KEY + (
-    "coverage", "t50", "t90", "t99", "targets_found", "t_first_target", "t_all_targets", "t_all_known",
+    "body", "coverage", "t50", "t90", "t99", "targets_found", "t_first_target", "t_all_targets", "t_all_known",
     "redundancy", "uniformity", "entropy_rate", "path_length", "wall_time", "koopman_t90", "sweep_t90",
     "components", "connectivity", "bounces", "status", "error")
 #: Points of the recorded coverage curve C(t).
@@ -107,6 +107,22 @@ def with_robots(scenario: Scenario, count: int) -> Scenario:
     return derive(scenario, robots=[{**table_dict(g), "count": int(count), "start": "random", "state_jitter": jitter}])
 
 
+def with_body(scenario: Scenario, body) -> Scenario:
+    """Every robot group given a suite's body variant (:class:`~swarmsearch.schema.suite.BodyVariant`):
+    its ``radius``, ``drive``, ``detection_probability`` and ``speed`` where it sets them, and
+    ``[sim] collisions``."""
+    from ..config.scenario import derive
+
+    fields = {k: getattr(body, k) for k in ("radius", "drive", "detection_probability", "speed")
+              if getattr(body, k) is not None}
+    changes: dict = {}
+    if fields:
+        changes["robots"] = [{**table_dict(g), **fields} for g in scenario.robots]
+    if body.collisions is not None:
+        changes["sim__collisions"] = body.collisions
+    return derive(scenario, **changes) if changes else scenario
+
+
 @dataclass(frozen=True)
 class Job:
     """A benchmark job.
@@ -122,6 +138,9 @@ class Job:
         label: the row's scenario column; ``None`` for the scenario's name. A bench gives scenarios
             that share a name but not their content or file ``name@<hash8>`` labels, so that their
             rows are told apart (:func:`swarmsearch.bench.suite.build_jobs`).
+        body: a suite's body variant (:class:`~swarmsearch.schema.suite.BodyVariant`), ``None`` for
+            the robots as they are. The row's planner column is then ``planner[variant]``, and its seed
+            that of the planner without the variant (the variants of a planner run the same seeds).
     """
 
     suite: str
@@ -132,6 +151,7 @@ class Job:
     duration: float
     keep_visits: bool = False
     label: str | None = None
+    body: object = None
 
     @property
     def name(self) -> str:
@@ -145,13 +165,26 @@ class Job:
             s = with_robots(s, self.robots)
         if self.planner is not None and not is_policy(self.planner):
             s = with_planner(s, self.planner)
+        if self.body is not None:
+            s = with_body(s, self.body)
         from ..config.scenario import derive
 
         return derive(s, sim__duration=float(self.duration))
 
     @property
-    def planner_name(self) -> str:
+    def base_planner(self) -> str:
+        """The planner's name without the body variant."""
         return self.planner if self.planner is not None else own_planner(self.scenario)
+
+    @property
+    def body_name(self) -> str:
+        """The body variant's name (``""``: none)."""
+        return self.body.name if self.body is not None else ""
+
+    @property
+    def planner_name(self) -> str:
+        """The row's planner column: ``planner[variant]`` with a body variant."""
+        return self.base_planner + (f"[{self.body.name}]" if self.body is not None else "")
 
     @property
     def team(self) -> int:
@@ -164,7 +197,7 @@ class Job:
 
     @property
     def seed(self) -> int:
-        return derive_seed(self.suite, self.name, self.planner_name, self.team, self.seed_index)
+        return derive_seed(self.suite, self.name, self.base_planner, self.team, self.seed_index)
 
 
 def _num(x: float) -> float | None:
@@ -214,7 +247,9 @@ def measure(sim, steps: int, advance: Callable[[], None] | None = None) -> dict:
     visits = sim.visits[0]
     d = sim.discovery
     ft, kt = d.found_time[0], d.all_known_time[0]
-    rate = mx.reference_rate(sim.sensor_radius, sim.speed)
+    drive = sim.model.drive  # a limited robot moves at most at its speed bound (wheels included)
+    rate = mx.reference_rate(sim.sensor_radius, np.minimum(sim.speed, np.minimum(drive.speed, drive.wheel))
+                             if drive.on[0] else sim.speed)
     area = sim.arena.area
     return {
         "coverage": float(cov[-1]),
@@ -269,7 +304,7 @@ def run_job(job: Job) -> dict:
     from ..sim.simulator import Simulator
 
     scenario, planner, robots, seed_index = job.key
-    row: dict = {"scenario": scenario, "planner": planner, "robots": robots, "seed": seed_index}
+    row: dict = {"scenario": scenario, "planner": planner, "robots": robots, "seed": seed_index, "body": job.body_name}
     extra = {"suite": job.suite, "duration": float(job.duration), "seed_value": job.seed}
     t0 = time.perf_counter()
     try:

@@ -3,6 +3,9 @@
 The interval is Student's ``mean ± t(0.975, n − 1) s / sqrt(n)`` over the seeds whose value exists
 (a time that was never reached has no value; the count reached is shown as ``k/n``). Each row also
 gives the two reference times to 90 % coverage (Koopman's random search and the sweep limit).
+
+A suite with body variants (``[[bodies]]``) also gets, per scenario, the planners' coverage, time to
+90 % coverage and find times under every variant side by side (:func:`body_table`).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import numpy as np
 
 from .store import atomic_write
 
-__all__ = ["summarise", "mean_ci", "write_report", "TABLE_METRICS"]
+__all__ = ["summarise", "mean_ci", "write_report", "body_table", "TABLE_METRICS", "BODY_METRICS"]
 
 #: (column, header, format) of the report tables.
 TABLE_METRICS: tuple[tuple[str, str, str], ...] = (
@@ -25,6 +28,14 @@ TABLE_METRICS: tuple[tuple[str, str, str], ...] = (
     ("t_all_known", "t known [s]", "{:.1f}"), ("redundancy", "redundancy", "{:.2f}"),
     ("uniformity", "uniformity", "{:.3f}"), ("entropy_rate", "entropy [bit]", "{:.2f}"),
     ("path_length", "path [m]", "{:.0f}"),
+)
+
+
+#: (column, header, format) of the body variants' side-by-side table; the find times only where the
+#: scenario has targets.
+BODY_METRICS: tuple[tuple[str, str, str], ...] = (
+    ("coverage", "coverage", "{:.3f}"), ("t90", "t90 [s]", "{:.1f}"),
+    ("t_first_target", "t first [s]", "{:.1f}"), ("t_all_targets", "t all [s]", "{:.1f}"),
 )
 
 
@@ -66,6 +77,58 @@ def _cell(stat, fmt: str, always_count: bool = False) -> str:
     return txt + (f" ({n}/{total})" if n < total or always_count else "")
 
 
+def body_table(rows: list[dict], scenario: str, bodies: list[str]) -> list[str]:
+    """The markdown lines of one scenario's side-by-side table: one line per planner (without the
+    variant) and team size, per body variant its coverage, t90 and find times (mean ± 95 % interval
+    over the ok rows, ``(k/n)`` where only k of n runs reached the event).
+
+    Args:
+        rows: the bench rows (with their ``body`` column); scenario: the rows' scenario column;
+        bodies: the variants' names, in the suite's order.
+    """
+    groups: dict = defaultdict(list)
+    with_targets = False
+    for r in rows:
+        if r.get("status") != "ok" or r["scenario"] != scenario or not r.get("body"):
+            continue
+        suffix = f"[{r['body']}]"
+        base = r["planner"][:-len(suffix)] if r["planner"].endswith(suffix) else r["planner"]
+        groups[(base, r["robots"], r["body"])].append(r)
+        with_targets = with_targets or bool(r.get("n_targets"))
+    if not groups:
+        return []
+    metrics = [m for m in BODY_METRICS if with_targets or not m[0].startswith("t_")]
+    head = ["planner", "robots"] + [f"{h} {b}" for b in bodies for _, h, _ in metrics]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for base, robots in sorted({(k[0], k[1]) for k in groups}, key=lambda k: (k[1], k[0])):
+        cells = [base, str(robots)]
+        for b in bodies:
+            rs = groups.get((base, robots, b), [])
+            for m, _, f in metrics:
+                cells.append(_cell((*mean_ci([r.get(m) for r in rs]), len(rs)), f) if rs else "–")
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def _describe(body) -> str:
+    """A body variant in words: the fields it sets."""
+    parts = []
+    if body.radius is not None:
+        parts.append(f"radius {body.radius:g} m")
+    if body.speed is not None:
+        parts.append(f"speed {body.speed:g} m/s")
+    if body.drive is not None:
+        d = body.drive
+        parts += [f"{label} {v:g} {unit}" for label, v, unit in (
+            ("turn rate <=", d.max_turn_rate, "rad/s"), ("speed <=", d.max_speed, "m/s"),
+            ("wheel base", d.wheel_base, "m"), ("wheel speed <=", d.max_wheel_speed, "m/s")) if v is not None]
+    if body.detection_probability is not None:
+        parts.append(f"detection probability {body.detection_probability:g}")
+    if body.collisions is not None:
+        parts.append(f"collisions {body.collisions}")
+    return ", ".join(parts) if parts else "the scenario's own robots"
+
+
 def write_report(out: Path, rows: list[dict], jobs, suites, figures: bool = True) -> Path:
     """Write ``out/report.md`` (and the figures, when matplotlib is there) and return its path."""
     summary = summarise(rows)
@@ -86,6 +149,8 @@ def write_report(out: Path, rows: list[dict], jobs, suites, figures: bool = True
               f"{', '.join(f'{d:g}' for d in durations)} s per run. Cells: mean ± 95 % interval over the "
               "seeds; `(k/n)`: only k of the n runs reached that event. Reference times to 90 % coverage: "
               "Koopman's random search `A ln10 / (N W v)` and the sweep `0.9 A / (N W v)`, W = 2 r.", ""]
+    variants = list({j.body.name: j.body for j in jobs if getattr(j, "body", None) is not None}.values())
+    bodies = [b.name for b in variants]
     for scen in dict.fromkeys(j.name for j in jobs):
         lines += [f"## {scen}", ""]
         by = summary.get(scen, {})
@@ -99,6 +164,12 @@ def write_report(out: Path, rows: list[dict], jobs, suites, figures: bool = True
             cells += [f"{st['koopman_t90'][0]:.1f}", f"{st['sweep_t90'][0]:.1f}"]
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
+        if bodies:
+            table = body_table(rows, scen, bodies)
+            if table:
+                lines += [f"### {scen}: body variants side by side", "",
+                          "Each planner with every body variant of the suite (" +
+                          "; ".join(f"`{b.name}`: {_describe(b)}" for b in variants) + ").", ""] + table + [""]
         for title, path in figs.get(scen, []):
             lines += [f"![{title}]({path})", ""]
     failed = [r for r in rows if r.get("status") != "ok"]

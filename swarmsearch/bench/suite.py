@@ -10,6 +10,10 @@ A suite file::
     seeds = 3                           # optional, default 3
     duration = 120.0                    # optional, default: each scenario's [sim] duration
     dt = 0.05                           # optional, default: each scenario's [sim] dt (validated as there)
+    [[bodies]]                          # optional: body variants, every run once per variant
+    name = "diff-drive"
+    radius = 0.1
+    collisions = "reflect"
 
 Unknown keys are errors. Packaged suites are the ``*.toml`` files of :data:`SUITE_DIR`.
 """
@@ -137,11 +141,13 @@ def build_jobs(targets: list[str], planners: list[str] | None = None, robots: li
     for suite_name, scs, suite in loaded:
         p_list = planners or (list(suite.planners) if suite and suite.planners else [None])
         r_list = robots or (list(suite.robots) if suite and suite.robots else [None])
+        b_list = list(suite.bodies) if suite and suite.bodies else [None]
         n_seeds = seeds or (suite.seeds if suite and suite.seeds else DEFAULT_SEEDS)
-        if len(scs) * len(p_list) * len(r_list) * n_seeds > MAX_JOBS:
+        if len(scs) * len(p_list) * len(r_list) * len(b_list) * n_seeds > MAX_JOBS:
             where = f"{suite.source}: seeds" if suite else "--seeds"
-            raise SuiteError(f"{where}: {len(scs)} scenarios x {len(p_list)} planners x {len(r_list)} team sizes "
-                             f"x {n_seeds} seeds is over the limit of {MAX_JOBS} jobs per bench")
+            bodies = f" x {len(b_list)} body variants" if len(b_list) > 1 else ""
+            raise SuiteError(f"{where}: {len(scs)} scenarios x {len(p_list)} planners x {len(r_list)} team sizes"
+                             f"{bodies} x {n_seeds} seeds is over the limit of {MAX_JOBS} jobs per bench")
         for scenario in scs:
             label = labels[_identity(scenario)]
             for p in p_list:
@@ -150,12 +156,14 @@ def build_jobs(targets: list[str], planners: list[str] | None = None, robots: li
             dur = duration or (suite.duration if suite and suite.duration else None) or scenario.sim.duration
             for r in r_list:
                 for p in p_list:
-                    _check_variant(Job(suite_name, scenario, p, r, 0, float(dur)))  # so do invalid variants
-                    for k in range(n_seeds):
-                        job = Job(suite_name, scenario, p, r, k, float(dur), keep_visits=(k == 0), label=label)
-                        if job.key not in seen:
-                            seen.add(job.key)
-                            jobs.append(job)
+                    for b in b_list:
+                        _check_variant(Job(suite_name, scenario, p, r, 0, float(dur), body=b))  # so do invalid variants
+                        for k in range(n_seeds):
+                            job = Job(suite_name, scenario, p, r, k, float(dur), keep_visits=(k == 0), label=label,
+                                      body=b)
+                            if job.key not in seen:
+                                seen.add(job.key)
+                                jobs.append(job)
     return jobs, suites
 
 
@@ -191,7 +199,8 @@ def _check_variant(job: Job) -> None:
         job.variant()
     except ScenarioError as exc:
         what = ", ".join(x for x in (f"planner {job.planner}" if job.planner else "",
-                                     f"{job.robots} robots" if job.robots else "") if x)
+                                     f"{job.robots} robots" if job.robots else "",
+                                     f"body {job.body_name}" if job.body is not None else "") if x)
         lines = [f"{line} ({what})" if what else line for line in exc.problems]
         n = len(lines)
         more = f" (and {n - 1} more problem{'s' if n > 2 else ''})" if n > 1 else ""

@@ -39,12 +39,13 @@ def _tables() -> dict[str, type]:
             "TargetSpec": spec.TargetSpec, "VdpObstacleSpec": spec.VdpObstacleSpec,
             "SearchSpec": spec.SearchSpec, "CommsSpec": spec.CommsSpec, "CouplingSpec": spec.CouplingSpec,
             "Preset": preset.Preset, "PlannerSpec": preset.PlannerSpec, "PresetComms": preset.PresetComms,
-            "Suite": suite.Suite}
+            "Suite": suite.Suite, "BodyVariant": suite.BodyVariant}
 
 
 #: Names of the schema tables a marker may name.
 TABLES = ("Scenario", "ArenaSpec", "SimSpec", "RobotGroupSpec", "HeadingSpec", "DriveSpec", "TargetSpec", "VdpObstacleSpec",
-          "SearchSpec", "CommsSpec", "CouplingSpec", "Preset", "PlannerSpec", "PresetComms", "Suite")
+          "SearchSpec", "CommsSpec", "CouplingSpec", "Preset", "PlannerSpec", "PresetComms", "Suite",
+          "BodyVariant")
 
 
 def _meta(tp: Any) -> list[Any]:
