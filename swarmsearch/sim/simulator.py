@@ -27,37 +27,30 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..dynamics import integrate
-from ..dynamics import oscillators as osc
-from ..dynamics.network import network_rk_step
-from ..errors import IntegrationError, OscillatorError, SwarmsearchError
+from ..errors import IntegrationError, SwarmsearchError
 from ..schema.spec import Scenario
 from ..targets.discovery import Discovery
 from ..team.comms import CommsState, spread
 from ..team.drive import build_drive, new_drive_state
-from ..team.neighbors import disk_pairs, pair_capacity
-from ..world.contact import resolve_contacts
-from ..team.radio import I_FILLED, I_HEAD
 from ..team.heading import embed
-from ..team.planners import Controller, OscillatorController, make_controller
+from ..team.planners import Controller, make_controller
 from ..team.steering import coverage_bias_turn
-from ..team.streams import Child, EnvStreams
+from ..team.streams import EnvStreams
 from ..world.arena import Arena
 from ..world.coverage import CoverageGrid
-from .arguments import real_array, seed_value, whole
+from .arguments import real_array, whole
 from .backend import BACKENDS, resolve_backend
+from .contacts import CONTACT_PASSES, START_PASSES, ContactSolver
+from .coupling import LiveCoupling, advance_network, compiled_network, coupled_system, coupling_term
 from .kernels import KERNELS, STATE_DIM, StepActions
 from .model import build_model
 from .recording import Trajectory, record
+from .seeds import check_seed, env_children, generator, sense_streams
 from .state import State
 from .step import BoundKernel, new_scratch
 from .step import step as compiled_step
 
 __all__ = ["BACKENDS", "CONTACT_PASSES", "START_PASSES", "Simulator", "Trajectory", "resolve_backend"]
-
-#: Passes of the contact law per step (each finds the touching pairs anew); they stop when none overlaps.
-CONTACT_PASSES = 200
-#: Passes of the contact law that separate the bodies of random start positions.
-START_PASSES = 2000
 
 class Simulator:
     """Batched simulator of a scenario.
@@ -98,7 +91,7 @@ class Simulator:
         self.backend = resolve_backend(backend)
         self.scenario = scenario
         self.n_envs = whole("n_envs", n_envs, 1)
-        _check_seed(seed, self.n_envs)
+        check_seed(seed, self.n_envs)
         self.seed = seed
         self.dt = float(scenario.sim.dt)
         self.tableau = integrate.get_tableau(scenario.sim.integrator)
@@ -123,9 +116,9 @@ class Simulator:
         self.bias_angle = np.concatenate([np.full(g.count, g.bias_angle, float) for g in groups])
         self._biased = bool(self.bias_gain.any())
         self.controllers: list[Controller] = []
-        self._live_coupling: list[tuple[np.ndarray, float, int] | None] = []
+        self._live_coupling: list[LiveCoupling | None] = []
         for g in groups:
-            system, live = self._coupled_system(g)
+            system, live = coupled_system(scenario.coupling, g)
             self.controllers.append(make_controller(g, self.tableau, system, arena=self.arena))
             self._live_coupling.append(live)
         mirror = np.concatenate([np.full(g.count, c.mirror) for g, c in zip(groups, self.controllers)])
@@ -138,47 +131,12 @@ class Simulator:
                                  drive=build_drive([g.drive for g in groups], [g.count for g in groups]))
         self._compiled_groups = [i for i, ok in enumerate(self.model.compiled) if ok]
         #: per group, the compiled coupled network (hyperchaos) it is advanced with, else None
-        self._networks = [self._network_of(ctrl) for ctrl in self.controllers]
+        self._networks = [compiled_network(ctrl) for ctrl in self.controllers]
         self._kernel = BoundKernel(KERNELS[self.model.kind])
         self._collide = scenario.sim.collisions == "reflect"
-        self._contact_margin = float(max(self.body_radius, 10.0 * self.speed.max(initial=0.0) * self.dt))
         self._static_keys = tuple(vars(self)) + ("_static_keys",)  # what reset() leaves as it is
         self._fresh_sims: dict[int, Simulator] = {}
         self.reset(seed)
-
-    # ------------------------------------------------------------------ setup
-    def _coupled_system(self, group):
-        """The coupled network of a hyperchaos group, and its live-coupling data when coupled over
-        the communication graph: ``(edges (M, 2) local indices, strength, component index)``."""
-        if group.oscillator != "hyperchaos":
-            return None, None
-        c = self.scenario.coupling
-        params = dict(group.params)
-        if group.cells > 1:  # the paper's robot: a network of group.cells cells inside every robot
-            graph = [tuple(e) for e in c.graph] if isinstance(c.graph, tuple) else c.graph
-            system = osc.make("hyperchaos", cells=group.cells, coupling=c.component, strength=c.strength,
-                              graph=graph, **params)
-            return system, None
-        if c.graph == "comms":
-            system = osc.make("hyperchaos", cells=group.count, coupling=c.component, strength=0.0,
-                              graph="complete", **params)
-            return system, (np.asarray(system.edges), float(c.strength), 0 if c.component == "x" else 1)
-        graph = [tuple(e) for e in c.graph] if isinstance(c.graph, tuple) else c.graph
-        system = osc.make("hyperchaos", cells=group.count, coupling=c.component, strength=c.strength,
-                          graph=graph, **params)
-        return system, None
-
-    @staticmethod
-    def _network_of(ctrl: Controller):
-        """The compiled form of a controller's coupled network (:mod:`swarmsearch.dynamics.network`)."""
-        system = getattr(ctrl, "system", None)
-        if type(ctrl) is not OscillatorController or getattr(ctrl, "cells", 1) < 2 or \
-                not hasattr(system, "pack_network"):
-            return None
-        try:
-            return system.pack_network()
-        except OscillatorError:
-            return None
 
     def reset(self, seed: int | Sequence[int] | None = None) -> None:
         """Restart every env from t = 0. A new ``seed`` reseeds; ``None`` keeps the current seed
@@ -188,7 +146,7 @@ class Simulator:
         noise and radio drops from streams of its own, and runs exactly like
         ``Simulator(scenario, n_envs=1, seed=seed[e])``.
         """
-        _check_seed(seed, self.n_envs)
+        check_seed(seed, self.n_envs)
         if seed is not None or not hasattr(self, "_seed_seq"):
             if seed is not None and not isinstance(seed, (int, np.integer)):
                 seeds = [int(s) for s in seed]
@@ -196,22 +154,24 @@ class Simulator:
                     raise SwarmsearchError(f"seed: {len(seeds)} seeds given for {self.n_envs} envs")
                 self.seed = seeds
                 # env e's streams: the three children of SeedSequence(seeds[e]), as spawn(3) makes them
-                self._seed_seq = self._children = [_children(s) for s in seeds]
+                self._seed_seq = self._children = [env_children(s) for s in seeds]
             else:
                 self._seed_seq = np.random.SeedSequence(seed)
                 self.seed = self._seed_seq.entropy if seed is None else seed
                 self._children = tuple(self._seed_seq.spawn(3))
         if isinstance(self._children, list):  # one set of streams per env
-            init = [_generator(c[0].sequence()) for c in self._children]
+            init = [generator(c[0].sequence()) for c in self._children]
             self.noise_rng = EnvStreams([c[1] for c in self._children])  # generators made on first draw
             comms_rng = EnvStreams([c[2] for c in self._children])
         else:
             init_seq, noise_seq, comms_seq = self._children
-            init = [_generator(init_seq)]
-            self.noise_rng = _generator(noise_seq)
-            comms_rng = _generator(comms_seq)
-        self.sense_rng = self._sense_streams()
+            init = [generator(init_seq)]
+            self.noise_rng = generator(noise_seq)
+            comms_rng = generator(comms_seq)
+        self.sense_rng = sense_streams(self._children, self._seed_seq)
         E, N = self.n_envs, self.n_robots
+        if self._collide:
+            self._contact = ContactSolver(self.model, self.body_radius, self.speed.max(initial=0.0) * self.dt, E, N)
         self.time = 0.0
         self.steps_done = 0
         self._reset_at = np.zeros(E, dtype=np.int64)  # steps_done when each env was last reset
@@ -248,9 +208,6 @@ class Simulator:
         self._has_field = bool(self.discovery.has_field.any())
         self._can_search = self.discovery.n_targets > 0 and self.scenario.search.on_found != "release"
         self._scratch = new_scratch(self.model, E)
-        self._contact_counts = np.zeros((E, N), dtype=np.int64)
-        self._contact_capacity = min(pair_capacity(E, N), 4 * E * N + 16)
-        self._verlet, self._verlet_ref = (None, 0), None  # the contact pairs' Verlet list, found on first use
         self._last_actions: StepActions | None = None
         self._flags = {(s, k, b): np.array([s, k, b], dtype=np.int64) for s in (0, 1) for k in (0, 1) for b in (0, 1)}
         self._plain = StepActions(flags=self._flags[0, 0, 0], scale=self._ones, turn=self._zeros, delta=self._no_delta,
@@ -306,61 +263,19 @@ class Simulator:
     def _take_rows(self, idx: np.ndarray, fresh: "Simulator") -> None:
         """Make envs ``idx`` of this simulator the envs of ``fresh`` (same order)."""
         self._pack_states()
-        st, fs = self.state, fresh.state
-        for name in ("positions", "theta", "sigma", "phi", "x", "path_length", "bounces", "covered", "visits",
-                     "footprint", "anchor", "n_covered", "wall_bounces", "contacts", "contact_steps"):
-            getattr(st, name)[idx] = getattr(fs, name)
-        if st.robot_maps.shape[2]:
-            st.robot_maps[idx] = fs.robot_maps
-        if self.model.drive.on[0]:
-            for a, b in zip(st.drive, fs.drive):
-                a[idx] = b
+        self.state.take_rows(idx, fresh.state)
         for gi in range(len(self.states)):
             self.states[gi][idx] = fresh.states[gi]
-        d, fd = self.discovery, fresh.discovery
-        for name in ("found", "found_time", "all_known_time", "searching", "search_target", "search_until",
-                     "sensed_time", "absorbed_time"):
-            getattr(d, name)[idx] = getattr(fd, name)
-        if d.known.base is d._shared and d.sensed.base is d._shared:
-            d._shared[idx] = fd._shared
-        else:
-            d.known[idx], d.sensed[idx] = fd.known, fd.sensed
-        d._pending = int(np.isnan(d.all_known_time).sum())
-        d.events.extend({**ev, "env": int(idx[ev["env"]])} for ev in fd.events)
-        c, fc = self.comms, fresh.comms
-        L = c.latency
-        if L > 0 and c.n_targets > 0:
-            ring, fring = c._work[2:], fc._work[2:]
-            last = (c._iwork[I_HEAD] + c._iwork[I_FILLED] - 1) % L
-            flast = (fc._iwork[I_HEAD] + fc._iwork[I_FILLED] - 1) % L
-            ring[:, idx] = False  # nothing of the old episode is delivered any more
-            if fc._iwork[I_FILLED] > 0:  # the message posted at the fresh env's t = 0, read L updates on
-                ring[last, idx] = fring[flast]
-        c.n_components = c.n_components.copy()
-        c.n_components[idx] = fc.n_components
-        if c.neighbor_counts is not None and fc.neighbor_counts is not None:
-            c.neighbor_counts = c.neighbor_counts.copy()
-            c.neighbor_counts[idx] = fc.neighbor_counts
-        else:
-            c._counted = None
-        d.missed[idx] = fd.missed
-        for streams, fstreams in ((self.noise_rng, fresh.noise_rng), (c.rng, fc.rng), (self.sense_rng, fresh.sense_rng)):
+        self.discovery.take_rows(idx, fresh.discovery)
+        self.comms.take_rows(idx, fresh.comms)
+        for streams, fresh_streams in ((self.noise_rng, fresh.noise_rng), (self.sense_rng, fresh.sense_rng)):
             for j, e in enumerate(idx):
-                streams.items[e] = fstreams.items[j]
+                streams.items[e] = fresh_streams.items[j]
         for j, e in enumerate(idx):
             self.seed[e] = fresh.seed[j]
             self._children[e] = fresh._children[j]
         self._reset_at[idx] = self.steps_done
         self._last_actions = None
-
-    def _sense_streams(self):
-        """The sensing stream (imperfect detection): child 3 of each env's seed sequence, beside the
-        initial-condition, noise and radio streams (children 0-2), so that drawing from it shifts none of
-        them; built when first drawn from."""
-        if isinstance(self._children, list):
-            return EnvStreams([Child(c[0].seed, 3) for c in self._children])
-        seq = self._seed_seq
-        return _generator(np.random.SeedSequence(seq.entropy, spawn_key=tuple(seq.spawn_key) + (3,)))
 
     def _draw_initial(self, rngs: list[np.random.Generator], rows: int) -> tuple[np.ndarray, list[np.ndarray]]:
         """The initial positions ``(k * rows, N, 2)`` and controller states (one ``(k * rows, Ng, d)`` per
@@ -384,25 +299,8 @@ class Simulator:
             else:
                 states.append(np.concatenate([ctrl.initial_state(rng, rows, g.count) for rng in rngs]))
         if self._collide:
-            self._separate(positions)
+            self._contact.separate(positions)
         return positions, states
-
-    def _separate(self, positions: np.ndarray) -> None:
-        """Move the bodies of the start positions ``(E, N, 2)`` apart until none overlaps (the contact law
-        with the headings left out), in place."""
-        E, N = positions.shape[:2]
-        w, r = self.model.walls, self.body_radius
-        counts = np.zeros((E, N), dtype=np.int64)
-        dummy, none = np.zeros((E, N)), np.zeros((0, 0))
-        touched, contacts = np.zeros((E, N), dtype=np.uint8), np.zeros(E, dtype=np.int64)
-        for _ in range(START_PASSES):
-            pairs, n = disk_pairs(positions, 2.0 * r, counts, pair_capacity(E, N))
-            if n == 0 or resolve_contacts(w.walls, w.wi, w.wf, w.cell_start, w.cell_walls, r, pairs, n, positions,
-                                          dummy, dummy, dummy, none, self.model.drive.limited,
-                                          self.model.robots.mirror, touched, contacts, False) == 0:
-                return
-        raise SwarmsearchError(f"robots: cannot place {N} bodies of radius {r:g} m without overlap "
-                               f"(still overlapping after {START_PASSES} passes; fewer robots or a larger arena)")
 
     # ------------------------------------------------------------------ state
     positions = property(lambda self: self.state.positions,
@@ -582,42 +480,7 @@ class Simulator:
         for _ in range(n):
             self._step_once(speed_scale, turn)
             if self._collide:
-                self._resolve_contacts()
-
-    def _resolve_contacts(self) -> None:
-        """Bodies that touch are mirror-mapped off each other (:mod:`swarmsearch.world.contact`), pass after
-        pass until none overlaps. The candidate pairs are a Verlet list found by the radio's cell list:
-        the pairs within ``2 r + m`` (``m``: ten steps of the fastest robot, at least ``r``) of where the
-        robots were when it was found. A pair farther apart then cannot overlap before some robot has
-        moved by ``m / 2`` from there, so the list is found again only when one has (by steps, pushes
-        or positions set from outside)."""
-        st, w, r = self.state, self.model.walls, self.body_radius
-        touched = np.zeros(st.theta.shape, dtype=np.uint8)
-        d = st.drive
-        for k in range(CONTACT_PASSES):
-            self._contact_list()
-            pairs, n = self._verlet
-            if n == 0:
-                break
-            done = resolve_contacts(w.walls, w.wi, w.wf, w.cell_start, w.cell_walls, r, pairs, n, st.positions,
-                                    st.sigma, st.phi, st.theta, d.psi, self.model.drive.limited,
-                                    self.model.robots.mirror, touched, st.contacts, k == 0)
-            if done == 0:
-                break
-        st.contact_steps += touched
-
-    def _contact_list(self) -> None:
-        """Find the Verlet list of :meth:`_resolve_contacts` again where some robot has moved by half the
-        margin since it was found (or it was never found)."""
-        pos, m = self.state.positions, self._contact_margin
-        ref = self._verlet_ref
-        if ref is not None and ref.shape == pos.shape:
-            moved = pos - ref
-            if float(np.max(moved[..., 0] ** 2 + moved[..., 1] ** 2)) <= 0.25 * m * m:
-                return
-        pairs, n = disk_pairs(pos, 2.0 * self.body_radius + m, self._contact_counts, self._contact_capacity)
-        self._contact_capacity = max(self._contact_capacity, pairs.shape[1])
-        self._verlet, self._verlet_ref = (pairs, n), pos.copy()
+                self._contact.resolve(self.state)
 
     def _step_once(self, speed_scale, turn) -> None:
         dt = self.dt
@@ -677,7 +540,8 @@ class Simulator:
             else:
                 with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is reported just below
                     self.states[gi] = ctrl.advance(self.states[gi], dt, self.noise_rng,
-                                                   self._coupling_term(gi, sl, pairs), positions=state.positions[:, sl])
+                                                   coupling_term(self._live_coupling[gi], sl, self.n_envs, pairs),
+                                                   positions=state.positions[:, sl])
                 ok = np.isfinite(self.states[gi]).all()
             if not ok:
                 name = getattr(getattr(ctrl, "system", None), "name", type(ctrl).__name__)
@@ -696,50 +560,9 @@ class Simulator:
         self.state.robot_maps[e, n, fp[valid]] = True
 
     def _advance_network(self, gi: int, sl: slice, ctrl, pairs) -> np.ndarray:
-        """One compiled Runge–Kutta step of a coupled network group (fixed graph, or the live graph:
-        an edge couples in the envs where its two robots are linked this step)."""
-        net, live = self._networks[gi], self._live_coupling[gi]
-        strength, weights = net.strength, net.weights
-        if live is not None:
-            strength, weights = live[1], self._live_weights(gi, sl, pairs)
-        x = np.ascontiguousarray(self.states[gi], dtype=float)
-        out = np.empty_like(x)
-        with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is reported by the caller
-            network_rk_step(net.params, strength, net.comp, net.edges, weights, self.dt * ctrl.time_scale,
-                            self.model.groups.A, self.model.groups.b, x, out)
-        return out
-
-    def _live_weights(self, gi: int, sl: slice, pairs) -> np.ndarray:
-        """``(E, M)``: 1.0 where edge ``m`` of group ``gi``'s network links robots in range in env ``e``."""
-        edges = self._live_coupling[gi][0]
-        weights = np.zeros((self.n_envs, len(edges)))
-        if pairs is None:
-            return weights
-        env, i, j = pairs
-        inside = (i >= sl.start) & (i < sl.stop) & (j >= sl.start) & (j < sl.stop)
-        env, a, b = env[inside], i[inside] - sl.start, j[inside] - sl.start
-        n = sl.stop - sl.start
-        lookup = np.full((n, n), -1, dtype=np.int64)
-        lookup[edges[:, 0], edges[:, 1]] = np.arange(len(edges))
-        lookup[edges[:, 1], edges[:, 0]] = np.arange(len(edges))
-        weights[env, lookup[a, b]] = 1.0
-        return weights
-
-    def _coupling_term(self, gi: int, sl: slice, pairs):
-        """The live coupling term of a group that is not a compiled network, for its ``advance``."""
-        live = self._live_coupling[gi]
-        if live is None or pairs is None:
-            return None
-        edges, strength, comp = live
-        weights = self._live_weights(gi, sl, pairs)
-        from ..dynamics.oscillators.coupled import diffusive_coupling
-
-        def term(x: np.ndarray) -> np.ndarray:
-            out = np.zeros_like(x)
-            out[..., comp] = diffusive_coupling(x, edges, weights, strength)
-            return out
-
-        return term
+        """One compiled Runge–Kutta step of a coupled network group (:func:`~swarmsearch.sim.coupling.advance_network`)."""
+        return advance_network(self._networks[gi], self._live_coupling[gi], self.states[gi], self.dt * ctrl.time_scale,
+                               self.model.groups.A, self.model.groups.b, sl, pairs)
 
     # ------------------------------------------------------------------ recording
     def run(self, n_steps: int, record_every: int = 1, progress: bool = False) -> Trajectory:
@@ -750,28 +573,6 @@ class Simulator:
             The :class:`~swarmsearch.sim.recording.Trajectory` of the samples.
         """
         return record(self, whole("n_steps", n_steps, 0), whole("record_every", record_every, 1), progress)
-
-
-def _generator(seq: np.random.SeedSequence) -> np.random.Generator:
-    return np.random.Generator(np.random.PCG64(seq))
-
-
-def _check_seed(seed, n_envs: int) -> None:
-    """``None``, a seed, or ``n_envs`` seeds (:func:`~swarmsearch.sim.arguments.seed_value`)."""
-    if seed is None or isinstance(seed, (int, np.integer)):
-        if seed is not None:
-            seed_value("seed", seed)
-        return
-    if isinstance(seed, (str, bytes, float, complex)) or not hasattr(seed, "__len__"):
-        raise SwarmsearchError(f"seed must be a whole number >= 0, a list of {n_envs} of them, or None; got {seed!r}")
-    for s in seed:
-        seed_value("seed", s)
-
-
-def _children(seed: int) -> tuple[Child, Child, Child]:
-    """The initial-condition, noise and radio streams of an env seeded ``seed``: the children
-    ``SeedSequence(seed).spawn(3)`` would make, built only when drawn from."""
-    return Child(seed, 0), Child(seed, 1), Child(seed, 2)
 
 
 def _as_en(values, n_envs: int, n_robots: int) -> np.ndarray:

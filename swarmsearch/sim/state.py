@@ -52,6 +52,20 @@ class State:
     contacts: np.ndarray
     contact_steps: np.ndarray
 
+    #: the arrays with the env axis first that :meth:`take_rows` copies (``robot_maps`` and ``drive`` aside)
+    ROWS = ("positions", "theta", "sigma", "phi", "x", "path_length", "bounces", "covered", "visits", "footprint",
+            "anchor", "n_covered", "wall_bounces", "contacts", "contact_steps")
+
+    def take_rows(self, idx: np.ndarray, other: "State") -> None:
+        """Make envs ``idx`` ``(k,)`` of this state the k envs of ``other`` (same order), in place."""
+        for name in self.ROWS:
+            getattr(self, name)[idx] = getattr(other, name)
+        if self.robot_maps.shape[2]:
+            self.robot_maps[idx] = other.robot_maps
+        if self.drive.psi.shape[0]:
+            for a, b in zip(self.drive, other.drive):
+                a[idx] = b
+
     def kernel_view(self) -> tuple:
         """The tuple the step kernel reads (and updates in place where it says so)."""
         return (self.positions, self.theta, self.sigma, self.phi, self.x, self.covered, self.visits,

@@ -105,6 +105,20 @@ class Discovery:
         self._sense_rng = rng
         self.missed = np.zeros((E, self.n_targets), dtype=np.int64)
 
+    def take_rows(self, idx: np.ndarray, other: "Discovery") -> None:
+        """Make envs ``idx`` ``(k,)`` the k envs of ``other`` (a discovery of the same scenario, same
+        order): what is found and known, the searches, the event times; ``other``'s events join this
+        one's with their env renumbered."""
+        for name in ("found", "found_time", "all_known_time", "searching", "search_target", "search_until",
+                     "sensed_time", "absorbed_time", "missed"):
+            getattr(self, name)[idx] = getattr(other, name)
+        if self.known.base is self._shared and self.sensed.base is self._shared:
+            self._shared[idx] = other._shared
+        else:
+            self.known[idx], self.sensed[idx] = other.known, other.sensed
+        self._pending = int(np.isnan(self.all_known_time).sum())
+        self.events.extend({**ev, "env": int(idx[ev["env"]])} for ev in other.events)
+
     # ------------------------------------------------------------------ per step, before the move
     def active(self) -> np.ndarray:
         """``(E, N, K + Ko)`` bool: which objects' fields act on which robot."""

@@ -24,7 +24,7 @@ from ..compiled import BoundKernel
 from ..errors import SwarmsearchError
 from .streams import EnvStreams
 from .neighbors import neighbor_counts, neighbor_pairs, pair_capacity
-from .radio import (GROW, I_KEPT, I_LATENCY, I_PAIRS, I_PARENT, NEED_DRAWS, NOT_FINITE, components_kernel,
+from .radio import (GROW, I_FILLED, I_HEAD, I_KEPT, I_LATENCY, I_PAIRS, I_PARENT, NEED_DRAWS, NOT_FINITE, components_kernel,
                     deliver_kernel, radio_kernel, spread_kernel)
 
 __all__ = [
@@ -232,6 +232,29 @@ class CommsState:
         self.n_components = np.full(self.n_envs, self.n_robots, dtype=np.int64)
         self.neighbor_counts: np.ndarray | None = None
         self._counted = None
+
+    def take_rows(self, idx: np.ndarray, other: "CommsState") -> None:
+        """Make envs ``idx`` ``(k,)`` the k envs of ``other`` (same radio, same order, just reset or
+        stepped): nothing of the old episodes is delivered any more, the message ``other`` posted is
+        delivered on its schedule, and each env's drop stream becomes ``other``'s (streams per env)."""
+        L = self.latency
+        if L > 0 and self.n_targets > 0:
+            ring, other_ring = self._work[2:], other._work[2:]
+            last = (self._iwork[I_HEAD] + self._iwork[I_FILLED] - 1) % L
+            other_last = (other._iwork[I_HEAD] + other._iwork[I_FILLED] - 1) % L
+            ring[:, idx] = False
+            if other._iwork[I_FILLED] > 0:  # the message posted at the other env's t = 0, read L updates on
+                ring[last, idx] = other_ring[other_last]
+        self.n_components = self.n_components.copy()
+        self.n_components[idx] = other.n_components
+        if self.neighbor_counts is not None and other.neighbor_counts is not None:
+            self.neighbor_counts = self.neighbor_counts.copy()
+            self.neighbor_counts[idx] = other.neighbor_counts
+        else:
+            self._counted = None
+        if isinstance(self.rng, EnvStreams):
+            for j, e in enumerate(idx):
+                self.rng.items[e] = other.rng.items[j]
 
     def graph(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The step's graph: disk pairs thinned by drops (draws from the rng when drop > 0).

@@ -1,0 +1,52 @@
+"""The simulator's seeds: one seed for the batch, or one per env, and the random streams spawned from it.
+
+Every simulator has one seed sequence per purpose — initial conditions (child 0), controller noise
+(child 1), radio drops (child 2) and imperfect sensing (child 3) — so that drawing more from one shifts
+none of the others. Seeded per env (a sequence of E ints), env ``e`` has its own four, the children of
+``SeedSequence(seed[e])``, and runs exactly like a one-env simulator seeded ``seed[e]``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import SwarmsearchError
+from ..team.streams import Child, EnvStreams
+from .arguments import seed_value
+
+__all__ = ["check_seed", "env_children", "generator", "sense_streams"]
+
+
+def generator(seq: np.random.SeedSequence) -> np.random.Generator:
+    """The generator of a seed sequence (PCG64, as ``numpy.random.default_rng`` makes it)."""
+    return np.random.Generator(np.random.PCG64(seq))
+
+
+def check_seed(seed, n_envs: int) -> None:
+    """``None``, a seed, or ``n_envs`` seeds (:func:`~swarmsearch.sim.arguments.seed_value`).
+
+    Raises:
+        SwarmsearchError: anything else.
+    """
+    if seed is None or isinstance(seed, (int, np.integer)):
+        if seed is not None:
+            seed_value("seed", seed)
+        return
+    if isinstance(seed, (str, bytes, float, complex)) or not hasattr(seed, "__len__"):
+        raise SwarmsearchError(f"seed must be a whole number >= 0, a list of {n_envs} of them, or None; got {seed!r}")
+    for s in seed:
+        seed_value("seed", s)
+
+
+def env_children(seed: int) -> tuple[Child, Child, Child]:
+    """The initial-condition, noise and radio streams of an env seeded ``seed``: the children
+    ``SeedSequence(seed).spawn(3)`` would make, built only when drawn from."""
+    return Child(seed, 0), Child(seed, 1), Child(seed, 2)
+
+
+def sense_streams(children, seed_seq: np.random.SeedSequence | None):
+    """The sensing stream (imperfect detection): child 3 of each env's seed sequence (``children`` a
+    list of :func:`env_children`), or of the batch's ``seed_seq``; built when first drawn from."""
+    if isinstance(children, list):
+        return EnvStreams([Child(c[0].seed, 3) for c in children])
+    return generator(np.random.SeedSequence(seed_seq.entropy, spawn_key=tuple(seed_seq.spawn_key) + (3,)))
