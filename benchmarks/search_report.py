@@ -1,12 +1,19 @@
-"""The chaotic-search results report: T90 against Koopman, time to all targets, redundancy and
-unpredictability per planner, team size and arena, from the results.json of bench runs.
+"""The chaotic-search results report: T90 against Koopman, time to all targets, redundancy at 90 %
+coverage and unpredictability per planner, team size and arena, from the results.json of bench runs.
 
     python benchmarks/search_report.py docs/results/search-solo docs/results/search-team \
         docs/results/search-sharing --out docs/results/search
+    python benchmarks/search_report.py docs/results/search-scale --out docs/results/scale \
+        --strategies lorenz-frontier lorenz-swarm
 
-writes ``report.md`` and ``tradeoff.png`` (coverage speed, Koopman T90 / T90, against the entropy rate of
-the coarse-grained cell sequence) into ``--out``. A configuration whose runs did not all reach 90 %
-is reported with the count that did; its median T90 counts the others as not reached (``>`` the run).
+writes ``report.md``, ``tradeoff.png`` (coverage speed, Koopman T90 / T90, against the entropy rate of
+the coarse-grained cell sequence, one panel per team size) and ``scaling.png`` (the T90 ratio to Koopman
+against the team size, one panel per arena) into ``--out``. A configuration whose runs did not all
+reach 90 % is reported with the count that did; its median T90 counts the others as not reached (``>``
+the run). With ``--strategies``, a last section checks the targets of the team strategies: T90 <= 0.7x
+Koopman at every team size (open square and cluttered arena), entropy rate >= 1 bit, all targets found
+sooner than billiard and random walk at every size, redundancy at 90 % coverage growing less than linearly
+with the team (the slope of log redundancy against log team size below 1).
 """
 
 from __future__ import annotations
@@ -53,7 +60,10 @@ def summarise(rows: list[dict]) -> dict:
         t90, n90 = median_reached([_f(r["t90"]) for r in rs], horizon)
         tall, nall = median_reached([_f(r["t_all_targets"]) for r in rs], horizon)
         koop = _f(rs[0]["koopman_t90"])
+        red90 = [_f(r.get("redundancy_90")) for r in rs]
+        red90 = [v for v in red90 if math.isfinite(v)]
         out[key] = {
+            "red90": statistics.median(red90) if red90 else math.nan, "n_red90": len(red90),
             "n": len(rs), "t90": t90, "n90": n90, "ratio": t90 / koop if math.isfinite(t90) else math.nan, "koopman": koop,
             "t_all": tall, "n_all": nall, "targets": any(int(r["n_targets"] or 0) > 0 for r in rs),
             "redundancy": statistics.mean(_f(r["redundancy"]) for r in rs),
@@ -70,32 +80,96 @@ def _t(v: float, n: int, total: int, horizon: float) -> str:
     return s if n == total else f"{s} ({n}/{total})"
 
 
-def write(summary: dict, out: Path, command: str) -> None:
+def write(summary: dict, out: Path, command: str, strategies: list[str] | None = None) -> None:
     out.mkdir(parents=True, exist_ok=True)
     lines = ["# Chaotic search results", "", f"Made by `{command}` from the bench results named there.", "",
              "T90: median time to 90 % coverage over the seeds (a run that never reached it counts as beyond "
              "the horizon; `(k/n)`: k of n runs reached it); ratio: T90 / Koopman's T90 for that team "
              "(< 1 is faster than random search); all targets: median time to find every target; "
-             "redundancy: mean visits per covered cell; H: entropy rate of the coarse-grained cell "
+             "redundancy: mean visits per covered cell at the end of the run; at 90 %: the same when the "
+             "team first covered 90 % (median of the runs that did; teams compared at equal coverage); "
+             "H: entropy rate of the coarse-grained cell "
              "sequence [bits per transition] (higher is less predictable).", ""]
     for scenario in sorted({k[0] for k in summary}):
         lines += [f"## {scenario}", ""]
         for source in sorted({k[3] for k in summary if k[0] == scenario}):
             keys = sorted((k for k in summary if k[0] == scenario and k[3] == source), key=lambda k: (k[1], k[2]))
             lines += [f"### {source}", "", "| robots | planner | T90 [s] | ratio to Koopman | all targets [s] | "
-                      "redundancy | H [bits] | coverage |", "|---|---|---|---|---|---|---|---|"]
+                      "redundancy at 90 % | redundancy | H [bits] | coverage |", "|---|---|---|---|---|---|---|---|---|"]
             for k in keys:
                 s = summary[k]
                 ratio = f"{s['ratio']:.2f}" if math.isfinite(s["ratio"]) else "—"
                 tall = _t(s["t_all"], s["n_all"], s["n"], s["horizon"]) if s["targets"] else "—"
+                red90 = "—" if not math.isfinite(s["red90"]) else (
+                    f"{s['red90']:.2f}" + ("" if s["n_red90"] == s["n"] else f" ({s['n_red90']}/{s['n']})"))
                 lines.append(f"| {k[1]} | {k[2]} | {_t(s['t90'], s['n90'], s['n'], s['horizon'])} | {ratio} | {tall} | "
-                             f"{s['redundancy']:.2f} | {s['entropy']:.2f} | {s['coverage']:.3f} |")
+                             f"{red90} | {s['redundancy']:.2f} | {s['entropy']:.2f} | {s['coverage']:.3f} |")
             lines.append("")
     lines += ["## Coverage speed against unpredictability", "", "![trade-off](tradeoff.png)", "",
-              "Each point is one planner at one team size in one arena: Koopman's T90 divided by the "
-              "planner's T90 (higher is faster) against the entropy rate H (higher is less predictable).", ""]
+              "Each point is one planner in one arena, one panel per team size: Koopman's T90 divided by the "
+              "planner's T90 (higher is faster) against the entropy rate H (higher is less predictable).", "",
+              "## T90 against the team size", "", "![scaling](scaling.png)", "",
+              "T90 / Koopman's T90 for the same team (lower is faster; dotted: random search, dashed: 0.7), one "
+              "panel per arena; a configuration whose median run did not reach 90 % is left out.", ""]
+    if strategies:
+        lines += targets(summary, strategies)
     (out / "report.md").write_text("\n".join(lines))
     _plot(summary, out / "tradeoff.png")
+    _plot_scaling(summary, out / "scaling.png")
+
+
+def _slope(sizes: list[int], values: list[float]) -> float:
+    """Least-squares slope of log(value) against log(size)."""
+    x, y = [math.log(s) for s in sizes], [math.log(v) for v in values]
+    mx, my = statistics.mean(x), statistics.mean(y)
+    return sum((a - mx) * (b - my) for a, b in zip(x, y)) / sum((a - mx) ** 2 for a in x)
+
+
+def targets(summary: dict, strategies: list[str]) -> list[str]:
+    """The targets section: for each strategy and arena, which of the targets hold (computed, not typed)."""
+    lines = ["## Targets", "",
+             "Computed from the tables above (medians over the seeds). T90: T90 <= 0.7x Koopman at every team "
+             "size (the target is set for the open square and the cluttered arena; the office is shown too); "
+             "H: the lowest entropy rate over the sizes (target >= 1.0 bit); all targets: found sooner than by "
+             "both billiard and random walk at every size (a run that did not find them all counts as beyond "
+             "the horizon); redundancy: slope of log(redundancy at 90 %) against log(team size) (target < 1, "
+             "sub-linear).", "",
+             "| arena | strategy | worst T90 ratio (size) | T90 <= 0.7x | min H [bits] | all targets sooner | "
+             "redundancy slope |", "|---|---|---|---|---|---|---|"]
+    for scenario, source in sorted({(k[0], k[3]) for k in summary}):
+        for p in strategies:
+            keys = sorted((k for k in summary if k[0] == scenario and k[3] == source and k[2] == p),
+                          key=lambda k: k[1])
+            if not keys:
+                continue
+            ratios = [(summary[k]["ratio"] if math.isfinite(summary[k]["ratio"]) else math.inf, k[1]) for k in keys]
+            worst = max(ratios)
+            ent = min(summary[k]["entropy"] for k in keys)
+            beats, judged = [], False
+            for k in keys:
+                mine = summary[k]
+                if not mine["targets"]:
+                    continue
+                judged = True
+                others = [summary.get((k[0], k[1], b, k[3])) for b in ("billiard", "random_walk")]
+                if any(o is None for o in others):
+                    beats.append(f"{k[1]}: no baseline")
+                    continue
+                if not all(mine["t_all"] < o["t_all"] for o in others):
+                    beats.append(f"not at {k[1]}")
+            tall = "—" if not judged else ("yes" if not beats else "no (" + ", ".join(beats) + ")")
+            red = [(k[1], summary[k]["red90"]) for k in keys if math.isfinite(summary[k]["red90"])]
+            slope = _slope([a for a, _ in red], [b for _, b in red]) if len(red) >= 2 else math.nan
+            w = "never" if not math.isfinite(worst[0]) else f"{worst[0]:.2f}"
+            sl = "—" if not math.isfinite(slope) else f"{slope:.2f}"
+            lines.append(f"| {scenario} ({source}) | {p} | {w} ({worst[1]}) | {'yes' if worst[0] <= 0.7 else 'no'} | "
+                         f"{ent:.2f} | {tall} | {sl} |")
+    lines.append("")
+    return lines
+
+
+def _marker(scenario: str) -> str:
+    return "o" if scenario.startswith("open-square") else {"cluttered": "s", "office": "^"}.get(scenario, "x")
 
 
 def _plot(summary: dict, path: Path) -> None:
@@ -104,22 +178,62 @@ def _plot(summary: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=90)
+    sizes = sorted({k[1] for k in summary})
+    cols = min(len(sizes), 3)
+    rows = -(-len(sizes) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows + 0.6), dpi=90, squeeze=False,
+                             sharex=True, sharey=True)
     planners = sorted({k[2] for k in summary})
-    markers = {"open-square": "o", "cluttered": "s", "office": "^"}
     colours = plt.cm.tab10.colors
-    for i, p in enumerate(planners):
-        for k, s in summary.items():
-            if k[2] != p or not math.isfinite(s["ratio"]) or s["ratio"] <= 0:
-                continue
-            ax.scatter(s["entropy"], 1.0 / s["ratio"], marker=markers.get(k[0], "x"), color=colours[i % 10],
-                       label=p if k == min(kk for kk in summary if kk[2] == p) else None, alpha=0.8)
-    ax.axhline(1.0, color="0.5", ls=":", lw=1)
-    ax.set_xlabel("entropy rate H [bits per transition]  (unpredictability)")
-    ax.set_ylabel("Koopman T90 / T90  (coverage speed)")
-    ax.set_title("markers: o open square, s cluttered, ^ office; dotted: random search", fontsize=8)
-    ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
+    for ax, n in zip(axes.flat, sizes):
+        for i, p in enumerate(planners):
+            pts = [(k, s) for k, s in summary.items() if k[1] == n and k[2] == p and math.isfinite(s["ratio"])
+                   and s["ratio"] > 0]
+            for j, (k, s) in enumerate(pts):
+                ax.scatter(s["entropy"], 1.0 / s["ratio"], marker=_marker(k[0]), color=colours[i % 10],
+                           label=p if j == 0 and n == sizes[0] else None, alpha=0.8)
+        ax.axhline(1.0, color="0.5", ls=":", lw=1)
+        ax.set_title(f"{n} robot{'s' if n > 1 else ''}", fontsize=9)
+    for ax in axes.flat[len(sizes):]:
+        ax.axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel("entropy rate H [bits per transition]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("Koopman T90 / T90")
+    fig.suptitle("coverage speed against unpredictability; markers: o open square, s cluttered, ^ office; "
+                 "dotted: random search", fontsize=9)
+    fig.legend(fontsize=7, ncol=min(len(planners), 6), loc="lower center")
+    fig.tight_layout(rect=(0, 0.06 if len(planners) <= 6 else 0.1, 1, 0.96))
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _plot_scaling(summary: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    arenas = sorted({k[0] for k in summary})
+    planners = sorted({k[2] for k in summary})
+    fig, axes = plt.subplots(1, len(arenas), figsize=(4.4 * len(arenas), 3.8), dpi=90, squeeze=False, sharey=True)
+    colours = plt.cm.tab10.colors
+    for ax, a in zip(axes[0], arenas):
+        for i, p in enumerate(planners):
+            pts = sorted((k[1], s["ratio"]) for k, s in summary.items() if k[0] == a and k[2] == p
+                         and math.isfinite(s["ratio"]))
+            if pts:
+                ax.plot([x for x, _ in pts], [y for _, y in pts], marker="o", ms=3, color=colours[i % 10],
+                        label=p if a == arenas[0] else None)
+        ax.axhline(1.0, color="0.5", ls=":", lw=1)
+        ax.axhline(0.7, color="0.3", ls="--", lw=1)
+        ax.set_xscale("log", base=2)
+        ax.set_yscale("log")
+        ax.set_title(a, fontsize=9)
+        ax.set_xlabel("robots")
+    axes[0, 0].set_ylabel("T90 / Koopman's T90")
+    fig.legend(fontsize=7, ncol=min(len(planners), 8), loc="lower center")
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
     fig.savefig(path)
     plt.close(fig)
 
@@ -128,10 +242,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("dirs", nargs="+", type=Path, help="bench output directories (with results.csv)")
     ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--strategies", nargs="*", default=[], help="planners whose targets are checked")
     args = ap.parse_args()
     command = "python benchmarks/search_report.py " + " ".join(str(d) for d in args.dirs) + f" --out {args.out}"
-    write(summarise(load(args.dirs)), args.out, command)
-    print(f"wrote {args.out / 'report.md'} and {args.out / 'tradeoff.png'}")
+    if args.strategies:
+        command += " --strategies " + " ".join(args.strategies)
+    write(summarise(load(args.dirs)), args.out, command, args.strategies)
+    print(f"wrote {args.out / 'report.md'}, {args.out / 'tradeoff.png'} and {args.out / 'scaling.png'}")
 
 
 if __name__ == "__main__":

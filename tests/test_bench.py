@@ -353,3 +353,35 @@ def test_rows_record_the_communication_topology_over_time():
     # a complete graph of 4 nodes has algebraic connectivity 4
     assert together["connectivity"] == pytest.approx(4.0)
     assert len(together["components_curve"]) == len(together["curve"])
+
+
+def test_redundancy_at_90_percent_is_taken_when_the_team_first_covers_90_percent(tmp_path):
+    suite = tmp_path / "s.toml"
+    suite.write_text('scenarios = ["open-square"]\nplanners = ["billiard"]\nrobots = [16]\nseeds = 1\n'
+                     'duration = 160.0\ndt = 0.05\n')
+    job = build_jobs([str(suite)])[0][0]
+    row = run_job(job)
+    sim = Simulator(job.variant(), seed=job.seed)
+    free = sim.grid.free_mask
+    while sim.coverage[0] < 0.9:
+        sim.step()
+    assert row["t90"] == pytest.approx(sim.time)
+    expected = sim.visits[0][free].sum() / sim.covered[0][free].sum()
+    assert row["redundancy_90"] == pytest.approx(expected, rel=1e-12)
+    assert 1.5 < row["redundancy_90"] < row["redundancy"]          # fewer visits per cell than at the end
+
+
+def test_a_suite_may_set_a_duration_per_team_size(tmp_path):
+    from swarmsearch.bench.suite import SuiteError, build_jobs, load_suite
+
+    good = tmp_path / "s.toml"
+    good.write_text('scenarios = ["open-square"]\nplanners = ["billiard"]\nrobots = [1, 8]\nseeds = 1\n'
+                    'durations = [300.0, 40.0]\n')
+    jobs, _ = build_jobs([str(good)])
+    assert sorted((j.team, j.duration) for j in jobs) == [(1, 300.0), (8, 40.0)]
+    jobs, _ = build_jobs([str(good)], duration=5.0)                 # --duration overrides them
+    assert {j.duration for j in jobs} == {5.0}
+    bad = tmp_path / "b.toml"
+    bad.write_text('scenarios = ["open-square"]\nrobots = [1, 8]\ndurations = [300.0]\n')
+    with pytest.raises(SuiteError, match="durations: 1 durations for 2 team sizes"):
+        load_suite(str(bad))

@@ -28,8 +28,8 @@ __all__ = ["Job", "COLUMNS", "KEY", "derive_seed", "with_planner", "with_robots"
 KEY: tuple[str, ...] = ("scenario", "planner", "robots", "seed")
 COLUMNS: tuple[str, ...] = KEY + (
     "body", "coverage", "t50", "t90", "t99", "targets_found", "t_first_target", "t_all_targets", "t_all_known",
-    "redundancy", "uniformity", "entropy_rate", "path_length", "wall_time", "koopman_t90", "sweep_t90",
-    "components", "connectivity", "bounces", "status", "error")
+    "redundancy", "redundancy_90", "uniformity", "entropy_rate", "path_length", "wall_time", "koopman_t90",
+    "sweep_t90", "components", "connectivity", "bounces", "status", "error")
 #: Points of the recorded coverage curve C(t).
 CURVE_POINTS = 200
 #: Side of the entropy rate's coarse cells, in sensor radii (4 r: two footprint widths).
@@ -236,14 +236,17 @@ def measure(sim, steps: int, advance: Callable[[], None] | None = None) -> dict:
     topo_at = set(pick.tolist())
     topo: list[dict] = [_topology(sim)] if 0 in topo_at else []
     advance = advance or sim.step
+    free = g.free_mask
+    red90 = math.nan  # redundancy when the coverage first reaches 90 %
     for k in range(1, steps + 1):
         advance()
         cov[k] = sim.coverage[0]
+        if cov[k] >= 0.9 - 1e-12 and red90 != red90:
+            red90 = mx.redundancy(sim.visits[0][free], sim.covered[0][free])
         cells[k] = mx.coarse_cells(sim.positions[0], sim.arena.bounds, coarse)
         if k in topo_at:
             topo.append(_topology(sim))
     t = np.arange(steps + 1) * sim.dt
-    free = g.free_mask
     visits = sim.visits[0]
     d = sim.discovery
     ft, kt = d.found_time[0], d.all_known_time[0]
@@ -260,6 +263,7 @@ def measure(sim, steps: int, advance: Callable[[], None] | None = None) -> dict:
         "t_all_targets": float(ft.max()) if d.n_targets and d.found[0].all() else float("nan"),
         "t_all_known": float(kt.max()) if d.n_targets and np.isfinite(kt).all() else float("nan"),
         "redundancy": mx.redundancy(visits[free], sim.covered[0][free]),
+        "redundancy_90": red90,
         "uniformity": mx.uniformity(visits[free]),
         "entropy_rate": mx.entropy_rate(cells),
         "path_length": float(sim.path_length[0].sum()),
@@ -326,7 +330,7 @@ def run_job(job: Job) -> dict:
         return row
     visits, free = m.pop("visits"), m.pop("free")
     for k in ("coverage", "t50", "t90", "t99", "t_first_target", "t_all_targets", "t_all_known", "redundancy",
-              "uniformity", "entropy_rate", "path_length", "koopman_t90", "sweep_t90", "components", "connectivity"):
+              "redundancy_90", "uniformity", "entropy_rate", "path_length", "koopman_t90", "sweep_t90", "components", "connectivity"):
         m[k] = _num(m[k])
     row.update(m)
     row.update(status="ok", error="", wall_time=time.perf_counter() - t0)

@@ -4,7 +4,9 @@ Definitions (M free coverage cells, ``v_c`` the visit count of free cell c, ``C(
 fraction):
 
 * ``t50``, ``t90``, ``t99``: the first sampled time with ``C(t) >= 0.5, 0.9, 0.99`` (NaN if never);
-* ``redundancy``: mean visits per covered cell ``Σ v_c / #{c: covered}``;
+* ``redundancy``: mean visits per covered cell ``Σ v_c / #{c: covered}``; ``redundancy_90`` (a column of
+  the job, :func:`swarmsearch.bench.jobs.measure`) is the same at the first step with ``C(t) >= 0.9``,
+  so that teams are compared at equal coverage (Koopman's random search: ``ln 10 / 0.9 = 2.56``);
 * ``uniformity``: ``1 − G`` with ``G`` the Gini coefficient of the visit counts over all free cells
   (unvisited cells count as 0): 1 when every cell is visited equally often, 0 when one cell takes
   every visit;

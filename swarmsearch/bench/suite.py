@@ -9,6 +9,7 @@ A suite file::
     robots = [1, 4]                     # optional, default: each scenario's own team
     seeds = 3                           # optional, default 3
     duration = 120.0                    # optional, default: each scenario's [sim] duration
+    durations = [600.0, 200.0]          # optional: one per team size of robots, instead of duration
     dt = 0.05                           # optional, default: each scenario's [sim] dt (validated as there)
     [[bodies]]                          # optional: body variants, every run once per variant
     name = "diff-drive"
@@ -91,6 +92,9 @@ def load_suite(name_or_path: str) -> Suite:
     problems = [f"{where}: source: unknown key 'source' (set by the loader)"] if "source" in data else []
     suite, found = validate(Suite, {"name": path.stem, **{k: v for k, v in data.items() if k != "source"}}, where)
     problems += found
+    if suite is not None and suite.durations is not None and len(suite.durations) != len(suite.robots or ()):
+        problems.append(f"{where}: durations: {len(suite.durations)} durations for "
+                        f"{len(suite.robots or ())} team sizes (give one per entry of robots)")
     if problems:
         n = len(problems)
         more = f" (and {n - 1} more problem{'s' if n > 2 else ''})" if n > 1 else ""
@@ -153,8 +157,10 @@ def build_jobs(targets: list[str], planners: list[str] | None = None, robots: li
             for p in p_list:
                 if p is not None:
                     _check_planner(p)  # unknown names fail before anything runs
-            dur = duration or (suite.duration if suite and suite.duration else None) or scenario.sim.duration
-            for r in r_list:
+            dur_all = duration or (suite.duration if suite and suite.duration else None) or scenario.sim.duration
+            per_size = not duration and not robots and suite is not None and suite.durations is not None
+            for ri, r in enumerate(r_list):
+                dur = suite.durations[ri] if per_size else dur_all
                 for p in p_list:
                     for b in b_list:
                         _check_variant(Job(suite_name, scenario, p, r, 0, float(dur), body=b))  # so do invalid variants

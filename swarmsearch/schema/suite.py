@@ -89,6 +89,7 @@ class Suite:
         robots: team sizes (``None``: each scenario's own team).
         seeds: seeds per configuration (``None``: the bench default).
         duration: simulated seconds (``None``: each scenario's ``[sim] duration``).
+        durations: simulated seconds per team size, one per entry of ``robots`` (``None``: ``duration``).
         description: free text.
         source: the file it came from (set by the loader).
         dt: step size applied to every scenario (``None``: each scenario's ``[sim] dt``), validated
@@ -108,6 +109,10 @@ class Suite:
     duration: Optional[Annotated[Number, Field(gt=0.0)]] = Field(
         None, description="simulated seconds per run", json_schema_extra={"doc_default": "each scenario's",
                                                                           "unit": "s"})
+    durations: Optional[Annotated[tuple[Annotated[Number, Field(gt=0.0)], ...], AfterValidator(_non_empty)]] = Field(
+        None, description="simulated seconds per team size, one per entry of `robots` (instead of `duration`; "
+                          "`--duration` and `--robots` on the command line override them)",
+        json_schema_extra={"doc_default": "`duration`", "unit": "s"})
     description: Text = Field("", description="what the suite compares")
     source: Optional[str] = None
     dt: Optional[Annotated[Number, Field(gt=0.0)]] = Field(

@@ -1,0 +1,252 @@
+"""The team strategies' turn rules, compiled (see :mod:`swarmsearch.team.strategies`).
+
+Each kernel adds a turn rate [rad/s] to ``out`` ``(E, N)`` for the robots whose gain is not 0; the
+caller adds ``out`` to the heading offset phi of the step, as it does with the coverage bias. Nothing
+here touches an oscillator.
+
+* :func:`dispersion_add` — away from the robots in radio range, over the radio's pairs (no N x N work);
+* :func:`territory_add` — into the robot's Voronoi cell among the team positions it knows, which it
+  updates first from the robots of its radio component;
+* :func:`frontier_add` — toward the nearest uncovered free cell of its coverage map within a radius and
+  in sight, when its coverage probes see none (the target cell is kept until it is covered).
+
+Turning toward a bearing ``b`` from a heading ``theta`` uses :func:`toward`: ``sin(b - theta)`` while
+the bearing is ahead, the full rate (``+-1``) while it is behind.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..world.mirror import _hits
+from .steering_kernels import probe_uncovered
+
+__all__ = ["dispersion_add", "frontier_add", "territory_add", "toward"]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def toward(bearing: float, heading: float) -> float:
+    """Turn factor in [-1, 1] from ``heading`` toward ``bearing`` [rad]: ``sin(d)`` for ``|d| <= pi/2``,
+    ``sign(sin d)`` beyond (``+1`` exactly behind), ``d = bearing - heading``."""
+    d = bearing - heading
+    s, c = math.sin(d), math.cos(d)
+    if c >= 0.0:
+        return s
+    return 1.0 if s >= 0.0 else -1.0
+
+
+@njit(cache=True, error_model="numpy")
+def dispersion_add(env: np.ndarray, i: np.ndarray, j: np.ndarray, positions: np.ndarray, headings: np.ndarray,
+                   gain: np.ndarray, comm_range: float, push: np.ndarray, out: np.ndarray) -> None:
+    """Add the dispersion turn to ``out``.
+
+    Robot ``n`` sums the unit vectors from each neighbour in range to itself, weighted ``1 - d / range``,
+    into ``R``; its turn is ``gain min(1, |R|) toward(atan2 R, theta)``.
+
+    Args:
+        env, i, j: ``(P,)`` the radio's pairs (robots within range, after drops), ``i != j``.
+        positions: ``(E, N, 2)``; headings: ``(E, N)`` [rad].
+        gain: ``(N,)`` [rad/s]; comm_range: the radio's range [m] (> 0).
+        push: ``(E, N, 2)`` work array (overwritten).
+        out: ``(E, N)`` turn rates, added to.
+    """
+    push[:] = 0.0
+    for p in range(env.shape[0]):
+        e, a, b = env[p], i[p], j[p]
+        if gain[a] == 0.0 and gain[b] == 0.0:
+            continue
+        dx = positions[e, a, 0] - positions[e, b, 0]
+        dy = positions[e, a, 1] - positions[e, b, 1]
+        d = math.hypot(dx, dy)
+        if not d > 0.0:
+            continue
+        w = max(0.0, 1.0 - d / comm_range) / d
+        push[e, a, 0] += w * dx
+        push[e, a, 1] += w * dy
+        push[e, b, 0] -= w * dx
+        push[e, b, 1] -= w * dy
+    for e in range(out.shape[0]):
+        for n in range(out.shape[1]):
+            if gain[n] == 0.0:
+                continue
+            rx, ry = push[e, n, 0], push[e, n, 1]
+            m = math.hypot(rx, ry)
+            if m > 0.0:
+                out[e, n] += gain[n] * min(1.0, m) * toward(math.atan2(ry, rx), headings[e, n])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _mine(qx: float, qy: float, known: np.ndarray, e: int, n: int, px: float, py: float) -> bool:
+    """Whether ``(qx, qy)`` is strictly closer to robot ``n`` (at ``(px, py)``) than to every other
+    position it knows of (``known[e, n, m]``; NaN rows are unknown)."""
+    d0 = (qx - px) ** 2 + (qy - py) ** 2
+    for m in range(known.shape[2]):
+        if m == n:
+            continue
+        d = (qx - known[e, n, m, 0]) ** 2 + (qy - known[e, n, m, 1]) ** 2
+        if d <= d0:  # False for NaN
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _probe_mine(px: float, py: float, t: float, L: float, known: np.ndarray, e: int, n: int, free_mask: np.ndarray,
+                ox: float, oy: float, cell_size: float, nx: int, ny: int) -> float:
+    """1.0 where the probe ``p + L (cos t, sin t)`` is in a free grid cell and in robot ``n``'s cell."""
+    qx, qy = px + L * math.cos(t), py + L * math.sin(t)
+    fx = np.floor((qx - ox) / cell_size)
+    fy = np.floor((qy - oy) / cell_size)
+    if not (fx >= 0.0 and fx < nx and fy >= 0.0 and fy < ny):
+        return 0.0
+    if free_mask[int(fy) * nx + int(fx)] and _mine(qx, qy, known, e, n, px, py):
+        return 1.0
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def territory_add(labels: np.ndarray, positions: np.ndarray, headings: np.ndarray, gain: np.ndarray,
+                  lookahead: np.ndarray, angle: np.ndarray, known: np.ndarray, free_mask: np.ndarray, ox: float,
+                  oy: float, cell_size: float, nx: int, ny: int, out: np.ndarray) -> None:
+    """Update the known team positions and add the territory turn to ``out``.
+
+    First each robot of a territory group learns the present position of every robot of its radio
+    component (``labels``; ``None`` rows: only its own). Then it probes its Voronoi cell at
+    ``p + lookahead (cos t, sin t)``, ``t = theta + angle, theta, theta - angle``: a probe is *mine* (1)
+    in a free grid cell closer to the robot than to any other position it knows; the turn is
+    ``gain (u_left - u_right) (1 - u_ahead)``.
+
+    Args:
+        labels: ``(E, N)`` component labels of the last radio update, or ``(0, 0)`` for none.
+        positions: ``(E, N, 2)``; headings: ``(E, N)``.
+        gain, lookahead, angle: ``(N,)``.
+        known: ``(E, N, N, 2)`` robot ``n``'s last known position of robot ``m`` (updated in place).
+        free_mask, ox, oy, cell_size, nx, ny: the coverage grid.
+        out: ``(E, N)`` turn rates, added to.
+    """
+    E, N = headings.shape
+    have = labels.shape[0] == E
+    for e in range(E):
+        for n in range(N):
+            if gain[n] == 0.0:
+                continue
+            for m in range(N):
+                if m == n or (have and labels[e, m] == labels[e, n]):
+                    known[e, n, m, 0] = positions[e, m, 0]
+                    known[e, n, m, 1] = positions[e, m, 1]
+    for e in range(E):
+        for n in range(N):
+            g = gain[n]
+            if g == 0.0:
+                continue
+            px, py, th, L, a = positions[e, n, 0], positions[e, n, 1], headings[e, n], lookahead[n], angle[n]
+            left = _probe_mine(px, py, th + a, L, known, e, n, free_mask, ox, oy, cell_size, nx, ny)
+            ahead = _probe_mine(px, py, th, L, known, e, n, free_mask, ox, oy, cell_size, nx, ny)
+            right = _probe_mine(px, py, th - a, L, known, e, n, free_mask, ox, oy, cell_size, nx, ny)
+            out[e, n] += g * (left - right) * (1.0 - ahead)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _visible(walls, px: float, py: float, qx: float, qy: float) -> bool:
+    """Whether the segment ``p -> q`` crosses no wall (``walls``: the fields of
+    :class:`~swarmsearch.world.mirror.PackedWalls` ``walls, wi, wf, cell_start, cell_walls``)."""
+    if walls[0].shape[0] == 0:
+        return True
+    t, _ = _hits(walls[0], walls[1], walls[2], walls[3], walls[4], px, py, qx - px, qy - py, -1)
+    return not t <= 1.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _nearest_uncovered(px: float, py: float, radius: float, maps: np.ndarray, e: int, n: int, free_mask: np.ndarray,
+                       ox: float, oy: float, cell_size: float, nx: int, ny: int, walls) -> int:
+    """Flat index of the free cell not in robot ``n``'s map whose centre is nearest ``(px, py)``, within
+    ``radius`` and in sight (no wall between), or -1; searched ring by ring (Chebyshev) outward from the
+    robot's cell."""
+    cx = int(np.floor((px - ox) / cell_size))
+    cy = int(np.floor((py - oy) / cell_size))
+    rings = int(math.ceil(radius / cell_size)) + 1
+    best, best_d2 = -1, radius * radius
+    for k in range(rings + 1):
+        lo = (k - 1.0) * cell_size  # every centre of ring k is at least this far from the robot
+        if lo > 0.0 and lo * lo > best_d2:
+            break
+        for iy in range(cy - k, cy + k + 1):
+            if iy < 0 or iy >= ny:
+                continue
+            edge = iy == cy - k or iy == cy + k
+            step = 1 if edge else 2 * k
+            ix = cx - k
+            while ix <= cx + k:
+                if 0 <= ix < nx:
+                    flat = iy * nx + ix
+                    if free_mask[flat] and not maps[e, n, flat]:
+                        qx = ox + (ix + 0.5) * cell_size
+                        qy = oy + (iy + 0.5) * cell_size
+                        d2 = (qx - px) ** 2 + (qy - py) ** 2
+                        if d2 <= best_d2 and _visible(walls, px, py, qx, qy):
+                            best, best_d2 = flat, d2
+                ix += step
+    return best
+
+
+@njit(cache=True, error_model="numpy")
+def frontier_add(positions: np.ndarray, headings: np.ndarray, gain: np.ndarray, radius: np.ndarray,
+                 lookahead: np.ndarray, angle: np.ndarray, retry: np.ndarray, maps: np.ndarray,
+                 free_mask: np.ndarray, ox: float, oy: float, cell_size: float, nx: int, ny: int,
+                 walls, target: np.ndarray, wait: np.ndarray, out: np.ndarray) -> None:
+    """Add the frontier turn to ``out``.
+
+    A robot whose three coverage probes (those of :func:`~swarmsearch.team.steering_kernels.coverage_bias_one`)
+    all see covered ground heads for ``target[e, n]``, the nearest uncovered free cell of its map within
+    ``radius`` and in sight (found again once that cell is covered, out of reach or out of sight): its turn is
+    ``gain toward(bearing of the cell's centre, theta)``. A search that finds nothing is not repeated for
+    ``retry[n]`` steps.
+
+    Args:
+        positions: ``(E, N, 2)``; headings: ``(E, N)``.
+        gain, radius, lookahead, angle: ``(N,)``; retry: ``(N,)`` int steps.
+        maps: ``(E, N, n_cells)`` bool, the robots' coverage maps.
+        free_mask, ox, oy, cell_size, nx, ny: the grid.
+        walls: ``(walls, wi, wf, cell_start, cell_walls)`` of :class:`~swarmsearch.world.mirror.PackedWalls`.
+        target: ``(E, N)`` int64, the cell headed for (-1: none), updated in place.
+        wait: ``(E, N)`` int64, steps left before a failed search is tried again, updated in place.
+        out: ``(E, N)`` turn rates, added to.
+    """
+    E, N = headings.shape
+    for e in range(E):
+        for n in range(N):
+            g = gain[n]
+            if g == 0.0:
+                continue
+            px, py, th, L = positions[e, n, 0], positions[e, n, 1], headings[e, n], lookahead[n]
+            seen = 0.0
+            for k in range(3):
+                t = th + (1.0 - k) * angle[n]
+                seen += probe_uncovered(px + L * math.cos(t), py + L * math.sin(t), maps, e, n, free_mask, ox, oy,
+                                        cell_size, nx, ny)
+            if seen > 0.0:  # the coverage bias (or the chaotic heading) has uncovered ground at hand
+                target[e, n] = -1
+                continue
+            c = target[e, n]
+            r = radius[n]
+            if c >= 0:
+                qx = ox + (c % nx + 0.5) * cell_size
+                qy = oy + (c // nx + 0.5) * cell_size
+                if maps[e, n, c] or (qx - px) ** 2 + (qy - py) ** 2 > r * r or not _visible(walls, px, py, qx, qy):
+                    c = -1
+            if c < 0:
+                if wait[e, n] > 0:
+                    wait[e, n] -= 1
+                    target[e, n] = -1
+                    continue
+                c = _nearest_uncovered(px, py, r, maps, e, n, free_mask, ox, oy, cell_size, nx, ny, walls)
+                if c < 0:
+                    wait[e, n] = retry[n]
+            target[e, n] = c
+            if c < 0:
+                continue
+            qx = ox + (c % nx + 0.5) * cell_size
+            qy = oy + (c // nx + 0.5) * cell_size
+            out[e, n] += g * toward(math.atan2(qy - py, qx - px), th)
