@@ -1,7 +1,7 @@
 """The compiled step: one call moves every robot of every env (numba).
 
-For each robot, one call of ``KERNELS[kind](walls, free, grid, robots, groups, dt, max_bounces, state,
-actions, out, scratch, drive, drive_state)`` does:
+For each robot, one call of ``KERNELS[kind](pack, dt, max_bounces, state, actions, out, drive_state)``
+(``pack``: the static arguments in one struct, :mod:`swarmsearch.sim.pack`) does:
 
 1. (with actions) ``phi += turn dt`` and the heading ``theta = sigma gain raw + phi`` (eqs. 7–10);
 2. the chord ``v dt (cos theta, sin theta)`` (or a step given by the caller when target fields or
@@ -256,43 +256,51 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
 
 
 @njit(cache=True, error_model="numpy")
-def _step_mixed(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, -1)
+def _step_mixed(pk, dt, max_bounces, state, act, out, dst):
+    _step_impl(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+               pk.drive, dst, -1)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_lorenz(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, 0)
+def _step_lorenz(pk, dt, max_bounces, state, act, out, dst):
+    _step_impl(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+               pk.drive, dst, 0)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_arnold(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, 1)
+def _step_arnold(pk, dt, max_bounces, state, act, out, dst):
+    _step_impl(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+               pk.drive, dst, 1)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_rossler(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, 2)
+def _step_rossler(pk, dt, max_bounces, state, act, out, dst):
+    _step_impl(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+               pk.drive, dst, 2)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_nscroll(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, 3)
+def _step_nscroll(pk, dt, max_bounces, state, act, out, dst):
+    _step_impl(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+               pk.drive, dst, 3)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_hamilton(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, 4)
+def _step_hamilton(pk, dt, max_bounces, state, act, out, dst):
+    _step_impl(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+               pk.drive, dst, 4)
 
 
 @njit(cache=True, error_model="numpy")
-def _step_vanderpol(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, 5)
+def _step_vanderpol(pk, dt, max_bounces, state, act, out, dst):
+    _step_impl(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+               pk.drive, dst, 5)
 
 
 #: The step kernel compiled for each oscillator kind (``-1``: any mix, read per group), called as
-#: ``KERNELS[model.kind](walls, free, grid, robots, groups, dt, max_bounces, state, actions, out, scratch,
-#: drive, drive_state)``.
+#: ``KERNELS[model.kind](pack, dt, max_bounces, state, actions, out, drive_state)``, ``pack`` the
+#: :class:`~swarmsearch.sim.pack.StepPack` of the model's walls, free space, grid, robot and group
+#: tables, drive limits and the scratch arrays.
 KERNELS = {-1: _step_mixed, LORENZ: _step_lorenz, ARNOLD: _step_arnold, ROSSLER: _step_rossler,
            NSCROLL: _step_nscroll, HAMILTON: _step_hamilton, VANDERPOL: _step_vanderpol}
 

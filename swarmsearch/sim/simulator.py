@@ -44,6 +44,7 @@ from .contacts import CONTACT_PASSES, START_PASSES, ContactSolver
 from .coupling import LiveCoupling, advance_network, compiled_network, coupled_system, coupling_term
 from .kernels import KERNELS, STATE_DIM, StepActions
 from .model import build_model
+from .pack import StepPack, step_pack
 from .recording import Trajectory, record
 from .seeds import check_seed, env_children, generator, sense_streams
 from .state import State
@@ -138,6 +139,13 @@ class Simulator:
         self._fresh_sims: dict[int, Simulator] = {}
         self.reset(seed)
 
+    def __getstate__(self) -> dict:
+        """Copies and pickles leave the compiled :class:`~swarmsearch.sim.pack.StepPack` behind (the copy
+        makes its own on its first step)."""
+        state = self.__dict__.copy()
+        state["_pack"] = None
+        return state
+
     def reset(self, seed: int | Sequence[int] | None = None) -> None:
         """Restart every env from t = 0. A new ``seed`` reseeds; ``None`` keeps the current seed
         sequence(s), so ``reset()`` replays the same run.
@@ -208,6 +216,7 @@ class Simulator:
         self._has_field = bool(self.discovery.has_field.any())
         self._can_search = self.discovery.n_targets > 0 and self.scenario.search.on_found != "release"
         self._scratch = new_scratch(self.model, E)
+        self._pack: StepPack | None = None  # the kernel's static arguments, made on the first step
         self._last_actions: StepActions | None = None
         self._flags = {(s, k, b): np.array([s, k, b], dtype=np.int64) for s in (0, 1) for k in (0, 1) for b in (0, 1)}
         self._plain = StepActions(flags=self._flags[0, 0, 0], scale=self._ones, turn=self._zeros, delta=self._no_delta,
@@ -520,7 +529,9 @@ class Simulator:
             if not bent and kernel_turn:
                 self._last_actions = actions
         scratch = self._scratch
-        out = compiled_step(model, state, actions, scratch, self.arena.contains_fast, self._kernel)
+        if self._pack is None:
+            self._pack = step_pack(model, scratch)
+        out = compiled_step(model, state, actions, scratch, self.arena.contains_fast, self._kernel, self._pack)
         self.time = (self.steps_done + 1) * dt
         self.steps_done += 1
         disc.observe(self)

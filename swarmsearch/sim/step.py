@@ -17,6 +17,7 @@ from ..errors import SwarmsearchError
 from ..world.reflect import repair
 from .kernels import KERNELS, Scratch, StepActions, StepOut, cover_bounced
 from .model import Model
+from .pack import StepPack, step_pack
 from .state import State
 
 __all__ = ["BoundKernel", "Scratch", "StepActions", "StepOut", "new_out", "new_scratch", "step"]
@@ -25,7 +26,7 @@ __all__ = ["BoundKernel", "Scratch", "StepActions", "StepOut", "new_out", "new_s
 def new_out(state: State) -> StepOut:
     """Fresh arrays for the state one step writes."""
     E, N = state.positions.shape[:2]
-    sigma, phi, theta = np.empty((3, E, N))  # three C-contiguous (E, N) rows of one allocation
+    sigma, phi, theta = np.empty((E, N)), np.empty((E, N)), np.empty((E, N))
     # the kernel writes the oscillator rows of the robots it advances (the others' rows are unused)
     return StepOut(pos=np.empty((E, N, 2)), sigma=sigma, phi=phi, theta=theta, x=np.empty_like(state.x))
 
@@ -38,7 +39,8 @@ def new_scratch(model: Model, n_envs: int) -> Scratch:
 
 
 def step(model: Model, state: State, actions: StepActions, scratch: Scratch,
-         inside: Callable[[np.ndarray], np.ndarray], kernel: BoundKernel | None = None) -> StepOut:
+         inside: Callable[[np.ndarray], np.ndarray], kernel: BoundKernel | None = None,
+         pack: StepPack | None = None) -> StepOut:
     """Advance ``state`` by one step of ``model.dt`` in place.
 
     Args:
@@ -49,6 +51,7 @@ def step(model: Model, state: State, actions: StepActions, scratch: Scratch,
             compiled groups stayed finite (``flags[3 + g]``; ``flags[2]`` counts those that did not).
         inside: ``(B, 2) -> (B,)`` bool, the arena's exact free-space test (safety rule).
         kernel: the model's kernel bound by :class:`BoundKernel` (``None``: dispatched each call).
+        pack: :func:`~swarmsearch.sim.pack.step_pack` of ``model`` and ``scratch`` (``None``: made for this call).
 
     Returns:
         The :class:`~swarmsearch.sim.kernels.StepOut` of the step (the new oscillator states in ``x``).
@@ -57,9 +60,9 @@ def step(model: Model, state: State, actions: StepActions, scratch: Scratch,
         SwarmsearchError: a non-finite position or step (nothing is changed then).
     """
     out = new_out(state)
-    (kernel or KERNELS[model.kind])(model.walls, model.free, model.grid, model.robots, model.groups, model.dt,
-                                    model.max_bounces, state.kernel_view(), actions, out, scratch, model.drive,
-                                    state.drive)
+    if pack is None:
+        pack = step_pack(model, scratch)
+    (kernel or KERNELS[model.kind])(pack, model.dt, model.max_bounces, state.kernel_view(), actions, out, state.drive)
     if scratch.flags[0]:
         raise SwarmsearchError("Arena.move: non-finite start or delta")
     if scratch.flags[1]:  # the safety rule for robots that bounced out of certain free space, then their coverage
