@@ -51,21 +51,27 @@ RADIO_RANGE = 5.0
 DSSE_DRONES = [(2 + 5 * i, 5) for i in range(ROBOTS)]
 
 
+#: The clock the rates are read on: ``time.perf_counter`` (wall seconds) or, with ``--clock cpu``,
+#: ``time.process_time`` (this process's CPU seconds: on a machine shared with other jobs, time spent
+#: waiting for a core is not counted, so the ratios between envs hold where wall-clock ones scatter).
+CLOCK = time.perf_counter
+
+
 def _rate(env, steps: int, actions, options: dict | None = None) -> float:
-    """Env steps per second over ``steps`` steps (best of 3 blocks), resets not timed."""
+    """Env steps per second of :data:`CLOCK` over ``steps`` steps (best of 3 blocks), resets not timed."""
     env.reset(seed=0, options=options)
     best = 0.0
     for _ in range(3):
-        done, t0, k = 0.0, time.perf_counter(), 0
+        done, t0, k = 0.0, CLOCK(), 0
         while k < steps:
             a = actions(k)
             _, _, term, trunc, _ = env.step(a)
             k += 1
             if any(term.values()) or any(trunc.values()) or not env.agents:
-                done += time.perf_counter() - t0
+                done += CLOCK() - t0
                 env.reset(seed=k, options=options)
-                t0 = time.perf_counter()
-        done += time.perf_counter() - t0
+                t0 = CLOCK()
+        done += CLOCK() - t0
         best = max(best, steps / done)
     return best
 
@@ -133,6 +139,7 @@ def vmas_rate(steps: int) -> float:
     import torch
     import vmas
 
+    torch.set_num_threads(1)  # one core, like the other envs (and CPU seconds then count one thread)
     env = vmas.make_env(scenario="discovery", num_envs=1, device="cpu", continuous_actions=True,
                         n_agents=ROBOTS, max_steps=None, seed=0)
     env.reset(seed=0)
@@ -140,10 +147,10 @@ def vmas_rate(steps: int) -> float:
     table = [[torch.rand(1, 2, generator=gen) * 2 - 1 for _ in range(ROBOTS)] for _ in range(min(steps, 500))]
     best = 0.0
     for _ in range(3):
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         for k in range(steps):
             env.step(table[k % len(table)])
-        best = max(best, steps / (time.perf_counter() - t0))
+        best = max(best, steps / (CLOCK() - t0))
     return best
 
 
@@ -226,7 +233,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--profile", action="store_true", help="pyinstrument profile of the radio env")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="time the envs by wall seconds (default) or by this process's CPU seconds (a shared machine)")
     a = ap.parse_args()
+    global CLOCK
+    CLOCK = time.process_time if a.clock == "cpu" else time.perf_counter
     if a.profile:
         _profile(a.steps)
         return
@@ -267,7 +278,7 @@ def main() -> None:
     def ratio(ours: str, peer: str) -> float | None:
         return rates[ours] / rates[peer] if rates[ours] and rates[peer] else None
 
-    out = {"machine": pc.machine(), "steps": a.steps,
+    out = {"machine": pc.machine(), "steps": a.steps, "clock": a.clock,
            "versions": {d: _version(d) for d in ("swarmsearch", "pettingzoo", "DSSE", "mpe2", "vmas", "torch")},
            "envs": envs}
     for name, rate in rates.items():
