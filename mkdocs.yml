@@ -40,6 +40,7 @@ nav:
       - "Learning: RL clients": learning.md
       - A learned baseline: learned-baseline.md
       - Benchmarks: benchmarks.md
+      - Running on a cluster: cluster.md
       - Chaotic search tuning: search-tuning.md
       - Performance: performance.md
       - Architecture: architecture.md

@@ -12,8 +12,9 @@ import sys
 from pathlib import Path
 
 from ..errors import SwarmsearchError, printable, slug
-from .executors import EXECUTORS, execute
+from .executors import DEFAULT_RETRIES, EXECUTORS, execute
 from .jobs import Job
+from .progress import Progress
 from .store import Journal, atomic_write, row_key, write_csv
 from .suite import SuiteError, build_jobs
 
@@ -47,6 +48,16 @@ def _pos(kind):
     return parse
 
 
+def _count(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be 0 or more: {text!r}")
+    return v
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The ``bench`` sub-command's arguments."""
     p.add_argument("targets", nargs="+", metavar="SUITE|SCENARIO",
@@ -61,12 +72,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--executor", choices=EXECUTORS, default="process")
     p.add_argument("--scheduler", default=None, metavar="ADDR", help="dask scheduler / ray cluster address")
     p.add_argument("--workers", type=_pos(int), default=None, metavar="K", help="workers (default: one per core)")
+    p.add_argument("--retries", type=_count, default=DEFAULT_RETRIES, metavar="N",
+                   help=f"run a job whose worker died (killed, crashed) again at most N times, then record it "
+                        f"as failed (default {DEFAULT_RETRIES}; on a dask cluster of your own, its scheduler's "
+                        f"distributed.scheduler.allowed-failures rules)")
     p.add_argument("--out", type=Path, default=None, metavar="DIR", help="results directory (default runs/bench-<name>)")
     p.add_argument("--resume", action="store_true", help="run only the jobs missing from DIR")
     p.add_argument("--max-jobs", type=_pos(int), default=None, metavar="N",
                    help="run at most N of the missing jobs now (finish later with --resume)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress display (a bar on a terminal, else a line every 30 s)")
 
 
 def cmd_bench(args) -> int:
@@ -75,8 +90,9 @@ def cmd_bench(args) -> int:
         raise SuiteError("--scheduler: needs --executor dask or ray")
     return run_bench(args.targets, planners=args.planners, robots=args.robots, seeds=args.seeds,
                      duration=args.duration, executor=args.executor, scheduler=args.scheduler,
-                     workers=args.workers, out=args.out, resume=args.resume, max_jobs=args.max_jobs,
-                     plots=not args.no_plots, progress=not args.quiet and sys.stderr.isatty(),
+                     workers=args.workers, retries=args.retries, out=args.out, resume=args.resume,
+                     max_jobs=args.max_jobs,
+                     plots=not args.no_plots, progress=not args.quiet,
                      argv=sys.argv)
 
 
@@ -92,7 +108,8 @@ def _check_resumable(jobs: list[Job], rows: dict, out: Path) -> None:
 
 
 def run_bench(targets: list[str], *, planners=None, robots=None, seeds=None, duration=None,
-              executor: str = "process", scheduler=None, workers=None, out: Path | None = None,
+              executor: str = "process", scheduler=None, workers=None, retries: int = DEFAULT_RETRIES,
+              out: Path | None = None,
               resume: bool = False, max_jobs: int | None = None, plots: bool = True, progress: bool = False,
               argv=None) -> int:
     """Run a benchmark and write ``results.csv``, ``results.json``, ``report.md`` and figures.
@@ -108,41 +125,44 @@ def run_bench(targets: list[str], *, planners=None, robots=None, seeds=None, dur
     journal = Journal(out, resume)
     try:
         return _run(journal, out, jobs, suites, executor=executor, scheduler=scheduler, workers=workers,
-                    max_jobs=max_jobs, plots=plots, progress=progress, argv=argv)
+                    retries=retries, max_jobs=max_jobs, plots=plots, progress=progress, argv=argv)
     finally:
         journal.close()
 
 
-def _run(journal: Journal, out: Path, jobs: list[Job], suites, *, executor, scheduler, workers, max_jobs,
+def _run(journal: Journal, out: Path, jobs: list[Job], suites, *, executor, scheduler, workers, retries, max_jobs,
          plots: bool, progress: bool, argv) -> int:
     _check_resumable(jobs, journal.rows, out)
     todo = [j for j in jobs if journal.rows.get(j.key, {}).get("status") != "ok"]
     if max_jobs is not None:
         todo = todo[:max_jobs]
     wanted = [j.key for j in jobs]
-    bar = _bar(len(todo)) if progress and todo else None
+    shown = Progress(len(todo), bar=sys.stderr.isatty()) if progress and todo else None
 
     def finished(row: dict) -> None:
         journal.append(row)
         write_csv(out / "results.csv", [journal.rows[k] for k in wanted if k in journal.rows])
-        if bar is not None:
-            bar.update(1)
+        if shown is not None:
+            shown.update(row)
 
     try:
-        execute(todo, finished, executor=executor, workers=workers, scheduler=scheduler)
+        execute(todo, finished, executor=executor, workers=workers, scheduler=scheduler, retries=retries)
     finally:
-        if bar is not None:
-            bar.close()
+        if shown is not None:
+            shown.close()
     rows = [journal.rows[k] for k in wanted if k in journal.rows]
     write_csv(out / "results.csv", rows)
-    _write_json(out / "results.json", rows, jobs, suites, executor, argv)
+    _write_json(out / "results.json", rows, jobs, suites, executor, retries, argv)
     from .report import write_report
 
     write_report(out, rows, jobs, suites, figures=plots)
     missing = len(wanted) - len(rows)
     failed = [r for r in rows if r.get("status") != "ok"]
+    again = sum(int(r.get("attempts") or 1) > 1 for r in rows)
     print(printable(f"bench: {len(rows)}/{len(wanted)} rows in {out / 'results.csv'}")
-          + (f", {len(failed)} failed" if failed else "") + (f", {missing} still to run (--resume)" if missing else ""))
+          + (f", {len(failed)} failed" if failed else "")
+          + (f", {again} retried after a worker died" if again else "")
+          + (f", {missing} still to run (--resume)" if missing else ""))
     for r in failed[:5]:
         print(printable(f"  failed: {'/'.join(str(r[k]) for k in ('scenario', 'planner', 'robots', 'seed'))}: "
                         f"{r['error']}"), file=sys.stderr)
@@ -161,7 +181,8 @@ def _versions() -> dict:
     return out
 
 
-def _write_json(path: Path, rows: list[dict], jobs: list[Job], suites, executor: str, argv) -> None:
+def _write_json(path: Path, rows: list[dict], jobs: list[Job], suites, executor: str, retries: int,
+                argv) -> None:
     scen = {}
     for j in jobs:
         scen.setdefault(j.name, {"hash": j.scenario.hash, "source": j.scenario.source,
@@ -176,17 +197,11 @@ def _write_json(path: Path, rows: list[dict], jobs: list[Job], suites, executor:
         "suites": [{"name": s.name, "source": s.source, "description": s.description} for s in suites],
         "command": list(argv) if argv else None,
         "executor": executor,
+        "retries": int(retries),
+        "retried": sum(int(r.get("attempts") or 1) > 1 for r in rows),
         "versions": _versions(),
         "scenarios": scen,
         "seeds": {"/".join(map(str, row_key(r))): r.get("seed_value") for r in rows},
         "runs": runs,
     }
     atomic_write(path, json.dumps(doc, indent=1) + "\n")
-
-
-def _bar(total: int):
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover
-        return None
-    return tqdm(total=total, unit="job", leave=False, mininterval=0.5)

@@ -1,54 +1,76 @@
 """Executors: where the jobs run. All give the same rows, since a job's seed is its identity's.
 
 * ``serial``: in this process, in order;
-* ``process``: a :class:`concurrent.futures.ProcessPoolExecutor` (default one worker per core); a
-  worker that dies breaks the pool, so the jobs then unfinished are rerun one pool each, and the one
-  whose worker dies again is recorded as failed; each worker ends itself within a second of its
-  driver's death (a watchdog thread, :func:`_watch_parent`), so a killed bench leaves no workers;
-* ``dask``: a ``distributed`` cluster at ``scheduler``, or a ``LocalCluster`` of ``workers``
-  processes; a job whose workers keep dying (``KilledWorker``) is recorded as failed;
-* ``ray``: a Ray cluster at ``scheduler`` (``ray.init(address=...)``), or a local one.
+* ``process``: ``workers`` worker processes (default one per core), each a one-worker
+  :class:`concurrent.futures.ProcessPoolExecutor` fed one job at a time, so the job of a worker that
+  dies is known exactly: that worker alone is replaced and the job run again; each worker ends
+  itself within a second of its driver's death (a watchdog thread, :func:`_watch_parent`), so a
+  killed bench leaves no workers;
+* ``dask``: a ``distributed`` cluster at ``scheduler`` (``tcp://host:port``), or a ``LocalCluster``
+  of ``workers`` processes; the scheduler itself runs again a task whose worker died, at most
+  ``distributed.scheduler.allowed-failures`` times (the bench sets it to ``retries`` on the clusters
+  it starts), then the job is recorded as failed (``KilledWorker``);
+* ``ray``: a Ray cluster at ``scheduler`` (``host:port`` of its head, ``ray.init(address=...)``), or
+  a local one.
+
+A job whose worker died (killed, crashed, out of memory, its node lost) is run again, at most
+``retries`` times; after ``retries + 1`` deaths its row is ``failed``. Each row records its
+``attempts`` (1 when it ran once). A job that fails in the simulation itself is not run again: it
+would fail the same way (its row says why).
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import sys
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Callable, Iterable
 
 from ..errors import SwarmsearchError
 from .jobs import COLUMNS, Job, run_job
 
-__all__ = ["EXECUTORS", "ExecutorError", "execute", "failed_row"]
+__all__ = ["EXECUTORS", "DEFAULT_RETRIES", "ExecutorError", "execute", "failed_row", "lost_row"]
 
 EXECUTORS = ("serial", "process", "dask", "ray")
+#: How many times a job whose worker died is run again, unless ``--retries`` says.
+DEFAULT_RETRIES = 2
 
 
 class ExecutorError(SwarmsearchError):
     """An executor cannot be used (not installed, scheduler unreachable)."""
 
 
-def failed_row(job: Job, error: str) -> dict:
-    """The row of a job that did not come back (its worker died)."""
+def failed_row(job: Job, error: str, attempts: int = 1) -> dict:
+    """The row of a job that did not come back."""
     row = {c: None for c in COLUMNS}
     row.update(dict(zip(("scenario", "planner", "robots", "seed"), job.key)), body=job.body_name)
     row.update(status="failed", error=" ".join(error.split()), suite=job.suite, duration=job.duration,
-               seed_value=job.seed, curve_t=[], curve=[])
+               seed_value=job.seed, curve_t=[], curve=[], attempts=int(attempts))
     return row
 
 
+def lost_row(job: Job, attempts: int, detail: str = "") -> dict:
+    """The row of a job whose worker died on each of its ``attempts``."""
+    times = "once" if attempts == 1 else f"{attempts} times"
+    return failed_row(job, f"worker died {times} while running this job (killed or crashed)"
+                      + (f": {detail}" if detail else ""), attempts)
+
+
 def execute(jobs: Iterable[Job], on_result: Callable[[dict], None], executor: str = "process",
-            workers: int | None = None, scheduler: str | None = None) -> None:
+            workers: int | None = None, scheduler: str | None = None, retries: int = DEFAULT_RETRIES) -> None:
     """Run ``jobs``, calling ``on_result(row)`` in this process as each finishes.
 
     Args:
         jobs: the jobs.
-        on_result: called once per job with its row (failed jobs included).
+        on_result: called once per job with its row (failed jobs included), ``row["attempts"]``
+            the times it was started.
         executor: one of :data:`EXECUTORS`.
         workers: worker count (default: one per core; ignored by ``serial``).
         scheduler: address of a dask scheduler or a ray cluster (default: start a local one).
+        retries: times a job whose worker died is run again (``>= 0``).
 
     Raises:
         ExecutorError: unknown executor, missing package, unreachable scheduler.
@@ -56,17 +78,19 @@ def execute(jobs: Iterable[Job], on_result: Callable[[dict], None], executor: st
     jobs = list(jobs)
     if executor not in EXECUTORS:
         raise ExecutorError(f"unknown executor {executor!r}; expected one of {', '.join(EXECUTORS)}")
+    if retries < 0:
+        raise ExecutorError(f"retries: must be 0 or more, got {retries}")
     if not jobs:
         return
     if executor == "serial":
         for j in jobs:
-            on_result(run_job(j))
+            on_result({**run_job(j), "attempts": 1})
     elif executor == "process":
-        _process(jobs, on_result, workers or os.cpu_count() or 1)
+        _process(jobs, on_result, workers or os.cpu_count() or 1, retries)
     elif executor == "dask":
-        _dask(jobs, on_result, workers, scheduler)
+        _dask(jobs, on_result, workers, scheduler, retries)
     else:
-        _ray(jobs, on_result, workers, scheduler)
+        _ray(jobs, on_result, workers, scheduler, retries)
 
 
 def _watch_parent(parent: int, period: float = 0.5) -> None:
@@ -90,37 +114,67 @@ def _pool(workers: int) -> ProcessPoolExecutor:
                                initializer=_watch_parent, initargs=(os.getpid(),))
 
 
-def _process(jobs: list[Job], on_result, workers: int) -> None:
-    broken = _run_pool(jobs, on_result, min(workers, len(jobs)))
-    for job in broken:  # rerun each unfinished job alone: only the culprit dies again
-        if _run_pool([job], on_result, 1):
-            on_result(failed_row(job, "worker process died (killed or crashed) while running this job"))
+def _process(jobs: list[Job], on_result, workers: int, retries: int) -> None:
+    """``workers`` one-process pools, each running one job at a time: a pool that breaks lost the
+    one job it ran, which goes back to the end of the queue (or fails after ``retries + 1`` tries)."""
+    queue = deque(range(len(jobs)))
+    tries = [0] * len(jobs)
+    pools: list[ProcessPoolExecutor | None] = [None] * min(workers, len(jobs))
+    running: dict = {}  # future -> (slot, job index)
 
+    def feed(slot: int) -> None:
+        if not queue:
+            return
+        i = queue.popleft()
+        if pools[slot] is None:
+            pools[slot] = _pool(1)
+        tries[i] += 1
+        running[pools[slot].submit(run_job, jobs[i])] = (slot, i)
 
-def _run_pool(jobs: list[Job], on_result, workers: int) -> list[Job]:
-    """Run in one pool; returns the jobs lost to a broken pool."""
-    lost: list[Job] = []
-    pool = _pool(workers)
     try:
-        futures = {pool.submit(run_job, j): j for j in jobs}
-        for f in as_completed(futures):
-            try:
-                row = f.result()
-            except BrokenProcessPool:
-                lost.append(futures[f])
-                continue
-            except Exception as exc:  # unpicklable result and the like
-                row = failed_row(futures[f], f"{type(exc).__name__}: {exc}")
-            on_result(row)
+        for slot in range(len(pools)):
+            feed(slot)
+        while running:
+            done, _ = wait(list(running), return_when=FIRST_COMPLETED)
+            for f in done:
+                slot, i = running.pop(f)
+                try:
+                    row = {**f.result(), "attempts": tries[i]}
+                except BrokenProcessPool:
+                    pools[slot].shutdown(wait=True)
+                    pools[slot] = None
+                    if tries[i] <= retries:
+                        queue.append(i)
+                        row = None
+                    else:
+                        row = lost_row(jobs[i], tries[i])
+                except Exception as exc:  # unpicklable result and the like
+                    row = failed_row(jobs[i], f"{type(exc).__name__}: {exc}", tries[i])
+                if row is not None:
+                    on_result(row)
+                feed(slot)  # a job put back is taken at once when the queue was empty: no slot idles
     except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+        for p in pools:
+            if p is not None:
+                p.shutdown(wait=False, cancel_futures=True)
         raise
-    pool.shutdown(wait=True)
-    return lost
+    for p in pools:
+        if p is not None:
+            p.shutdown(wait=True)
 
 
-def _dask(jobs: list[Job], on_result, workers: int | None, scheduler: str | None) -> None:
+def _suspicious(keys: list[str], dask_scheduler=None) -> dict:
+    """Run on a dask scheduler: the deaths of a worker each task of ``keys`` has seen."""
+    return {k: dask_scheduler.tasks[k].suspicious for k in keys if k in dask_scheduler.tasks}
+
+
+def _allowed_failures(dask_scheduler=None) -> int:
+    return int(dask_scheduler.allowed_failures)
+
+
+def _dask(jobs: list[Job], on_result, workers: int | None, scheduler: str | None, retries: int) -> None:
     try:
+        import dask
         from distributed import Client, LocalCluster
         from distributed import as_completed as dask_completed
     except ImportError:
@@ -130,46 +184,92 @@ def _dask(jobs: list[Job], on_result, workers: int | None, scheduler: str | None
         if scheduler:
             client = Client(scheduler, timeout="20s")
         else:
-            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                   dashboard_address=None)
+            with dask.config.set({"distributed.scheduler.allowed-failures": retries}):
+                cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                       dashboard_address=None)
             client = Client(cluster)
     except OSError as exc:
         raise ExecutorError(f"dask executor: cannot reach scheduler {scheduler!r} ({exc})") from None
     try:
+        if scheduler:
+            allowed = client.run_on_scheduler(_allowed_failures)
+            if allowed != retries:
+                print(f"swarmsearch: note: the dask scheduler at {scheduler} runs a job again at most {allowed} "
+                      f"times after its worker died (distributed.scheduler.allowed-failures), not --retries "
+                      f"{retries}", file=sys.stderr)
         futures = client.map(run_job, jobs, pure=False)
         index = {f.key: j for f, j in zip(futures, jobs)}
-        for f in dask_completed(futures):
-            try:
-                row = f.result()
-            except Exception as exc:  # KilledWorker, lost connection
-                row = failed_row(index[f.key], f"{type(exc).__name__}: {exc}")
-            on_result(row)
+        for batch in dask_completed(futures).batches():
+            deaths = client.run_on_scheduler(_suspicious, [f.key for f in batch])
+            for f in batch:
+                died = int(deaths.get(f.key, 0))
+                try:
+                    row = {**f.result(), "attempts": died + 1}
+                except Exception as exc:  # KilledWorker (its workers kept dying), lost connection
+                    job = index[f.key]
+                    if type(exc).__name__ == "KilledWorker":
+                        row = lost_row(job, died, type(exc).__name__)
+                    else:
+                        row = failed_row(job, f"{type(exc).__name__}: {exc}", died + 1)
+                on_result(row)
+                f.release()
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
 
 
-def _ray(jobs: list[Job], on_result, workers: int | None, scheduler: str | None) -> None:
+def _ray_lost() -> tuple[type, ...]:
+    """Ray's errors for a task whose worker process or node went away."""
+    import ray.exceptions as rx
+
+    return (rx.WorkerCrashedError, rx.NodeDiedError, rx.LocalRayletDiedError, rx.OutOfMemoryError,
+            rx.ObjectLostError)
+
+
+def _ray(jobs: list[Job], on_result, workers: int | None, scheduler: str | None, retries: int) -> None:
+    if not scheduler and "ray" not in sys.modules:
+        # a Ray of its own is one machine's: on loopback (Ray gives a node its network address otherwise)
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
     try:
         import ray
     except ImportError:
         raise ExecutorError("ray executor: ray is not installed (pip install ray)") from None
     started = not ray.is_initialized()
     if started:
-        ray.init(address=scheduler, num_cpus=None if scheduler else workers, include_dashboard=False,
-                 log_to_driver=False)
+        try:
+            if scheduler:
+                ray.init(address=scheduler, log_to_driver=False)
+            else:
+                ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        except ConnectionError as exc:
+            raise ExecutorError(f"ray executor: cannot reach cluster {scheduler!r} ({exc})") from None
+    lost = _ray_lost()
     try:
-        remote = ray.remote(max_retries=0)(run_job)
-        refs = {remote.remote(j): j for j in jobs}
-        pending = list(refs)
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
+        remote = ray.remote(max_retries=0, num_cpus=1)(run_job)  # the bench retries: it counts attempts
+        tries = [0] * len(jobs)
+
+        def submit(i: int):
+            tries[i] += 1
+            return remote.remote(jobs[i])
+
+        refs = {submit(i): i for i in range(len(jobs))}
+        while refs:
+            done, _ = ray.wait(list(refs), num_returns=1)
+            if len(refs) > 1:  # and all the others already finished
+                more, _ = ray.wait([r for r in refs if r not in done], num_returns=len(refs) - 1, timeout=0)
+                done = done + more
             for ref in done:
+                i = refs.pop(ref)
                 try:
-                    row = ray.get(ref)
-                except Exception as exc:  # worker crashed
-                    row = failed_row(refs[ref], f"{type(exc).__name__}: {exc}")
+                    row = {**ray.get(ref), "attempts": tries[i]}
+                except lost as exc:
+                    if tries[i] <= retries:
+                        refs[submit(i)] = i
+                        continue
+                    row = lost_row(jobs[i], tries[i], type(exc).__name__)
+                except Exception as exc:
+                    row = failed_row(jobs[i], f"{type(exc).__name__}: {exc}", tries[i])
                 on_result(row)
     finally:
         if started:

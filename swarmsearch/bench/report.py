@@ -179,6 +179,16 @@ def write_report(out: Path, rows: list[dict], jobs, suites, figures: bool = True
             err = str(r.get("error", "")).replace("|", "\\|")
             lines.append(f"| {r['scenario']} | {r['planner']} | {r['robots']} | {r['seed']} | {err} |")
         lines.append("")
+    again = [r for r in rows if int(r.get("attempts") or 1) > 1]
+    if again:
+        lines += ["## Runs started again", "",
+                  f"{len(again)} run(s) lost a worker (killed or crashed) and were started again; the table "
+                  "counts each once, from the attempt that finished.", "",
+                  "| scenario | planner | robots | seed | attempts | status |", "|---|---|---|---|---|---|"]
+        for r in again:
+            lines.append(f"| {r['scenario']} | {r['planner']} | {r['robots']} | {r['seed']} | {r['attempts']} "
+                         f"| {r.get('status')} |")
+        lines.append("")
     path = Path(out) / "report.md"
     atomic_write(path, "\n".join(lines))
     return path
