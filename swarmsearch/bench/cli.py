@@ -9,6 +9,7 @@ import argparse
 import json
 import platform
 import sys
+import time
 from pathlib import Path
 
 from ..errors import SwarmsearchError, printable, slug
@@ -18,7 +19,11 @@ from .progress import Progress
 from .store import Journal, atomic_write, row_key, write_csv
 from .suite import SuiteError, build_jobs
 
-__all__ = ["add_arguments", "cmd_bench", "run_bench"]
+__all__ = ["add_arguments", "cmd_bench", "run_bench", "CSV_PERIOD"]
+
+#: Seconds between rewrites of ``results.csv`` while a bench runs (the journal gets every row at once;
+#: the table is rewritten from it at the end in any case).
+CSV_PERIOD = 1.0
 
 
 def _csv_of(kind, name: str):
@@ -139,9 +144,14 @@ def _run(journal: Journal, out: Path, jobs: list[Job], suites, *, executor, sche
     wanted = [j.key for j in jobs]
     shown = Progress(len(todo), bar=sys.stderr.isatty()) if progress and todo else None
 
+    written = [float("-inf")]
+
     def finished(row: dict) -> None:
-        journal.append(row)
-        write_csv(out / "results.csv", [journal.rows[k] for k in wanted if k in journal.rows])
+        journal.append(row)  # the durable record, every row
+        now = time.monotonic()
+        if now - written[0] >= CSV_PERIOD:  # the table for people, at most once a second (O(rows) a write)
+            write_csv(out / "results.csv", [journal.rows[k] for k in wanted if k in journal.rows])
+            written[0] = now
         if shown is not None:
             shown.update(row)
 
