@@ -124,6 +124,8 @@ def _describe(body) -> str:
             ("wheel base", d.wheel_base, "m"), ("wheel speed <=", d.max_wheel_speed, "m/s")) if v is not None]
     if body.detection_probability is not None:
         parts.append(f"detection probability {body.detection_probability:g}")
+    if body.report_noise is not None:
+        parts.append(f"report noise {body.report_noise:g} m")
     if body.collisions is not None:
         parts.append(f"collisions {body.collisions}")
     return ", ".join(parts) if parts else "the scenario's own robots"

@@ -35,6 +35,7 @@ from .rewards import RewardSpec, Rewards, combine, team_terms
 from .seeding import EpisodeSeeds, fresh_root
 from ..sim.arguments import number, whole
 from ..sim.simulator import Simulator
+from ..sim.summary import AGENT_KEYS, agent_counts, counts_bodies
 from ..schema.spec import Scenario
 
 __all__ = ["INFOS", "SwarmSearchParallelEnv", "parallel_env", "env", "resolve_scenario"]
@@ -183,6 +184,8 @@ class SwarmSearchParallelEnv(ParallelEnv):
         self._current = self._obs.build(self.sim)[0]
         self._n_covered = self._covered_cells()
         self._n_found = int(self.sim.discovery.found[0].sum())
+        #: whether the infos carry each robot's contacts, turn-limit time and missed detections
+        self._body_infos = counts_bodies(self.scenario)
 
     # ------------------------------------------------------------------ copies
     def __getstate__(self) -> dict:
@@ -366,8 +369,14 @@ class SwarmSearchParallelEnv(ParallelEnv):
         n_free = max(self.sim.grid.n_free, 1)
         coverage, area = self._n_covered / n_free, self._n_covered * self._cell_area
         found, time, cycle = self._n_found, float(self.sim.time), self._cycles
-        return {a: {"coverage": coverage, "covered_area": area, "targets_found": found, "time": time, "cycle": cycle}
-                for a in self.agents}
+        if not self._body_infos:
+            return {a: {"coverage": coverage, "covered_area": area, "targets_found": found, "time": time,
+                        "cycle": cycle} for a in self.agents}
+        per = agent_counts(self.sim)
+        rows = list(zip(*(per[k][0].tolist() for k in AGENT_KEYS)))  # (N,) tuples of the robots' counts
+        index = self._index
+        return {a: {"coverage": coverage, "covered_area": area, "targets_found": found, "time": time, "cycle": cycle,
+                    **dict(zip(AGENT_KEYS, rows[index[a]]))} for a in self.agents}
 
     def observe(self, agent: str) -> np.ndarray:
         """The current observation of one agent (a copy)."""

@@ -40,6 +40,7 @@ from ..errors import SwarmsearchError
 from ..schema.spec import Scenario
 from ..sim.arguments import number, whole
 from ..sim.simulator import Simulator
+from ..sim.summary import agent_counts, counts_bodies
 from .action_kernel import clip_actions
 from .observation import ObservationBuilder
 from .parallel import resolve_scenario
@@ -140,6 +141,8 @@ class SwarmSearchVectorEnv(VectorEnv):
         self._turn = np.empty((E, N))
         self._act_low, self._act_high = np.array([0.0, -1.0]), np.array([1.0, 1.0])
         self.cycles = np.zeros(E, dtype=np.int64)
+        #: whether the infos carry each robot's contacts, turn-limit time and missed detections ``(E, N)``
+        self._body_infos = counts_bodies(self.scenario)
         self._started = False
         self._count()
 
@@ -216,7 +219,8 @@ class SwarmSearchVectorEnv(VectorEnv):
             idx = np.flatnonzero(done)
             final_obs = np.zeros_like(obs)
             final_obs[idx] = obs[idx]
-            final_info = {k: np.where(done, v, np.zeros_like(v)) for k, v in infos.items()}
+            final_info = {k: np.where(done.reshape((-1,) + (1,) * (v.ndim - 1)), v, np.zeros_like(v))
+                          for k, v in infos.items()}
             sim.reset_envs(idx, [self.seeds[e].next() for e in idx])
             self.cycles[idx] = 0
             self._n_covered[idx] = sim.n_covered[idx]
@@ -256,10 +260,14 @@ class SwarmSearchVectorEnv(VectorEnv):
         self._n_found = self._found()
 
     def _infos(self) -> dict[str, np.ndarray]:
-        """The info entries of the ParallelEnv's agents, one ``(E,)`` array each."""
+        """The info entries of the ParallelEnv's agents: the team's, one ``(E,)`` array each, and, for
+        scenarios with bodies, drive limits or imperfect sensors, each robot's, ``(E, N)`` arrays."""
         n = self._n_covered
-        return {"coverage": n / self._n_free, "covered_area": n * self._cell_area, "targets_found": self._n_found.copy(),
-                "time": self.sim.env_time.copy(), "cycle": self.cycles.copy()}
+        infos = {"coverage": n / self._n_free, "covered_area": n * self._cell_area,
+                 "targets_found": self._n_found.copy(), "time": self.sim.env_time.copy(), "cycle": self.cycles.copy()}
+        if self._body_infos:
+            infos.update(agent_counts(self.sim))
+        return infos
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)

@@ -272,6 +272,8 @@ class RobotGroupSpec:
         radius: body radius [m] (0: the paper's point robot). Walls and obstacles keep the body's centre
             this far away (the free space is shrunk once at setup); every group of a scenario has the
             same radius.
+        report_noise: standard deviation [m] of the noise on the position the robot reports to the team
+            (each axis, drawn anew every step; 0: the true position).
     """
 
     count: Integer = Field(1, ge=1, description="robots in the group")
@@ -304,6 +306,9 @@ class RobotGroupSpec:
     detection_probability: Number = Field(1.0, gt=0.0, le=1.0, description="probability that the robot detects "
                                                                            "a target it is within reach of, drawn "
                                                                            "anew every step (seeded)")
+    report_noise: Number = Field(0.0, ge=0.0, description="standard deviation of the noise on the position the "
+                                                          "robot reports to the team, each axis, drawn anew every "
+                                                          "step (seeded)", json_schema_extra=_unit("m"))
 
 
 Position = Annotated[Point, Field(description="centre; in the free space", json_schema_extra=_unit("m"))]
@@ -461,7 +466,7 @@ class Scenario:
 
 #: Robot-group fields added after benchmark results were stored (keyed by the hash), with the default
 #: at which they are left out of the hash.
-_LATER_FIELDS = {"cells": 1, "radius": 0.0, "drive": None, "detection_probability": 1.0}
+_LATER_FIELDS = {"cells": 1, "radius": 0.0, "drive": None, "detection_probability": 1.0, "report_noise": 0.0}
 
 
 def table_dict(table: Any) -> dict[str, Any]:

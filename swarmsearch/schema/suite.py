@@ -50,7 +50,7 @@ class BodyVariant:
 
     Attributes:
         name: the variant's name (the rows' ``body`` column; planners are shown as ``planner[name]``).
-        radius, drive, detection_probability, speed: set on every robot group (``[[robots]]``).
+        radius, drive, detection_probability, report_noise, speed: set on every robot group (``[[robots]]``).
         collisions: ``[sim] collisions``.
     """
 
@@ -63,6 +63,8 @@ class BodyVariant:
     detection_probability: Optional[Annotated[Number, Field(gt=0.0, le=1.0)]] = Field(
         None, description="per-step detection probability of every group",
         json_schema_extra={"doc_default": "the scenario's"})
+    report_noise: Optional[Annotated[Number, Field(ge=0.0)]] = Field(
+        None, description="position-report noise of every group", json_schema_extra={"unit": "m", "doc_default": "the scenario's"})
     speed: Optional[Annotated[Number, Field(gt=0.0)]] = Field(
         None, description="speed of every group", json_schema_extra={"unit": "m/s", "doc_default": "the scenario's"})
     collisions: Optional[Literal["none", "reflect"]] = Field(

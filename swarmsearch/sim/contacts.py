@@ -46,8 +46,9 @@ class ContactSolver:
 
     def resolve(self, state: State) -> None:
         """Bodies that touch are mirror-mapped off each other, pass after pass until none overlaps (at
-        most :data:`CONTACT_PASSES`); ``state.contacts`` counts the pairs of the first pass and
-        ``state.contact_steps`` the robots in contact."""
+        most :data:`CONTACT_PASSES`); ``state.contacts`` counts the pairs of the first pass (and
+        ``state.robot_contacts`` them for each of their two robots) and ``state.contact_steps`` the robots
+        in contact."""
         w, r = self.model.walls, self.radius
         touched = np.zeros(state.theta.shape, dtype=np.uint8)
         d = state.drive
@@ -58,7 +59,8 @@ class ContactSolver:
                 break
             done = resolve_contacts(w.walls, w.wi, w.wf, w.cell_start, w.cell_walls, r, pairs, n, state.positions,
                                     state.sigma, state.phi, state.theta, d.psi, self.model.drive.limited,
-                                    self.model.robots.mirror, touched, state.contacts, k == 0)
+                                    self.model.robots.mirror, touched, state.contacts, state.robot_contacts,
+                                    k == 0)
             if done == 0:
                 break
         state.contact_steps += touched
@@ -89,11 +91,12 @@ class ContactSolver:
         counts = np.zeros((E, N), dtype=np.int64)
         dummy, none = np.zeros((E, N)), np.zeros((0, 0))
         touched, contacts = np.zeros((E, N), dtype=np.uint8), np.zeros(E, dtype=np.int64)
+        per_robot = np.zeros((E, N), dtype=np.int64)  # not counted here
         for _ in range(START_PASSES):
             pairs, n = disk_pairs(positions, 2.0 * r, counts, pair_capacity(E, N))
             if n == 0 or resolve_contacts(w.walls, w.wi, w.wf, w.cell_start, w.cell_walls, r, pairs, n, positions,
                                           dummy, dummy, dummy, none, self.model.drive.limited,
-                                          self.model.robots.mirror, touched, contacts, False) == 0:
+                                          self.model.robots.mirror, touched, contacts, per_robot, False) == 0:
                 return
         raise SwarmsearchError(f"robots: cannot place {N} bodies of radius {r:g} m without overlap "
                                f"(still overlapping after {START_PASSES} passes; fewer robots or a larger arena)")

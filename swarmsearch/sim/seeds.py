@@ -1,8 +1,8 @@
 """The simulator's seeds: one seed for the batch, or one per env, and the random streams spawned from it.
 
 Every simulator has one seed sequence per purpose — initial conditions (child 0), controller noise
-(child 1), radio drops (child 2) and imperfect sensing (child 3) — so that drawing more from one shifts
-none of the others. Seeded per env (a sequence of E ints), env ``e`` has its own four, the children of
+(child 1), radio drops (child 2), imperfect sensing (child 3) and position reports (child 4) — so that
+drawing more from one shifts none of the others. Seeded per env (a sequence of E ints), env ``e`` has its own five, the children of
 ``SeedSequence(seed[e])``, and runs exactly like a one-env simulator seeded ``seed[e]``.
 """
 
@@ -14,7 +14,7 @@ from ..errors import SwarmsearchError
 from ..team.streams import Child, EnvStreams
 from .arguments import seed_value
 
-__all__ = ["check_seed", "env_children", "generator", "sense_streams"]
+__all__ = ["check_seed", "env_children", "generator", "report_streams", "sense_streams"]
 
 
 def generator(seq: np.random.SeedSequence) -> np.random.Generator:
@@ -44,9 +44,20 @@ def env_children(seed: int) -> tuple[Child, Child, Child]:
     return Child(seed, 0), Child(seed, 1), Child(seed, 2)
 
 
+def _child_streams(children, seed_seq: np.random.SeedSequence | None, index: int):
+    """Child ``index`` of each env's seed sequence (``children`` a list of :func:`env_children`), or of the
+    batch's ``seed_seq``; built when first drawn from."""
+    if isinstance(children, list):
+        return EnvStreams([Child(c[0].seed, index) for c in children])
+    return generator(np.random.SeedSequence(seed_seq.entropy, spawn_key=tuple(seed_seq.spawn_key) + (index,)))
+
+
 def sense_streams(children, seed_seq: np.random.SeedSequence | None):
     """The sensing stream (imperfect detection): child 3 of each env's seed sequence (``children`` a
     list of :func:`env_children`), or of the batch's ``seed_seq``; built when first drawn from."""
-    if isinstance(children, list):
-        return EnvStreams([Child(c[0].seed, 3) for c in children])
-    return generator(np.random.SeedSequence(seed_seq.entropy, spawn_key=tuple(seed_seq.spawn_key) + (3,)))
+    return _child_streams(children, seed_seq, 3)
+
+
+def report_streams(children, seed_seq: np.random.SeedSequence | None):
+    """The position-report stream (``report_noise``): child 4, as :func:`sense_streams` makes child 3."""
+    return _child_streams(children, seed_seq, 4)

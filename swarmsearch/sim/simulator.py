@@ -35,6 +35,7 @@ from ..team.drive import build_drive, new_drive_state
 from ..team.heading import embed
 from ..team.planners import Controller, make_controller
 from ..team.steering import coverage_bias_turn
+from ..team.reports import PositionReports
 from ..team.streams import EnvStreams
 from ..world.arena import Arena
 from ..world.coverage import CoverageGrid
@@ -46,7 +47,7 @@ from .kernels import KERNELS, STATE_DIM, StepActions
 from .model import build_model
 from .pack import StepPack, step_pack
 from .recording import Trajectory, record
-from .seeds import check_seed, env_children, generator, sense_streams
+from .seeds import check_seed, env_children, generator, report_streams, sense_streams
 from .state import State
 from .step import BoundKernel, new_scratch
 from .step import step as compiled_step
@@ -110,6 +111,8 @@ class Simulator:
         self.speed = np.concatenate([np.full(g.count, g.speed, float) for g in groups])
         self.gain = np.concatenate([np.full(g.count, g.heading.gain, float) for g in groups])
         self.sensor_radius = np.concatenate([np.full(g.count, g.sensor_radius, float) for g in groups])
+        #: (N,) the standard deviation of each robot's position reports [m] (``[[robots]] report_noise``)
+        self.report_noise = np.concatenate([np.full(g.count, g.report_noise, float) for g in groups])
         self.detection_probability = np.concatenate([np.full(g.count, g.detection_probability, float)
                                                      for g in groups])
         self.bias_gain = np.concatenate([np.full(g.count, g.coverage_bias, float) for g in groups])
@@ -177,6 +180,9 @@ class Simulator:
             self.noise_rng = generator(noise_seq)
             comms_rng = generator(comms_seq)
         self.sense_rng = sense_streams(self._children, self._seed_seq)
+        noisy = bool((self.report_noise > 0.0).any())
+        self.reports = PositionReports(self.report_noise,
+                                       report_streams(self._children, self._seed_seq) if noisy else None)
         E, N = self.n_envs, self.n_robots
         if self._collide:
             self._contact = ContactSolver(self.model, self.body_radius, self.speed.max(initial=0.0) * self.dt, E, N)
@@ -199,7 +205,9 @@ class Simulator:
                            robot_maps=np.zeros((E, N, self.grid.n_cells) if keep_maps else (1, 1, 0), dtype=bool),
                            wall_bounces=np.zeros((E, len(self.arena.wall_names)), dtype=np.int64),
                            drive=new_drive_state(self.model.drive, np.zeros((E, N))),
-                           contacts=np.zeros(E, dtype=np.int64), contact_steps=np.zeros((E, N), dtype=np.int64))
+                           contacts=np.zeros(E, dtype=np.int64), contact_steps=np.zeros((E, N), dtype=np.int64),
+                           robot_contacts=np.zeros((E, N), dtype=np.int64))
+        self._reported = self.reports.report(positions)  # the reports of the start positions
         self._views: list[np.ndarray | None] = [None] * len(self.states)
         self._pack_states()
         if keep_maps:
@@ -277,7 +285,11 @@ class Simulator:
             self.states[gi][idx] = fresh.states[gi]
         self.discovery.take_rows(idx, fresh.discovery)
         self.comms.take_rows(idx, fresh.comms)
-        for streams, fresh_streams in ((self.noise_rng, fresh.noise_rng), (self.sense_rng, fresh.sense_rng)):
+        pairs = [(self.noise_rng, fresh.noise_rng), (self.sense_rng, fresh.sense_rng)]
+        if self.reports.on:
+            pairs.append((self.reports.rng, fresh.reports.rng))
+            self._reported[idx] = fresh._reported
+        for streams, fresh_streams in pairs:
             for j, e in enumerate(idx):
                 streams.items[e] = fresh_streams.items[j]
         for j, e in enumerate(idx):
@@ -389,6 +401,13 @@ class Simulator:
         return self.state.theta
 
     @property
+    def reported_positions(self) -> np.ndarray:
+        """``(E, N, 2)`` the positions the robots reported to the team after the last step (or at reset):
+        each robot's position plus its ``report_noise`` (:mod:`swarmsearch.team.reports`); the positions
+        themselves (the same array) when no robot's reports are noisy."""
+        return self._reported if self.reports.on else self.state.positions
+
+    @property
     def body_headings(self) -> np.ndarray:
         """``(E, N)`` the robots' own headings [rad]: those of robots with drive limits follow the chaotic
         headings :attr:`headings` at a bounded rate (:mod:`swarmsearch.team.drive`); the others are them."""
@@ -490,6 +509,8 @@ class Simulator:
             self._step_once(speed_scale, turn)
             if self._collide:
                 self._contact.resolve(self.state)
+            if self.reports.on:
+                self._reported = self.reports.report(self.state.positions)
 
     def _step_once(self, speed_scale, turn) -> None:
         dt = self.dt

@@ -31,7 +31,8 @@ class State:
         drive: the limited robots' own headings, turn rates and speeds
             (:class:`~swarmsearch.team.drive.DriveState`; ``(0, 0)`` arrays when no robot is limited).
         contacts: ``(E,)`` int, robot-robot contacts resolved (``[sim] collisions = "reflect"``), one per
-            touching pair and step; contact_steps: ``(E, N)`` int, steps each robot spent in contact.
+            touching pair and step; contact_steps: ``(E, N)`` int, steps each robot spent in contact;
+            robot_contacts: ``(E, N)`` int, the contacts each robot was in (each contact counts for both).
     """
 
     positions: np.ndarray
@@ -51,10 +52,11 @@ class State:
     drive: DriveState
     contacts: np.ndarray
     contact_steps: np.ndarray
+    robot_contacts: np.ndarray
 
     #: the arrays with the env axis first that :meth:`take_rows` copies (``robot_maps`` and ``drive`` aside)
     ROWS = ("positions", "theta", "sigma", "phi", "x", "path_length", "bounces", "covered", "visits", "footprint",
-            "anchor", "n_covered", "wall_bounces", "contacts", "contact_steps")
+            "anchor", "n_covered", "wall_bounces", "contacts", "contact_steps", "robot_contacts")
 
     def take_rows(self, idx: np.ndarray, other: "State") -> None:
         """Make envs ``idx`` ``(k,)`` of this state the k envs of ``other`` (same order), in place."""

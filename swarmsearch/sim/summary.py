@@ -23,7 +23,12 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["bench_events", "body_counts", "env_summary", "run_summary"]
+import numpy as np
+
+__all__ = ["AGENT_KEYS", "agent_counts", "bench_events", "body_counts", "counts_bodies", "env_summary", "run_summary"]
+
+#: The per-robot entries of :func:`agent_counts` (the env's infos), in order.
+AGENT_KEYS = ("contacts", "contact_time", "turn_limit_time", "missed_detections")
 
 
 def _t(v: float) -> float | None:
@@ -76,6 +81,29 @@ def body_counts(sim, env: int = 0) -> dict:
     return {"contacts": int(st.contacts[env]), "contact_time": float(st.contact_steps[env].sum() * dt),
             "turn_limit_time": float(limited[env].sum() * dt) if limited.shape[0] else 0.0,
             "missed_detections": int(sim.discovery.missed[env].sum())}
+
+
+def counts_bodies(scenario) -> bool:
+    """Whether a scenario has anything :func:`agent_counts` counts: bodies that collide
+    (``[sim] collisions = "reflect"``), drive limits or imperfect sensors (``detection_probability < 1``)."""
+    return scenario.sim.collisions != "none" or any(
+        g.drive is not None or g.detection_probability < 1.0 for g in scenario.robots)
+
+
+def agent_counts(sim) -> dict[str, np.ndarray]:
+    """Per robot, what :func:`body_counts` sums per env: ``{"contacts", "contact_time",
+    "turn_limit_time", "missed_detections"}``, each ``(E, N)``.
+
+    ``contacts``: the robot-robot contacts the robot was in (each contact counts for both robots);
+    ``contact_time``: seconds in contact; ``turn_limit_time``: seconds at the turn-rate bound;
+    ``missed_detections``: detections the robot missed by chance. Read from the simulator's counters
+    (fresh arrays; ``turn_limit_time`` zeros where no robot has drive limits).
+    """
+    st, dt = sim.state, sim.dt
+    limited = st.drive.limited_steps
+    return {"contacts": st.robot_contacts.copy(), "contact_time": st.contact_steps * dt,
+            "turn_limit_time": limited * dt if limited.shape[0] else np.zeros(st.theta.shape),
+            "missed_detections": sim.discovery.missed_by_robot.copy()}
 
 
 def run_summary(sim, *, seed=None, record_every: int | None = None, wall_time: float | None = None,

@@ -98,19 +98,21 @@ class Discovery:
         self.absorbed_time = np.full((E, self.n_shared), np.nan)
         self._reach = self.radii[None, :] + self.sensor_radius[:, None]  # (N, K + Ko)
         self._field_hidden = np.stack([self.has_field, self.hidden]).astype(np.uint8)  # (2, K + Ko)
-        #: (N,) per-step detection probability of each robot; (E, K) int, detections missed by chance
+        #: (N,) per-step detection probability of each robot; (E, K) int, detections missed by chance;
+        #: (E, N) int, the same per robot
         self.detection_probability = (np.ones(N) if detection_probability is None
                                       else np.asarray(detection_probability, dtype=float))
         self._imperfect = bool((self.detection_probability < 1.0).any())
         self._sense_rng = rng
         self.missed = np.zeros((E, self.n_targets), dtype=np.int64)
+        self.missed_by_robot = np.zeros((E, N), dtype=np.int64)
 
     def take_rows(self, idx: np.ndarray, other: "Discovery") -> None:
         """Make envs ``idx`` ``(k,)`` the k envs of ``other`` (a discovery of the same scenario, same
         order): what is found and known, the searches, the event times; ``other``'s events join this
         one's with their env renumbered."""
         for name in ("found", "found_time", "all_known_time", "searching", "search_target", "search_until",
-                     "sensed_time", "absorbed_time", "missed"):
+                     "sensed_time", "absorbed_time", "missed", "missed_by_robot"):
             getattr(self, name)[idx] = getattr(other, name)
         if self.known.base is self._shared and self.sensed.base is self._shared:
             self._shared[idx] = other._shared
@@ -209,7 +211,7 @@ class Discovery:
         """Imperfect sensing: each robot within reach of a target it does not know detects it with its
         probability this step (one uniform per such (env, robot, target), from the sensing stream, in
         the order of the env); the others are removed from ``new`` ``(E, N, K)`` and counted in
-        :attr:`missed`. Returns the number missed."""
+        :attr:`missed` (per target) and :attr:`missed_by_robot`. Returns the number missed."""
         e, n, k = np.nonzero(new)
         p = self.detection_probability[n]
         draw = p < 1.0
@@ -221,6 +223,7 @@ class Discovery:
         miss = u >= p
         new[e[miss], n[miss], k[miss]] = False
         np.add.at(self.missed, (e[miss], k[miss]), 1)
+        np.add.at(self.missed_by_robot, (e[miss], n[miss]), 1)
         return int(miss.sum())
 
     def _on_detect(self, t: np.ndarray, new: np.ndarray, pos: np.ndarray) -> None:

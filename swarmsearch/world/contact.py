@@ -63,7 +63,7 @@ def _reflect(e, n, a2, mirror, sigma, phi, theta, psi, has_psi):
 
 @njit(cache=True, error_model="numpy")
 def resolve_contacts(walls, wi, wf, cell_start, cell_walls, radius, pairs, n_pairs, pos, sigma, phi, theta, psi,
-                     limited, mirror, touched, contacts, count):
+                     limited, mirror, touched, contacts, robot_contacts, count):
     """One pass over the touching pairs (see the module docstring), in place.
 
     Args:
@@ -74,7 +74,8 @@ def resolve_contacts(walls, wi, wf, cell_start, cell_walls, radius, pairs, n_pai
         psi: ``(E, N)`` the limited robots' own headings (``(0, 0)`` when none); limited: ``(N,)`` uint8.
         mirror: ``(N,)`` uint8, 1 where the heading map ``(sigma, phi)`` is mirror-mapped.
         touched: ``(E, N)`` uint8, set to 1 for every robot in a contact.
-        contacts: ``(E,)`` int, one added per pair separated when ``count`` is true.
+        contacts: ``(E,)`` int, one added per pair separated when ``count`` is true;
+        robot_contacts: ``(E, N)`` int, one added to each robot of such a pair.
 
     Returns:
         The number of pairs that overlapped (by more than ``TOLERANCE radius``) and were separated.
@@ -119,5 +120,7 @@ def resolve_contacts(walls, wi, wf, cell_start, cell_walls, radius, pairs, n_pai
         touched[e, j] = 1
         if count:
             contacts[e] += 1
+            robot_contacts[e, i] += 1
+            robot_contacts[e, j] += 1
         done += 1
     return done
