@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # the real names and signatures, for type checkers (resolved lazily below)
     from .environment.parallel import env, parallel_env
+    from .config.scenario import load_scenario, load_scenario_dict
     from .environment.vector import vector_env
 
 from .errors import IntegrationError, OscillatorError, ScenarioError, SwarmsearchError
@@ -25,6 +26,7 @@ _LAZY = {
     "lyapunov_spectrum": ("swarmsearch.dynamics.lyapunov", "lyapunov_spectrum"),
     "list_scenarios": ("swarmsearch.config.scenario", "list_scenarios"),
     "load_scenario": ("swarmsearch.config.scenario", "load_scenario"),
+    "load_scenario_dict": ("swarmsearch.config.scenario", "load_scenario_dict"),
     "Simulator": ("swarmsearch.sim.simulator", "Simulator"),
     "Trajectory": ("swarmsearch.sim.recording", "Trajectory"),
     "vector_env": ("swarmsearch.environment.vector", "vector_env"),
@@ -60,6 +62,7 @@ __all__ = [
     "env",
     "list_scenarios",
     "load_scenario",
+    "load_scenario_dict",
     "lyapunov_spectrum",
     "oscillators",
     "parallel_env",

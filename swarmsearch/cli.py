@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import SwarmsearchError, printable, slug
+from .files import replacing, write_text
 
 __all__ = ["build_parser", "main"]
 
@@ -133,7 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the candidate draws")
     t.add_argument("--param", type=_param, action="append", default=[], metavar="k=v",
                    help="oscillator parameter (repeatable)")
-    t.add_argument("--executor", default="process", help="serial | process | dask | ray")
+    from .bench.executors import EXECUTORS
+
+    t.add_argument("--executor", choices=EXECUTORS, default="process")
     t.add_argument("--workers", type=_positive_int, default=None)
     t.add_argument("--scheduler", default=None, help="dask scheduler or ray address")
     t.add_argument("--name", default=None, help="preset name (default <planner>-<scenario>)")
@@ -164,6 +167,10 @@ def cmd_list(args) -> int:
     return 0
 
 
+#: Problems printed per file by ``validate`` (a file of 100,000 unknown keys gives 50 lines and a count).
+MAX_PROBLEM_LINES = 50
+
+
 def cmd_validate(args) -> int:
     from .config.scenario import validate_file
 
@@ -172,8 +179,10 @@ def cmd_validate(args) -> int:
         problems = validate_file(f)
         if problems:
             bad += 1
-            for line in problems:
+            for line in problems[:MAX_PROBLEM_LINES]:
                 print(printable(line), file=sys.stderr)
+            if len(problems) > MAX_PROBLEM_LINES:
+                print(printable(f"{f}: and {len(problems) - MAX_PROBLEM_LINES} more problems"), file=sys.stderr)
         else:
             print(printable(f"{f}: ok"))
     return 2 if bad else 0
@@ -181,6 +190,7 @@ def cmd_validate(args) -> int:
 
 def cmd_run(args) -> int:
     from . import __version__
+    from .config.checks import check_run
     from .config.scenario import load_scenario
     from .sim.simulator import Simulator
     from .sim.summary import run_summary
@@ -188,34 +198,53 @@ def cmd_run(args) -> int:
     overrides = {} if args.duration is None else {"sim__duration": args.duration}
     scenario = load_scenario(args.scenario, **overrides)
     out = args.out or Path("runs") / slug(scenario.name)
-    out.mkdir(parents=True, exist_ok=True)
-    sim = Simulator(scenario, n_envs=args.envs, seed=args.seed)
     steps = scenario.sim.steps
     every = args.record_every or max(1, steps // 4000)
+    check_run(scenario, args.envs, steps // every + 2)  # before anything is built: --envs x the recording
+    _folder("--out", out)
+    for flag, path in (("--plot", args.plot), ("--animate", args.animate)):
+        if path is not None:
+            _folder(flag, path.parent)
+    sim = Simulator(scenario, n_envs=args.envs, seed=args.seed)
+    out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     traj = sim.run(steps, record_every=every, progress=not args.quiet and sys.stderr.isatty())
     wall = time.perf_counter() - t0
     g = sim.grid
-    np.savez_compressed(out / "trajectory.npz", t=traj.t, positions=traj.positions, headings=traj.headings,
-                        coverage=traj.coverage, found=traj.found,
-                        covered=sim.covered.reshape(sim.n_envs, g.ny, g.nx), free=g.free_mask.reshape(g.ny, g.nx),
-                        origin=g.origin, cell_size=g.cell_size)
+    # every file through a temporary file and os.replace: a full disk leaves no truncated file
+    with replacing(out / "trajectory.npz") as tmp:
+        np.savez_compressed(tmp, t=traj.t, positions=traj.positions, headings=traj.headings,
+                            coverage=traj.coverage, found=traj.found,
+                            covered=sim.covered.reshape(sim.n_envs, g.ny, g.nx),
+                            free=g.free_mask.reshape(g.ny, g.nx), origin=g.origin, cell_size=g.cell_size)
     summary = run_summary(sim, seed=args.seed, record_every=every, wall_time=wall, version=__version__)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     if args.plot:
         from .environment.render import plot_run
 
         args.plot.parent.mkdir(parents=True, exist_ok=True)
-        plot_run(sim, traj, args.plot)
+        with replacing(args.plot) as tmp:
+            plot_run(sim, traj, tmp)
     written = [out / "trajectory.npz", out / "summary.json"] + ([args.plot] if args.plot else [])
     if args.animate:
         from .environment.animation import write_gif
 
         args.animate.parent.mkdir(parents=True, exist_ok=True)
-        write_gif(sim, traj, args.animate)
+        with replacing(args.animate) as tmp:
+            write_gif(sim, traj, tmp)
         written.append(args.animate)
     _print_report(sim, summary, written)
     return 0
+
+
+def _folder(flag: str, path: Path) -> None:
+    """Fail naming ``flag`` when a file stands where the folder ``path`` (or one above it) would be
+    (checked before any work; nothing is created)."""
+    for p in (path, *path.parents):
+        if p.exists():
+            if not p.is_dir():
+                raise UsageError(f"{flag}: {printable(p)}: a file is in the way of this folder")
+            return
 
 
 def _robot_list(robots: list[int]) -> str:
@@ -223,6 +252,10 @@ def _robot_list(robots: list[int]) -> str:
     if len(robots) > 2 and robots == list(range(robots[0], robots[-1] + 1)):
         return f"{robots[0]}-{robots[-1]}"
     return ", ".join(str(n) for n in robots)
+
+
+#: Envs reported one by one by ``run`` (the rest in one line; every env is in summary.json).
+REPORT_ENVS = 16
 
 
 def _print_report(sim, s: dict, written: list[Path]) -> None:
@@ -250,12 +283,17 @@ def _print_report(sim, s: dict, written: list[Path]) -> None:
     radio = f"; radio range {sc.comms.range:g} m" if sc.comms.range > 0 else "; no radio"
     print(f"  team: {', '.join(team)}{radio}")
     d = sim.discovery
-    for e in range(sim.n_envs):
+    coverage = sim.coverage
+    found_by_env: dict[int, dict[int, int]] = {}
+    for ev in sim.events:
+        if ev["kind"] == "found":
+            found_by_env.setdefault(ev["env"], {})[ev["target"]] = ev["robot"]
+    for e in range(min(sim.n_envs, REPORT_ENVS)):
         head = f"  env {e}: " if sim.n_envs > 1 else "  "
-        print(f"{head}coverage {sim.coverage[e]:.1%} of {s['free_area']:.1f} m2 free space "
+        print(f"{head}coverage {coverage[e]:.1%} of {s['free_area']:.1f} m2 free space "
               f"({s['free_cells']} cells of {s['cell_size']:g} m)")
         if d.n_targets:
-            found_by = {ev["target"]: ev["robot"] for ev in sim.events if ev["env"] == e and ev["kind"] == "found"}
+            found_by = found_by_env.get(e, {})
             print(f"{head}targets found: {int(d.found[e].sum())}/{d.n_targets}")
             for k in range(d.n_targets):
                 x, y = d.centres[k]
@@ -273,12 +311,23 @@ def _print_report(sim, s: dict, written: list[Path]) -> None:
         walls = f" ({', '.join(f'{name} {n}' for name, n in by_wall.items())})" if len(by_wall) > 1 else ""
         print(f"{head}bounces off walls and obstacles: {int(sim.bounces[e].sum())}{walls}, "
               f"mean path length {float(sim.path_length[e].mean()):.1f} m")
+    if sim.n_envs > REPORT_ENVS:
+        print(f"  ... and {sim.n_envs - REPORT_ENVS} more envs: coverage {coverage.mean():.1%} on average "
+              f"({coverage.min():.1%} to {coverage.max():.1%}); every env in summary.json")
     print(printable(f"  wrote {', '.join(str(p) for p in written)}"))
 
 
 def cmd_chaos(args) -> int:
+    from .config.checks import limit
     from .dynamics.chaos import chaos_report, format_report
 
+    steps = (args.transient + args.total) / args.dt
+    if steps > limit("steps"):
+        raise UsageError(f"--total: (--transient {args.transient:g} s + --total {args.total:g} s) / --dt {args.dt:g} "
+                         f"s is {steps:.3g} steps, over the limit of {limit('steps'):g} (SWARMSEARCH_MAX_STEPS)")
+    if args.cells is not None and args.cells > limit("coupled_cells"):
+        raise UsageError(f"--cells: a network of {args.cells} cells, over the limit of {limit('coupled_cells'):g} "
+                         "(SWARMSEARCH_MAX_COUPLED_CELLS)")
     report = chaos_report(args.oscillator, dict(args.param), cells=args.cells, dt=args.dt,
                           t_transient=args.transient, t_total=args.total)
     print(json.dumps(report, indent=2) if args.json else format_report(report))
@@ -296,6 +345,10 @@ def cmd_tune(args) -> int:
     from .tune import format_table, tune, write_preset
 
     scenario = load_scenario(args.scenario, **({} if args.dt is None else {"sim__dt": args.dt}))
+    if args.out is not None:  # checked before tuning, not after it
+        if args.out.is_dir():
+            raise UsageError(f"--out: {printable(args.out)}: is a directory (expected a .toml file)")
+        _folder("--out", args.out.parent)
     result = tune(scenario, args.planner, budget=args.budget, seeds=args.seeds, robots=args.robots,
                   duration=args.duration, objective=args.objective, seed=args.seed, params=dict(args.param),
                   executor=args.executor, workers=args.workers, scheduler=args.scheduler, name=args.name)

@@ -26,7 +26,9 @@ import numpy as np
 from .dynamics import oscillators as osc
 from .bench.executors import execute
 from .bench.jobs import Job, with_robots
+from .bench.suite import MAX_JOBS
 from .errors import ScenarioError, SwarmsearchError
+from .files import write_text
 from .team.heading import HEADING_MODES
 from .config.presets import PlannerSpec, Preset, apply_preset, preset_toml
 from .schema.spec import HeadingSpec, Scenario
@@ -37,6 +39,8 @@ __all__ = ["Candidate", "TuneResult", "candidates", "chaos_rate", "tune", "MIN_L
 MIN_LAMBDA = 0.02
 #: Lyapunov times the run must span, λ1 · time_scale · duration.
 MIN_LYAPUNOV_TIMES = 10.0
+#: Most candidates of one tuning run (each is validated like a scenario before it runs).
+MAX_CANDIDATES = 1000
 
 
 @dataclass(frozen=True)
@@ -130,7 +134,8 @@ def tune(scenario: Scenario, planner: str, *, budget: int = 16, seeds: int = 3, 
         on_progress: called with each finished row.
 
     Raises:
-        SwarmsearchError: unknown planner, bad objective, budget or seeds < 1.
+        SwarmsearchError: unknown planner, bad objective, budget or seeds < 1, more than
+            :data:`MAX_CANDIDATES` candidates or :data:`~swarmsearch.bench.suite.MAX_JOBS` runs.
     """
     if planner not in osc.names():
         from .errors import did_you_mean
@@ -143,6 +148,9 @@ def tune(scenario: Scenario, planner: str, *, budget: int = 16, seeds: int = 3, 
         raise SwarmsearchError(f"tune: {scenario.name} has no targets; use --objective t90")
     if budget < 1 or seeds < 1:
         raise SwarmsearchError("tune: --budget and --seeds must be at least 1")
+    if budget * seeds > MAX_JOBS or budget > MAX_CANDIDATES:
+        raise SwarmsearchError(f"tune: --budget {budget} x --seeds {seeds}: over the limit of {MAX_CANDIDATES} "
+                               f"candidates and {MAX_JOBS} runs")
     params = dict(params or {})
     duration = float(duration if duration is not None else scenario.sim.duration)
     base = with_robots(scenario, robots) if robots is not None else scenario
@@ -200,6 +208,11 @@ def _median(values) -> float:
     return statistics.median(vals) if vals else math.nan
 
 
+def _mean(values) -> float:
+    vals = [v for v in values if v is not None and math.isfinite(v)]
+    return float(np.mean(vals)) if vals else math.nan
+
+
 def _score(row: dict, objective: str, duration: float) -> None:
     runs = [r for r in row["runs"] if r.get("status") == "ok"]
     key = "t90" if objective == "t90" else "t_all_targets"
@@ -209,8 +222,8 @@ def _score(row: dict, objective: str, duration: float) -> None:
     row["score"] = statistics.median(vals) if vals else math.inf
     row["t90"] = _median(r.get("t90") for r in runs)
     row["t_all_targets"] = _median(r.get("t_all_targets") for r in runs)
-    row["coverage"] = float(np.mean([r["coverage"] for r in runs])) if runs else math.nan
-    row["entropy_rate"] = float(np.mean([r["entropy_rate"] for r in runs])) if runs else math.nan
+    row["coverage"] = _mean(r["coverage"] for r in runs)
+    row["entropy_rate"] = _mean(r["entropy_rate"] for r in runs)  # None (NaN) in a run too short for it
     # failed or lost (a worker died and no row came back) runs; 0 for candidates never run
     row["failed"] = row.pop("expected", 0) - len(runs)
     del row["runs"]
@@ -248,5 +261,5 @@ def write_preset(result: TuneResult, path: Path, command: str) -> Path:
                     description=best.description + f" Made by: {command}")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(preset_toml(preset))
+    write_text(path, preset_toml(preset))
     return path

@@ -219,6 +219,20 @@ def _dask(jobs: list[Job], on_result, workers: int | None, scheduler: str | None
             cluster.close()
 
 
+def _probe_ray(address: str, timeout: float = 5.0) -> None:
+    """Fail at once on a ``host:port`` (or ``ray://host:port``) nobody listens on: ``ray.init`` would
+    retry for minutes."""
+    import socket
+
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit():
+        return  # "auto" and other forms: left to ray
+    try:
+        socket.create_connection((host.strip("[]") or "127.0.0.1", int(port)), timeout=timeout).close()
+    except (OSError, ValueError) as exc:
+        raise ExecutorError(f"ray executor: cannot reach cluster {address!r} ({exc.strerror or exc})") from None
+
+
 def _ray_lost() -> tuple[type, ...]:
     """Ray's errors for a task whose worker process or node went away."""
     import ray.exceptions as rx
@@ -236,6 +250,8 @@ def _ray(jobs: list[Job], on_result, workers: int | None, scheduler: str | None,
     except ImportError:
         raise ExecutorError("ray executor: ray is not installed (pip install ray)") from None
     started = not ray.is_initialized()
+    if started and scheduler:
+        _probe_ray(scheduler)
     if started:
         try:
             if scheduler:

@@ -13,17 +13,12 @@ __all__ = ["make_figures"]
 
 
 def _save(fig, path: Path) -> None:
-    """``fig`` to ``path`` through a temporary file and ``os.replace``: a failed write (a full disk)
-    leaves neither a truncated figure nor the temporary file."""
-    import os
+    """``fig`` to ``path`` through a temporary file and ``os.replace`` (:func:`swarmsearch.files.replacing`):
+    a failed write (a full disk) leaves neither a truncated figure nor the temporary file."""
+    from ..files import replacing
 
-    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
-    try:
+    with replacing(path) as tmp:
         fig.savefig(tmp, dpi=80)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def _slug(name: str) -> str:

@@ -80,7 +80,7 @@ def load_policy(name: str) -> Callable[[np.ndarray], np.ndarray]:
             module = importlib.util.module_from_spec(spec)
             try:
                 spec.loader.exec_module(module)
-            except Exception as exc:
+            except (Exception, SystemExit) as exc:  # a module that calls sys.exit() must not end the bench
                 raise SwarmsearchError(f"planner {name!r}: importing {target} failed: "
                                        f"{type(exc).__name__}: {exc}") from None
             sys.modules[mod_name] = module
@@ -89,7 +89,7 @@ def load_policy(name: str) -> Callable[[np.ndarray], np.ndarray]:
             module = importlib.import_module(target)
         except ImportError as exc:
             raise SwarmsearchError(f"planner {name!r}: cannot import module {target!r} ({exc})") from None
-        except Exception as exc:
+        except (Exception, SystemExit) as exc:
             raise SwarmsearchError(f"planner {name!r}: importing {target} failed: {type(exc).__name__}: {exc}") from None
     act = getattr(module, attr, None)
     if not callable(act):

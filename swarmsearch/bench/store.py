@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from ..errors import SwarmsearchError
+from ..files import write_text
 from .jobs import COLUMNS, KEY
 
 __all__ = ["Journal", "row_key", "atomic_write", "write_csv", "format_value"]
@@ -33,17 +34,9 @@ def row_key(row: dict) -> tuple:
 
 
 def atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file in the same directory and ``os.replace``."""
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        with open(tmp, "w", newline="") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:  # disk full, interrupted: no temporary file left behind
-        tmp.unlink(missing_ok=True)
-        raise
+    """Write ``text`` to ``path`` via a temporary file in the same directory and ``os.replace``
+    (:func:`swarmsearch.files.write_text`): a failed write leaves the old file and no temporary one."""
+    write_text(path, text)
 
 
 def format_value(v) -> str:
@@ -128,10 +121,18 @@ class Journal:
     def append(self, row: dict) -> None:
         """Record a finished row durably."""
         line = json.dumps(row, allow_nan=False, default=_plain)
-        with open(self.path, "a") as fh:
-            fh.write(line + "\n")
-            fh.flush()
-            os.fsync(fh.fileno())
+        data = memoryview((line + "\n").encode("utf-8"))
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+        try:  # unbuffered: a write cut short by a full disk is seen here, and cut off again
+            end = os.lseek(fd, 0, os.SEEK_END)
+            while data:
+                data = data[os.write(fd, data):]
+            os.fsync(fd)
+        except OSError as exc:
+            os.ftruncate(fd, end)  # no torn line: the journal stays whole, the row runs again on --resume
+            raise OSError(exc.errno, exc.strerror, str(self.path)) from exc
+        finally:
+            os.close(fd)
         self.rows[row_key(row)] = row
 
 
@@ -152,10 +153,14 @@ def _lock(out: Path):
         fh.close()
         raise SwarmsearchError(f"{out}: another bench is writing this folder; wait for it to finish "
                                "or choose another --out") from None
-    fh.seek(0)
-    fh.truncate()
-    fh.write(f"{os.getpid()}\n")
-    fh.flush()
+    try:
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"{os.getpid()}\n")
+        fh.flush()
+    except OSError as exc:  # a full disk: no lock, no bench
+        fh.close()
+        raise OSError(exc.errno, exc.strerror, str(out / ".lock")) from exc
     return fh
 
 

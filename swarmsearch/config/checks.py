@@ -34,7 +34,7 @@ from ..schema.spec import BASELINE_PLANNERS, ArenaSpec, RobotGroupSpec, Scenario
 
 __all__ = ["Report", "check_scenario", "check_rules", "check_partial", "check_semantics", "arena_rules",
            "group_rules", "object_rules", "CELL_SYSTEMS", "LIMITS", "limit", "check_budget", "estimate_bytes",
-           "PLANNER_PARAMS"]
+           "PLANNER_PARAMS", "check_run", "DISK_EDGES"]
 
 #: ``bad(field, message)``: records one problem.
 Report = Callable[[str, str], None]
@@ -200,7 +200,13 @@ LIMITS: dict[str, float] = {
     "state": 1e4,           # |oscillator state component|
     "memory": 8e9,          # estimated bytes of one env's arrays and a run's recording
     "file_bytes": 4e6,      # size of a scenario file
+    "edges": 1e5,           # wall edges of the arena (polygon sides; a circle or VDP disk is 64 of them)
+    "bounces": 1e3,         # sim.max_bounces (the step's trace holds one entry per reflection)
+    "vdp_mu": 100.0,        # mu of a VDP target or obstacle (its limit cycle is integrated at setup)
 }
+
+#: Sides of the polygon a disk (arena.circles, a VDP obstacle) becomes (shapely's buffer, 16 per quadrant).
+DISK_EDGES = 64
 
 
 def limit(name: str) -> float:
@@ -282,6 +288,21 @@ def check_budget(sc: Scenario, bad: Report) -> None:
     if steps > limit("steps"):
         bad("sim.duration", f"{sim.duration:g} s at dt = {sim.dt:g} s is {steps:.3g} steps, over the limit of "
                             f"{limit('steps'):g} (SWARMSEARCH_MAX_STEPS)")
+    if sim.duration < sim.dt:
+        bad("sim.duration", f"{sim.duration:g} s is shorter than one step (dt = {sim.dt:g} s)")
+    if sim.max_bounces > limit("bounces"):
+        bad("sim.max_bounces", f"{sim.max_bounces}, over the limit of {limit('bounces'):g} (SWARMSEARCH_MAX_BOUNCES)")
+    a = sc.arena
+    edges = len(a.boundary or ()) + sum(len(p) for p in a.obstacles) + DISK_EDGES * (len(a.circles) +
+                                                                                    len(sc.vdp_obstacles))
+    if edges > limit("edges"):
+        bad("arena", f"{edges} wall edges (polygon sides, {DISK_EDGES} per disk), over the limit of "
+                     f"{limit('edges'):g} (SWARMSEARCH_MAX_EDGES)")
+    for key in ("targets", "vdp_obstacles"):
+        for i, o in enumerate(getattr(sc, key)):
+            if o.mu > limit("vdp_mu"):
+                bad(f"{key}[{i}].mu", f"{o.mu:g}, over the limit of {limit('vdp_mu'):g} (SWARMSEARCH_MAX_VDP_MU; "
+                                      "its limit cycle is integrated at setup with a step of 0.02 / mu)")
     n = sum(g.count for g in sc.robots)
     if n > limit("robots"):
         bad("robots.count", f"{n} robots, over the limit of {limit('robots'):g} (SWARMSEARCH_MAX_ROBOTS)")
@@ -307,6 +328,8 @@ def check_budget(sc: Scenario, bad: Report) -> None:
                 bad(f"{f}.params.{key}", f"{value:g} is beyond +-{limit('param'):g} (SWARMSEARCH_MAX_PARAM)")
         if g.state is not None and max(abs(v) for v in g.state) > limit("state"):
             bad(f"{f}.state", f"components beyond +-{limit('state'):g} (SWARMSEARCH_MAX_STATE)")
+        if g.state_jitter > limit("state"):
+            bad(f"{f}.state_jitter", f"{g.state_jitter:g} is beyond {limit('state'):g} (SWARMSEARCH_MAX_STATE)")
     est = estimate_bytes(sc)
     total = sum(est.values())
     if total > limit("memory"):
@@ -315,6 +338,27 @@ def check_budget(sc: Scenario, bad: Report) -> None:
                  "coupling": "robots.count", "recording": "sim.duration"}[worst]
         bad(field, f"the run would need about {_gib(total)} ({worst} {_gib(est[worst])}), over the limit of "
                    f"{_gib(limit('memory'))} (SWARMSEARCH_MAX_MEMORY, bytes)")
+
+
+def check_run(sc: Scenario, n_envs: int, samples: int = 0, flag: str = "--envs") -> None:
+    """Refuse ``n_envs`` envs of ``sc`` (and a recording of ``samples`` samples) whose arrays would
+    exceed the memory limit, before anything is built.
+
+    The estimate is ``n_envs`` times one env's arrays (:func:`estimate_bytes` without the bench
+    recording, plus 512 B of state per robot) and the trajectory: per sample and env, positions,
+    headings and coverage (``3 N + 1`` floats) and the found flags of the K targets and obstacles.
+
+    Raises:
+        SwarmsearchError: naming ``flag``, the estimate and ``SWARMSEARCH_MAX_MEMORY``.
+    """
+    est = estimate_bytes(sc)
+    n = sum(g.count for g in sc.robots)
+    k = len(sc.targets) + len(sc.vdp_obstacles)
+    per_env = est["grid"] + est["maps"] + est["footprints"] + est["coupling"] + 512.0 * n
+    total = float(n_envs) * (per_env + float(samples) * 8.0 * (3 * n + 1 + k))
+    if total > limit("memory"):
+        raise SwarmsearchError(f"{flag}: {n_envs} envs of {sc.name or 'the scenario'} would need about {_gib(total)}, "
+                               f"over the limit of {_gib(limit('memory'))} (SWARMSEARCH_MAX_MEMORY, bytes)")
 
 
 #: The parameters of each baseline planner: ``name: (low, high, low_open)`` bounds.

@@ -114,6 +114,12 @@ def apply_preset(scenario: Scenario, preset: Preset) -> Scenario:
     return derive(scenario, **changes)
 
 
+def _escaped(text: str, keep: str) -> str:
+    """``text`` with the control characters a TOML string may not hold (all but those in ``keep``)
+    written as ``\\uXXXX`` escapes (a scenario name with an ANSI escape in a preset's description)."""
+    return "".join(f"\\u{ord(c):04x}" if (ord(c) < 0x20 or ord(c) == 0x7F) and c not in keep else c for c in text)
+
+
 def preset_toml(preset: Preset) -> str:
     """The TOML text of a preset (what :func:`load_preset` reads)."""
     def value(v: Any) -> str:
@@ -123,14 +129,15 @@ def preset_toml(preset: Preset) -> str:
             return repr(float(v)) if isinstance(v, float) else str(v)
         if isinstance(v, (tuple, list)):
             return "[" + ", ".join(value(x) for x in v) + "]"
-        return '"' + str(v).replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return '"' + _escaped(str(v).replace("\\", "\\\\").replace('"', '\\"'), "") + '"'
 
     def table(d: Mapping[str, Any]) -> str:
         return "{ " + ", ".join(f"{k} = {value(v)}" for k, v in d.items() if v is not None) + " }" if d else "{}"
 
     p = table_dict(preset.planner)
     lines = [f"name = {value(preset.name)}",
-             'description = """' + preset.description.replace('"""', "'''") + '"""', "", "[planner]",
+             'description = """' + _escaped(preset.description.replace("\\", "\\\\").replace('"""', "'''"),
+                                               "\n\t") + '"""', "", "[planner]",
              f"oscillator = {value(p.pop('oscillator'))}", f"params = {table(p.pop('params'))}",
              f"heading = {table(p.pop('heading'))}"]
     lines += [f"{k} = {value(v)}" for k, v in p.items()]

@@ -133,6 +133,7 @@ def _read(path: pathlib.Path, file: str) -> dict:
         text = blob.decode("utf-8")
     except UnicodeDecodeError as e:
         raise fail("file", f"not UTF-8 text (byte 0x{blob[e.start]:02x} at offset {e.start})") from None
+    text = text.removeprefix("\ufeff")  # a byte-order mark, as some editors write: not part of the TOML
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -186,6 +187,10 @@ def load_scenario(path_or_name: str | os.PathLike, **overrides: Any) -> Scenario
     Raises:
         ScenarioError: one line for the first problem, ``.problems`` for all of them.
     """
+    if not isinstance(path_or_name, (str, os.PathLike)):
+        line = (f"scenario: expected a file path or a packaged scenario name, got "
+                f"{type(path_or_name).__name__}")
+        raise ScenarioError(line, [line])
     path, file = _resolve(path_or_name)
     data = _read(path, file)
     if overrides:

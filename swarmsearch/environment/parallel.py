@@ -299,6 +299,8 @@ class SwarmSearchParallelEnv(ParallelEnv):
 
     def _action_arrays(self, actions: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """``(speed scale (1, N), turn rate (1, N) [rad/s])`` from an action dict."""
+        if actions is not None and not isinstance(actions, dict):
+            raise SwarmsearchError(f"actions must be a dict of agent name -> action, got {type(actions).__name__}")
         a = self._actions
         if actions and len(actions) == len(self.possible_agents) and list(actions) == self.possible_agents:
             # the common case: every agent, in order, each a 2-vector: one conversion, one compiled clip

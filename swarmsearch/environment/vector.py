@@ -36,6 +36,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
+from ..config.checks import check_run
 from ..errors import SwarmsearchError
 from ..schema.spec import Scenario
 from ..sim.arguments import number, whole
@@ -101,6 +102,7 @@ class SwarmSearchVectorEnv(VectorEnv):
         self.reward_spec = RewardSpec(credit=reward_credit, area_reward=area_reward, find_reward=find_reward,
                                       time_cost=time_cost)
         self.scenario = resolve_scenario(scenario, **overrides)
+        check_run(self.scenario, int(n_envs), flag="n_envs")  # before E envs of arrays are built
         self.num_envs = E = int(n_envs)
         self.substeps = int(substeps)
         if max_cycles is None:

@@ -63,7 +63,11 @@ class SB3VecEnv(VecEnv):
     def step_wait(self):
         """``(obs (E·N, D), rewards (E·N,) float32, dones (E·N,) bool, infos)``."""
         E, N = self.n_sub_envs, self.n_agents
-        actions = np.asarray(self._actions).reshape(E, N, 2)
+        actions = np.asarray(self._actions)
+        if actions.size != E * N * 2:
+            raise SwarmsearchError(f"actions must hold {E * N} x 2 numbers (sub-envs x robots, then speed scale "
+                                   f"and turn), got shape {actions.shape}")
+        actions = actions.reshape(E, N, 2)
         obs, rewards, terminated, truncated, infos = self.venv.step(actions)
         done = terminated | truncated
         dones = np.repeat(done, N)

@@ -50,6 +50,12 @@ class TorchRLEnv(EnvBase):
         if not getattr(venv, "autoreset", False):
             raise SwarmsearchError("to_torchrl needs a vector env that resets finished sub-envs itself "
                                    "(vector_env(..., autoreset=True), the default)")
+        try:
+            dev = torch.device(device)
+            torch.empty(0, device=dev)  # an unknown or absent device fails here, not in the first step
+        except (RuntimeError, TypeError, AssertionError) as exc:
+            raise SwarmsearchError(f"to_torchrl: device {device!r} cannot be used ({' '.join(str(exc).split())[:200]})"
+                                   ) from None
         E, N = int(venv.num_envs), int(venv.n_agents)
         super().__init__(device=device, batch_size=torch.Size([E]))
         self.venv = venv

@@ -45,12 +45,20 @@ def validate(tp: Any, data: Any, file: str) -> tuple[Any, list[str]]:
         return None, problem_lines(tp, e, file)
 
 
+#: Problems worded one by one (a "did you mean" each); the rest of a hostile file are counted in one line.
+MAX_PROBLEMS = 200
+
+
 def problem_lines(tp: Any, error: ValidationError, file: str) -> list[str]:
-    """The lines of a pydantic error, in the order pydantic found them."""
+    """The lines of a pydantic error, in the order pydantic found them (at most :data:`MAX_PROBLEMS`,
+    then one line counting the others)."""
     out = []
-    for err in error.errors(include_url=False):
+    errors = error.errors(include_url=False)
+    for err in errors[:MAX_PROBLEMS]:
         loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and _TAG.match(p)))
         out.append(f"{file}: {field_path(loc) or '<top>'}: {_message(tp, err)}")
+    if len(errors) > MAX_PROBLEMS:
+        out.append(f"{file}: <top>: and {len(errors) - MAX_PROBLEMS} more problems")
     return out
 
 

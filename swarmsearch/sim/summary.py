@@ -67,7 +67,9 @@ def env_summary(sim, env: int = 0) -> dict:
     obstacles = [{"index": o, "position": [float(v) for v in d.centres[K + o]], "hidden": bool(d.hidden[K + o]),
                   "sensed": _t(d.sensed_time[env, K + o]), "absorbed": _t(d.absorbed_time[env, K + o])}
                  for o in range(d.n_obstacles)]
-    return {"env": int(env), "coverage": float(sim.coverage[env]),
+    # one env's share of sim.coverage, without building the (E,) array once per env
+    coverage = sim.state.n_covered[env] / max(sim.grid.n_free, 1)
+    return {"env": int(env), "coverage": float(coverage),
             "bounces": {"total": int(sim.bounces[env].sum()), "by_wall": by_wall},
             "targets": targets, "vdp_obstacles": obstacles, "searches": searches, "bodies": body_counts(sim, env)}
 
