@@ -127,6 +127,10 @@ def work(tmp_path, monkeypatch) -> Path:
     (tmp_path / "ok.toml").write_text(OK)
     (tmp_path / "adir.toml").mkdir()
     (tmp_path / "exits.py").write_text("raise SystemExit(3)\n")
+    (tmp_path / "broken.py").write_text("def act(:\n")
+    (tmp_path / "empty_suite.toml").write_text("scenarios = []\n")
+    (tmp_path / "no_planner.toml").write_text('name = "p"\n')
+    (tmp_path / "fast.toml").write_text('name = "p"\n[planner]\noscillator = "lorenz"\nheading = {time_scale = 1e300}\n')
     monkeypatch.chdir(tmp_path)
     return tmp_path
 
@@ -148,6 +152,21 @@ FLAGS = [
     (["chaos", "hyperchaos", "--cells", "100000"], "--cells: a network of 100000 cells, over the limit of 32"),
     (["bench", "ok.toml", "--planners", "policy:exits.py:act", "--executor", "serial"],
      "importing exits.py failed: SystemExit: 3"),
+    # siblings that held already
+    (["run", "/dev/zero"], "/dev/zero: file: not a regular file"),
+    (["run", "ok.toml", "--seed", "-1"], "argument --seed: must be non-negative"),
+    (["bench", "adir.toml", "--executor", "serial"], "adir.toml: file: is a directory"),
+    (["bench", "ok.toml", "--robots", "100000000", "--executor", "serial"],
+     "robots.count: 100000000 robots, over the limit of 10000"),
+    (["bench", "ok.toml", "--seeds", "-1"], "argument --seeds: must be positive"),
+    (["bench", "ok.toml", "--duration", "inf"], "argument --duration: must be positive"),
+    (["bench", "empty_suite.toml", "--executor", "serial"], "scenarios: expected a non-empty list"),
+    (["bench", "ok.toml", "--planners", "no_planner.toml", "--executor", "serial"], "no_planner.toml: planner: required"),
+    (["bench", "ok.toml", "--planners", "fast.toml", "--executor", "serial"], "sim.dt: 0.05 s (x heading.time_scale 1e+300"),
+    (["bench", "ok.toml", "--planners", "policy:broken.py:act", "--executor", "serial"],
+     "importing broken.py failed: SyntaxError"),
+    (["bench", "ok.toml", "--planners", "policy:ok.toml", "--executor", "serial"],
+     "expected policy:FILE.py:CALLABLE or policy:package.module:CALLABLE"),
 ]
 
 
@@ -216,6 +235,9 @@ def _stepped(env, actions):
 
 API = [
     ("vector_env 1e9 envs", lambda sc: ss.vector_env(sc, 10**9), "n_envs: 1000000000 envs of h would need about"),
+    ("Simulator 1e9 envs", lambda sc: ss.Simulator(sc, n_envs=10**9), "n_envs=1000000000: the arrays would need about"),
+    ("run 1e12 steps recorded", lambda sc: ss.Simulator(sc).run(10**12),
+     "n_steps=1000000000000: the arrays would need about"),
     ("parallel step a list", lambda sc: _stepped(ss.parallel_env(sc), [1, 2]),
      "actions must be a dict of agent name -> action, got list"),
     ("load_scenario(None)", lambda sc: ss.load_scenario(None), "scenario: expected a file path or a packaged"),

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import SwarmsearchError
 
-__all__ = ["whole", "number", "seed_value", "real_array", "MAX_SEED"]
+__all__ = ["whole", "number", "seed_value", "real_array", "fits_in_memory", "MAX_SEED"]
 
 #: Seeds are whole numbers in ``[0, MAX_SEED)`` (the entropy a SeedSequence keeps without loss).
 MAX_SEED = 2**128
@@ -85,3 +85,21 @@ def real_array(name: str, value: Any, shape: tuple[int, ...], low: float | None 
         if (low is not None and lo < low) or (high is not None and hi > high):
             raise SwarmsearchError(f"{name} must lie in [{low:g}, {high:g}], got values in [{lo:g}, {hi:g}]")
     return a
+
+
+def fits_in_memory(name: str, value: Any, nbytes: float) -> None:
+    """Refuse arrays of about ``nbytes`` that this machine's memory cannot hold (before allocating
+    them; the scenario's own budget is :func:`swarmsearch.config.checks.check_run`).
+
+    Raises:
+        SwarmsearchError: ``"<name>=<value>: the arrays would need about ... GiB, more than ..."``.
+    """
+    import os
+
+    try:
+        total = float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):  # pragma: no cover - not POSIX
+        return
+    if nbytes > total:
+        raise SwarmsearchError(f"{name}={value}: the arrays would need about {nbytes / 2**30:.3g} GiB, more than "
+                               f"this machine's {total / 2**30:.3g} GiB of memory")

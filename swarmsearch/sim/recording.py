@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .arguments import fits_in_memory
+
 __all__ = ["Trajectory", "record"]
 
 
@@ -39,12 +41,13 @@ def record(sim, n_steps: int, record_every: int = 1, progress: bool = False) -> 
         The :class:`Trajectory` of the samples.
     """
     n_steps, record_every = int(n_steps), max(1, int(record_every))
+    E, N, K = sim.n_envs, sim.n_robots, sim.discovery.n_targets
+    n_samples = -(-n_steps // record_every) + 1
+    fits_in_memory("n_steps", n_steps, n_samples * (16.0 + E * (32.0 + 24.0 * N + K + N * K)))  # before allocating
     chunks = [record_every] * (n_steps // record_every)
     if n_steps % record_every:
         chunks.append(n_steps % record_every)
     samples = len(chunks) + 1
-    E, N = sim.n_envs, sim.n_robots
-    K = sim.discovery.n_targets
     t = np.empty(samples)
     pos = np.empty((samples, E, N, 2))
     head = np.empty((samples, E, N))

@@ -39,7 +39,7 @@ from ..team.reports import PositionReports
 from ..team.streams import EnvStreams
 from ..world.arena import Arena
 from ..world.coverage import CoverageGrid
-from .arguments import real_array, whole
+from .arguments import fits_in_memory, real_array, whole
 from .backend import BACKENDS, resolve_backend
 from .contacts import CONTACT_PASSES, START_PASSES, ContactSolver
 from .coupling import LiveCoupling, advance_network, compiled_network, coupled_system, coupling_term
@@ -184,6 +184,7 @@ class Simulator:
         self.reports = PositionReports(self.report_noise,
                                        report_streams(self._children, self._seed_seq) if noisy else None)
         E, N = self.n_envs, self.n_robots
+        fits_in_memory("n_envs", E, E * (24.0 * self.grid.n_cells + 512.0 * N))  # before E envs of arrays
         if self._collide:
             self._contact = ContactSolver(self.model, self.body_radius, self.speed.max(initial=0.0) * self.dt, E, N)
         self.time = 0.0
