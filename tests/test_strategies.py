@@ -5,10 +5,15 @@ import math
 
 import numpy as np
 import pytest
+from scipy import stats
 from shapely.geometry import box
 
 import swarmsearch as ss
-from swarmsearch.config.scenario import load_scenario_dict
+from swarmsearch.bench import metrics as mx
+from swarmsearch.bench.jobs import with_planner, with_robots
+from swarmsearch.config.presets import apply_preset, load_preset
+from swarmsearch.config.scenario import derive, load_scenario_dict
+from swarmsearch.schema.spec import table_dict
 from swarmsearch.team.neighbors import neighbor_pairs
 from swarmsearch.team.strategy_kernels import _nearest_uncovered, dispersion_add, frontier_add, territory_add
 from swarmsearch.world.coverage import CoverageGrid
@@ -162,3 +167,141 @@ def test_ring_search_finds_the_nearest_visible_cell():
             assert got == -1
         else:
             assert d[got] == pytest.approx(d[ok].min()), trial
+
+
+# ---------------------------------------------------------------------------- what the strategies do
+
+
+def team(n, planner, strategy=None, comms=None, scenario="open-square"):
+    """``n`` robots of ``planner`` (a preset) in ``scenario`` at dt = 0.05 s, every group with ``strategy``."""
+    sc = with_planner(with_robots(ss.load_scenario(scenario, sim__dt=0.05), n), planner)
+    groups = [dict(table_dict(g), strategy=strategy) if strategy else table_dict(g) for g in sc.robots]
+    return derive(sc, robots=groups, **({"comms": comms} if comms else {}))
+
+
+def first_90(sim, max_steps):
+    """Per env: the time of the first step with 90 % coverage, and the redundancy then."""
+    free = sim.grid.free_mask
+    t90, red = np.full(sim.n_envs, np.nan), np.full(sim.n_envs, np.nan)
+    for _ in range(max_steps):
+        sim.step()
+        for e in np.nonzero(np.isnan(t90) & (sim.coverage >= 0.9))[0]:
+            t90[e], red[e] = sim.time, sim.visits[e][free].sum() / sim.covered[e][free].sum()
+        if not np.isnan(t90).any():
+            break
+    return t90, red
+
+
+def test_zero_gains_are_the_run_without_strategies_bit_for_bit():
+    plain = ss.Simulator(team(4, "lorenz-search-team"), n_envs=2, seed=4)
+    zero = ss.Simulator(team(4, "lorenz-search-team", {"dispersion": 0.0, "territory": 0.0, "frontier": 0.0}),
+                        n_envs=2, seed=4)
+    assert not zero.strategies.on
+    plain.step(300)
+    zero.step(300)
+    assert np.array_equal(plain.positions, zero.positions) and np.array_equal(plain.phi, zero.phi)
+    assert team(4, "lorenz-search-team").hash == apply_preset(
+        with_robots(ss.load_scenario("open-square", sim__dt=0.05), 4), load_preset("lorenz-search-team")).hash
+
+
+def test_dispersion_spreads_the_team():
+    """8 unbiased chaotic robots, 5 m radio, 6 envs, 100 s: the mean distance between robots (all pairs,
+    averaged over the last 80 s) is 7.4 m without dispersion and 11.1 m with 2 rad/s (uniformly spread
+    points in the 20 m square: 10.4 m)."""
+    iu = np.triu_indices(8, 1)
+    mean = {}
+    for gain in (0.0, 2.0):
+        sim = ss.Simulator(team(8, "lorenz-plain", {"dispersion": gain} if gain else None, comms={"range": 5.0}),
+                           n_envs=6, seed=3)
+        samples = []
+        for k in range(100):
+            sim.step(20)
+            if k >= 20:
+                p = sim.positions
+                samples.append(np.linalg.norm(p[:, iu[0]] - p[:, iu[1]], axis=-1).mean(axis=1))
+        mean[gain] = np.mean(samples, axis=0)                     # (E,)
+    assert mean[2.0].min() > mean[0.0].max(), mean
+    assert mean[2.0].mean() > 1.3 * mean[0.0].mean(), mean
+
+
+def test_territory_lowers_the_redundancy_at_90_percent():
+    """16 robots with their own coverage maps (lorenz-search) and a 5 m radio that carries only positions,
+    6 envs: visits per covered cell when the team first covers 90 % fall from 2.85 to 2.53 with territory
+    at 5 rad/s (Welch's t-test p < 0.01)."""
+    red = {}
+    for gain in (0.0, 5.0):
+        sim = ss.Simulator(team(16, "lorenz-search", {"territory": gain} if gain else None, comms={"range": 5.0}),
+                           n_envs=6, seed=5)
+        red[gain] = first_90(sim, 6000)[1]
+    assert np.isfinite(red[0.0]).all() and np.isfinite(red[5.0]).all()
+    assert red[5.0].mean() < red[0.0].mean() - 0.2, red
+    assert stats.ttest_ind(red[5.0], red[0.0], equal_var=False, alternative="less").pvalue < 0.01, red
+
+
+def test_frontier_lowers_t90():
+    """4 robots sharing maps (lorenz-search-team) in the cluttered yard, 4 envs: median T90 falls from
+    about 160 s to about 110 s with the frontier at 5 rad/s within 10 m (every env faster)."""
+    t90 = {}
+    for gain in (0.0, 5.0):
+        strategy = {"frontier": gain, "frontier_radius": 10.0} if gain else None
+        sim = ss.Simulator(team(4, "lorenz-search-team", strategy, scenario="cluttered"), n_envs=4, seed=2)
+        t90[gain] = first_90(sim, 8000)[0]
+    assert np.isfinite(t90[5.0]).all()
+    assert np.nanmax(t90[5.0]) < np.nanmin(np.where(np.isnan(t90[0.0]), np.inf, t90[0.0])), t90
+    assert np.median(t90[5.0]) < 0.8 * np.median(t90[0.0]), t90
+
+
+def test_the_chaotic_oscillator_still_drives_the_heading():
+    """lorenz-swarm (every strategy on), 8 robots: the oscillators run exactly as without strategies; a
+    1e-9 nudge of one robot's Lorenz state grows at lambda1 (the slope of log |dx| against oscillator time
+    while 1e-7 < |dx| < 1e-1: measured 0.67, one trajectory with its alignment transient, against the 0.906 of
+    Lorenz's system; bounds 0.5-1.3) and ends 13 m away after 600 s; the entropy rate of the team's coarse
+    cells (1 m, sampled every 0.5 s) stays within 15 % of the same team's without strategies (measured: 0.84
+    against 0.94 bits)."""
+    lam = ss.lyapunov_spectrum(ss.oscillators.make("lorenz"), np.array([1.0, 1.0, 20.0]), dt=0.01,
+                               t_transient=10.0, t_total=200.0)[0]
+    assert lam > 0.8
+    swarm, steps = team(8, "lorenz-swarm"), 12000                 # 600 s
+    sim = ss.Simulator(swarm, n_envs=2, seed=[9, 9])
+    bare = ss.Simulator(team(8, "lorenz-search-team"), n_envs=1, seed=9)
+    sim.states[0][1, 0, 0] += 1e-9
+    sim.refresh_headings()
+    scale = swarm.robots[0].heading.time_scale
+    cells = [mx.coarse_cells(sim.positions[0], sim.arena.bounds, 4.0 * 0.25)]
+    bare_cells = [mx.coarse_cells(bare.positions[0], bare.arena.bounds, 4.0 * 0.25)]
+    t, logd = [], []
+    for k in range(steps // 10):
+        sim.step(10)
+        bare.step(10)
+        if k == 199:                                              # the strategies never touch the oscillator
+            assert np.array_equal(sim.states[0][0], bare.states[0][0])
+        cells.append(mx.coarse_cells(sim.positions[0], sim.arena.bounds, 4.0 * 0.25))
+        bare_cells.append(mx.coarse_cells(bare.positions[0], bare.arena.bounds, 4.0 * 0.25))
+        d = np.linalg.norm(sim.states[0][1, 0] - sim.states[0][0, 0])
+        if 1e-7 < d < 1e-1:
+            t.append(sim.time * scale)
+            logd.append(math.log(d))
+    slope = np.polyfit(t, logd, 1)[0]
+    assert len(t) > 100 and 0.5 < slope < 1.3, (len(t), slope)
+    assert np.linalg.norm(sim.positions[1, 0] - sim.positions[0, 0]) > 1.0
+    h, h_bare = mx.entropy_rate(np.array(cells)), mx.entropy_rate(np.array(bare_cells))
+    assert h >= 0.85 * h_bare and h > 0.6, (h, h_bare)
+
+
+def test_dispersion_without_a_radio_is_a_one_line_error():
+    with pytest.raises(ss.ScenarioError, match=r"robots\[0\]\.strategy\.dispersion: .*\[comms\] range > 0"):
+        ss.load_scenario("open-square", robots__0__strategy={"dispersion": 1.0})
+    with pytest.raises(ss.ScenarioError, match=r"robots\[0\]\.strategy\.frontier_radius"):
+        ss.load_scenario("open-square", robots__0__strategy={"frontier": 1.0, "frontier_radius": 0.0})
+
+
+def test_a_restarted_env_runs_like_a_fresh_one_with_every_strategy():
+    sc = team(4, "lorenz-swarm")
+    sim = ss.Simulator(sc, n_envs=2, seed=[1, 2])
+    sim.step(200)
+    sim.reset_envs([1], seeds=[7])
+    fresh = ss.Simulator(sc, n_envs=1, seed=7)
+    sim.step(300)
+    fresh.step(300)
+    assert np.array_equal(sim.positions[1], fresh.positions[0])
+    assert np.array_equal(sim.robot_map[1], fresh.robot_map[0])

@@ -68,6 +68,9 @@ def check_rules(sc: Scenario, bad: Report) -> None:
         if g.radius != sc.robots[0].radius:
             bad(f"robots[{i}].radius", f"{g.radius:g} m differs from robots[0].radius = {sc.robots[0].radius:g} m "
                                        "(every group of a team has the same body radius)")
+        if g.strategy is not None and g.strategy.dispersion > 0 and not sc.comms.range > 0:
+            bad(f"robots[{i}].strategy.dispersion", "turns away from the robots in radio range: needs "
+                                                   f"[comms] range > 0, got {sc.comms.range:g}")
     if sc.sim.collisions == "reflect" and sc.robots[0].radius <= 0:
         bad("sim.collisions", "'reflect' needs bodies: set robots.radius > 0")
     elif sc.sim.collisions == "reflect":

@@ -36,6 +36,7 @@ def _tables() -> dict[str, type]:
 
     return {"Scenario": spec.Scenario, "ArenaSpec": spec.ArenaSpec, "SimSpec": spec.SimSpec,
             "RobotGroupSpec": spec.RobotGroupSpec, "HeadingSpec": spec.HeadingSpec, "DriveSpec": spec.DriveSpec,
+            "StrategySpec": spec.StrategySpec,
             "TargetSpec": spec.TargetSpec, "VdpObstacleSpec": spec.VdpObstacleSpec,
             "SearchSpec": spec.SearchSpec, "CommsSpec": spec.CommsSpec, "CouplingSpec": spec.CouplingSpec,
             "Preset": preset.Preset, "PlannerSpec": preset.PlannerSpec, "PresetComms": preset.PresetComms,
@@ -43,8 +44,8 @@ def _tables() -> dict[str, type]:
 
 
 #: Names of the schema tables a marker may name.
-TABLES = ("Scenario", "ArenaSpec", "SimSpec", "RobotGroupSpec", "HeadingSpec", "DriveSpec", "TargetSpec", "VdpObstacleSpec",
-          "SearchSpec", "CommsSpec", "CouplingSpec", "Preset", "PlannerSpec", "PresetComms", "Suite",
+TABLES = ("Scenario", "ArenaSpec", "SimSpec", "RobotGroupSpec", "HeadingSpec", "DriveSpec", "StrategySpec", "TargetSpec",
+          "VdpObstacleSpec", "SearchSpec", "CommsSpec", "CouplingSpec", "Preset", "PlannerSpec", "PresetComms", "Suite",
           "BodyVariant")
 
 

@@ -10,6 +10,7 @@ its schema is :class:`swarmsearch.schema.preset.Preset`::
     params = {}                    # oscillator parameters (system defaults when empty)
     heading = { mode = "state", index = 2, gain = 1.0, time_scale = 0.03 }
     coverage_bias = 0.0            # team strategy (swarmsearch.team.steering)
+    strategy = { frontier = 5.0 }  # optional: team strategies (swarmsearch.team.strategies)
     [comms]                        # optional: merged into the scenario's [comms]
     share_coverage = true
 
@@ -140,7 +141,7 @@ def preset_toml(preset: Preset) -> str:
                                                "\n\t") + '"""', "", "[planner]",
              f"oscillator = {value(p.pop('oscillator'))}", f"params = {table(p.pop('params'))}",
              f"heading = {table(p.pop('heading'))}"]
-    lines += [f"{k} = {value(v)}" for k, v in p.items()]
+    lines += [f"{k} = {table(v) if isinstance(v, Mapping) else value(v)}" for k, v in p.items()]
     if preset.comms:
         lines += ["", "[comms]"] + [f"{k} = {value(v)}" for k, v in preset.comms.items()]
     return "\n".join(lines) + "\n"

@@ -18,7 +18,7 @@ with the same types and ranges.
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from typing import Any, Mapping, Optional
 
 from pydantic import ConfigDict, Field
 from typing_extensions import TypedDict
@@ -34,6 +34,7 @@ from .spec import (
     OscillatorParams,
     ShareCoverage,
     StateJitter,
+    StrategySpec,
 )
 
 __all__ = ["PlannerSpec", "PresetComms", "Preset"]
@@ -50,6 +51,7 @@ class PlannerSpec:
         state_jitter: per-robot perturbation of the system's default start (oscillator units; small,
             so that a conservative system keeps its energy shell).
         coverage_bias, bias_lookahead, bias_angle: the coverage-bias strategy.
+        strategy: the team strategies (dispersion, territory, frontier; :mod:`swarmsearch.team.strategies`).
     """
 
     oscillator: OscillatorName
@@ -59,6 +61,8 @@ class PlannerSpec:
     coverage_bias: CoverageBias = 0.0
     bias_lookahead: BiasLookahead = 1.0
     bias_angle: BiasAngle = 0.8
+    strategy: Optional[StrategySpec] = Field(None, description="team search strategies (as `[[robots]] strategy`)",
+                                             json_schema_extra={"doc_default": "none"})
 
 
 class PresetComms(TypedDict, total=False):

@@ -45,6 +45,7 @@ __all__ = [
     "HeadingSpec",
     "RobotGroupSpec",
     "DriveSpec",
+    "StrategySpec",
     "TargetSpec",
     "VdpObstacleSpec",
     "SearchSpec",
@@ -235,6 +236,38 @@ class DriveSpec:
                                               json_schema_extra={"unit": "m/s", "doc_default": "none"})
 
 
+@spec
+class StrategySpec:
+    """Team search strategies of a robot group (:mod:`swarmsearch.team.strategies`); every gain 0 (off) by
+    default. Each adds a turn rate to the heading offset phi, as ``coverage_bias`` does, so the chaotic
+    oscillator still drives the heading.
+
+    Attributes:
+        dispersion: turn rate [rad/s] away from the robots in radio range (``[comms] range``), weighted
+            by ``1 - d / range``.
+        territory: turn rate [rad/s] that keeps the robot in the part of the map closer to itself than to
+            any known team position (its Voronoi cell), probed ``territory_lookahead`` ahead.
+        territory_lookahead: probe distance of the territory rule [m].
+        frontier: turn rate [rad/s] toward the nearest uncovered free cell of the robot's coverage map
+            within ``frontier_radius`` when its probes (``bias_lookahead``, ``bias_angle``) see none.
+        frontier_radius: how far the frontier is looked for [m].
+    """
+
+    dispersion: Number = Field(0.0, ge=0.0, description="turn rate away from the robots in radio range "
+                                                         "(weight `1 - d / range`); needs `[comms] range > 0`",
+                               json_schema_extra=_unit("rad/s"))
+    territory: Number = Field(0.0, ge=0.0, description="turn rate that keeps the robot in its Voronoi cell among "
+                                                        "the known team positions",
+                              json_schema_extra=_unit("rad/s"))
+    territory_lookahead: Number = Field(2.0, gt=0.0, description="probe distance of the territory rule",
+                                        json_schema_extra=_unit("m"))
+    frontier: Number = Field(0.0, ge=0.0, description="turn rate toward the nearest uncovered cell of the robot's "
+                                                       "map when its coverage probes see none",
+                             json_schema_extra=_unit("rad/s"))
+    frontier_radius: Number = Field(5.0, gt=0.0, description="how far the frontier is looked for",
+                                    json_schema_extra=_unit("m"))
+
+
 Start = one_of({"name": (Literal["random"], is_text), "points": (tuple[Point, ...], is_array)},
                'expected "random" or a list of [x, y] points', '`"random"` or array of points')
 
@@ -269,6 +302,7 @@ class RobotGroupSpec:
         drive: drive limits (``None``: the ideal robot, whose heading is the chaotic heading).
         detection_probability: per step, the probability that the robot detects a target whose detection
             radius it is within (1: always, the paper's sensor).
+        strategy: team search strategies (``None``: none; :class:`StrategySpec`).
         radius: body radius [m] (0: the paper's point robot). Walls and obstacles keep the body's centre
             this far away (the free space is shrunk once at setup); every group of a scenario has the
             same radius.
@@ -309,6 +343,8 @@ class RobotGroupSpec:
     report_noise: Number = Field(0.0, ge=0.0, description="standard deviation of the noise on the position the "
                                                           "robot reports to the team, each axis, drawn anew every "
                                                           "step (seeded)", json_schema_extra=_unit("m"))
+    strategy: Optional[StrategySpec] = Field(None, description="team search strategies (below); absent: none",
+                                             json_schema_extra={"doc_default": "none"})
 
 
 Position = Annotated[Point, Field(description="centre; in the free space", json_schema_extra=_unit("m"))]
@@ -466,7 +502,8 @@ class Scenario:
 
 #: Robot-group fields added after benchmark results were stored (keyed by the hash), with the default
 #: at which they are left out of the hash.
-_LATER_FIELDS = {"cells": 1, "radius": 0.0, "drive": None, "detection_probability": 1.0, "report_noise": 0.0}
+_LATER_FIELDS = {"cells": 1, "radius": 0.0, "drive": None, "detection_probability": 1.0, "report_noise": 0.0,
+                 "strategy": None}
 
 
 def table_dict(table: Any) -> dict[str, Any]:

@@ -36,6 +36,7 @@ from ..team.heading import embed
 from ..team.planners import Controller, make_controller
 from ..team.steering import coverage_bias_turn
 from ..team.reports import PositionReports
+from ..team.strategies import Strategies
 from ..team.streams import EnvStreams
 from ..world.arena import Arena
 from ..world.coverage import CoverageGrid
@@ -80,7 +81,7 @@ class Simulator:
         path_length: ``(E, N)`` distance travelled [m].
         robot_map: ``(E, N, n_cells)`` bool, the coverage map each robot knows of — its own footprints,
             merged over its communication component every step when ``[comms] share_coverage`` is
-            on — kept when maps are shared or a group uses ``coverage_bias``, else ``None`` (then only
+            on — kept when maps are shared or a group uses ``coverage_bias`` or the frontier strategy, else ``None`` (then only
             the team map ``covered`` exists).
         n_covered: ``(E,)`` covered cells.
     """
@@ -134,6 +135,8 @@ class Simulator:
                                  speed=self.speed, gain=self.gain, sensor_radius=self.sensor_radius, mirror=mirror,
                                  drive=build_drive([g.drive for g in groups], [g.count for g in groups]))
         self._compiled_groups = [i for i, ok in enumerate(self.model.compiled) if ok]
+        #: the team strategies (dispersion, territory, frontier) of ``[[robots]] strategy``
+        self.strategies = Strategies(groups, self.grid, self.model.walls, scenario.comms.range, self.dt)
         #: per group, the compiled coupled network (hyperchaos) it is advanced with, else None
         self._networks = [compiled_network(ctrl) for ctrl in self.controllers]
         self._kernel = BoundKernel(KERNELS[self.model.kind])
@@ -198,7 +201,7 @@ class Simulator:
         visits = np.zeros((E, self.grid.n_cells), dtype=np.int64)
         footprint = self.grid.footprint(positions, self.sensor_radius)
         self.grid.mark(covered, visits, footprint, None)
-        keep_maps = self.scenario.comms.share_coverage or self._biased
+        keep_maps = self.scenario.comms.share_coverage or self._biased or self.strategies.needs_maps
         self.state = State(positions=positions, theta=np.zeros((E, N)), sigma=np.ones((E, N)), phi=phi, x=x,
                            path_length=np.zeros((E, N)), bounces=np.zeros((E, N), dtype=np.int64),
                            covered=covered, visits=visits, footprint=footprint,
@@ -220,6 +223,8 @@ class Simulator:
         self.discovery.observe(self)
         self.state.theta = self._compute_headings()
         self.state.drive = new_drive_state(self.model.drive, self.state.theta)
+        if self.strategies.on:
+            self._strategy_state = self.strategies.new_state(positions)
         shape = (E, N)
         self._ones, self._zeros, self._no_delta = np.ones(shape), np.zeros(shape), np.zeros(shape + (2,))
         self._has_field = bool(self.discovery.has_field.any())
@@ -239,7 +244,7 @@ class Simulator:
         footprints, robot maps, targets found and known, searches, messages in transit on the radio,
         its random streams and its clock (:attr:`env_steps`, :attr:`env_time`); the other envs are not
         touched, so they go on exactly as in a batch that was never reset. The graph of the last radio
-        update (``comms.last_pairs``, ``last_labels``) keeps the reset envs' old links until the next step.
+        update (``comms.last_pairs``, ``last_labels``) takes the fresh envs' links too.
 
         Args:
             envs: ``(k,)`` distinct env indices.
@@ -286,6 +291,8 @@ class Simulator:
             self.states[gi][idx] = fresh.states[gi]
         self.discovery.take_rows(idx, fresh.discovery)
         self.comms.take_rows(idx, fresh.comms)
+        if self.strategies.on:
+            self._strategy_state.take_rows(idx, fresh._strategy_state)
         pairs = [(self.noise_rng, fresh.noise_rng), (self.sense_rng, fresh.sense_rng)]
         if self.reports.on:
             pairs.append((self.reports.rng, fresh.reports.rng))
@@ -522,6 +529,11 @@ class Simulator:
             bias = coverage_bias_turn(self.grid, self.robot_map, state.positions, state.theta, self.bias_gain,
                                       self.bias_lookahead, self.bias_angle)
             turn = bias if turn is None else turn + bias
+        if self.strategies.on:
+            c = self.comms
+            steer = self.strategies.turn(self._strategy_state, state.positions, state.theta, self.robot_map,
+                                         c.last_pairs if c.last_labels is not None else None, c.last_labels)
+            turn = steer if turn is None else turn + steer
         disc = self.discovery
         bent = self._has_field or (self._can_search and bool(disc.searching.any()))
         kernel_turn = turn is not None and model.all_compiled and not bent

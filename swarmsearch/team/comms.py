@@ -236,7 +236,8 @@ class CommsState:
     def take_rows(self, idx: np.ndarray, other: "CommsState") -> None:
         """Make envs ``idx`` ``(k,)`` the k envs of ``other`` (same radio, same order, just reset or
         stepped): nothing of the old episodes is delivered any more, the message ``other`` posted is
-        delivered on its schedule, and each env's drop stream becomes ``other``'s (streams per env)."""
+        delivered on its schedule, each env's drop stream becomes ``other``'s (streams per env), and the
+        last graph's links of those envs are ``other``'s (the labels numbered anew, canonically)."""
         L = self.latency
         if L > 0 and self.n_targets > 0:
             ring, other_ring = self._work[2:], other._work[2:]
@@ -255,6 +256,15 @@ class CommsState:
         if isinstance(self.rng, EnvStreams):
             for j, e in enumerate(idx):
                 self.rng.items[e] = other.rng.items[j]
+        if self.comm_range > 0.0 and self.last_labels is not None and other.last_labels is not None:
+            # the last graph too: what reads it before the next update (the team strategies) sees each env's own
+            idx = np.asarray(idx, dtype=np.int64)
+            mine = self._pairs[:, ~np.isin(self._pairs[0], idx)]
+            theirs = np.stack([idx[other._pairs[0]], other._pairs[1], other._pairs[2]])
+            merged = np.concatenate([mine, theirs], axis=1)
+            self._pairs = np.ascontiguousarray(merged[:, np.lexsort((merged[2], merged[1], merged[0]))])
+            self._last_pairs = None
+            self.last_labels = connected_components(self.n_envs, self.n_robots, *self._pairs)
 
     def graph(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The step's graph: disk pairs thinned by drops (draws from the rng when drop > 0).
