@@ -144,7 +144,8 @@ class Killer(threading.Thread):
 def env(**extra: str) -> dict:
     """This environment, the repository first on the path (workers import this checkout)."""
     path = os.pathsep.join([str(ROOT)] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else []))
-    return {**os.environ, "PYTHONPATH": path, **extra}
+    out = {k: v for k, v in os.environ.items() if k != "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"}  # "0": one node only
+    return {**out, "PYTHONPATH": path, **extra}
 
 
 class Group:

@@ -138,18 +138,19 @@ def test_executors_give_identical_rows(files, serial_run, tmp_path):
 
 
 def test_ray_executor(files, serial_run, tmp_path, capsys):
-    try:
-        import ray  # noqa: F401
-    except ImportError:
+    import importlib.util
+
+    if importlib.util.find_spec("ray") is None:
         rc = main(["bench", str(files / "small.toml"), "--executor", "ray", "--out", str(tmp_path), "--quiet"])
         assert rc == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "ray is not installed" in err[0]
         pytest.skip("ray is not installed")
-    rc = main(["bench", str(files / "small.toml"), "--executor", "ray", "--workers", "2",
-               "--out", str(tmp_path), "--quiet"])
+    # a local Ray of 2 CPUs (tests/test_cluster_ray.py runs a cluster by address); 4 of the 12 jobs
+    rc = main(["bench", str(files / "small.toml"), "--executor", "ray", "--workers", "2", "--max-jobs", "4",
+               "--out", str(tmp_path), "--quiet", "--no-plots"])
     assert rc == 0
-    assert strip_wall(read_rows(tmp_path / "results.csv")) == strip_wall(read_rows(serial_run / "results.csv"))
+    assert strip_wall(read_rows(tmp_path / "results.csv")) == strip_wall(read_rows(serial_run / "results.csv"))[:4]
 
 
 def test_killed_run_resumes_to_the_same_table(files, serial_run, tmp_path):

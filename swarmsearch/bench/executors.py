@@ -233,6 +233,10 @@ def _probe_ray(address: str, timeout: float = 5.0) -> None:
         raise ExecutorError(f"ray executor: cannot reach cluster {address!r} ({exc.strerror or exc})") from None
 
 
+#: Ray reads it at import: "0" puts a local Ray's node on 127.0.0.1 (and refuses other nodes).
+_RAY_LOOPBACK = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+
+
 def _ray_lost() -> tuple[type, ...]:
     """Ray's errors for a task whose worker process or node went away."""
     import ray.exceptions as rx
@@ -242,24 +246,30 @@ def _ray_lost() -> tuple[type, ...]:
 
 
 def _ray(jobs: list[Job], on_result, workers: int | None, scheduler: str | None, retries: int) -> None:
-    if not scheduler and "ray" not in sys.modules:
-        # a Ray of its own is one machine's: on loopback (Ray gives a node its network address otherwise)
-        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+    loopback = not scheduler and "ray" not in sys.modules
+    saved = os.environ.get(_RAY_LOOPBACK)
+    if loopback:  # a Ray of its own is one machine's: on loopback (Ray gives a node its network address otherwise)
+        os.environ[_RAY_LOOPBACK] = "0"
     try:
-        import ray
-    except ImportError:
-        raise ExecutorError("ray executor: ray is not installed (pip install ray)") from None
-    started = not ray.is_initialized()
-    if started and scheduler:
-        _probe_ray(scheduler)
-    if started:
         try:
-            if scheduler:
-                ray.init(address=scheduler, log_to_driver=False)
+            import ray
+        except ImportError:
+            raise ExecutorError("ray executor: ray is not installed (pip install ray)") from None
+        started = not ray.is_initialized()
+        if started:
+            try:
+                if scheduler:
+                    ray.init(address=scheduler, log_to_driver=False)
+                else:
+                    ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+            except ConnectionError as exc:
+                raise ExecutorError(f"ray executor: cannot reach cluster {scheduler!r} ({exc})") from None
+    finally:
+        if loopback:  # read by ray at its import and by the processes ray.init started: not kept
+            if saved is None:
+                os.environ.pop(_RAY_LOOPBACK, None)
             else:
-                ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
-        except ConnectionError as exc:
-            raise ExecutorError(f"ray executor: cannot reach cluster {scheduler!r} ({exc})") from None
+                os.environ[_RAY_LOOPBACK] = saved
     lost = _ray_lost()
     try:
         remote = ray.remote(max_retries=0, num_cpus=1)(run_job)  # the bench retries: it counts attempts
