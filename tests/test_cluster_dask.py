@@ -51,6 +51,11 @@ def test_rows_equal_serial_on_a_cluster_by_address(cluster, tmp_path, capsys):
     assert "6/6 rows" in cap.out and "retried" not in cap.out and "note" not in cap.err
     assert rows(tmp_path) == reference
     assert [r["attempts"] for r in runs(tmp_path)] == [1] * 6
+    # a scheduler whose bound is not --retries: its bound applies, and the bench says so, once
+    assert main(sweep_args(scenario, policy, tmp_path / "other") + ["--executor", "dask", "--scheduler", address,
+                                                                  "--retries", "5", "--max-jobs", "1"]) == 0
+    note = [line for line in capsys.readouterr().err.splitlines() if "note" in line]
+    assert len(note) == 1 and "at most 2 times" in note[0] and "not --retries 5" in note[0]
 
 
 def test_a_worker_killed_mid_sweep_loses_nothing(cluster, tmp_path, capsys):
