@@ -15,7 +15,7 @@ from .state import State
 __all__ = ["CONTACT_PASSES", "START_PASSES", "ContactSolver"]
 
 #: Passes of the contact law per step (each finds the touching pairs anew); they stop when none overlaps.
-CONTACT_PASSES = 200
+CONTACT_PASSES = 2000
 #: Passes of the contact law that separate the bodies of random start positions.
 START_PASSES = 2000
 
