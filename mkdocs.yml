@@ -30,6 +30,7 @@ nav:
       - Mirror mapping: mirror-mapping.md
       - Targets and search: targets.md
       - Communication and coupling: communication.md
+      - What coupling does: coupling.md
       - Robots with bodies: bodies.md
   - Paper gallery: gallery/index.md
   - Guide:

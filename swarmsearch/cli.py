@@ -48,6 +48,13 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _team_sizes(text: str) -> int | list[int]:
+    """``N`` (one team) or ``N1,N2,...`` (tuning over team sizes)."""
+    if "," not in text:
+        return _positive_int(text)
+    return [_positive_int(part.strip()) for part in text.split(",") if part.strip()] or _positive_int("")
+
+
 def _nonneg_int(text: str) -> int:
     try:
         value = int(text)
@@ -127,7 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--planner", required=True, help="an oscillator name")
     t.add_argument("--budget", type=_positive_int, default=16, help="candidates to try")
     t.add_argument("--seeds", type=_positive_int, default=3, help="runs per candidate")
-    t.add_argument("--robots", type=_positive_int, default=None, help="team size (default: the scenario's)")
+    t.add_argument("--robots", type=_team_sizes, default=None,
+                   help="team size (default: the scenario's), or team sizes 4,8,16,32: score by the mean ratio to "
+                        "Koopman's T90 over them")
     t.add_argument("--duration", type=_positive_float, default=None, help="seconds per run")
     t.add_argument("--dt", type=_positive_float, default=None, help="step size (validated like the scenario's)")
     t.add_argument("--objective", choices=("t90", "targets"), default="t90")
@@ -140,6 +149,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--workers", type=_positive_int, default=None)
     t.add_argument("--scheduler", default=None, help="dask scheduler or ray address")
     t.add_argument("--name", default=None, help="preset name (default <planner>-<scenario>)")
+    t.add_argument("--from", dest="start", default=None, metavar="PRESET",
+                   help="retune a preset: its knobs are the first candidate")
     t.add_argument("--out", type=Path, default=None, help="preset file (default runs/tune/<name>.toml)")
     return p
 
@@ -163,7 +174,9 @@ def cmd_list(args) -> int:
 
     print("presets (tuned planners, usable as --planners):")
     for name in list_presets():
-        print(f"  {name:34s} {load_preset(name).description.split(':')[0]}")
+        preset = load_preset(name)
+        sizes = f" [tuned for {preset.team_range}]" if preset.team_sizes else ""
+        print(f"  {name:34s} {preset.description.split(':')[0]}{sizes}")
     return 0
 
 
@@ -349,7 +362,10 @@ def cmd_tune(args) -> int:
         if args.out.is_dir():
             raise UsageError(f"--out: {printable(args.out)}: is a directory (expected a .toml file)")
         _folder("--out", args.out.parent)
-    result = tune(scenario, args.planner, budget=args.budget, seeds=args.seeds, robots=args.robots,
+    from .config.presets import load_preset
+
+    start = None if args.start is None else load_preset(args.start)
+    result = tune(scenario, args.planner, start=start, budget=args.budget, seeds=args.seeds, robots=args.robots,
                   duration=args.duration, objective=args.objective, seed=args.seed, params=dict(args.param),
                   executor=args.executor, workers=args.workers, scheduler=args.scheduler, name=args.name)
     print(format_table(result))

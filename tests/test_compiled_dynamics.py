@@ -274,7 +274,8 @@ def test_network_deriv_equals_the_laplacian_formula(params):
     close(system.deriv(x), ref.reference_field(system)(x), 2.0)
     net = system.pack_network()
     out = np.empty((9, system.cells, 3))
-    network_field(net.params, net.strength, net.comp, net.edges, net.weights, x.reshape(9, system.cells, 3), out)
+    network_field(net.params, net.strength, net.comp, net.law, net.scale, net.edges, net.weights,
+                  x.reshape(9, system.cells, 3), out)
     np.testing.assert_array_equal(out.reshape(x.shape), system.deriv(x))
     assert net.weights.shape == (1, len(system.edges)) and net.comp == (0 if system.coupling == "x" else 1)
 
@@ -290,7 +291,8 @@ def test_network_step_on_a_fixed_graph_is_the_numpy_step(params, tab):
     out = np.empty_like(x)
     for _ in range(20):
         expected = step(system.deriv, x.reshape(4, -1), h, tableau).reshape(x.shape)
-        network_rk_step(net.params, net.strength, net.comp, net.edges, net.weights, h, tableau.a, tableau.b, x, out)
+        network_rk_step(net.params, net.strength, net.comp, net.law, net.scale, net.edges, net.weights, h, tableau.a,
+                        tableau.b, x, out)
         np.testing.assert_array_equal(out, expected)
         plain = ref.rk_step(ref.reference_field(system), x.reshape(4, -1), h, tableau.a, tableau.b)
         close(out.reshape(4, -1), plain, 2.0, rtol=1e-11)
@@ -321,7 +323,8 @@ def test_network_step_on_the_live_graph_is_the_numpy_step(cells, envs, coupling,
     x = rng.normal(size=(envs, cells, 3))
     tableau = TABLEAUX[tab]
     out = np.empty_like(x)
-    network_rk_step(net.params, strength, net.comp, net.edges, weights, 0.02, tableau.a, tableau.b, x, out)
+    network_rk_step(net.params, strength, net.comp, net.law, net.scale, net.edges, weights, 0.02, tableau.a, tableau.b,
+                    x, out)
     np.testing.assert_array_equal(out, _live_numpy_step(system, strength, weights, x, 0.02, tableau))
     # env by env, the same as the fixed graph of the live edges
     for e in range(envs):
@@ -339,7 +342,7 @@ def test_coupling_rows_and_diffusive_coupling_equal_the_edge_sum():
     expected = ref.live_coupling(x, edges, weights, 0.3)
     np.testing.assert_allclose(osc.diffusive_coupling(x, edges, weights, 0.3), expected, atol=1e-14)
     out = np.empty((4, 5))
-    coupling_rows(edges, weights, x, out)
+    coupling_rows(edges, weights, 0, 0.5, x, out)
     np.testing.assert_allclose(out * 0.3, expected, atol=1e-14)
     # broadcasting: one weight row for every env, leading axes, an array strength
     np.testing.assert_allclose(osc.diffusive_coupling(x[None], edges, weights[:1], 0.3)[0],

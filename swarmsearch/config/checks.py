@@ -41,7 +41,7 @@ Report = Callable[[str, str], None]
 #: Oscillators whose ``state`` is the state of one cell, repeated over the robots of the group.
 CELL_SYSTEMS = ("hyperchaos",)
 #: Parameters of a cell system that the scenario sets from ``count`` and ``[coupling]``.
-_CELL_RESERVED = ("cells", "coupling", "strength", "graph")
+_CELL_RESERVED = ("cells", "coupling", "strength", "graph", "law", "width")
 
 
 def check_scenario(sc: Scenario, bad: Report) -> None:
@@ -512,7 +512,7 @@ def _check_oscillators(sc: Scenario, bad: Report) -> None:
                 continue
             graph = coupling.graph
             params.update(cells=n_cells, coupling=coupling.component, strength=coupling.strength,
-                          graph="complete" if graph == "comms" else
+                          law=coupling.law, width=coupling.width, graph="complete" if graph == "comms" else
                           (graph if isinstance(graph, str) or _edges_fit(graph, n_cells) else "path"))
         try:
             system = osc.make(g.oscillator, **params)
@@ -539,6 +539,28 @@ def _check_oscillators(sc: Scenario, bad: Report) -> None:
                                            f"components (0..{heading_dim - 1})")
         if tableau_ok:
             _check_step(bad, f, system, sim, h.time_scale, x0)
+
+
+def _check_repulsion(sc: Scenario, bad: Report) -> None:
+    """A repulsive coupling must stay weak enough to keep the cells on their attractor
+    (:data:`~swarmsearch.dynamics.oscillators.coupled.MAX_REPULSION`; the live graph counts as complete)."""
+    from ..dynamics.oscillators.coupled import MAX_REPULSION, graph_edges, repulsion_bound
+
+    c = sc.coupling
+    for g in sc.robots:
+        if g.oscillator not in CELL_SYSTEMS:
+            continue
+        n = g.cells if g.cells > 1 else g.count
+        graph = "complete" if c.graph == "comms" else (c.graph if isinstance(c.graph, str) else
+                                                       [tuple(e) for e in c.graph if max(e) < n])
+        edges = graph_edges(graph, n)
+        degree = int(np.bincount(edges.ravel(), minlength=n).max()) if len(edges) else 0
+        bound = repulsion_bound(c.strength, c.width, degree)
+        if bound > MAX_REPULSION:
+            bad("coupling.strength", f"{c.strength:g} with width {c.width:g} on a graph of degree {degree} bounds the "
+                                     f"repulsive term by {bound:.3g} > {MAX_REPULSION:g}: it would push the cells off "
+                                     f"their attractor (lower strength or width)")
+            return
 
 
 def _edges_fit(edges: tuple[tuple[int, int], ...], n: int) -> bool:
@@ -595,6 +617,8 @@ def _stable_dt(system: Any, integrator: str, x0: tuple[float, ...] | None) -> fl
 
 def _check_coupling(sc: Scenario, bad: Report) -> None:
     graph = sc.coupling.graph
+    if sc.coupling.law == "repulsive":
+        _check_repulsion(sc, bad)
     if isinstance(graph, str):
         return
     for g in sc.robots:

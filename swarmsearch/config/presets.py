@@ -11,6 +11,7 @@ its schema is :class:`swarmsearch.schema.preset.Preset`::
     heading = { mode = "state", index = 2, gain = 1.0, time_scale = 0.03 }
     coverage_bias = 0.0            # team strategy (swarmsearch.team.steering)
     strategy = { frontier = 5.0 }  # optional: team strategies (swarmsearch.team.strategies)
+    (``team_sizes = [4, 8, 16, 32]`` at the top: the team sizes it was tuned for)
     [comms]                        # optional: merged into the scenario's [comms]
     share_coverage = true
 
@@ -138,7 +139,10 @@ def preset_toml(preset: Preset) -> str:
     p = table_dict(preset.planner)
     lines = [f"name = {value(preset.name)}",
              'description = """' + _escaped(preset.description.replace("\\", "\\\\").replace('"""', "'''"),
-                                               "\n\t") + '"""', "", "[planner]",
+                                               "\n\t") + '"""']
+    if preset.team_sizes:
+        lines.append(f"team_sizes = {value(list(preset.team_sizes))}")
+    lines += ["", "[planner]",
              f"oscillator = {value(p.pop('oscillator'))}", f"params = {table(p.pop('params'))}",
              f"heading = {table(p.pop('heading'))}"]
     lines += [f"{k} = {table(v) if isinstance(v, Mapping) else value(v)}" for k, v in p.items()]

@@ -9,6 +9,12 @@ order, minus those with ``b = j``, times ``D``, added to the cell's own derivati
 
 A fixed graph is the edge list with unit weights (``weights`` of shape ``(1, M)``); the live
 communication graph is the complete edge list with the weights of the pairs in range.
+
+Two coupling laws (``law``): 0, diffusive (attractive), the flux of edge ``(a, b)`` is
+``w (x_b - x_a)``; 1, repulsive (desynchronising), the flux is ``-w d exp(-d^2 / (2 l^2))`` with
+``d = x_b - x_a`` and ``scale = 1 / (2 l^2)``: near synchrony it is the diffusive flux with the sign
+of D reversed, and it vanishes for differences far beyond the width ``l``, so every cell's coupling
+term stays below ``D l exp(-1/2)`` per edge.
 """
 
 from __future__ import annotations
@@ -18,29 +24,40 @@ from numba import njit
 
 from .fields import nscroll
 
-__all__ = ["coupling_rows", "network_field", "network_rk_step"]
+__all__ = ["LAW_CODES", "coupling_rows", "network_field", "network_rk_step"]
+
+#: ``[coupling] law`` values and their kernel codes.
+LAW_CODES = {"diffusive": 0, "repulsive": 1}
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _flux_sums(edges, weights, wr, y, pos, neg):
-    """Per cell, the fluxes ``w (x_b - x_a)`` of the edges leaving it (``pos``) and entering it (``neg``)."""
+def _flux_sums(edges, weights, wr, law, scale, y, pos, neg):
+    """Per cell, the fluxes of the edges leaving it (``pos``) and entering it (``neg``): ``w (x_b - x_a)``
+    (``law`` 0) or ``-w d exp(-scale d^2)``, ``d = x_b - x_a`` (``law`` 1)."""
     for j in range(y.shape[0]):
         pos[j] = 0.0
         neg[j] = 0.0
     for m in range(edges.shape[0]):
         a, b = edges[m, 0], edges[m, 1]
-        flux = weights[wr, m] * (y[b, 0] - y[a, 0])
+        if law == 0:
+            flux = weights[wr, m] * (y[b, 0] - y[a, 0])
+        else:
+            d = y[b, 0] - y[a, 0]
+            flux = -weights[wr, m] * d * np.exp(-scale * d * d)
         pos[a] += flux
         neg[b] += flux
 
 
 @njit(cache=True, error_model="numpy")
-def coupling_rows(edges, weights, x, out):
-    """The unscaled coupling ``sum_{l in N(j)} w_jl (x_l - x_j)`` of every cell, one network per row.
+def coupling_rows(edges, weights, law, scale, x, out):
+    """The unscaled coupling ``sum_{l in N(j)} w_jl (x_l - x_j)`` (``law`` 0) or
+    ``sum_{l in N(j)} w_jl (x_j - x_l) exp(-scale (x_j - x_l)^2)`` (``law`` 1) of every cell, one
+    network per row.
 
     Args:
         edges: ``(M, 2)`` int64 undirected edges.
         weights: ``(R, M)`` or ``(1, M)`` edge weights.
+        law: 0 diffusive, 1 repulsive (:data:`LAW_CODES`); scale: ``1 / (2 l^2)`` (law 1 only).
         x: ``(R, L, q)`` cell states (only ``[..., 0]`` is read).
         out: ``(R, L)``, written.
     """
@@ -48,30 +65,31 @@ def coupling_rows(edges, weights, x, out):
     pos, neg = np.empty(L), np.empty(L)
     one = weights.shape[0] == 1
     for r in range(x.shape[0]):
-        _flux_sums(edges, weights, 0 if one else r, x[r], pos, neg)
+        _flux_sums(edges, weights, 0 if one else r, law, scale, x[r], pos, neg)
         for j in range(L):
             out[r, j] = pos[j] - neg[j]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _cells_field(p, strength, comp, edges, weights, wr, y, f, pos, neg):
+def _cells_field(p, strength, comp, law, scale, edges, weights, wr, y, f, pos, neg):
     """The network field at the cell states ``y`` ``(L, 3)`` into ``f`` ``(L, 3)``, weight row ``wr``."""
     L = y.shape[0]
     for j in range(L):
         f[j, 0], f[j, 1], f[j, 2], _ = nscroll(p, y[j, 0], y[j, 1], y[j, 2], 0.0)
-    _flux_sums(edges, weights, wr, y, pos, neg)
+    _flux_sums(edges, weights, wr, law, scale, y, pos, neg)
     for j in range(L):
         f[j, comp] = f[j, comp] + (pos[j] - neg[j]) * strength
 
 
 @njit(cache=True, error_model="numpy")
-def network_field(p, strength, comp, edges, weights, x, out):
+def network_field(p, strength, comp, law, scale, edges, weights, x, out):
     """The field of coupled networks, one per row.
 
     Args:
         p: the n-double-scroll parameter row of every cell (see :data:`~swarmsearch.dynamics.kinds.ROWS`).
         strength: D.
         comp: 0 (coupling added to x') or 1 (to y').
+        law: 0 diffusive, 1 repulsive (:data:`LAW_CODES`); scale: ``1 / (2 l^2)`` (law 1 only).
         edges: ``(M, 2)`` int64 undirected edges, each listed once.
         weights: ``(E, M)`` or ``(1, M)`` (one row for every network) edge weights.
         x: ``(E, L, 3)`` cell states.
@@ -81,18 +99,18 @@ def network_field(p, strength, comp, edges, weights, x, out):
     pos, neg = np.empty(L), np.empty(L)
     one = weights.shape[0] == 1
     for e in range(x.shape[0]):
-        _cells_field(p, strength, comp, edges, weights, 0 if one else e, x[e], out[e], pos, neg)
+        _cells_field(p, strength, comp, law, scale, edges, weights, 0 if one else e, x[e], out[e], pos, neg)
 
 
 @njit(cache=True, error_model="numpy")
-def network_rk_step(p, strength, comp, edges, weights, h, A, b, x, out):
+def network_rk_step(p, strength, comp, law, scale, edges, weights, h, A, b, x, out):
     """One explicit Runge-Kutta step of every env's coupled network.
 
     The stages follow :func:`swarmsearch.dynamics.integrate.step` applied to the whole ``(E, L, 3)``
     array (nonzero tableau entries only, summed left to right).
 
     Args:
-        p, strength, comp, edges, weights: see :func:`network_field`.
+        p, strength, comp, law, scale, edges, weights: see :func:`network_field`.
         h: step size.
         A: ``(s, s)`` stage matrix; b: ``(s,)`` weights.
         x: ``(E, L, 3)`` states at the start of the step.
@@ -128,7 +146,7 @@ def network_rk_step(p, strength, comp, edges, weights, h, A, b, x, out):
                 for c in range(L):
                     for q in range(3):
                         y[c, q] = x[e, c, q] + h * y[c, q]
-            _cells_field(p, strength, comp, edges, weights, wr, y, k[i], pos, neg)
+            _cells_field(p, strength, comp, law, scale, edges, weights, wr, y, k[i], pos, neg)
         first = True
         for i in range(s):
             bi = b[i]

@@ -20,10 +20,13 @@ from __future__ import annotations
 
 from typing import Any, Mapping, Optional
 
-from pydantic import ConfigDict, Field
+from typing import Annotated
+
+from pydantic import AfterValidator, ConfigDict, Field
+from pydantic_core import PydanticCustomError
 from typing_extensions import TypedDict
 
-from .base import Text, spec
+from .base import Integer, Text, spec
 from .spec import (
     BiasAngle,
     BiasLookahead,
@@ -37,7 +40,18 @@ from .spec import (
     StrategySpec,
 )
 
-__all__ = ["PlannerSpec", "PresetComms", "Preset"]
+__all__ = ["PlannerSpec", "PresetComms", "Preset", "TeamSizes"]
+
+
+def _increasing(sizes: tuple[int, ...]) -> tuple[int, ...]:
+    if any(b <= a for a, b in zip(sizes, sizes[1:])):
+        raise PydanticCustomError("increasing", "team sizes must be distinct and increasing, got {sizes}",
+                                  {"sizes": list(sizes)})
+    return sizes
+
+
+#: The team sizes a preset was tuned for.
+TeamSizes = Annotated[tuple[Annotated[Integer, Field(ge=1)], ...], AfterValidator(_increasing)]
 
 
 @spec
@@ -83,6 +97,7 @@ class Preset:
         planner: the group settings.
         description: what it is and what was measured.
         comms: entries merged into the scenario's ``[comms]`` (``range``, ``share_coverage``).
+        team_sizes: the team sizes it was tuned for (increasing; empty: not stated).
     """
 
     name: Text = Field(description="preset name, usable as a planner name",
@@ -90,6 +105,18 @@ class Preset:
     planner: PlannerSpec = Field(description="the robot-group settings")
     description: Text = Field("", description="what it is and what was measured")
     comms: PresetComms = Field(default_factory=dict, description="merged into the scenario's `[comms]`")
+    team_sizes: TeamSizes = Field((), description="the team sizes it was tuned for (each >= 1, increasing); shown by `swarmsearch list`",
+                                  json_schema_extra={"doc_default": "`[]` (not stated)"})
+
+    @property
+    def team_range(self) -> str:
+        """The tuned team sizes in words: ``"4 robots"``, ``"4-32 robots (4, 8, 16, 32)"``, ``""`` if not stated."""
+        s = self.team_sizes
+        if not s:
+            return ""
+        if len(s) == 1:
+            return f"{s[0]} robot{'s' if s[0] > 1 else ''}"
+        return f"{s[0]}-{s[-1]} robots ({', '.join(map(str, s))})"
 
     @property
     def oscillator(self) -> str:

@@ -437,6 +437,11 @@ class CouplingSpec:
                                              "graph) or edges `[i, j]` of robots within a hyperchaos group")
     component: Literal["x", "y"] = Field("y", description="the equation the diffusive term is added to")
     strength: Number = Field(0.01, ge=0.0, description="D")
+    law: Literal["diffusive", "repulsive"] = Field(
+        "diffusive", description="`diffusive`: D (x_l - x_j), pulls coupled cells together (the paper's); "
+                                 "`repulsive`: D (x_j - x_l) exp(-(x_j - x_l)^2 / (2 width^2)), keeps them apart")
+    width: Number = Field(0.1, gt=0.0, description="width of the repulsive law (differences of x it acts over); "
+                                                   "only with `law = \"repulsive\"`")
 
 
 Groups = Annotated[tuple[RobotGroupSpec, ...], _at_least(1, "needs at least one [[robots]] group")]
@@ -493,6 +498,9 @@ class Scenario:
         d.pop("source", None)
         if d["sim"].get("collisions") == "none":  # added since results were stored: off its default only
             d["sim"].pop("collisions")
+        for key, default in _LATER_COUPLING.items():  # likewise
+            if d["coupling"].get(key) == default:
+                d["coupling"].pop(key)
         for group in d["robots"]:  # fields added since results were stored count only off their default
             for key, default in _LATER_FIELDS.items():
                 if group.get(key) == default:
@@ -504,6 +512,8 @@ class Scenario:
 #: at which they are left out of the hash.
 _LATER_FIELDS = {"cells": 1, "radius": 0.0, "drive": None, "detection_probability": 1.0, "report_noise": 0.0,
                  "strategy": None}
+#: ``[coupling]`` fields added after benchmark results were stored, with the default left out of the hash.
+_LATER_COUPLING = {"law": "diffusive", "width": 0.1}
 
 
 def table_dict(table: Any) -> dict[str, Any]:

@@ -1,6 +1,7 @@
 """Coupling of hyperchaos cells, as the simulator builds and steps it (eqs. 5–6, 9–10).
 
-A hyperchaos group is one network of cells: one cell per robot, coupled *across* robots over a fixed
+A hyperchaos group is one network of cells: one cell per robot, coupled *across* robots (by the
+diffusive or the repulsive law of ``[coupling] law``) over a fixed
 graph or over the live communication graph (an edge couples in the envs where its two robots are in
 range this step), or ``cells`` cells inside every robot (the paper's robot). This module builds a
 group's system from the scenario, finds its compiled form, and steps the networks the step kernel does
@@ -31,11 +32,14 @@ class LiveCoupling:
         edges: ``(M, 2)`` int, the network's edges in the group's own robot indices.
         strength: the coupling strength D.
         component: the coupled component of each cell (0: x, 1: y).
+        law: ``"diffusive"`` or ``"repulsive"``; width: the repulsive law's width.
     """
 
     edges: np.ndarray
     strength: float
     component: int
+    law: str = "diffusive"
+    width: float = 0.1
 
 
 def coupled_system(coupling: CouplingSpec, group: RobotGroupSpec) -> tuple[object | None, LiveCoupling | None]:
@@ -48,13 +52,14 @@ def coupled_system(coupling: CouplingSpec, group: RobotGroupSpec) -> tuple[objec
     graph = [tuple(e) for e in c.graph] if isinstance(c.graph, tuple) else c.graph
     if group.cells > 1:  # the paper's robot: a network of group.cells cells inside every robot
         return osc.make("hyperchaos", cells=group.cells, coupling=c.component, strength=c.strength,
-                        graph=graph, **params), None
+                        graph=graph, law=c.law, width=c.width, **params), None
     if c.graph == "comms":
         system = osc.make("hyperchaos", cells=group.count, coupling=c.component, strength=0.0,
-                          graph="complete", **params)
-        return system, LiveCoupling(np.asarray(system.edges), float(c.strength), 0 if c.component == "x" else 1)
+                          graph="complete", law=c.law, width=c.width, **params)
+        return system, LiveCoupling(np.asarray(system.edges), float(c.strength), 0 if c.component == "x" else 1,
+                                    c.law, float(c.width))
     return osc.make("hyperchaos", cells=group.count, coupling=c.component, strength=c.strength,
-                    graph=graph, **params), None
+                    graph=graph, law=c.law, width=c.width, **params), None
 
 
 def compiled_network(ctrl: Controller):
@@ -115,7 +120,7 @@ def advance_network(net, live: LiveCoupling | None, x: np.ndarray, dt: float, A:
     x = np.ascontiguousarray(x, dtype=float)
     out = np.empty_like(x)
     with np.errstate(over="ignore", invalid="ignore"):
-        network_rk_step(net.params, strength, net.comp, net.edges, weights, dt, A, b, x, out)
+        network_rk_step(net.params, strength, net.comp, net.law, net.scale, net.edges, weights, dt, A, b, x, out)
     return out
 
 
@@ -128,7 +133,7 @@ def coupling_term(live: LiveCoupling | None, group: slice, n_envs: int, pairs):
 
     def term(x: np.ndarray) -> np.ndarray:
         out = np.zeros_like(x)
-        out[..., live.component] = diffusive_coupling(x, live.edges, weights, live.strength)
+        out[..., live.component] = diffusive_coupling(x, live.edges, weights, live.strength, live.law, live.width)
         return out
 
     return term

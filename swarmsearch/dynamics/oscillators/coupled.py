@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, ClassVar, NamedTuple
 
@@ -12,28 +13,42 @@ from ...errors import OscillatorError
 from .base import as_float, as_int
 from .scroll import NScroll, scroll_dh
 
-__all__ = ["Hyperchaos", "Network", "diffusive_coupling", "graph_edges", "laplacian"]
+__all__ = ["COUPLING_LAWS", "MAX_REPULSION", "Hyperchaos", "Network", "diffusive_coupling", "graph_edges", "laplacian",
+           "repulsion_bound", "repulsive_slopes"]
 
 _GRAPHS = ("path", "ring", "complete")
+#: Coupling laws: ``diffusive`` pulls coupled cells together, ``repulsive`` keeps them apart.
+COUPLING_LAWS = ("diffusive", "repulsive")
+#: Largest bound ``D * width * exp(-1/2) * (largest degree)`` of the repulsive term that a scenario may
+#: set. The n-double scroll's attractor has a bounded basin (outside its outer region the linear field
+#: has an unstable focus, eigenvalues 0.226 +- 2.85i at alpha = 9, beta = 12.787), and a steady push can
+#: throw a cell out of it: 8 y-coupled cells on a path from 32 starts each, 500 time units, escaped
+#: nowhere for bounds up to 0.12 (widths 0.1-1) and in 3 % of the runs at 0.18 (width 0.5).
+MAX_REPULSION = 0.12
 
 
-def diffusive_coupling(x_cells: np.ndarray, edges: np.ndarray, weights: Any = 1.0, strength: Any = 1.0) -> np.ndarray:
-    """Diffusive coupling on the x-components: ``D * sum_{l in N(j)} w_jl (x_l - x_j)``.
+def diffusive_coupling(x_cells: np.ndarray, edges: np.ndarray, weights: Any = 1.0, strength: Any = 1.0,
+                       law: str = "diffusive", width: float = 0.1) -> np.ndarray:
+    """The coupling term on the x-components of coupled cells.
 
-    Every undirected edge ``(i, j)`` contributes ``w (x_j - x_i)`` to cell ``i`` and
-    ``w (x_i - x_j)`` to cell ``j``; the total over all cells is zero.
+    ``law = "diffusive"``: ``D * sum_{l in N(j)} w_jl (x_l - x_j)``; every undirected edge ``(i, j)``
+    contributes ``w (x_j - x_i)`` to cell ``i`` and ``w (x_i - x_j)`` to cell ``j``.
+    ``law = "repulsive"``: ``D * sum_{l in N(j)} w_jl (x_j - x_l) exp(-(x_j - x_l)^2 / (2 width^2))``,
+    minus the gradient of the soft-core potential ``D width^2 exp(-(x_j - x_l)^2 / (2 width^2))`` per edge.
+    Either way the total over all cells is zero.
 
     Args:
         x_cells: cell states, shape ``(..., L, 3)`` (only ``[..., 0]`` is read).
         edges: undirected edges, int array of shape ``(M, 2)``, each edge listed once.
         weights: per-edge weights broadcastable to ``(..., M)`` (1 = edge live, 0 = not).
         strength: D, a float or an array broadcastable to the output ``(..., L)``.
+        law: ``"diffusive"`` or ``"repulsive"``; width: l [oscillator units] of the repulsive law.
 
     Returns:
         The coupling term of each cell, shape ``(..., L)`` (broadcast over the leading
         axes of ``x_cells`` and ``weights``).
     """
-    from ..network import coupling_rows
+    from ..network import LAW_CODES, coupling_rows
 
     x = np.asarray(x_cells, dtype=float)
     edges = np.ascontiguousarray(np.asarray(edges, dtype=np.int64).reshape(-1, 2))
@@ -44,7 +59,7 @@ def diffusive_coupling(x_cells: np.ndarray, edges: np.ndarray, weights: Any = 1.
     xs = np.ascontiguousarray(np.broadcast_to(x[..., :1], lead + (n_cells, 1)).reshape(n_rows, n_cells, 1))
     ws = np.ascontiguousarray(np.broadcast_to(w, lead + (edges.shape[0],)).reshape(n_rows, edges.shape[0]))
     out = np.empty((n_rows, n_cells))
-    coupling_rows(edges, ws, xs, out)
+    coupling_rows(edges, ws, LAW_CODES[law], 0.5 / float(width) ** 2, xs, out)
     return out.reshape(lead + (n_cells,)) * strength
 
 
@@ -107,6 +122,20 @@ def laplacian(edges: np.ndarray, cells: int) -> np.ndarray:
     return lap
 
 
+def repulsion_bound(strength: float, width: float, degree: int) -> float:
+    """The bound ``D * width * exp(-1/2) * degree`` of a cell's repulsive coupling term (its flux per
+    edge peaks at ``|d| = width``)."""
+    return float(strength) * float(width) * math.exp(-0.5) * int(degree)
+
+
+def repulsive_slopes(x: np.ndarray, edges: np.ndarray, width: float) -> np.ndarray:
+    """Per edge, the slope ``g'(d) = (1 - d^2 / l^2) exp(-d^2 / (2 l^2))`` of the repulsive law's flux
+    ``g(d) = d exp(-d^2 / (2 l^2))`` at ``d = x_i - x_j``; ``x`` ``(..., L)`` -> ``(..., M)``."""
+    d = x[..., edges[:, 0]] - x[..., edges[:, 1]]
+    q = d * d / (float(width) ** 2)
+    return (1.0 - q) * np.exp(-0.5 * q)
+
+
 class Network(NamedTuple):
     """The compiled form of a coupled network (arguments of :mod:`swarmsearch.dynamics.network`).
 
@@ -116,6 +145,8 @@ class Network(NamedTuple):
         comp: 0 (coupling added to x') or 1 (to y').
         edges: ``(M, 2)`` int64 undirected edges ``i < j``.
         weights: ``(1, M)`` unit weights of the fixed graph (a live graph passes ``(E, M)``).
+        law: 0 diffusive, 1 repulsive (:data:`~swarmsearch.dynamics.network.LAW_CODES`).
+        scale: ``1 / (2 l^2)`` of the repulsive law's width l.
     """
 
     params: np.ndarray
@@ -123,11 +154,13 @@ class Network(NamedTuple):
     comp: int
     edges: np.ndarray
     weights: np.ndarray
+    law: int = 0
+    scale: float = 0.5
 
 
 @dataclass(frozen=True)
 class Hyperchaos(NScroll):
-    """L n-double-scroll cells coupled diffusively on x, cell-major state ``(..., L, 3)``.
+    """L n-double-scroll cells coupled on x, cell-major state ``(..., L, 3)``.
 
     .. math::
         x_j' = \\alpha (y_j - h(x_j)) + [\\text{x-coupling}]\\, D \\sum_{l \\in N(j)} (x_l - x_j)
@@ -137,13 +170,17 @@ class Hyperchaos(NScroll):
         \\quad z_j' = -\\beta y_j
 
     The paper's chain term ``x_{j-1} - 2 x_j + x_{j+1}`` is the path graph's Laplacian;
-    any graph may be used. The term equals ``-D * laplacian @ x``.
+    any graph may be used. The term equals ``-D * laplacian @ x``. With ``law = "repulsive"``
+    the term is ``D sum_{l in N(j)} (x_j - x_l) exp(-(x_j - x_l)^2 / (2 width^2))`` instead
+    (desynchronising, bounded by ``D width exp(-1/2)`` per edge; :func:`diffusive_coupling`).
 
     Attributes:
         cells: number of cells L (>= 1); the state has ``3 L`` components.
         coupling: ``"x"`` (added to x') or ``"y"`` (added to y').
         strength: D.
         graph: ``"path"`` | ``"ring"`` | ``"complete"`` | ``networkx.Graph`` | edge list.
+        law: ``"diffusive"`` (attractive, the paper's) or ``"repulsive"`` (desynchronising).
+        width: l, the difference of x over which the repulsive law acts (> 0).
         alpha, beta, n, m, c: the n-double-scroll parameters of every cell.
     """
 
@@ -160,6 +197,8 @@ class Hyperchaos(NScroll):
     coupling: str = "y"
     strength: float = 0.01
     graph: Any = "path"
+    law: str = "diffusive"
+    width: float = 0.1
     alpha: float = 9.0
     beta: float = 12.787
     n: int = 1
@@ -173,6 +212,12 @@ class Hyperchaos(NScroll):
         object.__setattr__(self, "strength", as_float(self.name, "strength", self.strength))
         if self.coupling not in ("x", "y"):
             raise OscillatorError(f"hyperchaos: coupling must be 'x' or 'y', got {self.coupling!r}")
+        if self.law not in COUPLING_LAWS:
+            raise OscillatorError(f"hyperchaos: law must be one of {', '.join(COUPLING_LAWS)}, got {self.law!r}")
+        width = as_float(self.name, "width", self.width)
+        if not width > 0 or not np.isfinite(width):
+            raise OscillatorError(f"hyperchaos: width must be a finite number > 0, got {self.width!r}")
+        object.__setattr__(self, "width", width)
         if not isinstance(self.graph, (str, nx.Graph)):
             try:
                 object.__setattr__(self, "graph", tuple(tuple(e) for e in self.graph))
@@ -229,7 +274,8 @@ class Hyperchaos(NScroll):
         """
         cell = self.cell().pack()[1]
         edges = np.ascontiguousarray(self._edges, dtype=np.int64).reshape(-1, 2)
-        return Network(cell, float(self.strength), int(self._k), edges.copy(), np.ones((1, edges.shape[0])))
+        return Network(cell, float(self.strength), int(self._k), edges.copy(), np.ones((1, edges.shape[0])),
+                       COUPLING_LAWS.index(self.law), 0.5 / self.width ** 2)
 
     def deriv(self, x: np.ndarray) -> np.ndarray:
         """Vector field, ``(..., 3 L) -> (..., 3 L)`` (the compiled :func:`swarmsearch.dynamics.network.network_field`)."""
@@ -244,11 +290,12 @@ class Hyperchaos(NScroll):
             raise OscillatorError(f"{self.name}: states of shape {x.shape}, expected (..., {self.dim})")
         xc = np.ascontiguousarray(x.reshape(-1, self.cells, 3))
         out = np.empty_like(xc)
-        network_field(net.params, net.strength, net.comp, net.edges, net.weights, xc, out)
+        network_field(net.params, net.strength, net.comp, net.law, net.scale, net.edges, net.weights, xc, out)
         return out.reshape(x.shape)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian, ``(..., 3 L) -> (..., 3 L, 3 L)``: block-diagonal cells plus ``-D * laplacian``."""
+        """Jacobian, ``(..., 3 L) -> (..., 3 L, 3 L)``: block-diagonal cells plus ``-D * laplacian``
+        (repulsive law: ``+D`` times the Laplacian weighted by the slopes :func:`repulsive_slopes`)."""
         x = np.asarray(x, dtype=float)
         lead, cells = x.shape[:-1], self.cells
         xc = x.reshape(lead + (cells, 3))
@@ -261,5 +308,15 @@ class Hyperchaos(NScroll):
         blocks[..., 2, 1] = -self.beta
         eye = np.eye(cells)
         jac = blocks[..., :, :, None, :] * eye[:, None, :, None]
-        jac[..., :, self._k, :, 0] -= self.strength * self._lap
+        if self.law == "diffusive":
+            jac[..., :, self._k, :, 0] -= self.strength * self._lap
+        elif len(self._edges):
+            i, j = self._edges[:, 0], self._edges[:, 1]
+            s = self.strength * repulsive_slopes(xc[..., 0], self._edges, self.width)  # (..., M)
+            lap = np.zeros(lead + (cells, cells))
+            lap[..., i, j] -= s
+            lap[..., j, i] -= s
+            np.add.at(lap, (..., i, i), s)
+            np.add.at(lap, (..., j, j), s)
+            jac[..., :, self._k, :, 0] += lap
         return jac.reshape(lead + (3 * cells, 3 * cells))
