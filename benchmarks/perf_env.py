@@ -52,8 +52,10 @@ DSSE_DRONES = [(2 + 5 * i, 5) for i in range(ROBOTS)]
 
 
 #: The clock the rates are read on: ``time.perf_counter`` (wall seconds) or, with ``--clock cpu``,
-#: ``time.process_time`` (this process's CPU seconds: on a machine shared with other jobs, time spent
-#: waiting for a core is not counted, so the ratios between envs hold where wall-clock ones scatter).
+#: ``time.process_time`` (this process's CPU seconds: time spent waiting for a core is not counted, so
+#: A/B comparisons of one env scatter less on a shared machine). Ratios between *different* envs still
+#: move under heavy load (caches are shared too): the radio env measured 1.56x DSSE by CPU seconds at
+#: load 1.5 (1.57x by wall seconds) but 2.15x at load 12. Quote the targets from a quiet machine.
 CLOCK = time.perf_counter
 
 
@@ -234,7 +236,8 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--profile", action="store_true", help="pyinstrument profile of the radio env")
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
-                    help="time the envs by wall seconds (default) or by this process's CPU seconds (a shared machine)")
+                    help="time the envs by wall seconds (default) or by this process's CPU seconds (A/B runs on a shared "
+                         "machine; ratios between envs still move under heavy load)")
     a = ap.parse_args()
     global CLOCK
     CLOCK = time.process_time if a.clock == "cpu" else time.perf_counter
