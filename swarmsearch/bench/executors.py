@@ -259,6 +259,7 @@ def _ray(jobs: list[Job], on_result, workers: int | None, scheduler: str | None,
         if started:
             try:
                 if scheduler:
+                    _probe_ray(scheduler)
                     ray.init(address=scheduler, log_to_driver=False)
                 else:
                     ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
