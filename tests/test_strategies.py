@@ -47,7 +47,7 @@ def test_dispersion_turns_away_from_a_neighbour():
     heading = np.full((1, 2), math.pi / 2)                         # both face +y
     out = np.zeros((1, 2))
     env, i, j = neighbor_pairs(pos, 5.0)
-    dispersion_add(env, i, j, pos, heading, np.array([3.0, 3.0]), 5.0, np.zeros((1, 2, 2)), out)
+    dispersion_add(env, i, j, pos, pos, heading, np.array([3.0, 3.0]), 5.0, np.zeros((1, 2, 2)), out)
     # away from the other is -x for robot 0 (a left turn), +x for robot 1; weight 1 - 2/5 = 0.6
     assert out[0] == pytest.approx([3.0 * 0.6, -3.0 * 0.6], abs=1e-12)
 
@@ -60,7 +60,7 @@ def test_dispersion_over_the_radio_pairs_equals_all_pairs():
     gain[::7] = 0.0
     out = np.zeros((5, 40))
     env, i, j = neighbor_pairs(pos, 4.0)
-    dispersion_add(env, i, j, pos, heading, gain, 4.0, np.zeros((5, 40, 2)), out)
+    dispersion_add(env, i, j, pos, pos, heading, gain, 4.0, np.zeros((5, 40, 2)), out)
     ref = dispersion_reference(pos, heading, gain, 4.0)
     assert np.abs(out - ref).max() < 1e-12
     assert np.count_nonzero(out) > 100                             # most robots had a neighbour
@@ -73,11 +73,11 @@ def test_territory_turns_back_into_its_own_cell():
     gain, look, angle = np.array([2.0, 0.0]), np.full(2, 2.0), np.full(2, 0.8)
     known = np.array(np.broadcast_to(pos[:, None], (1, 2, 2, 2)))
     out = np.zeros((1, 2))
-    territory_add(np.zeros((0, 0), np.int64), pos, heading, gain, look, angle, known, *grid_args(grid), out)
+    territory_add(np.zeros((0, 0), np.int64), pos, pos, heading, gain, look, angle, known, *grid_args(grid), out)
     # ahead (7, 5) and right (6.39, 3.57) are nearer the teammate, left (6.39, 6.43) is its own: +2 (left)
     assert out[0] == pytest.approx([2.0, 0.0])
     out[:] = 0.0
-    territory_add(np.zeros((0, 0), np.int64), pos, np.full((1, 2), np.pi), gain, look, angle, known,
+    territory_add(np.zeros((0, 0), np.int64), pos, pos, np.full((1, 2), np.pi), gain, look, angle, known,
                   *grid_args(grid), out)
     assert out[0, 0] == 0.0                                        # facing away: every probe is its own
 
@@ -89,7 +89,7 @@ def test_territory_learns_positions_only_over_the_radio_component():
     now = start + 0.5
     labels = np.array([[0, 0, 1]])                                 # robots 0 and 1 linked, 2 alone
     gain = np.ones(3)
-    territory_add(labels, now, np.zeros((1, 3)), gain, np.ones(3), np.full(3, 0.8), known, *grid_args(grid),
+    territory_add(labels, now, now, np.zeros((1, 3)), gain, np.ones(3), np.full(3, 0.8), known, *grid_args(grid),
                   np.zeros((1, 3)))
     assert np.array_equal(known[0, 0], [now[0, 0], now[0, 1], start[0, 2]])
     assert np.array_equal(known[0, 1], [now[0, 0], now[0, 1], start[0, 2]])
@@ -305,3 +305,111 @@ def test_a_restarted_env_runs_like_a_fresh_one_with_every_strategy():
     fresh.step(300)
     assert np.array_equal(sim.positions[1], fresh.positions[0])
     assert np.array_equal(sim.robot_map[1], fresh.robot_map[0])
+
+
+# ---------------------------------------------------------------------------- what the strategies read: reports
+
+
+def dispersion_reported_reference(pos, rep, heading, gain, r):
+    """All pairs linked by true distance ``<= r``, in numpy: R_n = sum_m (1 - d/r)_+ (p_n - q_m) / d, ``q_m`` the
+    reported position of m, ``d = |p_n - q_m|``."""
+    true_d = np.linalg.norm(pos[:, :, None, :] - pos[:, None, :, :], axis=-1)
+    d = pos[:, :, None, :] - rep[:, None, :, :]                   # (E, N, N, 2) p_n - q_m
+    dist = np.linalg.norm(d, axis=-1)
+    N = pos.shape[1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        w = np.where((true_d <= r) & ~np.eye(N, dtype=bool) & (dist > 0), np.maximum(0.0, 1.0 - dist / r) / dist, 0.0)
+    R = (w[..., None] * d).sum(axis=2)
+    m = np.linalg.norm(R, axis=-1)
+    delta = np.arctan2(R[..., 1], R[..., 0]) - heading
+    s, c = np.sin(delta), np.cos(delta)
+    factor = np.where(c >= 0, s, np.where(s >= 0, 1.0, -1.0))
+    return np.where(m > 0, gain * np.minimum(1.0, m) * factor, 0.0)
+
+
+def test_the_rules_read_the_teammates_reports_and_the_robots_own_true_position():
+    rng = np.random.default_rng(11)
+    E, N = 3, 12
+    pos = rng.uniform(0, 10, (E, N, 2))
+    rep = pos + rng.normal(0.0, 1.0, (E, N, 2))
+    heading = rng.uniform(-np.pi, np.pi, (E, N))
+    gain = rng.uniform(0.5, 2, N)
+    env, i, j = neighbor_pairs(pos, 4.0)                           # the radio links true distances
+
+    def disp(reported):
+        out = np.zeros((E, N))
+        dispersion_add(env, i, j, pos, reported, heading, gain, 4.0, np.zeros((E, N, 2)), out)
+        return out
+
+    noisy = disp(rep)
+    assert np.abs(noisy - dispersion_reported_reference(pos, rep, heading, gain, 4.0)).max() < 1e-12
+    assert np.abs(noisy - disp(pos)).max() > 0.1                  # the reports matter
+    grid = CoverageGrid(box(0, 0, 10, 10), (0, 0, 10, 10), 0.5, 0.25)
+    labels = rng.integers(0, 3, (E, N))
+
+    def terr(reported):
+        known = np.full((E, N, N, 2), np.nan)
+        out = np.zeros((E, N))
+        territory_add(labels, pos, reported, heading, gain, np.full(N, 1.5), np.full(N, 0.8), known,
+                      *grid_args(grid), out)
+        return out, known
+
+    t_noisy, known = terr(rep)
+    linked = (labels[:, :, None] == labels[:, None, :]) & ~np.eye(N, dtype=bool)
+    for e, n, m in zip(*np.nonzero(linked)):
+        assert np.array_equal(known[e, n, m], rep[e, m])           # a teammate: its report
+    for n in range(N):
+        assert np.array_equal(known[:, n, n], pos[:, n])           # itself: the truth
+    # a robot's own report never enters its own rule: moving it moves only the others' turns
+    for n in range(N):
+        moved = rep.copy()
+        moved[:, n] += rng.normal(0.0, 3.0, (E, 2))
+        assert np.array_equal(disp(moved)[:, n], noisy[:, n])
+        assert np.array_equal(terr(moved)[0][:, n], t_noisy[:, n])
+    assert np.count_nonzero(noisy) > E * N // 2 and np.count_nonzero(t_noisy) > 0
+
+
+def noisy_team(gain, noise, n=8, planner="lorenz-plain", rule="dispersion"):
+    """``team`` with a 5 m radio, every group with ``{rule: gain}`` and ``report_noise = noise`` [m]."""
+    sc = team(n, planner, {rule: gain} if gain else None, comms={"range": 5.0})
+    return derive(sc, robots=[dict(table_dict(g), report_noise=noise) for g in sc.robots])
+
+
+def test_report_noise_weakens_dispersion():
+    """The team of test_dispersion_spreads_the_team (8 robots, 5 m radio, dispersion 2 rad/s), 12 envs, 100 s,
+    robots reporting their positions with noise: the mean pair distance (last 80 s) is 8.0 m without
+    dispersion, 11.15 m with it and exact reports, 11.2 m at 1 m noise (no measurable loss) and 10.1 m at
+    5 m noise (the radio's range: the gain over no dispersion falls from 3.1 m to 2.1 m, Welch's p < 0.001)."""
+    iu = np.triu_indices(8, 1)
+    mean = {}
+    for gain, noise in ((0.0, 0.0), (2.0, 0.0), (2.0, 1.0), (2.0, 5.0)):
+        sim = ss.Simulator(noisy_team(gain, noise), n_envs=12, seed=3)
+        assert sim.reports.on == (noise > 0)
+        samples = []
+        for k in range(100):
+            sim.step(20)
+            if k >= 20:
+                p = sim.positions
+                samples.append(np.linalg.norm(p[:, iu[0]] - p[:, iu[1]], axis=-1).mean(axis=1))
+        mean[noise if gain else None] = np.mean(samples, axis=0)  # (E,)
+    base = mean[None].mean()
+    gain_exact, gain_noisy = mean[0.0].mean() - base, mean[5.0].mean() - base
+    assert gain_exact > 2.5 and 0.4 * gain_exact < gain_noisy < 0.8 * gain_exact, mean
+    assert stats.ttest_ind(mean[5.0], mean[0.0], equal_var=False, alternative="less").pvalue < 1e-3, mean
+    assert abs(mean[1.0].mean() - mean[0.0].mean()) < 0.4, mean
+
+
+def test_report_noise_undoes_territory():
+    """The team of test_territory_lowers_the_redundancy_at_90_percent (16 lorenz-search robots, 5 m radio,
+    territory 5 rad/s), 6 envs: visits per covered cell at 90 % coverage are 2.85 without territory and 2.53
+    with it and exact reports; with 20 m report noise (the team's Voronoi cells drawn anew from random
+    positions every step) 2.93, back at the level of no territory (measured 2.62 at 5 m)."""
+    red = {}
+    for gain, noise in ((0.0, 0.0), (5.0, 0.0), (5.0, 20.0)):
+        sim = ss.Simulator(noisy_team(gain, noise, n=16, planner="lorenz-search", rule="territory"), n_envs=6, seed=5)
+        red[(gain, noise)] = first_90(sim, 6000)[1]
+    assert all(np.isfinite(r).all() for r in red.values()), red
+    none, exact, noisy = red[(0.0, 0.0)], red[(5.0, 0.0)], red[(5.0, 20.0)]
+    assert noisy.mean() > exact.mean() + 0.2, red
+    assert stats.ttest_ind(noisy, exact, equal_var=False, alternative="greater").pvalue < 0.01, red
+    assert abs(noisy.mean() - none.mean()) < 0.5 * (none.mean() - exact.mean()), red

@@ -532,7 +532,8 @@ class Simulator:
         if self.strategies.on:
             c = self.comms
             steer = self.strategies.turn(self._strategy_state, state.positions, state.theta, self.robot_map,
-                                         c.last_pairs if c.last_labels is not None else None, c.last_labels)
+                                         c.last_pairs if c.last_labels is not None else None, c.last_labels,
+                                         self.reported_positions)
             turn = steer if turn is None else turn + steer
         disc = self.discovery
         bent = self._has_field or (self._can_search and bool(disc.searching.any()))

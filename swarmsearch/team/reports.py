@@ -4,9 +4,9 @@ A robot group with ``[[robots]] report_noise = s`` (standard deviation [m], defa
 step, ``p + s z`` with ``z`` two standard normals drawn anew (one per axis), from a stream of its own
 (child 4 of each env's seed sequence, beside the initial-condition, noise, radio and sensing streams),
 so that a run stays deterministic and no other stream moves. The reports are what the team knows of
-its members' positions (:attr:`swarmsearch.sim.simulator.Simulator.reported_positions`), for strategies
-that read their teammates' positions; a robot knows its own position, and the radio links robots by
-their true distance. With every ``report_noise`` at 0 nothing is drawn and
+its members' positions (:attr:`swarmsearch.sim.simulator.Simulator.reported_positions`): the dispersion
+and territory strategies (:mod:`swarmsearch.team.strategies`) read their teammates' positions from them;
+a robot knows its own position, and the radio links robots by their true distance. With every ``report_noise`` at 0 nothing is drawn and
 the reports are the positions themselves (the same array).
 """
 

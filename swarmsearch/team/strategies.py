@@ -7,11 +7,12 @@ with ``[[robots]] strategy = {...}`` (:class:`~swarmsearch.schema.spec.StrategyS
 compiled (:mod:`swarmsearch.team.strategy_kernels`):
 
 * **dispersion** (``dispersion`` [rad/s]): away from the robots in radio range. Robot ``n`` sums
-  ``(1 - d / range) (p_n - p_m) / d`` over its radio neighbours ``m`` (the pairs of the last radio
-  update, no all-pairs work) into ``R`` and turns at ``gain min(1, |R|) toward(atan2 R)``.
+  ``(1 - d / range) (p_n - q_m) / d`` over its radio neighbours ``m`` (the pairs of the last radio
+  update, no all-pairs work) into ``R`` and turns at ``gain min(1, |R|) toward(atan2 R)``; ``p_n`` is its
+  own true position, ``q_m`` the position ``m`` reports (:mod:`swarmsearch.team.reports`), ``d = |p_n - q_m|``.
 * **territory** (``territory``, ``territory_lookahead``): each robot keeps the last known position of
-  every teammate — their starts at deployment, then, every step, the present positions of the robots
-  of its radio component (multi-hop) — and stays in its Voronoi cell among them: it probes three
+  every teammate — their starts at deployment, then, every step, the positions the robots of its radio
+  component (multi-hop) report — and, from its own true position, stays in its Voronoi cell among them: it probes three
   points ``territory_lookahead`` ahead (straight on and ``± bias_angle``), a probe being *mine* in a
   free cell closer to itself than to any known teammate, and turns at
   ``gain (u_left − u_right)(1 − u_ahead)``, as the coverage bias does with uncovered cells. It costs
@@ -123,24 +124,30 @@ class Strategies:
                              wait=np.zeros((E, N), dtype=np.int64), push=np.zeros((E, N, 2)))
 
     def turn(self, state: "StrategyState", positions: np.ndarray, headings: np.ndarray, robot_map: np.ndarray | None,
-             pairs: tuple[np.ndarray, np.ndarray, np.ndarray] | None, labels: np.ndarray | None) -> np.ndarray:
+             pairs: tuple[np.ndarray, np.ndarray, np.ndarray] | None, labels: np.ndarray | None,
+             reported: np.ndarray | None = None) -> np.ndarray:
         """The strategies' turn rates ``(E, N)`` [rad/s] this step (a new array); updates ``state``.
 
         Args:
             state: the batch's :class:`StrategyState` (:meth:`new_state`).
-            positions: ``(E, N, 2)``; headings: ``(E, N)`` [rad].
+            positions: ``(E, N, 2)`` the true positions; headings: ``(E, N)`` [rad].
             robot_map: ``(E, N, n_cells)`` bool coverage maps (needed by the frontier).
             pairs: the radio's pairs ``(env, i, j)`` of the last update (``None``: no radio).
             labels: ``(E, N)`` component labels of the last update (``None``: no radio).
+            reported: ``(E, N, 2)`` the positions the robots report to the team
+                (:attr:`~swarmsearch.sim.simulator.Simulator.reported_positions`), read for the teammates
+                (dispersion, territory); ``None`` or ``positions`` itself: no report noise.
         """
         pos = np.ascontiguousarray(positions, dtype=float)
+        rep = pos if reported is None or reported is positions else np.ascontiguousarray(reported, dtype=float)
         th = np.ascontiguousarray(headings, dtype=float)
         out = np.zeros(th.shape)
         if self.use_dispersion and pairs is not None and len(pairs[0]):
-            dispersion_add(pairs[0], pairs[1], pairs[2], pos, th, self.dispersion, self.comm_range, state.push, out)
+            dispersion_add(pairs[0], pairs[1], pairs[2], pos, rep, th, self.dispersion, self.comm_range, state.push, out)
         if self.use_territory:
             lab = _NO_LABELS if labels is None else np.ascontiguousarray(labels, dtype=np.int64)
-            territory_add(lab, pos, th, self.territory, self.territory_lookahead, self.angle, state.known, *self._g, out)
+            territory_add(lab, pos, rep, th, self.territory, self.territory_lookahead, self.angle, state.known,
+                          *self._g, out)
         if self.use_frontier:
             frontier_add(pos, th, self.frontier, self.frontier_radius, self.lookahead, self.angle, self.retry,
                          robot_map, *self._g, self._walls, state.target, state.wait, out)

@@ -38,36 +38,58 @@ def toward(bearing: float, heading: float) -> float:
     return 1.0 if s >= 0.0 else -1.0
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _push_one(push: np.ndarray, e: int, n: int, dx: float, dy: float, comm_range: float) -> None:
+    """Add ``(1 - d / range)_+ (dx, dy) / d`` to ``push[e, n]``, ``d = |(dx, dy)|`` (nothing for ``d = 0``)."""
+    d = math.hypot(dx, dy)
+    if d > 0.0:
+        w = max(0.0, 1.0 - d / comm_range) / d
+        push[e, n, 0] += w * dx
+        push[e, n, 1] += w * dy
+
+
 @njit(cache=True, error_model="numpy")
-def dispersion_add(env: np.ndarray, i: np.ndarray, j: np.ndarray, positions: np.ndarray, headings: np.ndarray,
-                   gain: np.ndarray, comm_range: float, push: np.ndarray, out: np.ndarray) -> None:
+def dispersion_add(env: np.ndarray, i: np.ndarray, j: np.ndarray, positions: np.ndarray, reported: np.ndarray,
+                   headings: np.ndarray, gain: np.ndarray, comm_range: float, push: np.ndarray, out: np.ndarray) -> None:
     """Add the dispersion turn to ``out``.
 
-    Robot ``n`` sums the unit vectors from each neighbour in range to itself, weighted ``1 - d / range``,
-    into ``R``; its turn is ``gain min(1, |R|) toward(atan2 R, theta)``.
+    Robot ``n`` sums the unit vectors from each neighbour's *reported* position to its own true one,
+    weighted ``1 - d / range`` (``d`` the distance between the two), into ``R``; its turn is
+    ``gain min(1, |R|) toward(atan2 R, theta)``. With ``reported`` the positions themselves (no report
+    noise) each pair is worked out once, for both robots.
 
     Args:
         env, i, j: ``(P,)`` the radio's pairs (robots within range, after drops), ``i != j``.
-        positions: ``(E, N, 2)``; headings: ``(E, N)`` [rad].
+        positions: ``(E, N, 2)`` the true positions; reported: ``(E, N, 2)`` the positions the robots
+            report (:mod:`swarmsearch.team.reports`; may be ``positions`` itself); headings: ``(E, N)`` [rad].
         gain: ``(N,)`` [rad/s]; comm_range: the radio's range [m] (> 0).
         push: ``(E, N, 2)`` work array (overwritten).
         out: ``(E, N)`` turn rates, added to.
     """
     push[:] = 0.0
+    noisy = reported is not positions
     for p in range(env.shape[0]):
         e, a, b = env[p], i[p], j[p]
         if gain[a] == 0.0 and gain[b] == 0.0:
             continue
-        dx = positions[e, a, 0] - positions[e, b, 0]
-        dy = positions[e, a, 1] - positions[e, b, 1]
-        d = math.hypot(dx, dy)
-        if not d > 0.0:
+        if not noisy:
+            dx = positions[e, a, 0] - positions[e, b, 0]
+            dy = positions[e, a, 1] - positions[e, b, 1]
+            d = math.hypot(dx, dy)
+            if not d > 0.0:
+                continue
+            w = max(0.0, 1.0 - d / comm_range) / d
+            push[e, a, 0] += w * dx
+            push[e, a, 1] += w * dy
+            push[e, b, 0] -= w * dx
+            push[e, b, 1] -= w * dy
             continue
-        w = max(0.0, 1.0 - d / comm_range) / d
-        push[e, a, 0] += w * dx
-        push[e, a, 1] += w * dy
-        push[e, b, 0] -= w * dx
-        push[e, b, 1] -= w * dy
+        if gain[a] != 0.0:  # a's own true position against b's report
+            _push_one(push, e, a, positions[e, a, 0] - reported[e, b, 0], positions[e, a, 1] - reported[e, b, 1],
+                      comm_range)
+        if gain[b] != 0.0:
+            _push_one(push, e, b, positions[e, b, 0] - reported[e, a, 0], positions[e, b, 1] - reported[e, a, 1],
+                      comm_range)
     for e in range(out.shape[0]):
         for n in range(out.shape[1]):
             if gain[n] == 0.0:
@@ -107,20 +129,21 @@ def _probe_mine(px: float, py: float, t: float, L: float, known: np.ndarray, e: 
 
 
 @njit(cache=True, error_model="numpy")
-def territory_add(labels: np.ndarray, positions: np.ndarray, headings: np.ndarray, gain: np.ndarray,
+def territory_add(labels: np.ndarray, positions: np.ndarray, reported: np.ndarray, headings: np.ndarray, gain: np.ndarray,
                   lookahead: np.ndarray, angle: np.ndarray, known: np.ndarray, free_mask: np.ndarray, ox: float,
                   oy: float, cell_size: float, nx: int, ny: int, out: np.ndarray) -> None:
     """Update the known team positions and add the territory turn to ``out``.
 
-    First each robot of a territory group learns the present position of every robot of its radio
-    component (``labels``; ``None`` rows: only its own). Then it probes its Voronoi cell at
+    First each robot of a territory group learns the present *reported* position of every other robot of
+    its radio component (``labels``; ``(0, 0)``: none) and its own true position. Then it probes its Voronoi cell at
     ``p + lookahead (cos t, sin t)``, ``t = theta + angle, theta, theta - angle``: a probe is *mine* (1)
     in a free grid cell closer to the robot than to any other position it knows; the turn is
     ``gain (u_left - u_right) (1 - u_ahead)``.
 
     Args:
         labels: ``(E, N)`` component labels of the last radio update, or ``(0, 0)`` for none.
-        positions: ``(E, N, 2)``; headings: ``(E, N)``.
+        positions: ``(E, N, 2)`` the true positions; reported: ``(E, N, 2)`` the reported ones (may be
+            ``positions`` itself); headings: ``(E, N)``.
         gain, lookahead, angle: ``(N,)``.
         known: ``(E, N, N, 2)`` robot ``n``'s last known position of robot ``m`` (updated in place).
         free_mask, ox, oy, cell_size, nx, ny: the coverage grid.
@@ -132,10 +155,14 @@ def territory_add(labels: np.ndarray, positions: np.ndarray, headings: np.ndarra
         for n in range(N):
             if gain[n] == 0.0:
                 continue
+            known[e, n, n, 0] = positions[e, n, 0]
+            known[e, n, n, 1] = positions[e, n, 1]
+            if not have:
+                continue
             for m in range(N):
-                if m == n or (have and labels[e, m] == labels[e, n]):
-                    known[e, n, m, 0] = positions[e, m, 0]
-                    known[e, n, m, 1] = positions[e, m, 1]
+                if m != n and labels[e, m] == labels[e, n]:
+                    known[e, n, m, 0] = reported[e, m, 0]
+                    known[e, n, m, 1] = reported[e, m, 1]
     for e in range(E):
         for n in range(N):
             g = gain[n]
