@@ -13,23 +13,11 @@ import threading
 import time
 from pathlib import Path
 
+from _rooms import room_toml
+
 ROOT = Path(__file__).resolve().parents[1]
 
-SCENARIO = """
-name = "room"
-[arena]
-boundary = [[0, 0], [4, 0], [4, 4], [0, 4]]
-[sim]
-dt = 0.1
-duration = 2.0
-cell_size = 0.5
-[[robots]]
-count = 1
-oscillator = "random_walk"
-speed = 1.0
-sensor_radius = 0.3
-start = "random"
-"""
+SCENARIO = room_toml(duration=2.0)
 
 # ``act`` drives the robots at full speed, the controllers' own turns (the chaotic robot, bit for
 # bit). The first call that finds ``armed`` in the marks folder renames it ``held-<pid>`` (atomic:

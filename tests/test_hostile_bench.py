@@ -17,28 +17,13 @@ import pytest
 from swarmsearch.bench.store import Journal, atomic_write
 from swarmsearch.cli import main
 
+from _rooms import room_toml
+
 ROOT = Path(__file__).resolve().parents[1]
-
-SCENARIO = """
-name = {name}
-[arena]
-boundary = [[0, 0], [{side}, 0], [{side}, {side}], [0, {side}]]
-[sim]
-dt = 0.1
-duration = {duration}
-cell_size = 0.5
-[[robots]]
-count = 1
-oscillator = "random_walk"
-speed = 1.0
-sensor_radius = 0.3
-start = [[1.0, 1.0]]
-"""
-
 
 def scenario(path: Path, name: str = '"room"', side: float = 4.0, duration: float = 3.0) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(SCENARIO.format(name=name, side=side, duration=duration))
+    path.write_text(room_toml(name=name, side=side, duration=duration, start="[[1.0, 1.0]]"))
     return path
 
 

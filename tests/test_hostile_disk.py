@@ -22,23 +22,11 @@ from pathlib import Path
 
 import pytest
 
+from _rooms import room_toml
+
 ROOT = Path(__file__).resolve().parents[1]
 
-SCENARIO = """
-name = "room"
-[arena]
-boundary = [[0, 0], [4, 0], [4, 4], [0, 4]]
-[sim]
-dt = 0.1
-duration = 3.0
-cell_size = 0.5
-[[robots]]
-count = 1
-oscillator = "random_walk"
-speed = 1.0
-sensor_radius = 0.3
-start = [[1.0, 1.0]]
-"""
+SCENARIO = room_toml(duration=3.0, start="[[1.0, 1.0]]")
 
 
 def _namespace() -> list[str] | None:
