@@ -62,6 +62,30 @@ def bench(prefix, args, **kw) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, env=env(), capture_output=True, text=True, timeout=180, **kw)
 
 
+def drain_orphans(marks, quiet: float = 1.5) -> None:
+    """Wait until no job of the killed driver still runs on the cluster.
+
+    Ray ends a dead driver's tasks only once it notices, and a job still running calls the policy at
+    every step, so it would take the next token (and the resumed bench would never see that worker
+    die). A token is offered until nobody takes it for ``quiet`` seconds; a job that takes one is the
+    dead driver's and is killed."""
+    while True:
+        (marks / "armed").touch()
+        end = time.monotonic() + quiet
+        held = []
+        while time.monotonic() < end and not held:
+            held = list(marks.glob("held-*"))
+            time.sleep(0.01)
+        if not held:
+            (marks / "armed").unlink(missing_ok=True)
+            return
+        try:
+            os.kill(int(held[0].name.split("-", 1)[1]), signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        release(marks)
+
+
 def test_a_killed_driver_resumes_and_a_killed_worker_loses_nothing(cluster, tmp_path):
     """The driver is killed while one job is held on one node and others have finished on the other;
     ``--resume`` runs the rest on the same cluster, a worker of it killed while it runs a job."""
@@ -84,6 +108,7 @@ def test_a_killed_driver_resumes_and_a_killed_worker_loses_nothing(cluster, tmp_
             driver.kill()
     done = journal_lines(tmp_path)
     assert 3 <= done < 6, f"the driver should have been killed part way ({done} rows)"
+    drain_orphans(marks)
     killer = Killer(marks)
     killer.start()
     res = bench(prefix, args + ["--resume"])
