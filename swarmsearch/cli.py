@@ -203,7 +203,7 @@ def cmd_validate(args) -> int:
 
 def cmd_run(args) -> int:
     from . import __version__
-    from .config.checks import check_run
+    from .config.budget import check_run
     from .config.scenario import load_scenario
     from .sim.simulator import Simulator
     from .sim.summary import run_summary
@@ -331,7 +331,7 @@ def _print_report(sim, s: dict, written: list[Path]) -> None:
 
 
 def cmd_chaos(args) -> int:
-    from .config.checks import limit
+    from .config.budget import limit
     from .dynamics.chaos import chaos_report, format_report
 
     steps = (args.transient + args.total) / args.dt

@@ -15,7 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmsearch.cli import main
-from swarmsearch.config.checks import LIMITS, estimate_bytes
+from swarmsearch.config.budget import LIMITS, estimate_bytes
 from swarmsearch.config.scenario import load_scenario, load_scenario_dict, validate_file
 from swarmsearch.environment.parallel import SwarmSearchParallelEnv
 from swarmsearch.environment.vector import SwarmSearchVectorEnv

@@ -10,9 +10,9 @@ They run on every scenario the loader builds, loaded or derived
    VDP obstacles in free space), the oscillators (registered names, parameters, state lengths,
    heading components), the step size against each integrator's stability limit and the coupling
    edges;
-3. before 2 (so that nothing big is built or integrated): the budgets (:func:`check_budget`:
+3. before 2 (so that nothing big is built or integrated): the budgets (:func:`swarmsearch.config.budget.check_budget`:
    coordinates, steps, grid cells, robots x cells, sensor footprints, lawnmower rows, coupled cells,
-   estimated memory against :data:`LIMITS`), the baseline planners' parameters and the bounds of
+   estimated memory against :data:`swarmsearch.config.budget.LIMITS`), the baseline planners' parameters and the bounds of
    oscillator parameters and states.
 
 Every problem is reported through ``bad(field, message)``; nothing raises for bad input.
@@ -30,16 +30,14 @@ from shapely.geometry import Polygon as ShapelyPolygon
 from shapely.geometry import box
 
 from ..errors import SwarmsearchError, did_you_mean
-from ..schema.spec import BASELINE_PLANNERS, ArenaSpec, RobotGroupSpec, Scenario, TargetSpec, VdpObstacleSpec
+from .budget import check_budget, limit, scenario_extent
+from ..schema.spec import BASELINE_PLANNERS, CELL_SYSTEMS, ArenaSpec, RobotGroupSpec, Scenario, TargetSpec, VdpObstacleSpec
 
 __all__ = ["Report", "check_scenario", "check_rules", "check_partial", "check_semantics", "arena_rules",
-           "group_rules", "object_rules", "CELL_SYSTEMS", "LIMITS", "limit", "check_budget", "estimate_bytes",
-           "PLANNER_PARAMS", "check_run", "DISK_EDGES"]
+           "group_rules", "object_rules", "PLANNER_PARAMS"]
 
 #: ``bad(field, message)``: records one problem.
 Report = Callable[[str, str], None]
-#: Oscillators whose ``state`` is the state of one cell, repeated over the robots of the group.
-CELL_SYSTEMS = ("hyperchaos",)
 #: Parameters of a cell system that the scenario sets from ``count`` and ``[coupling]``.
 _CELL_RESERVED = ("cells", "coupling", "strength", "graph", "law", "width")
 
@@ -187,183 +185,6 @@ def check_semantics(sc: Scenario, bad: Report) -> None:
     _check_coupling(sc, bad)
 
 
-# ------------------------------------------------------------------------------ budgets
-
-#: Documented limits of one scenario (``docs/scenario-format.md``, "Limits"). Each is overridden by the
-#: environment variable ``SWARMSEARCH_MAX_<NAME>`` (upper case), e.g. ``SWARMSEARCH_MAX_MEMORY=64e9``.
-LIMITS: dict[str, float] = {
-    "coordinate": 1e6,      # |x|, |y| of every point [m]
-    "steps": 1e8,           # duration / dt
-    "robots": 10_000,       # robots in the team
-    "cells": 1e8,           # coverage grid cells of the arena's bounding box
-    "footprint": 1e6,       # grid cells under one sensor disk
-    "coupled_cells": 32,    # cells of one coupled hyperchaos network (its Jacobian is checked for stability)
-    "lawnmower_rows": 1e5,  # rows of a lawnmower sweep (extent / spacing)
-    "param": 1e4,           # |oscillator parameter|, |planner parameter|
-    "state": 1e4,           # |oscillator state component|
-    "memory": 8e9,          # estimated bytes of one env's arrays and a run's recording
-    "file_bytes": 4e6,      # size of a scenario file
-    "edges": 1e5,           # wall edges of the arena (polygon sides; a circle or VDP disk is 64 of them)
-    "bounces": 1e3,         # sim.max_bounces (the step's trace holds one entry per reflection)
-    "vdp_mu": 100.0,        # mu of a VDP target or obstacle (its limit cycle is integrated at setup)
-}
-
-#: Sides of the polygon a disk (arena.circles, a VDP obstacle) becomes (shapely's buffer, 16 per quadrant).
-DISK_EDGES = 64
-
-
-def limit(name: str) -> float:
-    """The limit ``name`` of :data:`LIMITS`, or the value of ``SWARMSEARCH_MAX_<NAME>``.
-
-    Raises:
-        SwarmsearchError: the environment variable is not a positive number.
-    """
-    import os
-
-    var = f"SWARMSEARCH_MAX_{name.upper()}"
-    text = os.environ.get(var)
-    if text is None:
-        return LIMITS[name]
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not (value > 0 and np.isfinite(value)):
-        raise SwarmsearchError(f"{var}: expected a positive number, got {text!r}")
-    return value
-
-
-def _points(sc: Scenario):
-    """``(field, (x, y))`` of every point of the scenario."""
-    a = sc.arena
-    for key, pts in (("arena.boundary", a.boundary or ()), ("arena.extent", a.extent or ())):
-        for p in pts:
-            yield key, p
-    for i, poly in enumerate(a.obstacles):
-        for p in poly:
-            yield f"arena.obstacles[{i}]", p
-    for i, (cx, cy, r) in enumerate(a.circles):
-        yield f"arena.circles[{i}]", (cx + r, cy + r)
-    for i, g in enumerate(sc.robots):
-        if isinstance(g.start, tuple):
-            for k, p in enumerate(g.start):
-                yield f"robots[{i}].start[{k}]", p
-    for key in ("targets", "vdp_obstacles"):
-        for i, o in enumerate(getattr(sc, key)):
-            yield f"{key}[{i}].position", o.position
-
-
-def estimate_bytes(sc: Scenario) -> dict[str, float]:
-    """Estimated bytes of one env of ``sc``: ``grid`` (visits, coverage, masks: 24 B a cell), ``maps``
-    (a coverage map per robot when maps are shared: 1 B a cell), ``footprints`` (the sensor disks'
-    cell offsets, 16 B each), ``coupling`` (an ``N x N`` table, 8 B), ``recording`` (a bench run's
-    per-step coverage and coarse cells, ``(steps + 1) x (N + 1) x 8`` B)."""
-    x0, y0, x1, y1 = _extent(sc)
-    cells = max(1.0, (x1 - x0) / sc.sim.cell_size) * max(1.0, (y1 - y0) / sc.sim.cell_size)
-    n = float(sum(g.count for g in sc.robots))
-    share = bool(getattr(sc.comms, "share_coverage", False)) if hasattr(sc, "comms") else False
-    foot = sum(g.count * np.pi * (g.sensor_radius / sc.sim.cell_size + 1.0) ** 2 for g in sc.robots)
-    steps = sc.sim.duration / sc.sim.dt
-    return {"grid": 24.0 * cells, "maps": n * cells if share else 0.0, "footprints": 16.0 * foot,
-            "coupling": 8.0 * n * n, "recording": 8.0 * (steps + 1.0) * (n + 1.0)}
-
-
-def _extent(sc: Scenario) -> tuple[float, float, float, float]:
-    a = sc.arena
-    pts = np.asarray(a.extent if a.unbounded else a.boundary, dtype=float)
-    return float(pts[:, 0].min()), float(pts[:, 1].min()), float(pts[:, 0].max()), float(pts[:, 1].max())
-
-
-def _gib(b: float) -> str:
-    return f"{b / 2**30:.3g} GiB"
-
-
-def check_budget(sc: Scenario, bad: Report) -> None:
-    """Refuse a scenario whose size is over :data:`LIMITS`, before anything is built: every message
-    names the field, the estimate and the limit's environment variable."""
-    lim = limit("coordinate")
-    for field, p in _points(sc):
-        if max(abs(p[0]), abs(p[1])) > lim:
-            bad(field, f"{list(p)}: coordinates beyond +-{lim:g} m (SWARMSEARCH_MAX_COORDINATE)")
-            return
-    sim = sc.sim
-    steps = sim.duration / sim.dt
-    if steps > limit("steps"):
-        bad("sim.duration", f"{sim.duration:g} s at dt = {sim.dt:g} s is {steps:.3g} steps, over the limit of "
-                            f"{limit('steps'):g} (SWARMSEARCH_MAX_STEPS)")
-    if sim.duration < sim.dt:
-        bad("sim.duration", f"{sim.duration:g} s is shorter than one step (dt = {sim.dt:g} s)")
-    if sim.max_bounces > limit("bounces"):
-        bad("sim.max_bounces", f"{sim.max_bounces}, over the limit of {limit('bounces'):g} (SWARMSEARCH_MAX_BOUNCES)")
-    a = sc.arena
-    edges = len(a.boundary or ()) + sum(len(p) for p in a.obstacles) + DISK_EDGES * (len(a.circles) +
-                                                                                    len(sc.vdp_obstacles))
-    if edges > limit("edges"):
-        bad("arena", f"{edges} wall edges (polygon sides, {DISK_EDGES} per disk), over the limit of "
-                     f"{limit('edges'):g} (SWARMSEARCH_MAX_EDGES)")
-    for key in ("targets", "vdp_obstacles"):
-        for i, o in enumerate(getattr(sc, key)):
-            if o.mu > limit("vdp_mu"):
-                bad(f"{key}[{i}].mu", f"{o.mu:g}, over the limit of {limit('vdp_mu'):g} (SWARMSEARCH_MAX_VDP_MU; "
-                                      "its limit cycle is integrated at setup with a step of 0.02 / mu)")
-    n = sum(g.count for g in sc.robots)
-    if n > limit("robots"):
-        bad("robots.count", f"{n} robots, over the limit of {limit('robots'):g} (SWARMSEARCH_MAX_ROBOTS)")
-    x0, y0, x1, y1 = _extent(sc)
-    cells = max(1.0, (x1 - x0) / sim.cell_size) * max(1.0, (y1 - y0) / sim.cell_size)
-    if cells > limit("cells"):
-        bad("sim.cell_size", f"{sim.cell_size:g} m gives {cells:.3g} grid cells over the arena, over the limit "
-                             f"of {limit('cells'):g} (SWARMSEARCH_MAX_CELLS)")
-    for i, g in enumerate(sc.robots):
-        f = f"robots[{i}]"
-        foot = np.pi * (g.sensor_radius / sim.cell_size) ** 2
-        if foot > limit("footprint"):
-            bad(f"{f}.sensor_radius", f"{g.sensor_radius:g} m covers {foot:.3g} cells of {sim.cell_size:g} m, over "
-                                      f"the limit of {limit('footprint'):g} (SWARMSEARCH_MAX_FOOTPRINT)")
-        if g.oscillator in CELL_SYSTEMS:
-            net = g.cells if g.cells > 1 else (g.count if sc.coupling.strength else 1)
-            if net > limit("coupled_cells"):
-                bad(f"{f}.{'cells' if g.cells > 1 else 'count'}",
-                    f"a coupled {g.oscillator} network of {net} cells, over the limit of "
-                    f"{limit('coupled_cells'):g} (SWARMSEARCH_MAX_COUPLED_CELLS)")
-        for key, value in g.params.items():
-            if isinstance(value, (int, float)) and not isinstance(value, bool) and abs(value) > limit("param"):
-                bad(f"{f}.params.{key}", f"{value:g} is beyond +-{limit('param'):g} (SWARMSEARCH_MAX_PARAM)")
-        if g.state is not None and max(abs(v) for v in g.state) > limit("state"):
-            bad(f"{f}.state", f"components beyond +-{limit('state'):g} (SWARMSEARCH_MAX_STATE)")
-        if g.state_jitter > limit("state"):
-            bad(f"{f}.state_jitter", f"{g.state_jitter:g} is beyond {limit('state'):g} (SWARMSEARCH_MAX_STATE)")
-    est = estimate_bytes(sc)
-    total = sum(est.values())
-    if total > limit("memory"):
-        worst = max(est, key=est.get)
-        field = {"grid": "sim.cell_size", "maps": "comms.share_coverage", "footprints": "robots.sensor_radius",
-                 "coupling": "robots.count", "recording": "sim.duration"}[worst]
-        bad(field, f"the run would need about {_gib(total)} ({worst} {_gib(est[worst])}), over the limit of "
-                   f"{_gib(limit('memory'))} (SWARMSEARCH_MAX_MEMORY, bytes)")
-
-
-def check_run(sc: Scenario, n_envs: int, samples: int = 0, flag: str = "--envs") -> None:
-    """Refuse ``n_envs`` envs of ``sc`` (and a recording of ``samples`` samples) whose arrays would
-    exceed the memory limit, before anything is built.
-
-    The estimate is ``n_envs`` times one env's arrays (:func:`estimate_bytes` without the bench
-    recording, plus 512 B of state per robot) and the trajectory: per sample and env, positions,
-    headings and coverage (``3 N + 1`` floats) and the found flags of the K targets and obstacles.
-
-    Raises:
-        SwarmsearchError: naming ``flag``, the estimate and ``SWARMSEARCH_MAX_MEMORY``.
-    """
-    est = estimate_bytes(sc)
-    n = sum(g.count for g in sc.robots)
-    k = len(sc.targets) + len(sc.vdp_obstacles)
-    per_env = est["grid"] + est["maps"] + est["footprints"] + est["coupling"] + 512.0 * n
-    total = float(n_envs) * (per_env + float(samples) * 8.0 * (3 * n + 1 + k))
-    if total > limit("memory"):
-        raise SwarmsearchError(f"{flag}: {n_envs} envs of {sc.name or 'the scenario'} would need about {_gib(total)}, "
-                               f"over the limit of {_gib(limit('memory'))} (SWARMSEARCH_MAX_MEMORY, bytes)")
-
-
 #: The parameters of each baseline planner: ``name: (low, high, low_open)`` bounds.
 PLANNER_PARAMS: dict[str, dict[str, tuple[float, float, bool]]] = {
     "random_walk": {"diffusion": (0.0, 1e4, False)},
@@ -394,7 +215,7 @@ def _check_planner_params(sc: Scenario, bad: Report) -> None:
             if not ok:
                 bad(f"{f}.{key}", f"{value!r}: expected a number {'>' if open_low else '>='} {lo:g} and <= {hi:g}")
         if g.oscillator == "lawnmower" and "spacing" in g.planner_params and not bad_value(g.planner_params["spacing"]):
-            x0, y0, x1, y1 = _extent(sc)
+            x0, y0, x1, y1 = scenario_extent(sc)
             rows = max(x1 - x0, y1 - y0) / float(g.planner_params["spacing"])
             if rows > limit("lawnmower_rows"):
                 bad(f"{f}.spacing", f"{g.planner_params['spacing']:g} m gives {rows:.3g} sweep rows, over the limit "

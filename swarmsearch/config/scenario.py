@@ -27,7 +27,9 @@ import numpy as np
 
 from ..errors import ScenarioError, did_you_mean
 from ..schema.spec import Scenario
-from .checks import CELL_SYSTEMS, check_partial, check_scenario, limit
+from ..schema.spec import CELL_SYSTEMS
+from .budget import limit
+from .checks import check_partial, check_scenario
 
 __all__ = [
     "SCENARIO_DIR",

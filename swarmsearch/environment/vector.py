@@ -36,7 +36,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from ..config.checks import check_run
+from ..config.budget import check_run
 from ..errors import SwarmsearchError
 from ..schema.spec import Scenario
 from ..sim.arguments import number, whole

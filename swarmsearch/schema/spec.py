@@ -25,6 +25,8 @@ from .base import Bool, Integer, Number, Numbers, Point, Polygon, Text, is_array
 
 #: Non-chaotic baseline controllers a robot group may name instead of an oscillator.
 BASELINE_PLANNERS: tuple[str, ...] = ("random_walk", "levy", "billiard", "lawnmower")
+#: Oscillators whose ``state`` is the state of one cell, repeated over the robots of the group.
+CELL_SYSTEMS: tuple[str, ...] = ("hyperchaos",)
 #: ``heading.mode`` values.
 HEADING_MODES: tuple[str, ...] = ("state", "phase", "velocity")
 #: ``field`` values of targets and VDP obstacles.
@@ -38,7 +40,7 @@ GRAPHS: tuple[str, ...] = ("path", "ring", "complete", "comms")
 #: ``coupling.component`` values.
 COMPONENTS: tuple[str, ...] = ("x", "y")
 
-__all__ = [
+__all__ = ["CELL_SYSTEMS",
     "BASELINE_PLANNERS",
     "ArenaSpec",
     "SimSpec",

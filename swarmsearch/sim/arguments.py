@@ -89,7 +89,7 @@ def real_array(name: str, value: Any, shape: tuple[int, ...], low: float | None 
 
 def fits_in_memory(name: str, value: Any, nbytes: float) -> None:
     """Refuse arrays of about ``nbytes`` that this machine's memory cannot hold (before allocating
-    them; the scenario's own budget is :func:`swarmsearch.config.checks.check_run`).
+    them; the scenario's own budget is :func:`swarmsearch.config.budget.check_run`).
 
     Raises:
         SwarmsearchError: ``"<name>=<value>: the arrays would need about ... GiB, more than ..."``.
