@@ -256,8 +256,8 @@ def test_the_chaotic_oscillator_still_drives_the_heading():
     1e-9 nudge of one robot's Lorenz state grows at lambda1 (the slope of log |dx| against oscillator time
     while 1e-7 < |dx| < 1e-1: measured 0.67, one trajectory with its alignment transient, against the 0.906 of
     Lorenz's system; bounds 0.5-1.3) and ends 13 m away after 600 s; the entropy rate of the team's coarse
-    cells (1 m, sampled every 0.5 s) stays within 15 % of the same team's without strategies (measured: 0.84
-    against 0.94 bits)."""
+    cells (1 m, sampled every 0.5 s) stays within 15 % of the same team's without strategies (measured: 1.87
+    against 1.86 bits)."""
     lam = ss.lyapunov_spectrum(ss.oscillators.make("lorenz"), np.array([1.0, 1.0, 20.0]), dt=0.01,
                                t_transient=10.0, t_total=200.0)[0]
     assert lam > 0.8
@@ -284,8 +284,9 @@ def test_the_chaotic_oscillator_still_drives_the_heading():
     slope = np.polyfit(t, logd, 1)[0]
     assert len(t) > 100 and 0.5 < slope < 1.3, (len(t), slope)
     assert np.linalg.norm(sim.positions[1, 0] - sim.positions[0, 0]) > 1.0
-    h, h_bare = mx.entropy_rate(np.array(cells)), mx.entropy_rate(np.array(bare_cells))
-    assert h >= 0.85 * h_bare and h > 0.6, (h, h_bare)
+    shape = mx.coarse_shape(sim.arena.bounds, 4.0 * 0.25)
+    h, h_bare = mx.entropy_rate(np.array(cells), shape), mx.entropy_rate(np.array(bare_cells), shape)
+    assert h >= 0.85 * h_bare and h > 1.0, (h, h_bare)
 
 
 def test_dispersion_without_a_radio_is_a_one_line_error():

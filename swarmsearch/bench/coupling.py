@@ -122,7 +122,9 @@ def measure_coupling(scenario: Scenario, *, n_envs: int, seed: int, duration: fl
     rate = mx.reference_rate(sim.sensor_radius, sim.speed)
     koop = mx.koopman_time(0.9, rate, sim.arena.area)
     ok = ~np.isnan(t90)
-    entropy = [mx.entropy_rate(cells[:, e]) for e in range(E)]
+    shape, closed = mx.coarse_shape(sim.arena.bounds, coarse), mx.coarse_closed(sim.grid.centres, free, sim.arena.bounds,
+                                                                                 coarse)
+    entropy = [mx.entropy_rate(cells[:, e], shape, closed) for e in range(E)]
     kept = (np.abs(sim.oscillator_state(0)) <= ESCAPE).all(axis=(1, 2))
     return {
         "sync_error": float(sync[kept].mean() / count) if count and kept.any() else math.nan,
