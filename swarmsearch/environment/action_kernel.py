@@ -6,7 +6,7 @@ import math
 
 from numba import njit
 
-__all__ = ["clip_actions"]
+__all__ = ["clip_actions", "take_actions"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -29,3 +29,20 @@ def clip_actions(actions, low, high, turn_rate, speed, turn):
         speed[0, i] = s
         turn[0, i] = t * turn_rate
     return True
+
+
+@njit(cache=True, error_model="numpy")
+def take_actions(source, actions, low, high, turn_rate, speed, turn):
+    """:func:`clip_actions` of the actions ``source`` ``(N, 2)`` (any real dtype; float32 as the action
+    Boxes sample them): copied into ``actions`` ``(N, 2)`` float64 and clipped there.
+
+    Returns:
+        False, changing nothing, where an action is not finite.
+    """
+    n = source.shape[0]
+    for i in range(n):
+        if not (math.isfinite(source[i, 0]) and math.isfinite(source[i, 1])):
+            return False
+    for i in range(n):
+        actions[i, 0], actions[i, 1] = source[i, 0], source[i, 1]
+    return clip_actions(actions, low, high, turn_rate, speed, turn)

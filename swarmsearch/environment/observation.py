@@ -113,15 +113,36 @@ class ObservationBuilder:
 
         self._kernel = BoundKernel(observation_kernel)
         self._no_counts = np.zeros((sim.n_envs, sim.n_robots), dtype=np.int64)
+        #: the neighbour field's divisor: the other robots (0 leaves the field 0: one robot, or no radio)
+        self._others = float(sim.n_robots - 1) if sim.n_robots >= 2 and sim.scenario.comms.range > 0 else 0.0
         # the oscillator field of every group by one formula, numpy's vectorised tanh (the kernel's own
-        # tanh, libm's, costs 2.5 times as much per value); one call over the step's packed states when
-        # every group is kept there with the same width
+        # tanh, libm's, costs 2.5 times as much per value and rounds differently); when every group is
+        # compiled with the same width, one call over the step's packed states into a buffer the kernel
+        # copies from, else group by group after the kernel
         compiled = getattr(sim.model, "compiled", (False,) * len(sim.group_slices))
-        self._widths = np.zeros(sim.n_robots, dtype=np.int64)  # nothing for the kernel to fill
         self._tanh_groups = [(gi, min(sim.states[gi].shape[-1], _OSC_WIDTH)) for gi in range(len(sim.group_slices))]
         widths = {w for _, w in self._tanh_groups}
         self._tanh_packed = widths.pop() if all(compiled) and len(widths) == 1 else 0
-        self._tanh_buf: np.ndarray | None = None  # (E, N, w) scratch of the packed tanh
+        #: (N,) the components the kernel copies from the tanh buffer (0: filled group by group)
+        self._widths = np.full(sim.n_robots, self._tanh_packed, dtype=np.int64)
+        self._tanh_buf = np.zeros(sim.state.x.shape if self._tanh_packed else (sim.n_envs, sim.n_robots, 1))
+        self._ints = np.array([not self._unbounded, self._pnx, self._pad, self._pos0, self._patch_sl.start,
+                               self._osc0, self._nb, self._search, 0], dtype=np.int64)
+        self._pack = None  # the kernel's ObsPack, made on the first build (copies make their own)
+
+    def __getstate__(self) -> dict:
+        """Copies and pickles leave the compiled :class:`~swarmsearch.environment.observation_kernel.ObsPack`
+        behind (made again on the first build)."""
+        state = self.__dict__.copy()
+        state["_pack"] = None
+        return state
+
+    def _make_pack(self):
+        from .observation_kernel import obs_pack
+
+        self._pack = obs_pack(self._lo, self._span, self._grid, self._padded, self._stencil_flat, self._clip_lo,
+                              self._clip, self._widths, self._tanh_buf, self._ints, self._others)
+        return self._pack
 
     def build(self, sim: "Simulator") -> np.ndarray:
         """The observations of all robots.
@@ -132,23 +153,17 @@ class ObservationBuilder:
         Returns:
             ``(E, N, D)`` float32, a new array.
         """
-        E, N = sim.n_envs, sim.n_robots
-        out = np.zeros((E, N, self.size), dtype=np.float32)  # float64 values are rounded on assignment
-        pos = sim.positions
-        p0 = self._pos0
-        o0 = self._osc0
-        self._kernel(pos, sim.headings, self._lo, self._span, not self._unbounded, self._grid, self._padded,
-                     self._pnx, self._pad, self._clip_lo, self._clip, self._stencil_flat, sim.covered, out, p0,
-                     self._patch_sl.start, sim.state.x, self._widths, self.state_scale, o0, *self._neighbour_counts(sim),
-                     sim.discovery.searching, self._search)
-        w = self._tanh_packed
-        if w:
+        pack = self._pack or self._make_pack()
+        state = sim.state
+        out = np.zeros((sim.n_envs, sim.n_robots, self.size), dtype=np.float32)  # float64 values are rounded on assignment
+        if self._tanh_packed:
             buf = self._tanh_buf
-            if buf is None or buf.shape != (E, N, w):
-                buf = self._tanh_buf = np.empty((E, N, w))
-            np.divide(sim.state.x[..., :w], self.state_scale, out=buf)
-            out[:, :, o0:o0 + w] = np.tanh(buf, out=buf)
-        else:
+            np.divide(state.x, self.state_scale, out=buf)
+            np.tanh(buf, out=buf)
+        self._kernel(pack, state.positions, state.theta, state.covered,
+                     self._neighbour_counts(sim) if self._others else self._no_counts, sim.discovery.searching, out)
+        if not self._tanh_packed:
+            o0 = self._osc0
             for gi, w in self._tanh_groups:
                 out[:, sim.group_slices[gi], o0:o0 + w] = np.tanh(sim.states[gi][..., :w] / self.state_scale)
         if len(self._target_centres):
@@ -169,10 +184,7 @@ class ObservationBuilder:
         offset = np.where(any_[..., None], np.clip(nearest / self._span, -1.0, 1.0), 0.0)
         return offset, any_[..., None].astype(float)
 
-    def _neighbour_counts(self, sim: "Simulator") -> tuple[np.ndarray, float, int]:
-        """``(counts (E, N), N - 1, field index)`` of the neighbour field for the kernel; 0 other robots
-        (one robot, or no radio) leaves the field 0."""
-        N = sim.n_robots
-        if N < 2 or sim.scenario.comms.range <= 0:
-            return self._no_counts, 0.0, self._nb
-        return sim.comms.counts_for(sim.positions), float(N - 1), self._nb
+    def _neighbour_counts(self, sim: "Simulator") -> np.ndarray:
+        """``(E, N)`` the robots within radio range of each robot (the radio's counts of its last update
+        when the positions are still those it was given)."""
+        return sim.comms.counts_for(sim.state.positions)

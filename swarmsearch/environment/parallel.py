@@ -28,8 +28,9 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import AECEnv, ParallelEnv
 
+from ..compiled import BoundKernel
 from ..errors import SwarmsearchError, did_you_mean
-from .action_kernel import clip_actions
+from .action_kernel import clip_actions, take_actions
 from .observation import ObservationBuilder
 from .rewards import RewardSpec, Rewards, combine, team_terms
 from .seeding import EpisodeSeeds, fresh_root
@@ -178,6 +179,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
         self._turn_buf = np.empty((1, n))
         self._neutral = np.array([1.0, 0.0])
         self._act_low, self._act_high = np.array([0.0, -1.0]), np.array([1.0, 1.0])
+        self._take32 = BoundKernel(take_actions)  # float32 (N, 2) actions only: bound to those types
         self._tail: collections.deque = collections.deque(maxlen=max(int(tail), 1))
         self._figure = None
         self._cycles = 0
@@ -263,25 +265,26 @@ class SwarmSearchParallelEnv(ParallelEnv):
         if not self.agents:
             raise SwarmsearchError("step() after the episode ended; call reset() first")
         speed, turn = self._action_arrays(actions)
-        own = self._rewards
+        own, sim = self._rewards, self.sim
         if own is None:
-            self.sim.advance(self.substeps, speed_scale=speed, turn=turn)
+            sim.advance(self.substeps, speed_scale=speed, turn=turn)
         else:  # own credit reads the sensors' cells after every simulator step
             for _ in range(self.substeps):
-                self.sim.advance(1, speed_scale=speed, turn=turn)
-                own.substep(self.sim)
+                sim.advance(1, speed_scale=speed, turn=turn)
+                own.substep(sim)
         self._cycles += 1
-        covered, found = self._covered_cells(), self._found_targets()
+        n_targets = sim.discovery.n_targets
+        covered, found = int(sim.state.n_covered[0]), self._found_targets() if n_targets else 0
         if own is None:
             reward = combine(self.reward_spec, *team_terms(covered, self._n_covered, found, self._n_found,
                                                            self._cell_area))
         else:
-            reward = own.step(self.sim)[0]
+            reward = own.step(sim)[0]
         self._n_covered, self._n_found = covered, found
         if self.render_mode is not None:
-            self._tail.append(self.sim.positions[0].copy())
-        self._current = self._obs.build(self.sim)[0]
-        done = bool(self.sim.discovery.n_targets > 0 and found == self.sim.discovery.n_targets)
+            self._tail.append(sim.positions[0].copy())
+        self._current = self._obs.build(sim)[0]
+        done = n_targets > 0 and found == n_targets
         cut = self._cycles >= self.max_cycles
         agents = self.agents
         obs, infos = self._observations(), self._infos(done or cut)
@@ -306,6 +309,11 @@ class SwarmSearchParallelEnv(ParallelEnv):
             # the common case: every agent, in order, each a 2-vector: one conversion, one compiled clip
             try:
                 v = np.asarray(list(actions.values()))
+                if v.dtype == np.float32 and v.shape == a.shape:  # as the action Boxes sample them: one compiled call
+                    if not self._take32(v, a, self._act_low, self._act_high, self.max_turn_rate, self._speed_view,
+                                        self._turn_buf):
+                        return self._action_arrays_checked(actions)
+                    return self._speed_view, self._turn_buf
                 if v.dtype.kind not in "biuf":  # strings would be parsed, complex cut to the real part
                     return self._action_arrays_checked(actions)
                 a[:] = v.reshape(a.shape)
@@ -371,9 +379,9 @@ class SwarmSearchParallelEnv(ParallelEnv):
         n_free = max(self.sim.grid.n_free, 1)
         coverage, area = self._n_covered / n_free, self._n_covered * self._cell_area
         found, time, cycle = self._n_found, float(self.sim.time), self._cycles
-        if not self._body_infos:
-            return {a: {"coverage": coverage, "covered_area": area, "targets_found": found, "time": time,
-                        "cycle": cycle} for a in self.agents}
+        if not self._body_infos:  # one dict of the team's entries, a copy for each agent
+            team = {"coverage": coverage, "covered_area": area, "targets_found": found, "time": time, "cycle": cycle}
+            return {a: team.copy() for a in self.agents}
         per = agent_counts(self.sim)
         rows = list(zip(*(per[k][0].tolist() for k in AGENT_KEYS)))  # (N,) tuples of the robots' counts
         index = self._index

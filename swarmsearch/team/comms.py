@@ -24,8 +24,8 @@ from ..compiled import BoundKernel
 from ..errors import SwarmsearchError
 from .streams import EnvStreams
 from .neighbors import neighbor_counts, neighbor_pairs, pair_capacity
-from .radio import (GROW, I_FILLED, I_HEAD, I_KEPT, I_LATENCY, I_PAIRS, I_PARENT, NEED_DRAWS, NOT_FINITE, components_kernel,
-                    deliver_kernel, radio_kernel, spread_kernel)
+from .radio import (GROW, I_FILLED, I_HEAD, I_KEPT, I_LATENCY, I_PAIRS, I_PARENT, NEED_DRAWS, NOT_FINITE, block_size,
+                    components_kernel, deliver_kernel, radio_pack, radio_resume, radio_step, spread_kernel)
 
 __all__ = [
     "neighbor_pairs",
@@ -144,6 +144,9 @@ def _check_drop(drop: float) -> float:
 
 
 _NO_DRAWS = np.zeros(0, dtype=np.float64)
+_F64, _BOOL = np.dtype(np.float64), np.dtype(np.bool_)  # arrays of these dtypes go to the kernels as they are
+#: A field of :class:`CommsState` whose view of the last update's block is not made yet.
+_LAZY = object()
 
 
 class CommsState:
@@ -183,7 +186,8 @@ class CommsState:
         neighbor_counts: (E, N) int64, how many robots were within range of each robot at the
             last update, before drops (zeros with ``comm_range <= 0``; None before any update).
 
-    Each update stores new arrays in these attributes (earlier ones are never written again).
+    Each update stores new arrays in these attributes (earlier ones are never written again); the
+    pairs, labels and component counts are views of one fresh block, made when first read.
     """
 
     def __init__(self, n_envs: int, n_robots: int, n_targets: int, comm_range: float,
@@ -206,22 +210,65 @@ class CommsState:
         m, k = self.n_envs * self.n_robots, self.n_targets
         self._en = (self.n_envs, self.n_robots)
         self._known_shape = self._en + (k,)
+        self._pos_shape = self._en + (2,)
         # spread scratch, this step's component knowledge, then the latency ring
         self._work = np.zeros((max(self.latency, 1) + 2,) + self._known_shape, dtype=bool)
         self._iwork = np.zeros(I_PARENT + m, dtype=np.int64)
         self._iwork[I_LATENCY] = self.latency
         self._capacity = pair_capacity(self.n_envs, self.n_robots)
-        self._radio = BoundKernel(radio_kernel)  # the same argument types every step
+        self._radio = BoundKernel(radio_step)  # the same argument types every step
+        self._resume = BoundKernel(radio_resume)
+        self._pack = None  # the kernel's RadioPack, made on the first update (copies make their own)
         self._singletons: np.ndarray | None = None
         self._counted: np.ndarray | None = None
         self.reset()
+
+    def __getstate__(self) -> dict:
+        """Copies and pickles leave the compiled :class:`~swarmsearch.team.radio.RadioPack` behind."""
+        state = self.__dict__.copy()
+        state["_pack"] = None
+        return state
 
     @property
     def last_pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(env, i, j)``, each ``(P,)``: the graph of the last update after drops (empty before one)."""
         if self._last_pairs is None:
-            self._last_pairs = (self._pairs[0], self._pairs[1], self._pairs[2])
+            pairs = self._pairs
+            self._last_pairs = (pairs[0], pairs[1], pairs[2])
         return self._last_pairs
+
+    # the last update's graph: views of its block, made when first read
+    @property
+    def _pairs(self) -> np.ndarray:
+        """``(3, P)`` int64 rows env, i, j of the last graph (kept pairs)."""
+        if self._graph is _LAZY:
+            self._graph = self._block[:3 * self._block_cap].reshape(3, self._block_cap)[:, :self._kept]
+        return self._graph
+
+    @_pairs.setter
+    def _pairs(self, value: np.ndarray) -> None:
+        self._graph = value
+
+    @property
+    def last_labels(self) -> np.ndarray | None:
+        if self._labels is _LAZY:
+            c, m = 3 * self._block_cap, self.n_envs * self.n_robots
+            self._labels = self._block[c:c + m].reshape(self._en)
+        return self._labels
+
+    @last_labels.setter
+    def last_labels(self, value: np.ndarray | None) -> None:
+        self._labels = value
+
+    @property
+    def n_components(self) -> np.ndarray:
+        if self._n_comp is _LAZY:
+            self._n_comp = self._block[3 * self._block_cap + self.n_envs * self.n_robots:]
+        return self._n_comp
+
+    @n_components.setter
+    def n_components(self, value: np.ndarray) -> None:
+        self._n_comp = value
 
     def reset(self) -> None:
         """Forget every message in transit and the last graph (the rng is left as it is)."""
@@ -289,11 +336,11 @@ class CommsState:
             (E, N, K) bool, a new array: the knowledge after this step (see the class docstring
             for latency).
         """
-        pos = positions if type(positions) is np.ndarray and positions.dtype == np.float64 \
+        pos = positions if type(positions) is np.ndarray and positions.dtype is _F64 \
             and positions.flags.c_contiguous else np.ascontiguousarray(positions, dtype=np.float64)
-        if pos.shape != self._en + (2,):
-            raise SwarmsearchError(f"positions must have shape {self._en + (2,)}, got {pos.shape}")
-        kn = known if type(known) is np.ndarray and known.dtype == np.bool_ and known.flags.c_contiguous \
+        if pos.shape != self._pos_shape:
+            raise SwarmsearchError(f"positions must have shape {self._pos_shape}, got {pos.shape}")
+        kn = known if type(known) is np.ndarray and known.dtype is _BOOL and known.flags.c_contiguous \
             else np.ascontiguousarray(known, dtype=bool)
         if kn.shape != self._known_shape:
             raise SwarmsearchError(f"known must have shape {self._known_shape}, got {kn.shape}")
@@ -310,29 +357,26 @@ class CommsState:
             deliver_kernel(kn, self._work, self._iwork, out)
             return out
         iw = self._iwork
-        en = self.n_envs * self.n_robots
-        block = np.empty(3 * self._capacity + 2 * en + self.n_envs, dtype=np.int64)  # fresh, one allocation
-        pairs = block[:3 * self._capacity].reshape(3, self._capacity)
-        counts = block[3 * self._capacity:3 * self._capacity + en].reshape(self._en)
-        labels = block[3 * self._capacity + en:3 * self._capacity + 2 * en].reshape(self._en)
-        n_comp = block[3 * self._capacity + 2 * en:]
-        args = (kn, self._work, iw, pairs, counts, labels, n_comp, out)
-        status = self._radio(pos, self.comm_range, _NO_DRAWS, self.drop, 0, *args)
+        pack = self._pack
+        if pack is None:
+            pack = self._pack = radio_pack(self._work, iw, self.comm_range, self.drop)
+        cap = self._capacity
+        block = np.empty(block_size(self.n_envs, self.n_robots, cap), dtype=np.int64)  # pairs, labels, components
+        counts = np.empty(self._en, dtype=np.int64)
+        status = self._radio(pack, pos, kn, block, counts, out)
         if status == GROW:
-            self._capacity = int(iw[I_PAIRS]) + int(iw[I_PAIRS]) // 4
-            pairs = np.empty((3, self._capacity), dtype=np.int64)
-            args = (kn, self._work, iw, pairs, counts, labels, n_comp, out)
-            status = self._radio(pos, self.comm_range, _NO_DRAWS, self.drop, 0, *args)
+            cap = self._capacity = int(iw[I_PAIRS]) + int(iw[I_PAIRS]) // 4
+            block = np.empty(block_size(self.n_envs, self.n_robots, cap), dtype=np.int64)
+            status = self._radio(pack, pos, kn, block, counts, out)
         if status == NOT_FINITE:
             raise SwarmsearchError("positions contain NaN or infinite coordinates")
         if status == NEED_DRAWS:
             n = int(iw[I_PAIRS])
-            draws = _uniforms(self.rng, pairs[0, :n]) if n > 0 else _NO_DRAWS
-            self._radio(pos, self.comm_range, draws, self.drop, 1, *args)
-        kept = int(iw[I_KEPT])
-        self._pairs, self._last_pairs = pairs[:, :kept], None
-        self.last_labels = labels
-        self.n_components = n_comp
+            draws = _uniforms(self.rng, block[:n]) if n > 0 else _NO_DRAWS  # block[:n]: the pairs' env row
+            self._resume(pack, pos, kn, block, counts, out, draws)
+        self._block, self._block_cap, self._kept = block, cap, iw[I_KEPT]
+        self._graph = self._labels = self._n_comp = _LAZY
+        self._last_pairs = None
         self.neighbor_counts = counts
         return out
 

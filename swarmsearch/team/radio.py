@@ -13,7 +13,10 @@ input and call these):
 * :func:`components_kernel` — connected components by union-find;
 * :func:`radio_kernel` — one whole step: the pairs, link drops (uniforms drawn by the caller),
   the components, the OR of the knowledge over each component and the latency ring buffer;
-* :func:`spread_kernel` — the OR over components of any (E, N, F) boolean rows.
+* :func:`spread_kernel` — the OR over components of any (E, N, F) boolean rows;
+* :func:`radio_step`, :func:`radio_resume` — :func:`radio_kernel` called with the radio's static
+  arguments in one compiled struct (a :class:`RadioPack`) and its outputs in one int64 block, so a
+  step from Python unboxes a handful of arguments instead of thirteen.
 
 A pair (i, j) is within range when ``dx * dx + dy * dy <= r * r`` in float64 with
 ``(dx, dy) = p_i - p_j``, exactly the test of the plain reference. Component labels are
@@ -28,10 +31,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core.extending import overload
+from numba.experimental import structref
 
-__all__ = ["BRUTE_FORCE_MAX_ROBOTS", "DONE", "GROW", "NEED_DRAWS", "NOT_FINITE", "components_kernel", "deliver_kernel",
-           "pairs_kernel", "radio_kernel", "spread_kernel"]
+__all__ = ["BRUTE_FORCE_MAX_ROBOTS", "DONE", "GROW", "NEED_DRAWS", "NOT_FINITE", "RadioPack", "block_size",
+           "components_kernel", "deliver_kernel", "pairs_kernel", "radio_kernel", "radio_pack", "radio_resume",
+           "radio_step", "spread_kernel"]
 
 #: Teams up to this size are paired by the direct test of every pair (cheaper than cells there).
 BRUTE_FORCE_MAX_ROBOTS = 48
@@ -436,3 +442,82 @@ def deliver_kernel(known, work, iwork, out):
         out.reshape(m, k)[:, :] = kn
         return
     _deliver(kn, kn, work, iwork, out.reshape(m, k))
+
+
+# ---------------------------------------------------------------------------- one call per step
+
+
+@structref.register
+class RadioPackType(types.StructRef):
+    """The numba type of a :class:`RadioPack`."""
+
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+
+class RadioPack(structref.StructRefProxy):
+    """The static arguments of :func:`radio_kernel` (``work``, ``iwork``, the range ``r`` and the drop
+    probability ``drop``), for compiled code only (it does not pickle: a copied
+    :class:`~swarmsearch.team.comms.CommsState` makes its own)."""
+
+    def __reduce__(self):
+        raise TypeError("a RadioPack is not copied; the radio of a copy makes its own")
+
+
+structref.define_boxing(RadioPackType, RadioPack)
+
+
+def _new_radio_pack(work, iwork, r, drop):  # typed and built by its overload
+    raise NotImplementedError
+
+
+@overload(_new_radio_pack)
+def _new_radio_pack_typed(work, iwork, r, drop):
+    pack_type = RadioPackType([("work", work), ("iwork", iwork), ("r", r), ("drop", drop)])
+
+    def impl(work, iwork, r, drop):
+        pack = structref.new(pack_type)
+        pack.work, pack.iwork, pack.r, pack.drop = work, iwork, r, drop
+        return pack
+
+    return impl
+
+
+@njit(cache=True)
+def radio_pack(work, iwork, r, drop):
+    """The :class:`RadioPack` of the workspaces ``work``, ``iwork`` (shared, not copied) and the floats
+    ``r`` (range, > 0) and ``drop``."""
+    return _new_radio_pack(work, iwork, r, drop)
+
+
+def block_size(n_envs: int, n_robots: int, capacity: int) -> int:
+    """Length of the int64 output block of :func:`radio_step`: ``pairs`` ``(3, capacity)``, ``labels``
+    ``(E, N)``, ``n_components`` ``(E,)``, in this order."""
+    return 3 * capacity + n_envs * n_robots + n_envs
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _run(pack, pos, known, block, counts, out, draws, stage):
+    n_envs, n_robots = counts.shape[0], counts.shape[1]
+    m = n_envs * n_robots
+    cap = (block.shape[0] - m - n_envs) // 3
+    pairs = block[:3 * cap].reshape((3, cap))
+    labels = block[3 * cap:3 * cap + m].reshape((n_envs, n_robots))
+    n_components = block[3 * cap + m:]
+    return radio_kernel(pos, pack.r, draws, pack.drop, stage, known, pack.work, pack.iwork, pairs, counts, labels,
+                        n_components, out)
+
+
+@njit(cache=True, error_model="numpy")
+def radio_step(pack, pos, known, block, counts, out):
+    """Stage 0 of :func:`radio_kernel` with the arguments of ``pack`` and the outputs ``pairs``,
+    ``labels`` and ``n_components`` laid out in ``block`` (see :func:`block_size`); ``counts``
+    ``(E, N)`` int64 and ``out`` ``(E, N, K)`` bool as there. Returns its status."""
+    return _run(pack, pos, known, block, counts, out, np.empty(0, dtype=np.float64), 0)
+
+
+@njit(cache=True, error_model="numpy")
+def radio_resume(pack, pos, known, block, counts, out, draws):
+    """Stage 1 of :func:`radio_kernel` (after ``NEED_DRAWS``): the same arguments as the
+    :func:`radio_step` that asked, and the uniforms ``draws``."""
+    return _run(pack, pos, known, block, counts, out, draws, 1)
