@@ -21,7 +21,8 @@ the swarmsearch env over the peer's: ``radio_vs_dsse``, ``radio_vs_mpe2`` (share
 ``radio_knowledge_vs_dsse``, ``radio_knowledge_vs_mpe2``, ``no_radio_vs_mpe2``.
 
 Usage: ``python benchmarks/perf_env.py [--steps 2000]``; ``--profile`` prints a pyinstrument profile
-of the radio env instead (needs ``pip install pyinstrument``): the call tree, then the top 10
+of the radio env of target 2a (``swarmsearch_radio_knowledge``; with ``--share-coverage`` the one
+merging coverage maps) instead (needs ``pip install pyinstrument``): the call tree, then the top 10
 functions by time of their own per env step.
 """
 
@@ -169,12 +170,12 @@ def _version(dist: str) -> str | None:
         return None
 
 
-def _profile(steps: int) -> None:
+def _profile(steps: int, share_coverage: bool = False) -> None:
     try:
         from pyinstrument import Profiler
     except ImportError:
         raise SystemExit("--profile needs pyinstrument: pip install pyinstrument") from None
-    env = swarmsearch_env(radio=True)
+    env = swarmsearch_env(radio=True, share_coverage=share_coverage)
     act = _actions_for(env, steps)
     env.reset(seed=0)
     for k in range(min(steps, 200)):  # warm up (compilation, first-call caches) outside the profile
@@ -234,7 +235,9 @@ def _top_functions(session, steps: int, n: int = 10) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
-    ap.add_argument("--profile", action="store_true", help="pyinstrument profile of the radio env")
+    ap.add_argument("--profile", action="store_true", help="pyinstrument profile of the radio env (target 2a)")
+    ap.add_argument("--share-coverage", action="store_true",
+                    help="with --profile: profile the radio env that merges coverage maps instead")
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                     help="time the envs by wall seconds (default) or by this process's CPU seconds (A/B runs on a shared "
                          "machine; ratios between envs still move under heavy load)")
@@ -242,7 +245,7 @@ def main() -> None:
     global CLOCK
     CLOCK = time.process_time if a.clock == "cpu" else time.perf_counter
     if a.profile:
-        _profile(a.steps)
+        _profile(a.steps, a.share_coverage)
         return
     rates: dict[str, float | None] = {}
     envs = {"swarmsearch_radio": f"swarmsearch {ROBOTS} robots, 20 m square, {RADIO_RANGE:g} m radio, shared coverage",

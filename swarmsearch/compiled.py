@@ -13,15 +13,24 @@ class BoundKernel:
     (about 3 µs instead of 10 µs per call for the step's nested tuples of arrays). The caller owns
     every array it passes and keeps their dtypes, dimensions and C layout from call to call; the
     simulator does (its setters make arrays C-contiguous float64).
+
+    Attributes:
+        call: the callable to call in a hot loop: this object until the first call, then the machine
+            code's entry point itself (``kernel.call(...)`` then skips even this object's Python call,
+            about 0.1 µs).
     """
 
     def __init__(self, dispatcher) -> None:
         self.dispatcher = dispatcher
         self._entry = None
+        self.call = self.__call__
 
     def __getstate__(self) -> dict:
         """Pickled and copied without the entry point (bound again on the first call)."""
-        return {"dispatcher": self.dispatcher, "_entry": None}
+        return {"dispatcher": self.dispatcher}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__(state["dispatcher"])
 
     def __call__(self, *args):
         if self._entry is not None:
@@ -30,5 +39,5 @@ class BoundKernel:
         from numba import typeof
 
         compiled = self.dispatcher.overloads.get(tuple(typeof(a) for a in args))
-        self._entry = getattr(compiled, "entry_point", None) or self.dispatcher
+        self._entry = self.call = getattr(compiled, "entry_point", None) or self.dispatcher
         return result

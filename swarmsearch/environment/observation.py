@@ -129,6 +129,7 @@ class ObservationBuilder:
         self._ints = np.array([not self._unbounded, self._pnx, self._pad, self._pos0, self._patch_sl.start,
                                self._osc0, self._nb, self._search, 0], dtype=np.int64)
         self._pack = None  # the kernel's ObsPack, made on the first build (copies make their own)
+        self._shape = (sim.n_envs, sim.n_robots, self.size)
 
     def __getstate__(self) -> dict:
         """Copies and pickles leave the compiled :class:`~swarmsearch.environment.observation_kernel.ObsPack`
@@ -155,13 +156,14 @@ class ObservationBuilder:
         """
         pack = self._pack or self._make_pack()
         state = sim.state
-        out = np.zeros((sim.n_envs, sim.n_robots, self.size), dtype=np.float32)  # float64 values are rounded on assignment
+        out = np.empty(self._shape, dtype=np.float32)  # the kernel zeroes it; float64 values are rounded on assignment
         if self._tanh_packed:
             buf = self._tanh_buf
-            np.divide(state.x, self.state_scale, out=buf)
-            np.tanh(buf, out=buf)
-        self._kernel(pack, state.positions, state.theta, state.covered,
-                     self._neighbour_counts(sim) if self._others else self._no_counts, sim.discovery.searching, out)
+            np.divide(state.x, self.state_scale, buf)
+            np.tanh(buf, buf)
+        self._kernel.call(pack, state.positions, state.theta, state.covered,
+                     sim.comms.counts_for(state.positions) if self._others else self._no_counts, sim.discovery.searching,
+                     out)
         if not self._tanh_packed:
             o0 = self._osc0
             for gi, w in self._tanh_groups:
@@ -184,7 +186,3 @@ class ObservationBuilder:
         offset = np.where(any_[..., None], np.clip(nearest / self._span, -1.0, 1.0), 0.0)
         return offset, any_[..., None].astype(float)
 
-    def _neighbour_counts(self, sim: "Simulator") -> np.ndarray:
-        """``(E, N)`` the robots within radio range of each robot (the radio's counts of its last update
-        when the positions are still those it was given)."""
-        return sim.comms.counts_for(sim.state.positions)

@@ -75,16 +75,16 @@ def obs_pack(lo, span, gf, padded, stencil, clip_lo, clip_hi, widths, tanh, ints
 @njit(cache=True, error_model="numpy")
 def observation_kernel(pack, pos, theta, covered, counts, searching, out):
     """Position, heading, oscillator, search, coverage-patch and neighbour fields of the observations
-    (see :mod:`swarmsearch.environment.observation`).
+    (see :mod:`swarmsearch.environment.observation`); every other entry is set to 0.
 
     Args:
         pack: the :class:`ObsPack` of the builder.
         pos: ``(E, N, 2)``; theta: ``(E, N)``; covered: ``(E, C)`` bool, the team's coverage.
         counts: ``(E, N)`` int, robots in radio range of each robot, written divided by
-            ``pack.others`` (0: the field is left as it is).
+            ``pack.others`` (0: the field is 0).
         searching: ``(E, N)`` bool, written as 1.0 / 0.0.
         out: ``(E, N, D)`` float32; the oscillator field gets ``pack.tanh[e, n, c]`` for the first
-            ``pack.widths[n]`` components (the others are left as they are).
+            ``pack.widths[n]`` components.
     """
     lo, span, gf, padded, stencil = pack.lo, pack.span, pack.gf, pack.padded, pack.stencil
     clip_lo, clip_hi, widths, tanh, ints, others = pack.clip_lo, pack.clip_hi, pack.widths, pack.tanh, pack.ints, \
@@ -92,8 +92,11 @@ def observation_kernel(pack, pos, theta, covered, counts, searching, out):
     clip, pnx, pad, p0, q0, o0, nb, s0 = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5], ints[6], ints[7]
     E, N = pos.shape[0], pos.shape[1]
     S = stencil.shape[0]
+    D = out.shape[2]
     for e in range(E):
         for n in range(N):
+            for c in range(D):
+                out[e, n, c] = 0.0
             px, py = pos[e, n, 0], pos[e, n, 1]
             ux = 2.0 * (px - lo[0]) / span[0] - 1.0
             uy = 2.0 * (py - lo[1]) / span[1] - 1.0

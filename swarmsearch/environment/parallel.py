@@ -43,6 +43,8 @@ __all__ = ["INFOS", "SwarmSearchParallelEnv", "parallel_env", "env", "resolve_sc
 
 _NON_INTERACTIVE = ("agg", "pdf", "ps", "svg", "pgf", "cairo", "template")
 
+_F32 = np.dtype(np.float32)  # the dtype of the action Boxes' samples
+
 #: What the info dicts carry: every step, only at the episode's last step, or nothing.
 INFOS = ("full", "final", "none")
 
@@ -309,8 +311,8 @@ class SwarmSearchParallelEnv(ParallelEnv):
             # the common case: every agent, in order, each a 2-vector: one conversion, one compiled clip
             try:
                 v = np.asarray(list(actions.values()))
-                if v.dtype == np.float32 and v.shape == a.shape:  # as the action Boxes sample them: one compiled call
-                    if not self._take32(v, a, self._act_low, self._act_high, self.max_turn_rate, self._speed_view,
+                if v.dtype is _F32 and v.shape == a.shape:  # as the action Boxes sample them: one compiled call
+                    if not self._take32.call(v, a, self._act_low, self._act_high, self.max_turn_rate, self._speed_view,
                                         self._turn_buf):
                         return self._action_arrays_checked(actions)
                     return self._speed_view, self._turn_buf

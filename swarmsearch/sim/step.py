@@ -62,7 +62,7 @@ def step(model: Model, state: State, actions: StepActions, scratch: Scratch,
     out = new_out(state)
     if pack is None:
         pack = step_pack(model, scratch)
-    (kernel or KERNELS[model.kind])(pack, model.dt, model.max_bounces, state.kernel_view(), actions, out, state.drive)
+    (KERNELS[model.kind] if kernel is None else kernel.call)(pack, model.dt, model.max_bounces, state.kernel_view(), actions, out, state.drive)
     if scratch.flags[0]:
         raise SwarmsearchError("Arena.move: non-finite start or delta")
     if scratch.flags[1]:  # the safety rule for robots that bounced out of certain free space, then their coverage

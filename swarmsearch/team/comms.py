@@ -24,7 +24,7 @@ from ..compiled import BoundKernel
 from ..errors import SwarmsearchError
 from .streams import EnvStreams
 from .neighbors import neighbor_counts, neighbor_pairs, pair_capacity
-from .radio import (GROW, I_FILLED, I_HEAD, I_KEPT, I_LATENCY, I_PAIRS, I_PARENT, NEED_DRAWS, NOT_FINITE, block_size,
+from .radio import (DONE, GROW, I_FILLED, I_HEAD, I_KEPT, I_LATENCY, I_PAIRS, I_PARENT, NEED_DRAWS, NOT_FINITE, block_size,
                     components_kernel, deliver_kernel, radio_pack, radio_resume, radio_step, spread_kernel)
 
 __all__ = [
@@ -216,6 +216,7 @@ class CommsState:
         self._iwork = np.zeros(I_PARENT + m, dtype=np.int64)
         self._iwork[I_LATENCY] = self.latency
         self._capacity = pair_capacity(self.n_envs, self.n_robots)
+        self._block_len = block_size(self.n_envs, self.n_robots, self._capacity)
         self._radio = BoundKernel(radio_step)  # the same argument types every step
         self._resume = BoundKernel(radio_resume)
         self._pack = None  # the kernel's RadioPack, made on the first update (copies make their own)
@@ -356,29 +357,39 @@ class CommsState:
             self.neighbor_counts = np.zeros(self._en, dtype=np.int64)
             deliver_kernel(kn, self._work, self._iwork, out)
             return out
-        iw = self._iwork
-        pack = self._pack
-        if pack is None:
-            pack = self._pack = radio_pack(self._work, iw, self.comm_range, self.drop)
-        cap = self._capacity
-        block = np.empty(block_size(self.n_envs, self.n_robots, cap), dtype=np.int64)  # pairs, labels, components
+        pack = self._pack or self._make_pack()
+        block = np.empty(self._block_len, dtype=np.int64)  # pairs, labels, components
         counts = np.empty(self._en, dtype=np.int64)
-        status = self._radio(pack, pos, kn, block, counts, out)
+        status = self._radio.call(pack, pos, kn, block, counts, out)
+        if status != DONE:
+            block = self._finish(status, pack, pos, kn, block, counts, out)
+        self._block, self._block_cap, self._kept = block, self._capacity, self._iwork[I_KEPT]
+        self._graph = self._labels = self._n_comp = _LAZY
+        self._last_pairs = None
+        self.neighbor_counts = counts
+        return out
+
+    def _make_pack(self):
+        self._pack = radio_pack(self._work, self._iwork, self.comm_range, self.drop)
+        return self._pack
+
+    def _finish(self, status: int, pack, pos: np.ndarray, kn: np.ndarray, block: np.ndarray, counts: np.ndarray,
+                out: np.ndarray) -> np.ndarray:
+        """The rest of an update whose first call did not finish: a larger pair buffer (``GROW``), the
+        link drops (``NEED_DRAWS``), or the error of a non-finite position. Returns the block used."""
+        iw = self._iwork
         if status == GROW:
-            cap = self._capacity = int(iw[I_PAIRS]) + int(iw[I_PAIRS]) // 4
-            block = np.empty(block_size(self.n_envs, self.n_robots, cap), dtype=np.int64)
-            status = self._radio(pack, pos, kn, block, counts, out)
+            self._capacity = int(iw[I_PAIRS]) + int(iw[I_PAIRS]) // 4
+            self._block_len = block_size(self.n_envs, self.n_robots, self._capacity)
+            block = np.empty(self._block_len, dtype=np.int64)
+            status = self._radio.call(pack, pos, kn, block, counts, out)
         if status == NOT_FINITE:
             raise SwarmsearchError("positions contain NaN or infinite coordinates")
         if status == NEED_DRAWS:
             n = int(iw[I_PAIRS])
             draws = _uniforms(self.rng, block[:n]) if n > 0 else _NO_DRAWS  # block[:n]: the pairs' env row
-            self._resume(pack, pos, kn, block, counts, out, draws)
-        self._block, self._block_cap, self._kept = block, cap, iw[I_KEPT]
-        self._graph = self._labels = self._n_comp = _LAZY
-        self._last_pairs = None
-        self.neighbor_counts = counts
-        return out
+            self._resume.call(pack, pos, kn, block, counts, out, draws)
+        return block
 
     def counts_for(self, positions: np.ndarray) -> np.ndarray:
         """Robots within range of each robot at ``positions``, before drops.
