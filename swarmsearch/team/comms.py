@@ -211,6 +211,7 @@ class CommsState:
         self._en = (self.n_envs, self.n_robots)
         self._known_shape = self._en + (k,)
         self._pos_shape = self._en + (2,)
+        self._nothing = np.empty(self._known_shape, dtype=bool)  # (E, N, 0) when K = 0
         # spread scratch, this step's component knowledge, then the latency ring
         self._work = np.zeros((max(self.latency, 1) + 2,) + self._known_shape, dtype=bool)
         self._iwork = np.zeros(I_PARENT + m, dtype=np.int64)
@@ -335,7 +336,7 @@ class CommsState:
 
         Returns:
             (E, N, K) bool, a new array: the knowledge after this step (see the class docstring
-            for latency).
+            for latency); for K = 0, the same empty array at every update.
         """
         pos = positions if type(positions) is np.ndarray and positions.dtype is _F64 \
             and positions.flags.c_contiguous else np.ascontiguousarray(positions, dtype=np.float64)
@@ -345,7 +346,8 @@ class CommsState:
             else np.ascontiguousarray(known, dtype=bool)
         if kn.shape != self._known_shape:
             raise SwarmsearchError(f"known must have shape {self._known_shape}, got {kn.shape}")
-        out = np.empty(self._known_shape, dtype=bool)
+        # nothing to share (K = 0): the one empty array serves every update (it holds nothing to change)
+        out = np.empty(self._known_shape, dtype=bool) if self.n_targets else self._nothing
         self._counted = positions
         if self.comm_range <= 0.0:
             # no links: every robot is its own component and spreading is the identity
