@@ -44,6 +44,11 @@ FIELDS: tuple[tuple[str, int | None], ...] = (
 
 _OSC_WIDTH = 4
 
+#: The most oscillator entries (envs × robots × width) for which the observation kernel computes
+#: ``tanh`` itself (beyond, numpy's vectorised ``tanh`` is cheaper); see
+#: :mod:`swarmsearch.environment.observation_kernel`.
+KERNEL_TANH_MAX = 256
+
 
 class ObservationBuilder:
     """Builds the observations of every robot of every env of a simulator at once.
@@ -115,19 +120,22 @@ class ObservationBuilder:
         self._no_counts = np.zeros((sim.n_envs, sim.n_robots), dtype=np.int64)
         #: the neighbour field's divisor: the other robots (0 leaves the field 0: one robot, or no radio)
         self._others = float(sim.n_robots - 1) if sim.n_robots >= 2 and sim.scenario.comms.range > 0 else 0.0
-        # the oscillator field of every group by one formula, numpy's vectorised tanh (the kernel's own
-        # tanh, libm's, costs 2.5 times as much per value and rounds differently); when every group is
-        # compiled with the same width, one call over the step's packed states into a buffer the kernel
-        # copies from, else group by group after the kernel
+        # the oscillator field of every group: numpy's tanh, bit for bit. When every group is compiled
+        # with the same width, the kernel writes it: for a small batch with libm's tanh where that is
+        # certain to round like numpy's (see observation_kernel; one numpy call in context costs more
+        # than the kernel's few values), else copied from numpy's vectorised tanh of the step's packed
+        # states; otherwise group by group after the kernel
         compiled = getattr(sim.model, "compiled", (False,) * len(sim.group_slices))
         self._tanh_groups = [(gi, min(sim.states[gi].shape[-1], _OSC_WIDTH)) for gi in range(len(sim.group_slices))]
         widths = {w for _, w in self._tanh_groups}
         self._tanh_packed = widths.pop() if all(compiled) and len(widths) == 1 else 0
-        #: (N,) the components the kernel copies from the tanh buffer (0: filled group by group)
+        #: whether the kernel computes the oscillator field itself (a small batch, see above)
+        self._own_tanh = bool(self._tanh_packed) and sim.n_envs * sim.n_robots * self._tanh_packed <= KERNEL_TANH_MAX
+        #: (N,) the oscillator components the kernel writes (0: filled group by group)
         self._widths = np.full(sim.n_robots, self._tanh_packed, dtype=np.int64)
         self._tanh_buf = np.zeros(sim.state.x.shape if self._tanh_packed else (sim.n_envs, sim.n_robots, 1))
         self._ints = np.array([not self._unbounded, self._pnx, self._pad, self._pos0, self._patch_sl.start,
-                               self._osc0, self._nb, self._search, 0], dtype=np.int64)
+                               self._osc0, self._nb, self._search, self._own_tanh], dtype=np.int64)
         self._pack = None  # the kernel's ObsPack, made on the first build (copies make their own)
         self._shape = (sim.n_envs, sim.n_robots, self.size)
 
@@ -142,7 +150,7 @@ class ObservationBuilder:
         from .observation_kernel import obs_pack
 
         self._pack = obs_pack(self._lo, self._span, self._grid, self._padded, self._stencil_flat, self._clip_lo,
-                              self._clip, self._widths, self._tanh_buf, self._ints, self._others)
+                              self._clip, self._widths, self._tanh_buf, self._ints, self._others, self.state_scale)
         return self._pack
 
     def build(self, sim: "Simulator") -> np.ndarray:
@@ -157,13 +165,14 @@ class ObservationBuilder:
         pack = self._pack or self._make_pack()
         state = sim.state
         out = np.empty(self._shape, dtype=np.float32)  # the kernel zeroes it; float64 values are rounded on assignment
-        if self._tanh_packed:
-            buf = self._tanh_buf
-            np.divide(state.x, self.state_scale, buf)
-            np.tanh(buf, buf)
-        self._kernel.call(pack, state.positions, state.theta, state.covered,
-                     sim.comms.counts_for(state.positions) if self._others else self._no_counts, sim.discovery.searching,
-                     out)
+        if self._tanh_packed and not self._own_tanh:
+            self._numpy_tanh(state.x)
+        if not self._kernel.call(pack, state.positions, state.theta, state.covered,
+                                 sim.comms.counts_for(state.positions) if self._others else self._no_counts,
+                                 sim.discovery.searching, state.x, out):
+            # a value of libm's tanh that numpy's might round to another float32: the field from numpy
+            w, o0 = self._tanh_packed, self._osc0
+            out[:, :, o0:o0 + w] = self._numpy_tanh(state.x)[..., :w]
         if not self._tanh_packed:
             o0 = self._osc0
             for gi, w in self._tanh_groups:
@@ -171,6 +180,13 @@ class ObservationBuilder:
         if len(self._target_centres):
             out[..., self.slices["target_offset"]], out[..., self.slices["target_flag"]] = self._nearest_target(sim)
         return out
+
+    def _numpy_tanh(self, x: np.ndarray) -> np.ndarray:
+        """``tanh(x / state_scale)`` of the packed states ``(E, N, 4)`` by numpy, into the buffer the
+        kernel copies from (returned)."""
+        buf = self._tanh_buf
+        np.divide(x, self.state_scale, buf)
+        return np.tanh(buf, buf)
 
     def _nearest_target(self, sim: "Simulator") -> tuple[np.ndarray, np.ndarray]:
         """``((E, N, 2) offsets, (E, N, 1) flags)``."""

@@ -1,20 +1,29 @@
 """The compiled fields of the observations, and their static arguments in one compiled struct.
 
-The kernel writes every field but the nearest target's: position, heading, the oscillator entries
-(``tanh`` values computed before the call, see :class:`ObsPack`), the search flag, the coverage patch
-and the neighbour count. Its static arguments (the window, the padded patch lookup, the layout) are an
-:class:`ObsPack`, one argument unboxed per call instead of a dozen arrays and scalars.
+The kernel writes every field but the nearest target's: position, heading, the oscillator entries,
+the search flag, the coverage patch and the neighbour count. Its static arguments (the window, the
+padded patch lookup, the layout) are an :class:`ObsPack`, one argument unboxed per call instead of a
+dozen arrays and scalars.
+
+The oscillator entries are ``tanh(x / scale)`` as numpy computes it, rounded to float32. numpy's
+``tanh`` (vectorised, SVML-derived) and libm's (the kernel's ``math.tanh``) differ by a few float64
+ulps (at most 3 in the 6e6 values the tests check), so they almost always round to the same float32.
+For a small team the kernel takes libm's value where every float64 within 64 ulps of it rounds to the
+same float32 — then numpy's does too — and reports the rare value where this does not hold, which the
+caller then takes from numpy; for larger batches numpy's vectorised ``tanh`` (into ``pack.tanh``) is
+the cheaper one and the kernel copies it. Either way the observations are numpy's values, bit for bit.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit, types
 from numba.core.extending import overload
 from numba.experimental import structref
 
-__all__ = ["ObsPack", "obs_pack", "observation_kernel"]
+__all__ = ["ObsPack", "obs_pack", "observation_kernel", "rounds_alike"]
 
 
 @structref.register
@@ -32,9 +41,11 @@ class ObsPack(structref.StructRefProxy):
     Fields (see :func:`obs_pack`): ``lo``, ``span`` ``(2,)`` the window; ``gf`` ``(3,)`` the grid origin
     and cell size; ``padded`` the padded cell lookup, ``stencil`` ``(P²,)`` flat offsets into it,
     ``clip_lo``, ``clip_hi`` ``(2,)`` the cell clip; ``widths`` ``(N,)`` oscillator components the
-    kernel takes from ``tanh``; ``tanh`` ``(E, N, W)`` the ``tanh(x / scale)`` values the caller fills;
-    ``ints`` ``(9,)`` clip flag, padded row length, pad, and the field offsets (position, patch,
-    oscillator, neighbours, search); ``others`` the number of other robots (0: no neighbour field).
+    kernel writes; ``tanh`` ``(E, N, W)`` the ``tanh(x / scale)`` values the caller fills (numpy's);
+    ``ints`` ``(9,)`` clip flag, padded row length, pad, the field offsets (position, patch,
+    oscillator, neighbours, search), and 1 where the kernel computes the oscillator entries itself
+    (libm's ``tanh`` with the rounding check, see the module docstring) instead of copying ``tanh``;
+    ``others`` the number of other robots (0: no neighbour field); ``scale`` the divisor inside ``tanh``.
     """
 
     def __reduce__(self):
@@ -44,36 +55,45 @@ class ObsPack(structref.StructRefProxy):
 structref.define_boxing(ObsPackType, ObsPack)
 
 
-def _new_pack(lo, span, gf, padded, stencil, clip_lo, clip_hi, widths, tanh, ints, others):  # typed by its overload
+def _new_pack(lo, span, gf, padded, stencil, clip_lo, clip_hi, widths, tanh, ints, others, scale):  # typed by its overload
     raise NotImplementedError
 
 
 @overload(_new_pack)
-def _new_pack_typed(lo, span, gf, padded, stencil, clip_lo, clip_hi, widths, tanh, ints, others):
+def _new_pack_typed(lo, span, gf, padded, stencil, clip_lo, clip_hi, widths, tanh, ints, others, scale):
     pack_type = ObsPackType([("lo", lo), ("span", span), ("gf", gf), ("padded", padded), ("stencil", stencil),
                              ("clip_lo", clip_lo), ("clip_hi", clip_hi), ("widths", widths), ("tanh", tanh),
-                             ("ints", ints), ("others", others)])
+                             ("ints", ints), ("others", others), ("scale", scale)])
 
-    def impl(lo, span, gf, padded, stencil, clip_lo, clip_hi, widths, tanh, ints, others):
+    def impl(lo, span, gf, padded, stencil, clip_lo, clip_hi, widths, tanh, ints, others, scale):
         pack = structref.new(pack_type)
         pack.lo, pack.span, pack.gf, pack.padded, pack.stencil = lo, span, gf, padded, stencil
         pack.clip_lo, pack.clip_hi, pack.widths, pack.tanh = clip_lo, clip_hi, widths, tanh
-        pack.ints, pack.others = ints, others
+        pack.ints, pack.others, pack.scale = ints, others, scale
         return pack
 
     return impl
 
 
 @njit(cache=True)
-def obs_pack(lo, span, gf, padded, stencil, clip_lo, clip_hi, widths, tanh, ints, others):
+def obs_pack(lo, span, gf, padded, stencil, clip_lo, clip_hi, widths, tanh, ints, others, scale):
     """The :class:`ObsPack` of these arrays (shared, not copied: what the caller writes to ``tanh`` the
     kernel reads). ``ints`` is int64 ``(9,)``: clip, pnx, pad, p0, q0, o0, nb, s0 (see the kernel),
-    then 0; ``others`` a float."""
-    return _new_pack(lo, span, gf, padded, stencil, clip_lo, clip_hi, widths, tanh, ints, others)
+    then the kernel-tanh flag; ``others`` and ``scale`` floats."""
+    return _new_pack(lo, span, gf, padded, stencil, clip_lo, clip_hi, widths, tanh, ints, others, scale)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def rounds_alike(v):
+    """Whether every float64 within 64 ulps of ``v`` rounds to the same float32 as ``v`` (False for a
+    value that is not finite). An ulp of ``v`` is at most ``|v| 2**-52``, so ``|v| 2**-46`` spans 64 of
+    them; rounding is monotone, so the two ends of the interval decide."""
+    d = abs(v) * 2.0**-46 + 1e-300
+    return np.float32(v - d) == np.float32(v + d)
 
 
 @njit(cache=True, error_model="numpy")
-def observation_kernel(pack, pos, theta, covered, counts, searching, out):
+def observation_kernel(pack, pos, theta, covered, counts, searching, x, out):
     """Position, heading, oscillator, search, coverage-patch and neighbour fields of the observations
     (see :mod:`swarmsearch.environment.observation`); every other entry is set to 0.
 
@@ -83,13 +103,22 @@ def observation_kernel(pack, pos, theta, covered, counts, searching, out):
         counts: ``(E, N)`` int, robots in radio range of each robot, written divided by
             ``pack.others`` (0: the field is 0).
         searching: ``(E, N)`` bool, written as 1.0 / 0.0.
-        out: ``(E, N, D)`` float32; the oscillator field gets ``pack.tanh[e, n, c]`` for the first
-            ``pack.widths[n]`` components.
+        x: ``(E, N, 4)`` the oscillator states the step keeps (read with the kernel-tanh flag).
+        out: ``(E, N, D)`` float32; the oscillator field gets ``tanh(x[e, n, c] / pack.scale)`` for the
+            first ``pack.widths[n]`` components: copied from ``pack.tanh``, or with the kernel-tanh flag
+            computed here (module docstring).
+
+    Returns:
+        False where, with the kernel-tanh flag, some oscillator entry is not certain to be numpy's
+        value (every field is written all the same; the caller then writes that field from numpy's
+        ``tanh``); True otherwise.
     """
     lo, span, gf, padded, stencil = pack.lo, pack.span, pack.gf, pack.padded, pack.stencil
     clip_lo, clip_hi, widths, tanh, ints, others = pack.clip_lo, pack.clip_hi, pack.widths, pack.tanh, pack.ints, \
         pack.others
     clip, pnx, pad, p0, q0, o0, nb, s0 = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5], ints[6], ints[7]
+    own_tanh, scale = ints[8], pack.scale
+    certain = True
     E, N = pos.shape[0], pos.shape[1]
     S = stencil.shape[0]
     D = out.shape[2]
@@ -110,8 +139,15 @@ def observation_kernel(pack, pos, theta, covered, counts, searching, out):
             for a in range(S):
                 c = padded[origin + stencil[a]]
                 out[e, n, q0 + a] = 1.0 if c < 0 or covered[e, c] else 0.0
-            for c in range(widths[n]):
-                out[e, n, o0 + c] = tanh[e, n, c]
+            if own_tanh:
+                for c in range(widths[n]):
+                    v = math.tanh(x[e, n, c] / scale)
+                    certain &= rounds_alike(v)
+                    out[e, n, o0 + c] = v
+            else:
+                for c in range(widths[n]):
+                    out[e, n, o0 + c] = tanh[e, n, c]
             if others > 0.0:
                 out[e, n, nb] = counts[e, n] / others
             out[e, n, s0] = 1.0 if searching[e, n] else 0.0
+    return certain
