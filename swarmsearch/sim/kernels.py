@@ -26,7 +26,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import literally, njit
 
 from ..dynamics.fields import field
 from ..dynamics.kinds import ARNOLD, HAMILTON, LORENZ, NSCROLL, ROSSLER, VANDERPOL
@@ -120,7 +120,12 @@ class Scratch(NamedTuple):
             its coverage);
         flags: ``(3 + G,)`` int: non-finite step, robots pending, compiled groups that did not stay
             finite, then per compiled group 1 where
-            its states stayed finite.
+            its states stayed finite;
+        step: ``(E, N, 2)`` each robot's step before the mirror mapping [m]; pre: ``(E, N)`` its heading
+            offset before it; psin: ``(E, N)`` (``(0, 0)`` without drive limits) a limited robot's own
+            heading before it;
+        stages: ``(s, 4)`` Runge–Kutta stages; trace: ``(6 + max_bounces,)`` a bounce's record;
+        slots: ``(S,)`` int, a footprint being made.
     """
 
     nbs: np.ndarray
@@ -129,6 +134,12 @@ class Scratch(NamedTuple):
     before: np.ndarray
     pending: np.ndarray
     flags: np.ndarray
+    step: np.ndarray
+    pre: np.ndarray
+    psin: np.ndarray
+    stages: np.ndarray
+    trace: np.ndarray
+    slots: np.ndarray
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -144,14 +155,9 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
     G = gtab.shape[0]
     use_scale, use_turn, use_delta = act.flags[0], act.flags[1], act.flags[2]
     flags_out[0], flags_out[1] = 0, 0
-    k = np.empty((max(b.shape[0], 1), 4))
-    trace = np.empty(6 + max_bounces)  # contact, sub-step start, stopped, then the walls reflected off
+    k, trace, scratch, step, pre, psin = scr.stages, scr.trace, scr.slots, scr.step, scr.pre, scr.psin
     label = pw.label
-    scratch = np.empty(footprint.shape[2], dtype=np.int64)
-    step = np.empty((E, N, 2))
-    pre = np.empty((E, N))
     drv = dv.on[0] != 0
-    psin = np.empty((E, N) if drv else (0, 0))  # the limited robots' headings before the mirror mapping
     # the steps first: a non-finite one changes nothing
     for e in range(E):
         for n in range(N):
@@ -255,45 +261,53 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
     flags_out[1] = n_bounced
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _step_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, kind):
+    """The step of :func:`_step_impl` for oscillator ``kind`` (compiled once per kind: a literal), without
+    reference counting: it allocates nothing, and every array it reads lives as long as the call."""
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst,
+               literally(kind))
+
+
 @njit(cache=True, error_model="numpy")
 def _step_mixed(pk, dt, max_bounces, state, act, out, dst):
-    _step_impl(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+    _step_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
                pk.drive, dst, -1)
 
 
 @njit(cache=True, error_model="numpy")
 def _step_lorenz(pk, dt, max_bounces, state, act, out, dst):
-    _step_impl(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+    _step_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
                pk.drive, dst, 0)
 
 
 @njit(cache=True, error_model="numpy")
 def _step_arnold(pk, dt, max_bounces, state, act, out, dst):
-    _step_impl(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+    _step_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
                pk.drive, dst, 1)
 
 
 @njit(cache=True, error_model="numpy")
 def _step_rossler(pk, dt, max_bounces, state, act, out, dst):
-    _step_impl(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+    _step_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
                pk.drive, dst, 2)
 
 
 @njit(cache=True, error_model="numpy")
 def _step_nscroll(pk, dt, max_bounces, state, act, out, dst):
-    _step_impl(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+    _step_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
                pk.drive, dst, 3)
 
 
 @njit(cache=True, error_model="numpy")
 def _step_hamilton(pk, dt, max_bounces, state, act, out, dst):
-    _step_impl(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+    _step_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
                pk.drive, dst, 4)
 
 
 @njit(cache=True, error_model="numpy")
 def _step_vanderpol(pk, dt, max_bounces, state, act, out, dst):
-    _step_impl(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+    _step_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
                pk.drive, dst, 5)
 
 

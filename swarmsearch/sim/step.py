@@ -34,8 +34,13 @@ def new_out(state: State) -> StepOut:
 def new_scratch(model: Model, n_envs: int) -> Scratch:
     """The work arrays of a step, made once and reused."""
     E, N = n_envs, model.n_robots
+    drive = bool(model.drive.on[0])
     return Scratch(nbs=np.zeros((E, N), dtype=np.int64), travelled=np.zeros((E, N)), contact=np.zeros((E, N, 2)),
-                   before=np.zeros((E, N, 2)), pending=np.zeros((E, N), dtype=np.uint8), flags=np.zeros(3 + model.groups.table.shape[0], dtype=np.int64))
+                   before=np.zeros((E, N, 2)), pending=np.zeros((E, N), dtype=np.uint8),
+                   flags=np.zeros(3 + model.groups.table.shape[0], dtype=np.int64), step=np.zeros((E, N, 2)),
+                   pre=np.zeros((E, N)), psin=np.zeros((E, N) if drive else (0, 0)),
+                   stages=np.zeros((max(model.groups.b.shape[0], 1), 4)), trace=np.zeros(6 + model.max_bounces),
+                   slots=np.zeros(model.grid.offsets.shape[0] ** 2, dtype=np.int64))
 
 
 def step(model: Model, state: State, actions: StepActions, scratch: Scratch,

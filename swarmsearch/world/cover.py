@@ -43,7 +43,7 @@ class PackedGrid(NamedTuple):
     offsets: np.ndarray
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def footprint_into(px, py, r2, gf, gi, padded, offsets, prev, e, n, out):
     """Footprint of a robot at ``(px, py)`` with squared radius ``r2`` into ``out`` ``(S,)``.
 
@@ -84,7 +84,7 @@ def footprint_into(px, py, r2, gf, gi, padded, offsets, prev, e, n, out):
     return changed, slack
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def mark_new(now, prev, e, n, covered, visits, counts):
     """Mark the cells of footprint ``now`` ``(S,)`` that are not in ``prev[e, n]`` (``prev``
     ``(E, N, S)``): covered, one visit each, and ``counts[e]`` up by the cells covered for the first
@@ -106,7 +106,7 @@ def mark_new(now, prev, e, n, covered, visits, counts):
             visits[e, c] += 1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def unchanged(anchor, e, n, px, py):
     """Whether robot ``(e, n)`` at ``(px, py)`` is still within the slack of its last footprint
     (``anchor`` ``(E, N, 3)``: where it was computed, and the square of the slack less a rounding
@@ -115,7 +115,7 @@ def unchanged(anchor, e, n, px, py):
     return dx * dx + dy * dy < anchor[e, n, 2]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def refresh(px, py, r2, grid, footprint, anchor, e, n, scratch, covered, visits, counts, maps, use_maps):
     """Recompute robot ``(e, n)``'s footprint at ``(px, py)`` in ``footprint`` ``(E, N, S)``, mark its new
     cells on ``covered``, ``visits`` ``(E, C)`` and ``counts`` ``(E,)``, and on its own coverage map

@@ -131,16 +131,23 @@ def _hits(walls, wi, wf, cell_start, cell_walls, px, py, rx, ry, last):
     return max(best, 0.0), arg
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def clear_step(wi, wf, clear, sx, sy, ex, ey):
-    """Whether the step ``(sx, sy) -> (ex, ey)`` starts and ends in one clear cell (no wall within
-    reach), so that it cannot hit anything and :func:`bounce_walls` need not run."""
+    """Whether the step ``(sx, sy) -> (ex, ey)`` lies in clear cells (no wall within reach), so that it
+    cannot hit anything and :func:`bounce_walls` need not run.
+
+    The step starts and ends in one cell, or in two neighbouring cells along x or y, or in two
+    diagonal neighbours: the block of those cells (1, 2 or 4) is a rectangle, which holds the whole
+    segment, so the step is clear when every cell of the block is."""
     cnx, cny = wi[3], wi[4]
     ax, ay = math.floor((sx - wf[4]) / wf[6]), math.floor((sy - wf[5]) / wf[6])
     bx, by = math.floor((ex - wf[4]) / wf[6]), math.floor((ey - wf[5]) / wf[6])
-    if ax == bx and ay == by and ax >= 0 and ax < cnx and ay >= 0 and ay < cny:
-        return clear[int(ay) * cnx + int(ax)] != 0
-    return False
+    x0, x1, y0, y1 = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
+    if x0 < 0 or y0 < 0 or x1 >= cnx or y1 >= cny or x1 - x0 > 1 or y1 - y0 > 1:
+        return False
+    i0, j0, i1, j1 = int(x0), int(y0), int(x1), int(y1)
+    return (clear[j0 * cnx + i0] != 0 and clear[j0 * cnx + i1] != 0 and clear[j1 * cnx + i0] != 0
+            and clear[j1 * cnx + i1] != 0)
 
 
 @njit(cache=True, error_model="numpy")
