@@ -49,9 +49,10 @@ def footprint_into(px, py, r2, gf, gi, padded, offsets, prev, e, n, out):
 
     Returns:
         ``(changed, slack)``: whether it differs from ``prev[e, n]`` (``prev`` ``(E, N, S)``) slot by
-        slot, and how far [m] the robot can move before its footprint can change (the distance to the
-        nearest circle ``|p - centre| = r`` of a stencil cell, or to the edge of the robot's cell,
-        whichever is nearer; 0 where the robot is clipped to the grid's edge).
+        slot, and how far [m] the robot can move before its footprint can change as a set of cells (the
+        distance to the nearest circle ``|p - centre| = r`` of a stencil cell, or to the nearest circle
+        of a cell off the stencil, which is at least the distance to the edge of the robot's cell plus
+        ``(reach + 1/2) cs - r``; 0 where the robot is clipped to the grid's edge).
     """
     ox, oy, cs = gf[0], gf[1], gf[2]
     nx, ny, pnx, pad, reach = gi[0], gi[1], gi[2], gi[3], gi[4]
@@ -65,7 +66,11 @@ def footprint_into(px, py, r2, gf, gi, padded, offsets, prev, e, n, out):
     origin = by * pnx + bx
     changed = False
     r = math.sqrt(r2)
-    slack = min(relx - bx0, bx0 + 1.0 - relx, rely - by0, by0 + 1.0 - rely) * cs
+    # a cell off the stencil is at least (reach + 1/2) cells from the robot's cell, so its circle is at
+    # least that less r farther than the robot's cell edge; the stencil's own circles are tested below
+    # (the slots are relative to the robot's cell, but the footprint is compared and marked as a set)
+    gap = max((reach + 0.5) * cs - r, 0.0)
+    slack = min(relx - bx0, bx0 + 1.0 - relx, rely - by0, by0 + 1.0 - rely) * cs + gap
     if cbx != bx0 or cby != by0:
         slack = 0.0
     for iy in range(w):
