@@ -544,12 +544,8 @@ class Simulator:
         start = state.positions
         cpar, coff, delta = self._ones, self._zeros, self._no_delta
         if bent:
-            theta = state.theta
-            speed = self.speed if speed_scale is None else self.speed * speed_scale
-            vel = np.stack([np.cos(theta), np.sin(theta)], axis=-1) * np.broadcast_to(speed, (E, N))[..., None]
-            vel = disc.field_velocity(start, vel)
-            target_end, cpar, coff = disc.confine(start, start + vel * dt)
-            delta = np.ascontiguousarray(target_end - start)
+            delta, cpar, coff = disc.bent_step(start, state.theta, self.speed, _as_en(speed_scale, E, N)
+                                               if speed_scale is not None else None, dt)
         if speed_scale is None and not kernel_turn and not bent:
             actions = self._plain
         elif not bent and kernel_turn and self._last_actions is not None and \

@@ -23,7 +23,9 @@ import numpy as np
 from numba import njit
 
 from . import search as tg
+from .bent_kernels import bent_steps
 from .search_kernels import detect_at
+from .vdp import BLEND_CODES, FORM_CODES, SCALES
 from ..schema.spec import Scenario
 
 __all__ = ["Discovery"]
@@ -72,6 +74,9 @@ class Discovery:
         self.stable = np.array([True] * len(tgts) + [False] * len(obs))
         self.has_field = np.array([o.field == "vdp" for o in objs], dtype=bool)
         self.blend = tuple(o.blend for o in objs)
+        self._blend_codes = np.array([BLEND_CODES[m] for m in self.blend], dtype=np.int64)
+        self._fields_on = bool(self.has_field.any())
+        self._active_row = np.zeros(len(objs), dtype=bool)
         self.hidden = np.array([o.hidden for o in objs], dtype=bool)
         self.sensor_radius = np.asarray(sensor_radius, dtype=float)
         self.found = np.zeros((E, self.n_targets), dtype=bool)
@@ -122,41 +127,25 @@ class Discovery:
         self.events.extend({**ev, "env": int(idx[ev["env"]])} for ev in other.events)
 
     # ------------------------------------------------------------------ per step, before the move
-    def active(self) -> np.ndarray:
-        """``(E, N, K + Ko)`` bool: which objects' fields act on which robot."""
-        t_active = ~self.known & ~self.hidden[None, None, : self.n_targets]
-        act = np.concatenate([t_active, self.sensed], axis=-1)
-        return act & self.has_field
-
-    def field_velocity(self, positions: np.ndarray, velocity: np.ndarray) -> np.ndarray:
-        """Velocities ``(E, N, 2)`` blended with the VDP fields in range (eqs. 13–17)."""
-        if not self.has_field.any():
-            return velocity
-        return tg.field_velocity(positions, velocity, self.centres, self.field_radii, self.influence, self.mu,
-                                 self.stable, self.active(), blend=self.blend)
-
-    def confine(self, start: np.ndarray, end: np.ndarray):
-        """Mirror-map searching robots inside their search disks.
+    def bent_step(self, start: np.ndarray, theta: np.ndarray, speed: np.ndarray, scale: np.ndarray | None,
+                  dt: float):
+        """The steps of robots with headings ``theta`` ``(E, N)`` and speeds ``speed`` ``(N,)`` (times ``scale``
+        ``(E, N)`` where given) from ``start`` ``(E, N, 2)`` for ``dt``,
+        blended with the fields in range (those of targets the robot does not know are found, unless
+        hidden, and of visible or sensed obstacles; eqs. 13–17) and mirror-mapped inside the search disk
+        where the robot searches and is inside its disk, in one compiled call (:func:`~swarmsearch.targets.bent_kernels.bent_steps`).
 
         Returns:
-            ``(end (E, N, 2), parity (E, N), offset (E, N))``.
+            ``(delta (E, N, 2), parity (E, N), offset (E, N))``: the steps and the search mirror's heading map.
         """
-        parity = np.ones(end.shape[:2])
-        offset = np.zeros(end.shape[:2])
-        if not self.searching.any():
-            return end, parity, offset
-        # only robots inside their disk are mirrored (one pushed out by a wall walks back freely)
-        centre_all = self.centres[np.maximum(self.search_target, 0)]
-        inside = np.linalg.norm(start - centre_all, axis=-1) <= self.search.radius
-        s = self.searching & inside
-        if not s.any():
-            return end, parity, offset
-        centre = centre_all[s]
-        radius = np.full(centre.shape[0], self.search.radius)
-        e2, p, o = tg.reflect_in_disk(start[s], end[s], centre, radius)
-        end = end.copy()
-        end[s], parity[s], offset[s] = e2, p, o
-        return end, parity, offset
+        E, N = start.shape[:2]
+        delta, parity, offset = np.empty((E, N, 2)), np.empty((E, N)), np.empty((E, N))
+        bent_steps(start, theta, speed, theta if scale is None else scale, scale is not None, float(dt),
+                   self.centres, self.field_radii, self.influence, self.mu, self.stable,
+                   self._blend_codes, FORM_CODES["standard"], SCALES["full"], self.has_field, self.hidden, self.known,
+                   self.sensed, self._fields_on, self.searching, self.search_target, float(self.search.radius),
+                   delta, parity, offset, self._active_row)
+        return delta, parity, offset
 
     # ------------------------------------------------------------------ per step, after the move
     def observe(self, sim) -> None:
