@@ -28,7 +28,9 @@ fraction):
   Markov chains of known rate it returns 40–70 % of the true rate at those sample sizes; the pooled
   estimate is within 0.03 bits, ``tests/test_metrics_entropy.py``). For a rule that does depend on
   position the pooled value is an upper bound of the position-aware one (conditioning on less);
-  measured on 10–40 pooled runs of the open square, the gap is 0.01–0.17 bits;
+  measured on 10–40 pooled runs of the open square, the gap is 0.01–0.17 bits; among obstacles smaller
+  than a coarse cell it grows for a rule tied to the place (a lawnmower in the cluttered yard: 1.09
+  pooled against 0.32 position-aware);
 * reference times: with the rate ``R = Σ_n 2 r_n v_n`` (W = 2 r), Koopman's random search
   ``1 − exp(−R t / A)`` reaches 90 % at ``t = A ln 10 / R`` and the sweep ``min(1, R t / A)`` at
   ``t = 0.9 A / R``; A is the free area.
