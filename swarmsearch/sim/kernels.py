@@ -17,7 +17,10 @@ A robot that bounced has its end point checked by the compiled free-space test
 (:mod:`swarmsearch.world.inside`); the rare one that is outside or undecided (within the rounding
 margin of a wall) is left to the caller, who settles it exactly with shapely, applies the safety rule
 and marks it with :func:`cover_bounced`. The kernel is specialised (compiled once, cached on disk) per oscillator kind;
-``-1`` reads the kind per group.
+``-1`` reads the kind per group. Its body (:func:`_step_core`) compiles without numba's reference
+counting: it allocates nothing (its work arrays are the reused :class:`Scratch`) and every array it
+reads outlives the call, while counting the references to the twenty-odd arrays a robot's laws take
+from the model's tuples cost more than the laws.
 """
 
 from __future__ import annotations

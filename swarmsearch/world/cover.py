@@ -7,7 +7,7 @@ a padded copy of the grid makes the lookup free of bounds tests.
 
 :func:`cover_robot` is what the simulator's step kernel calls per robot: it skips the work while the
 robot stays within the *slack* of its last footprint (the distance it can move before a cell centre
-can cross its sensor circle or it can leave its cell), so a step costs little more than the move;
+can cross its sensor circle), so a step costs little more than the move;
 :func:`footprints` and :func:`mark_batch` are the batch forms behind
 :class:`swarmsearch.world.coverage.CoverageGrid`. The grid arrives packed (:class:`PackedGrid`).
 """
