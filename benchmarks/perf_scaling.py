@@ -6,6 +6,10 @@
 * envs: 1 .. 256 envs of 64 robots in the 20 m square, no communication;
 * edges: 1,000 robots in a 40 m square with 0 .. 124 small square obstacles (4 .. 500 edges).
 
+The sweep goes past the default limit of 10,000 robots per scenario (``SWARMSEARCH_MAX_ROBOTS``,
+``docs/scenario-format.md``, "Limits"), so this script raises that limit for itself to the largest
+team it builds (unless it is set already).
+
 Usage: ``python benchmarks/perf_scaling.py [--quick] [--out results.json]``; prints JSON.
 """
 
@@ -18,6 +22,7 @@ import sys
 import tracemalloc
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+os.environ.setdefault("SWARMSEARCH_MAX_ROBOTS", "16384")  # the sweep's largest team
 
 import numpy as np  # noqa: E402
 import perf_common as pc  # noqa: E402
