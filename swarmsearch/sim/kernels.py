@@ -17,7 +17,7 @@ A robot that bounced has its end point checked by the compiled free-space test
 (:mod:`swarmsearch.world.inside`); the rare one that is outside or undecided (within the rounding
 margin of a wall) is left to the caller, who settles it exactly with shapely, applies the safety rule
 and marks it with :func:`cover_bounced`. The kernel is specialised (compiled once, cached on disk) per oscillator kind;
-``-1`` reads the kind per group. Its body (:func:`_step_core`) compiles without numba's reference
+``-1`` reads the kind per group. Its body (``_<kind>_core``) compiles without numba's reference
 counting: it allocates nothing (its work arrays are the reused :class:`Scratch`) and every array it
 reads outlives the call, while counting the references to the twenty-odd arrays a robot's laws take
 from the model's tuples cost more than the laws.
@@ -29,7 +29,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import literally, njit
+from numba import njit
 
 from ..dynamics.fields import field
 from ..dynamics.kinds import ARNOLD, HAMILTON, LORENZ, NSCROLL, ROSSLER, VANDERPOL
@@ -264,54 +264,84 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
     flags_out[1] = n_bounced
 
 
+# Each kind's step is a body compiled without reference counting (``_<kind>_core``, the kind a constant,
+# so that its field folds into the unrolled RK4) and a wrapper that takes the arrays out of the pack
+# (a struct needs the reference counting).
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _step_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, kind):
-    """The step of :func:`_step_impl` for oscillator ``kind`` (compiled once per kind: a literal), without
-    reference counting: it allocates nothing, and every array it reads lives as long as the call."""
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst,
-               literally(kind))
+def _mixed_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, -1)
 
 
 @njit(cache=True, error_model="numpy")
 def _step_mixed(pk, dt, max_bounces, state, act, out, dst):
-    _step_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
-               pk.drive, dst, -1)
+    _mixed_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+                 pk.drive, dst)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _lorenz_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, 0)
 
 
 @njit(cache=True, error_model="numpy")
 def _step_lorenz(pk, dt, max_bounces, state, act, out, dst):
-    _step_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
-               pk.drive, dst, 0)
+    _lorenz_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+                 pk.drive, dst)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _arnold_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, 1)
 
 
 @njit(cache=True, error_model="numpy")
 def _step_arnold(pk, dt, max_bounces, state, act, out, dst):
-    _step_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
-               pk.drive, dst, 1)
+    _arnold_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+                 pk.drive, dst)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _rossler_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, 2)
 
 
 @njit(cache=True, error_model="numpy")
 def _step_rossler(pk, dt, max_bounces, state, act, out, dst):
-    _step_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
-               pk.drive, dst, 2)
+    _rossler_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+                 pk.drive, dst)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _nscroll_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, 3)
 
 
 @njit(cache=True, error_model="numpy")
 def _step_nscroll(pk, dt, max_bounces, state, act, out, dst):
-    _step_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
-               pk.drive, dst, 3)
+    _nscroll_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+                 pk.drive, dst)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _hamilton_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, 4)
 
 
 @njit(cache=True, error_model="numpy")
 def _step_hamilton(pk, dt, max_bounces, state, act, out, dst):
-    _step_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
-               pk.drive, dst, 4)
+    _hamilton_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+                 pk.drive, dst)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _vanderpol_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst):
+    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, 5)
 
 
 @njit(cache=True, error_model="numpy")
 def _step_vanderpol(pk, dt, max_bounces, state, act, out, dst):
-    _step_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
-               pk.drive, dst, 5)
+    _vanderpol_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+                 pk.drive, dst)
 
 
 #: The step kernel compiled for each oscillator kind (``-1``: any mix, read per group), called as
