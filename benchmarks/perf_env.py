@@ -23,7 +23,8 @@ the swarmsearch env over the peer's: ``radio_vs_dsse``, ``radio_vs_mpe2`` (share
 Usage: ``python benchmarks/perf_env.py [--steps 2000]``; ``--profile`` prints a pyinstrument profile
 of the radio env of target 2a (``swarmsearch_radio_knowledge``; with ``--share-coverage`` the one
 merging coverage maps) instead (needs ``pip install pyinstrument``): the call tree, then the top 10
-functions by time of their own per env step.
+functions by time of their own per env step. ``--parts`` prints instead what each part of that env's
+step costs, measured by replacing one part at a time by its stored result (CPU seconds).
 """
 
 from __future__ import annotations
@@ -190,6 +191,62 @@ def _profile(steps: int, share_coverage: bool = False) -> None:
     print(_top_functions(prof.last_session, steps))
 
 
+def _parts(steps: int, share_coverage: bool = False, repeats: int = 5) -> dict:
+    """CPU µs per env step of the radio env's step and of its parts: each part is replaced in turn by a
+    stored result of it (the radio by no update, the observation then keeping its neighbour counts),
+    and its cost is the step's time less the time without it (best of ``repeats`` interleaved runs)."""
+    env = swarmsearch_env(radio=True, share_coverage=share_coverage)
+    act = _actions_for(env, steps)
+    table = [act(k) for k in range(steps)]
+    env.reset(seed=0)
+    for k in range(min(steps, 300)):  # compile and warm up
+        env.step(table[k])
+    sim = env.sim
+    comms = type(sim.comms)
+    counts = sim.comms.neighbor_counts.copy()
+    stored = (env._obs.build(sim), env._action_arrays(table[0]), env._infos(False), env._observations())
+    parts = {  # name: (object, attribute, replacement)
+        "simulator_advance": (sim, "advance", lambda n, speed_scale=None, turn=None: None),
+        "radio_update": (comms, "update", lambda self, positions, known: self._nothing),
+        "action_arrays": (env, "_action_arrays", lambda actions: stored[1]),
+        "observation_build": (env._obs, "build", lambda s: stored[0]),
+        "infos": (env, "_infos", lambda last: stored[2]),
+        "observation_dict": (env, "_observations", lambda: stored[3]),
+    }
+
+    def run() -> float:
+        env.reset(seed=0)
+        t0 = time.process_time()
+        for k in range(steps):
+            env.step(table[k])
+        return 1e6 * (time.process_time() - t0) / steps
+
+    saved_counts = comms.counts_for
+    comms.counts_for = lambda self, positions: counts  # every run: the radio part then takes nothing else out
+    try:
+        whole, without = [], {name: [] for name in parts}
+        for _ in range(repeats):
+            whole.append(run())
+            for name, (obj, attr, repl) in parts.items():
+                own = obj.__dict__.get(attr) if isinstance(obj, type) else None
+                setattr(obj, attr, repl)
+                try:
+                    without[name].append(run())
+                finally:
+                    if own is not None:
+                        setattr(obj, attr, own)
+                    else:
+                        delattr(obj, attr)
+    finally:
+        comms.counts_for = saved_counts
+    best = min(whole)
+    out = {"steps": steps, "repeats": repeats, "share_coverage": share_coverage, "env_step_us": best}
+    out.update({f"{name}_us": best - min(t) for name, t in without.items()})
+    out["step_kernel_and_python_us"] = out["simulator_advance_us"] - out["radio_update_us"]
+    out["rest_us"] = best - sum(out[f"{name}_us"] for name in parts if name != "radio_update")
+    return out
+
+
 def _top_functions(session, steps: int, n: int = 10) -> str:
     """The ``n`` Python functions of the project with the most time of their own per env step.
 
@@ -236,8 +293,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--profile", action="store_true", help="pyinstrument profile of the radio env (target 2a)")
+    ap.add_argument("--parts", action="store_true",
+                    help="CPU us per env step of the radio env (target 2a) and of each part of its step")
     ap.add_argument("--share-coverage", action="store_true",
-                    help="with --profile: profile the radio env that merges coverage maps instead")
+                    help="with --profile or --parts: the radio env that merges coverage maps instead")
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                     help="time the envs by wall seconds (default) or by this process's CPU seconds (A/B runs on a shared "
                          "machine; ratios between envs still move under heavy load)")
@@ -247,6 +306,13 @@ def main() -> None:
     if a.profile:
         _profile(a.steps, a.share_coverage)
         return
+    if a.parts:
+        load = os.getloadavg()[0]
+        parts = _parts(a.steps, a.share_coverage)
+        print(json.dumps({"machine": pc.machine(), "load_average_1min": {"before": load, "after": os.getloadavg()[0]},
+                          **parts}, indent=1))
+        return
+    load_before = os.getloadavg()[0]  # ratios between envs hold on a quiet machine only: reported with the load
     rates: dict[str, float | None] = {}
     envs = {"swarmsearch_radio": f"swarmsearch {ROBOTS} robots, 20 m square, {RADIO_RANGE:g} m radio, shared coverage",
             "swarmsearch_radio_knowledge": f"swarmsearch {ROBOTS} robots, 20 m square, {RADIO_RANGE:g} m radio",
@@ -285,6 +351,7 @@ def main() -> None:
         return rates[ours] / rates[peer] if rates[ours] and rates[peer] else None
 
     out = {"machine": pc.machine(), "steps": a.steps, "clock": a.clock,
+           "load_average_1min": {"before": load_before, "after": os.getloadavg()[0]},
            "versions": {d: _version(d) for d in ("swarmsearch", "pettingzoo", "DSSE", "mpe2", "vmas", "torch")},
            "envs": envs}
     for name, rate in rates.items():
