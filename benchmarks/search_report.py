@@ -237,6 +237,27 @@ def _plot(summary: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def _team_axis(ax, summary: dict, arena: str) -> None:
+    """Log-log axes over the team sizes of ``arena``, labelled by team size."""
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    sizes = sorted({k[1] for k in summary if k[0] == arena})
+    ax.set_xticks(sizes, [str(n) for n in sizes])
+    ax.minorticks_off()
+    ax.set_title(arena, fontsize=9)
+    ax.set_xlabel("robots")
+
+
+def _finish(fig, planners, path: Path) -> None:
+    """The planners' legend under the panels, then the figure written to ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig.legend(fontsize=7, ncol=min(len(planners), 8), loc="lower center")
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def _plot_scaling(summary: dict, path: Path) -> None:
     import matplotlib
 
@@ -256,19 +277,10 @@ def _plot_scaling(summary: dict, path: Path) -> None:
                         label=p if a == arenas[0] else None)
         ax.axhline(1.0, color="0.5", ls=":", lw=1)
         ax.axhline(0.7, color="0.3", ls="--", lw=1)
-        ax.set_xscale("log", base=2)
-        ax.set_yscale("log")
-        sizes = sorted({k[1] for k in summary if k[0] == a})
-        ax.set_xticks(sizes, [str(n) for n in sizes])
+        _team_axis(ax, summary, a)
         ax.set_yticks([0.3, 0.5, 0.7, 1.0, 1.5, 2.0, 3.0], ["0.3", "0.5", "0.7", "1", "1.5", "2", "3"])
-        ax.minorticks_off()
-        ax.set_title(a, fontsize=9)
-        ax.set_xlabel("robots")
     axes[0, 0].set_ylabel("T90 / Koopman's T90")
-    fig.legend(fontsize=7, ncol=min(len(planners), 8), loc="lower center")
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
-    fig.savefig(path)
-    plt.close(fig)
+    _finish(fig, planners, path)
 
 
 def _plot_targets(summary: dict, path: Path) -> None:
@@ -300,18 +312,9 @@ def _plot_targets(summary: dict, path: Path) -> None:
             if out:
                 ax.scatter([u for u, _ in out], [v for _, v in out], facecolors="white", edgecolors=colours[i % 10],
                            zorder=3, s=22)
-        ax.set_xscale("log", base=2)
-        ax.set_yscale("log")
-        sizes = sorted({k[1] for k in summary if k[0] == a})
-        ax.set_xticks(sizes, [str(n) for n in sizes])
-        ax.minorticks_off()
-        ax.set_title(a, fontsize=9)
-        ax.set_xlabel("robots")
+        _team_axis(ax, summary, a)
     axes[0, 0].set_ylabel("time to all targets [s]")
-    fig.legend(fontsize=7, ncol=min(len(planners), 8), loc="lower center")
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
-    fig.savefig(path)
-    plt.close(fig)
+    _finish(fig, planners, path)
 
 
 def main() -> None:

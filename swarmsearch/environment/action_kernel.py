@@ -9,6 +9,15 @@ from numba import njit
 __all__ = ["clip_actions", "take_actions"]
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _finite(actions):
+    """Whether every entry of ``actions`` ``(N, 2)`` is finite."""
+    for i in range(actions.shape[0]):
+        if not (math.isfinite(actions[i, 0]) and math.isfinite(actions[i, 1])):
+            return False
+    return True
+
+
 @njit(cache=True, error_model="numpy")
 def clip_actions(actions, low, high, turn_rate, speed, turn):
     """Clip ``actions`` ``(N, 2)`` in place to the box ``[low, high]`` (each ``(2,)``) and split it into
@@ -18,11 +27,9 @@ def clip_actions(actions, low, high, turn_rate, speed, turn):
     Returns:
         False, changing nothing, where an action is not finite.
     """
-    n = actions.shape[0]
-    for i in range(n):
-        if not (math.isfinite(actions[i, 0]) and math.isfinite(actions[i, 1])):
-            return False
-    for i in range(n):
+    if not _finite(actions):
+        return False
+    for i in range(actions.shape[0]):
         s = min(max(actions[i, 0], low[0]), high[0])
         t = min(max(actions[i, 1], low[1]), high[1])
         actions[i, 0], actions[i, 1] = s, t
@@ -39,10 +46,8 @@ def take_actions(source, actions, low, high, turn_rate, speed, turn):
     Returns:
         False, changing nothing, where an action is not finite.
     """
-    n = source.shape[0]
-    for i in range(n):
-        if not (math.isfinite(source[i, 0]) and math.isfinite(source[i, 1])):
-            return False
-    for i in range(n):
+    if not _finite(source):
+        return False
+    for i in range(source.shape[0]):
         actions[i, 0], actions[i, 1] = source[i, 0], source[i, 1]
     return clip_actions(actions, low, high, turn_rate, speed, turn)
