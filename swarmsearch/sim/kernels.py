@@ -38,7 +38,7 @@ from ..team.drive import follow
 from ..team.heading import embed, raw_angle
 from ..world.cover import cover_robot, refresh, unchanged
 from ..world.inside import inside_at
-from ..world.mirror import bounce_walls, clear_step
+from ..world.mirror import bounce_walls, clear_step, free_length
 
 __all__ = ["KERNELS", "STATE_DIM", "Scratch", "StepActions", "StepOut", "cover_bounced"]
 
@@ -219,7 +219,7 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
         for n in range(N):
             sx, sy, rx, ry = pos[e, n, 0], pos[e, n, 1], step[e, n, 0], step[e, n, 1]
             if n_walls == 0 or clear_step(pw.wi, pw.wf, pw.clear, sx, sy, sx + rx, sy + ry):
-                ex, ey, trav, par, off, nb = sx + rx, sy + ry, math.sqrt(rx * rx + ry * ry), 1.0, 0.0, 0
+                ex, ey, trav, par, off, nb = sx + rx, sy + ry, free_length(rx, ry), 1.0, 0.0, 0
             else:
                 ex, ey, trav, par, off, nb = bounce_walls(pw.walls, pw.wi, pw.wf, pw.cell_start, pw.cell_walls,
                                                           sx, sy, rx, ry, max_bounces, trace)

@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-__all__ = ["W_COLS", "PackedWalls", "bounce", "bounce_walls", "clear_step", "move_batch"]
+__all__ = ["W_COLS", "PackedWalls", "bounce", "bounce_walls", "clear_step", "free_length", "move_batch"]
 
 #: Columns of the packed wall array: a (2), s (2), cos 2a, sin 2a, 2a, ext, neg_tol.
 W_COLS = 9
@@ -132,6 +132,13 @@ def _hits(walls, wi, wf, cell_start, cell_walls, px, py, rx, ry, last):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def free_length(rx, ry):
+    """The length [m] of a step ``(rx, ry)`` that hits nothing (``sqrt``: glibc's ``hypot`` costs as
+    much as the rest of a clear step)."""
+    return math.sqrt(rx * rx + ry * ry)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def clear_step(wi, wf, clear, sx, sy, ex, ey):
     """Whether the step ``(sx, sy) -> (ex, ey)`` lies in clear cells (no wall within reach), so that it
     cannot hit anything and :func:`bounce_walls` need not run.
@@ -172,7 +179,7 @@ def bounce(walls, wi, wf, cell_start, cell_walls, clear, sx, sy, rx, ry, max_bou
     """
     if walls.shape[0] == 0 or clear_step(wi, wf, clear, sx, sy, sx + rx, sy + ry):
         trace[0], trace[1], trace[2], trace[3], trace[4] = sx, sy, sx, sy, 0.0
-        return sx + rx, sy + ry, math.hypot(rx, ry), 1.0, 0.0, 0
+        return sx + rx, sy + ry, free_length(rx, ry), 1.0, 0.0, 0
     return bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, rx, ry, max_bounces, trace)
 
 
@@ -186,7 +193,7 @@ def bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, rx, ry, max_boun
     keep = trace.shape[0] - 5
     trace[0], trace[1], trace[2], trace[3], trace[4] = sx, sy, sx, sy, 0.0
     ex, ey = sx + rx, sy + ry
-    trav = math.hypot(rx, ry)
+    trav = free_length(rx, ry)
     par, off, nb = 1.0, 0.0, 0
     eta = wf[0]
     ppx, ppy = sx, sy
