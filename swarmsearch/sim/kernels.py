@@ -38,7 +38,7 @@ from ..team.drive import follow
 from ..team.heading import embed, raw_angle
 from ..world.cover import cover_robot, refresh, unchanged
 from ..world.inside import inside_at
-from ..world.mirror import bounce_walls, clear_step, free_length
+from ..world.mirror import bounce_walls, clear_step, free_length, in_box, take_box
 
 __all__ = ["KERNELS", "STATE_DIM", "Scratch", "StepActions", "StepOut", "cover_bounced"]
 
@@ -128,7 +128,9 @@ class Scratch(NamedTuple):
             offset before it; psin: ``(E, N)`` (``(0, 0)`` without drive limits) a limited robot's own
             heading before it;
         stages: ``(s, 4)`` Runge–Kutta stages; trace: ``(6 + max_bounces,)`` a bounce's record;
-        slots: ``(S,)`` int, a footprint being made.
+        slots: ``(S,)`` int, a footprint being made;
+        box: ``(E, N, 4)`` each robot's clear rectangle (:func:`swarmsearch.world.mirror.in_box`; a
+            cache, empty at first).
     """
 
     nbs: np.ndarray
@@ -143,6 +145,7 @@ class Scratch(NamedTuple):
     stages: np.ndarray
     trace: np.ndarray
     slots: np.ndarray
+    box: np.ndarray
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -158,7 +161,7 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
     G = gtab.shape[0]
     use_scale, use_turn, use_delta = act.flags[0], act.flags[1], act.flags[2]
     flags_out[0], flags_out[1] = 0, 0
-    k, trace, scratch, step, pre, psin = scr.stages, scr.trace, scr.slots, scr.step, scr.pre, scr.psin
+    k, trace, scratch, step, pre, psin, box = scr.stages, scr.trace, scr.slots, scr.step, scr.pre, scr.psin, scr.box
     label = pw.label
     drv = dv.on[0] != 0
     # the steps first: a non-finite one changes nothing
@@ -218,11 +221,15 @@ def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, o
     for e in range(E):
         for n in range(N):
             sx, sy, rx, ry = pos[e, n, 0], pos[e, n, 1], step[e, n, 0], step[e, n, 1]
-            if n_walls == 0 or clear_step(pw.wi, pw.wf, pw.clear, sx, sy, sx + rx, sy + ry):
+            if n_walls == 0 or in_box(box, e, n, sx, sy, sx + rx, sy + ry):
                 ex, ey, trav, par, off, nb = sx + rx, sy + ry, free_length(rx, ry), 1.0, 0.0, 0
+            elif clear_step(pw.wi, pw.wf, pw.clear, sx, sy, sx + rx, sy + ry):
+                ex, ey, trav, par, off, nb = sx + rx, sy + ry, free_length(rx, ry), 1.0, 0.0, 0
+                take_box(pw.wi, pw.wf, pw.boxes, box, e, n, ex, ey)
             else:
                 ex, ey, trav, par, off, nb = bounce_walls(pw.walls, pw.wi, pw.wf, pw.cell_start, pw.cell_walls,
                                                           sx, sy, rx, ry, max_bounces, trace)
+                take_box(pw.wi, pw.wf, pw.boxes, box, e, n, ex, ey)
                 for i in range(nb):
                     hits[e, label[int(trace[5 + i])]] += 1
                 scr.contact[e, n, 0], scr.contact[e, n, 1] = trace[0], trace[1]

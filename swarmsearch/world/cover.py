@@ -73,6 +73,9 @@ def footprint_into(px, py, r2, gf, gi, padded, offsets, prev, e, n, out):
     slack = min(relx - bx0, bx0 + 1.0 - relx, rely - by0, by0 + 1.0 - rely) * cs + gap
     if cbx != bx0 or cby != by0:
         slack = 0.0
+    # |d - r| is least at the farthest centre inside the circle and at the nearest one outside it, so
+    # two square roots give the slack of the whole stencil (sqrt is monotone: the same value as nine)
+    far_in, near_out = -1.0, math.inf
     for iy in range(w):
         dy = ((by0 + offsets[iy]) + 0.5 - rely) * cs
         for ix in range(w):
@@ -82,10 +85,16 @@ def footprint_into(px, py, r2, gf, gi, padded, offsets, prev, e, n, out):
             d2 = dy * dy + dx * dx
             if d2 <= r2:
                 c = padded[origin + offsets[iy] * pnx + offsets[ix]]
-            slack = min(slack, abs(math.sqrt(d2) - r))
+                far_in = max(far_in, d2)
+            else:
+                near_out = min(near_out, d2)
             out[a] = c
             if c != prev[e, n, a]:
                 changed = True
+    if far_in >= 0.0:
+        slack = min(slack, r - math.sqrt(far_in))
+    if near_out < math.inf:
+        slack = min(slack, math.sqrt(near_out) - r)
     return changed, slack
 
 

@@ -26,7 +26,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-__all__ = ["W_COLS", "PackedWalls", "bounce", "bounce_walls", "clear_step", "free_length", "move_batch"]
+__all__ = ["W_COLS", "PackedWalls", "bounce", "bounce_walls", "clear_step", "free_length", "in_box", "move_batch",
+           "take_box"]
 
 #: Columns of the packed wall array: a (2), s (2), cos 2a, sin 2a, 2a, ext, neg_tol.
 W_COLS = 9
@@ -44,6 +45,8 @@ class PackedWalls(NamedTuple):
         cell_start: ``(nx ny + 2,)`` int, CSR starts of the walls of each grid cell.
         cell_walls: ``(P,)`` int, the walls of the cells.
         clear: ``(cnx cny,)`` uint8, 1 where no wall is within reach of the clear-grid cell.
+        boxes: ``(cnx cny, 4)`` float, ``x0, x1, y0, y1`` [m] of a rectangle of clear cells holding each
+            clear cell (empty, ``(inf, -inf, inf, -inf)``, for the others).
         label: ``(M,)`` int, the object each wall belongs to (an index into the arena's
             :attr:`~swarmsearch.world.arena.Arena.wall_names`: the outer wall, each obstacle), which
             :func:`bounce_walls` counts bounces by.
@@ -55,6 +58,7 @@ class PackedWalls(NamedTuple):
     cell_start: np.ndarray
     cell_walls: np.ndarray
     clear: np.ndarray
+    boxes: np.ndarray
     label: np.ndarray
 
 
@@ -155,6 +159,29 @@ def clear_step(wi, wf, clear, sx, sy, ex, ey):
     i0, j0, i1, j1 = int(x0), int(y0), int(x1), int(y1)
     return (clear[j0 * cnx + i0] != 0 and clear[j0 * cnx + i1] != 0 and clear[j1 * cnx + i0] != 0
             and clear[j1 * cnx + i1] != 0)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def in_box(box, e, n, sx, sy, ex, ey):
+    """Whether the step ``(sx, sy) -> (ex, ey)`` lies in robot ``(e, n)``'s clear rectangle ``box[e, n]``
+    (``box`` ``(E, N, 4)``: ``x0, x1, y0, y1`` [m], a row of :attr:`PackedWalls.boxes`), so that it hits
+    nothing: four comparisons where :func:`clear_step` divides and looks cells up. The rectangle is a
+    cache of the robot's last clear rectangle (:func:`take_box`); any rectangle of clear cells is right,
+    so the step's result does not depend on which one the robot holds."""
+    return (min(sx, ex) >= box[e, n, 0] and max(sx, ex) <= box[e, n, 1] and min(sy, ey) >= box[e, n, 2]
+            and max(sy, ey) <= box[e, n, 3])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def take_box(wi, wf, boxes, box, e, n, x, y):
+    """Give robot ``(e, n)`` the clear rectangle of the clear-grid cell of ``(x, y)`` (empty off the grid)."""
+    cnx, cny = wi[3], wi[4]
+    ix, iy = math.floor((x - wf[4]) / wf[6]), math.floor((y - wf[5]) / wf[6])
+    if 0 <= ix < cnx and 0 <= iy < cny:
+        c = int(iy) * cnx + int(ix)
+        box[e, n, 0], box[e, n, 1], box[e, n, 2], box[e, n, 3] = boxes[c, 0], boxes[c, 1], boxes[c, 2], boxes[c, 3]
+    else:
+        box[e, n, 0], box[e, n, 1], box[e, n, 2], box[e, n, 3] = math.inf, -math.inf, math.inf, -math.inf
 
 
 @njit(cache=True, error_model="numpy")

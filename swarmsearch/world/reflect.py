@@ -104,6 +104,8 @@ class WallSet:
         clear_origin, clear_cell, clear_shape: a second, coarse grid over the walls' bounding box.
         clear: ``(nx * ny,)`` bool, no wall within reach of the cell: a step that starts and ends in
             a clear cell stays in it and hits nothing, so it is not tested at all.
+        boxes: ``(nx * ny, 4)`` float, a rectangle of clear cells holding each clear cell
+            (:func:`clear_boxes`), which the step kernel keeps per robot.
         label: ``(M,)`` int, the object each wall belongs to (bounces are counted per object).
     """
 
@@ -126,6 +128,7 @@ class WallSet:
     clear_cell: float
     clear_shape: tuple[int, int]
     clear: np.ndarray
+    boxes: np.ndarray
     label: np.ndarray
 
     @property
@@ -147,6 +150,7 @@ class WallSet:
                 cell_start=np.ascontiguousarray(self.cell_start, dtype=np.int64),
                 cell_walls=np.ascontiguousarray(self.cell_walls, dtype=np.int64),
                 clear=np.ascontiguousarray(self.clear, dtype=np.uint8),
+                boxes=np.ascontiguousarray(self.boxes, dtype=float),
                 label=np.ascontiguousarray(self.label, dtype=np.int64))
             object.__setattr__(self, "_packed", cached)
         return cached
@@ -205,6 +209,7 @@ class WallSet:
             clear_cell=clear[1],
             clear_shape=clear[2],
             clear=clear[3],
+            boxes=clear_boxes(clear[3], clear[2][0], clear[2][1], clear[0], clear[1]),
             label=labels,
         )
 
@@ -223,6 +228,69 @@ def _build_clear(edges: np.ndarray, pad: float):
     clear = np.ones(nx * ny, dtype=bool)
     clear[cell_idx] = False
     return lo, cell, (nx, ny), clear
+
+
+def clear_boxes(clear: np.ndarray, nx: int, ny: int, origin: np.ndarray, cell: float) -> np.ndarray:
+    """For every cell of the clear-space grid, a large rectangle of clear cells that holds it.
+
+    Each clear cell's rectangle grows from the cell one row or column at a time, on each of its four
+    sides in turn, while the added strip is all clear (a summed-area table answers each test at once
+    for every cell). A step whose start and end both lie in one such rectangle hits nothing: the
+    rectangle is convex, and every point of it is farther than the walls' reach from any wall.
+
+    Args:
+        clear: ``(nx ny,)`` bool, flat index ``iy nx + ix``.
+        nx, ny: cells along x and y; origin: ``(2,)`` [m]; cell: side [m].
+
+    Returns:
+        ``(nx ny, 4)`` float: ``x0, x1, y0, y1`` [m]; the empty box ``(inf, -inf, inf, -inf)`` for a
+        cell that is not clear.
+    """
+    grid = clear.reshape(ny, nx)
+    blocked = np.zeros((ny + 1, nx + 1), dtype=np.int64)
+    blocked[1:, 1:] = np.cumsum(np.cumsum(~grid, axis=0), axis=1)
+
+    def all_clear(i0, i1, j0, j1):
+        # cells i0..i1 (x) by j0..j1 (y), inclusive, all in the grid
+        return (blocked[j1 + 1, i1 + 1] - blocked[j0, i1 + 1] - blocked[j1 + 1, i0] + blocked[j0, i0]) == 0
+
+    j, i = np.divmod(np.arange(nx * ny), nx)
+    i0, i1, j0, j1 = i.copy(), i.copy(), j.copy(), j.copy()
+    live = clear.copy()
+    grow = np.ones((4, nx * ny), dtype=bool) & live
+    while grow.any():
+        for side in range(4):
+            k = np.flatnonzero(grow[side])
+            if side == 0:    # left
+                ok = i0[k] > 0
+                k, ok = k[ok], ok[ok]
+                ok &= all_clear(i0[k] - 1, i0[k] - 1, j0[k], j1[k])
+                i0[k[ok]] -= 1
+            elif side == 1:  # right
+                ok = i1[k] < nx - 1
+                k = k[ok]
+                ok = all_clear(i1[k] + 1, i1[k] + 1, j0[k], j1[k])
+                i1[k[ok]] += 1
+            elif side == 2:  # down
+                ok = j0[k] > 0
+                k = k[ok]
+                ok = all_clear(i0[k], i1[k], j0[k] - 1, j0[k] - 1)
+                j0[k[ok]] -= 1
+            else:            # up
+                ok = j1[k] < ny - 1
+                k = k[ok]
+                ok = all_clear(i0[k], i1[k], j1[k] + 1, j1[k] + 1)
+                j1[k[ok]] += 1
+            stop = np.ones(nx * ny, dtype=bool)
+            stop[k[ok]] = False
+            grow[side] &= ~stop
+    out = np.empty((nx * ny, 4))
+    out[:, 0] = origin[0] + i0 * cell
+    out[:, 1] = origin[0] + (i1 + 1) * cell
+    out[:, 2] = origin[1] + j0 * cell
+    out[:, 3] = origin[1] + (j1 + 1) * cell
+    out[~live] = (np.inf, -np.inf, np.inf, -np.inf)
+    return out
 
 
 def _cells_near_walls(edges: np.ndarray, lo: np.ndarray, cell: float, nx: int, ny: int, pad: float):
