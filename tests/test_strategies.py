@@ -15,7 +15,8 @@ from swarmsearch.config.presets import apply_preset, load_preset
 from swarmsearch.config.scenario import derive, load_scenario_dict
 from swarmsearch.schema.spec import table_dict
 from swarmsearch.team.neighbors import neighbor_pairs
-from swarmsearch.team.strategy_kernels import _nearest_uncovered, dispersion_add, frontier_add, territory_add
+from swarmsearch.team.strategy_kernels import (_nearest_uncovered, dispersion_add, frontier_add, probe_unsearched,
+                                               sweep_add, territory_add)
 from swarmsearch.world.coverage import CoverageGrid
 
 
@@ -151,7 +152,7 @@ def test_ring_search_finds_the_nearest_visible_cell():
         p = rng.uniform(0.5, 9.5, 2)
         if 2.9 < p[1] < 3.5:
             continue
-        got = _nearest_uncovered(p[0], p[1], 4.0, maps, 0, 0, *grid_args(grid), walls)
+        got = _nearest_uncovered(p[0], p[1], 4.0, 0.0, maps, 0, 0, *grid_args(grid), walls)
         d = np.linalg.norm(centres - p, axis=1)
         ok = grid.free_mask & ~maps[0, 0] & (d <= 4.0)
         # in sight: the segment does not cross the obstacle's lower or upper edge line inside it
@@ -167,6 +168,90 @@ def test_ring_search_finds_the_nearest_visible_cell():
             assert got == -1
         else:
             assert d[got] == pytest.approx(d[ok].min()), trial
+
+
+def unsearched_reference(grid, maps, q, radius):
+    """In numpy: q in a free cell not covered, and no covered free cell whose centre is within ``radius`` of q."""
+    ix, iy = int(math.floor((q[0] - grid.origin[0]) / grid.cell_size)), int(math.floor((q[1] - grid.origin[1]) / grid.cell_size))
+    if not (0 <= ix < grid.nx and 0 <= iy < grid.ny):
+        return 0.0
+    own = iy * grid.nx + ix
+    if not grid.free_mask[own] or maps[own]:
+        return 0.0
+    near = np.linalg.norm(grid.centres - q, axis=1) <= radius
+    return 0.0 if (near & grid.free_mask & maps).any() else 1.0
+
+
+def test_a_probe_is_unsearched_only_when_its_whole_disk_is_uncovered():
+    grid, _ = frontier_setup(obstacles=[[[3.0, 3.0], [7.0, 3.0], [7.0, 3.4], [3.0, 3.4]]])
+    rng = np.random.default_rng(11)
+    seen = {0.0: 0, 1.0: 0}
+    for trial in range(300):
+        maps = rng.random(grid.n_cells) < rng.choice([0.005, 0.02, 0.1])
+        q, r = rng.uniform(-0.5, 10.5, 2), float(rng.choice([0.0, 0.3, 0.5, 0.75, 1.2]))
+        got = probe_unsearched(q[0], q[1], r, maps[None, None], 0, 0, *grid_args(grid))
+        want = unsearched_reference(grid, maps, q, r)
+        assert got == want, (trial, q, r)
+        seen[want] += 1
+    assert min(seen.values()) > 50, seen                          # both answers were tested
+    maps = np.zeros(grid.n_cells, bool)
+    maps[cell_of(grid, 5.1, 5.1)] = True                           # one covered cell, centred at (5.25, 5.25)
+    one = lambda x, y, r: probe_unsearched(x, y, r, maps[None, None], 0, 0, *grid_args(grid))
+    assert one(6.0, 5.25, 0.7) == 1.0 and one(6.0, 5.25, 0.8) == 0.0  # its centre 0.75 m away
+    assert one(5.25, 5.25, 0.0) == 0.0 and one(4.1, 5.3, 0.0) == 1.0
+
+
+def run_sweep(grid, walls, maps, pos, heading, gain=3.0, radius=0.5, reach=1.0, far=5.0):
+    target, wait, out = np.full((1, 1), -1, np.int64), np.zeros((1, 1), np.int64), np.zeros((1, 1))
+    one = np.ones(1)
+    sweep_add(pos, heading, gain * one, radius * one, reach * one, 0.5 * one, 0.8 * one, far * one,
+              np.full(1, 20, np.int64), maps, *grid_args(grid), walls, target, wait, out)
+    return out[0, 0], int(target[0, 0]), int(wait[0, 0])
+
+
+def test_the_sweep_turns_to_unsearched_ground_then_heads_for_it_then_fills_the_gaps():
+    grid, walls = frontier_setup()
+    pos, heading = np.array([[[5.0, 5.0]]]), np.zeros((1, 1))     # facing +x
+    maps = np.zeros((1, 1, grid.n_cells), bool)
+    assert run_sweep(grid, walls, maps, pos, heading) == (0.0, -1, 0)  # unsearched all round: no turn
+    # probes 1 m ahead at 0, +-0.8 rad: ahead (6, 5) and right (5.70, 4.28) near covered cells, left (5.70, 5.72) not
+    maps[0, 0, cell_of(grid, 6.0, 5.0)] = True
+    maps[0, 0, cell_of(grid, 5.7, 4.28)] = True
+    assert run_sweep(grid, walls, maps, pos, heading) == (3.0, -1, 0)
+    assert run_sweep(grid, walls, maps, pos, np.full((1, 1), math.pi))[0] == 0.0  # facing away: all unsearched
+    # everything covered but a 2 x 2 block of cells 3 m off: no probe sees unsearched ground, the robot heads
+    # for the nearest cell of the block whose centre has no covered cell within 0.5 m (none of the four: each
+    # has covered neighbours 0.5 m away) -> with radius 0.2 the block's nearest cell
+    maps[:] = True
+    block = [cell_of(grid, x, y) for x in (5.1, 5.6) for y in (8.1, 8.6)]  # centres (5.25|5.75, 8.25|8.75)
+    maps[0, 0, block] = False
+    turn, target, wait = run_sweep(grid, walls, maps, pos, heading, radius=0.2)
+    bearing = math.atan2(8.25 - 5.0, 5.25 - 5.0)
+    assert target == cell_of(grid, 5.1, 8.1) and turn == pytest.approx(3.0 * math.sin(bearing)) and wait == 0
+    # radius 0.5: no unsearched cell anywhere; the search waits 20 steps and the coverage bias's rule on
+    # uncovered cells (0.5 m ahead) decides: none of its probes is uncovered here -> no turn
+    assert run_sweep(grid, walls, maps, pos, heading, radius=0.5) == (0.0, -1, 20)
+    maps[0, 0, cell_of(grid, 5.0 + 0.5 * math.cos(0.8), 5.0 + 0.5 * math.sin(0.8))] = False  # the left probe's cell
+    assert run_sweep(grid, walls, maps, pos, heading, radius=0.5) == (3.0, -1, 20)
+
+
+def test_ring_search_with_a_search_radius_finds_the_nearest_unsearched_cell():
+    grid, walls = frontier_setup()
+    rng = np.random.default_rng(8)
+    centres = grid.centres
+    hits = 0
+    for trial in range(30):
+        maps = rng.random(grid.n_cells) < 0.4
+        p = rng.uniform(0.5, 9.5, 2)
+        got = _nearest_uncovered(p[0], p[1], 4.0, 0.5, maps[None, None], 0, 0, *grid_args(grid), walls)
+        d = np.linalg.norm(centres - p, axis=1)
+        ok = np.array([unsearched_reference(grid, maps, c, 0.5) == 1.0 for c in centres]) & (d <= 4.0)
+        if not ok.any():
+            assert got == -1
+        else:
+            hits += 1
+            assert d[got] == pytest.approx(d[ok].min()) and ok[got], trial
+    assert hits > 10
 
 
 # ---------------------------------------------------------------------------- what the strategies do

@@ -252,7 +252,15 @@ class StrategySpec:
         territory_lookahead: probe distance of the territory rule [m].
         frontier: turn rate [rad/s] toward the nearest uncovered free cell of the robot's coverage map
             within ``frontier_radius`` when its probes (``bias_lookahead``, ``bias_angle``) see none.
-        frontier_radius: how far the frontier is looked for [m].
+        frontier_radius: how far the frontier (and the sweep's unsearched ground) is looked for [m].
+        sweep: turn rate [rad/s] of the coverage-bias rule on unsearched ground (no covered cell within
+            ``sweep_radius`` of a probe); where the probes see none, toward the nearest unsearched cell within
+            ``frontier_radius``, and where there is none, the rule on uncovered cells. Meant in place of
+            ``coverage_bias``, so that sweeps lie about a search radius apart first and the gaps between them
+            are covered after.
+        sweep_radius: the search radius of the sweep's probes [m] (about a target's detection reach).
+        sweep_lookahead: how far ahead the sweep probes for unsearched ground [m]; more than ``sweep_radius``
+            plus half a cell's diagonal, else the robot's own trail counts as searched ground ahead.
     """
 
     dispersion: Number = Field(0.0, ge=0.0, description="turn rate away from the robots in radio range "
@@ -266,7 +274,19 @@ class StrategySpec:
     frontier: Number = Field(0.0, ge=0.0, description="turn rate toward the nearest uncovered cell of the robot's "
                                                        "map when its coverage probes see none",
                              json_schema_extra=_unit("rad/s"))
-    frontier_radius: Number = Field(5.0, gt=0.0, description="how far the frontier is looked for",
+    frontier_radius: Number = Field(5.0, gt=0.0, description="how far the frontier (and the sweep's unsearched "
+                                                                 "ground) is looked for",
+                                    json_schema_extra=_unit("m"))
+    sweep: Number = Field(0.0, ge=0.0, description="coverage-bias turn rate toward unsearched ground (no covered "
+                                                    "cell within `sweep_radius` of a probe), else toward the "
+                                                    "nearest unsearched cell within `frontier_radius`, else "
+                                                    "toward uncovered cells; in place of `coverage_bias`",
+                          json_schema_extra=_unit("rad/s"))
+    sweep_radius: Number = Field(0.5, ge=0.0, description="search radius of the sweep's probes",
+                                 json_schema_extra=_unit("m"))
+    sweep_lookahead: Number = Field(1.0, gt=0.0, description="how far ahead the sweep probes for unsearched "
+                                                             "ground (more than `sweep_radius` plus half a cell's "
+                                                             "diagonal, else its own trail is searched ground)",
                                     json_schema_extra=_unit("m"))
 
 

@@ -23,6 +23,13 @@ compiled (:mod:`swarmsearch.team.strategy_kernels`):
   between; searched ring by ring, the cell kept until covered or out of sight), at
   ``gain toward(bearing)``; a search that found nothing waits until the robot has gone a quarter of
   the radius. Nothing is planned around walls: a frontier behind one is left to the chaotic heading.
+* **sweep** (``sweep``, ``sweep_radius``, ``sweep_lookahead``): the coverage bias on *unsearched* ground, in
+  place of ``coverage_bias``. Three probes ``sweep_lookahead`` ahead (straight on and ``± bias_angle``) are
+  unsearched where no covered cell lies within ``sweep_radius`` of them; the turn is
+  ``gain (u_left − u_right)(1 − u_ahead)`` on them, so sweeps lie about a search radius apart. When none
+  is unsearched, the robot heads for the nearest unsearched cell within ``frontier_radius`` and in sight
+  (kept until searched; a failed search waits as the frontier's does); when there is none, the same rule
+  on uncovered cells ``bias_lookahead`` ahead fills the gaps between the sweeps.
 
 ``toward(b)`` is ``sin(b − theta)`` while the bearing is ahead and the full rate while it is behind.
 """
@@ -37,7 +44,7 @@ import numpy as np
 from ..schema.spec import RobotGroupSpec, StrategySpec
 from ..world.coverage import CoverageGrid
 from ..world.mirror import PackedWalls
-from .strategy_kernels import dispersion_add, frontier_add, territory_add
+from .strategy_kernels import dispersion_add, frontier_add, sweep_add, territory_add
 
 __all__ = ["Strategies", "StrategyState"]
 
@@ -53,16 +60,19 @@ class StrategyState:
         target: ``(E, N)`` int64 the frontier cell each robot heads for (-1: none).
         wait: ``(E, N)`` int64 steps before a failed frontier search is tried again.
         push: ``(E, N, 2)`` work array of the dispersion.
+        sweep_target, sweep_wait: ``(E, N)`` int64, the same two of the sweep (unsearched cells).
     """
 
     known: np.ndarray
     target: np.ndarray
     wait: np.ndarray
     push: np.ndarray
+    sweep_target: np.ndarray
+    sweep_wait: np.ndarray
 
     def take_rows(self, idx: np.ndarray, other: "StrategyState") -> None:
         """Envs ``idx`` take the state of ``other``'s envs (same order)."""
-        for name in ("known", "target", "wait"):
+        for name in ("known", "target", "wait", "sweep_target", "sweep_wait"):
             getattr(self, name)[idx] = getattr(other, name)
 
 
@@ -78,10 +88,10 @@ class Strategies:
         dt: the step [s] (for the frontier's retry wait).
 
     Attributes:
-        dispersion, territory, frontier: ``(N,)`` gains [rad/s]; territory_lookahead, frontier_radius,
-            angle, lookahead: ``(N,)`` [m] / [rad] (``angle`` and ``lookahead``: the coverage probes'
-            ``bias_angle`` and ``bias_lookahead``).
-        on: any gain is not 0; needs_maps: the frontier needs the robots' coverage maps.
+        dispersion, territory, frontier, sweep: ``(N,)`` gains [rad/s]; territory_lookahead, frontier_radius,
+            sweep_radius, sweep_lookahead, angle, lookahead: ``(N,)`` [m] / [rad] (``angle`` and ``lookahead``:
+            the coverage probes' ``bias_angle`` and ``bias_lookahead``).
+        on: any gain is not 0; needs_maps: the frontier or the sweep needs the robots' coverage maps.
     """
 
     def __init__(self, groups: Sequence[RobotGroupSpec], grid: CoverageGrid, walls: PackedWalls, comm_range: float,
@@ -96,6 +106,9 @@ class Strategies:
         self.territory_lookahead = per_robot(s.territory_lookahead for s in specs)
         self.frontier = per_robot(s.frontier for s in specs)
         self.frontier_radius = per_robot(s.frontier_radius for s in specs)
+        self.sweep = per_robot(s.sweep for s in specs)
+        self.sweep_radius = per_robot(s.sweep_radius for s in specs)
+        self.sweep_lookahead = per_robot(s.sweep_lookahead for s in specs)
         self.angle = per_robot(g.bias_angle for g in groups)
         self.lookahead = per_robot(g.bias_lookahead for g in groups)
         speed = per_robot(g.speed for g in groups)
@@ -106,8 +119,9 @@ class Strategies:
         self.use_dispersion = bool(self.dispersion.any()) and self.comm_range > 0
         self.use_territory = bool(self.territory.any())
         self.use_frontier = bool(self.frontier.any())
-        self.on = self.use_dispersion or self.use_territory or self.use_frontier
-        self.needs_maps = self.use_frontier
+        self.use_sweep = bool(self.sweep.any())
+        self.on = self.use_dispersion or self.use_territory or self.use_frontier or self.use_sweep
+        self.needs_maps = self.use_frontier or self.use_sweep
         self.n_robots = len(self.dispersion)
         self._g = (np.ascontiguousarray(grid.free_mask, dtype=bool), float(grid.origin[0]), float(grid.origin[1]),
                    float(grid.cell_size), int(grid.nx), int(grid.ny))
@@ -121,7 +135,9 @@ class Strategies:
         else:
             known = np.zeros((E, N, 0, 2))
         return StrategyState(known=known, target=np.full((E, N), -1, dtype=np.int64),
-                             wait=np.zeros((E, N), dtype=np.int64), push=np.zeros((E, N, 2)))
+                             wait=np.zeros((E, N), dtype=np.int64), push=np.zeros((E, N, 2)),
+                             sweep_target=np.full((E, N), -1, dtype=np.int64),
+                             sweep_wait=np.zeros((E, N), dtype=np.int64))
 
     def turn(self, state: "StrategyState", positions: np.ndarray, headings: np.ndarray, robot_map: np.ndarray | None,
              pairs: tuple[np.ndarray, np.ndarray, np.ndarray] | None, labels: np.ndarray | None,
@@ -131,7 +147,7 @@ class Strategies:
         Args:
             state: the batch's :class:`StrategyState` (:meth:`new_state`).
             positions: ``(E, N, 2)`` the true positions; headings: ``(E, N)`` [rad].
-            robot_map: ``(E, N, n_cells)`` bool coverage maps (needed by the frontier).
+            robot_map: ``(E, N, n_cells)`` bool coverage maps (needed by the frontier and the sweep).
             pairs: the radio's pairs ``(env, i, j)`` of the last update (``None``: no radio).
             labels: ``(E, N)`` component labels of the last update (``None``: no radio).
             reported: ``(E, N, 2)`` the positions the robots report to the team
@@ -148,6 +164,10 @@ class Strategies:
             lab = _NO_LABELS if labels is None else np.ascontiguousarray(labels, dtype=np.int64)
             territory_add(lab, pos, rep, th, self.territory, self.territory_lookahead, self.angle, state.known,
                           *self._g, out)
+        if self.use_sweep:
+            sweep_add(pos, th, self.sweep, self.sweep_radius, self.sweep_lookahead, self.lookahead, self.angle,
+                      self.frontier_radius, self.retry, robot_map, *self._g, self._walls, state.sweep_target,
+                      state.sweep_wait, out)
         if self.use_frontier:
             frontier_add(pos, th, self.frontier, self.frontier_radius, self.lookahead, self.angle, self.retry,
                          robot_map, *self._g, self._walls, state.target, state.wait, out)

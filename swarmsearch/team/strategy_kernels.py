@@ -8,7 +8,10 @@ here touches an oscillator.
 * :func:`territory_add` — into the robot's Voronoi cell among the team positions it knows, which it
   updates first from the robots of its radio component;
 * :func:`frontier_add` — toward the nearest uncovered free cell of its coverage map within a radius and
-  in sight, when its coverage probes see none (the target cell is kept until it is covered).
+  in sight, when its coverage probes see none (the target cell is kept until it is covered);
+* :func:`sweep_add` — the coverage-bias rule on *unsearched* ground first: a probe counts only where no
+  covered cell lies within a search radius of it (:func:`probe_unsearched`), so that sweeps lie a search
+  radius apart; where none of its probes sees such ground, the rule on uncovered cells fills the gaps.
 
 Turning toward a bearing ``b`` from a heading ``theta`` uses :func:`toward`: ``sin(b - theta)`` while
 the bearing is ahead, the full rate (``+-1``) while it is behind.
@@ -24,7 +27,7 @@ from numba import njit
 from ..world.mirror import _hits
 from .steering_kernels import probe_uncovered
 
-__all__ = ["dispersion_add", "frontier_add", "territory_add", "toward"]
+__all__ = ["dispersion_add", "frontier_add", "probe_unsearched", "sweep_add", "territory_add", "toward"]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -176,6 +179,36 @@ def territory_add(labels: np.ndarray, positions: np.ndarray, reported: np.ndarra
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def probe_unsearched(qx: float, qy: float, radius: float, maps: np.ndarray, e: int, n: int, free_mask: np.ndarray,
+                     ox: float, oy: float, cell_size: float, nx: int, ny: int) -> float:
+    """1.0 where the point ``(qx, qy)`` lies in a free grid cell and no free cell whose centre is within
+    ``radius`` of it is in robot ``n``'s map, else 0.0 (walls, obstacles and points off the grid: 0).
+
+    Args:
+        qx, qy: the probe [m]; radius: the search radius [m] (>= 0; 0: the probe's own cell only).
+        maps: ``(E, N, n_cells)`` bool, the cells each robot knows are covered; e, n: the env and the robot.
+        free_mask, ox, oy, cell_size, nx, ny: the grid (see
+            :func:`~swarmsearch.team.steering_kernels.probe_uncovered`).
+    """
+    if probe_uncovered(qx, qy, maps, e, n, free_mask, ox, oy, cell_size, nx, ny) == 0.0:
+        return 0.0
+    x0 = max(0, int(np.floor((qx - radius - ox) / cell_size)))
+    x1 = min(nx - 1, int(np.floor((qx + radius - ox) / cell_size)))
+    y0 = max(0, int(np.floor((qy - radius - oy) / cell_size)))
+    y1 = min(ny - 1, int(np.floor((qy + radius - oy) / cell_size)))
+    r2 = radius * radius
+    for iy in range(y0, y1 + 1):
+        dy = oy + (iy + 0.5) * cell_size - qy
+        for ix in range(x0, x1 + 1):
+            dx = ox + (ix + 0.5) * cell_size - qx
+            if dx * dx + dy * dy <= r2:
+                flat = iy * nx + ix
+                if free_mask[flat] and maps[e, n, flat]:
+                    return 0.0
+    return 1.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _visible(walls, px: float, py: float, qx: float, qy: float) -> bool:
     """Whether the segment ``p -> q`` crosses no wall (``walls``: the fields of
     :class:`~swarmsearch.world.mirror.PackedWalls` ``walls, wi, wf, cell_start, cell_walls``)."""
@@ -186,11 +219,12 @@ def _visible(walls, px: float, py: float, qx: float, qy: float) -> bool:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _nearest_uncovered(px: float, py: float, radius: float, maps: np.ndarray, e: int, n: int, free_mask: np.ndarray,
-                       ox: float, oy: float, cell_size: float, nx: int, ny: int, walls) -> int:
+def _nearest_uncovered(px: float, py: float, radius: float, clear: float, maps: np.ndarray, e: int, n: int,
+                       free_mask: np.ndarray, ox: float, oy: float, cell_size: float, nx: int, ny: int, walls) -> int:
     """Flat index of the free cell not in robot ``n``'s map whose centre is nearest ``(px, py)``, within
     ``radius`` and in sight (no wall between), or -1; searched ring by ring (Chebyshev) outward from the
-    robot's cell."""
+    robot's cell. With ``clear > 0`` only cells whose centre is unsearched (:func:`probe_unsearched`: no
+    covered cell within ``clear``) count."""
     cx = int(np.floor((px - ox) / cell_size))
     cy = int(np.floor((py - oy) / cell_size))
     rings = int(math.ceil(radius / cell_size)) + 1
@@ -212,7 +246,9 @@ def _nearest_uncovered(px: float, py: float, radius: float, maps: np.ndarray, e:
                         qx = ox + (ix + 0.5) * cell_size
                         qy = oy + (iy + 0.5) * cell_size
                         d2 = (qx - px) ** 2 + (qy - py) ** 2
-                        if d2 <= best_d2 and _visible(walls, px, py, qx, qy):
+                        if d2 <= best_d2 and (clear <= 0.0 or probe_unsearched(
+                                qx, qy, clear, maps, e, n, free_mask, ox, oy, cell_size, nx, ny) > 0.0) and \
+                                _visible(walls, px, py, qx, qy):
                             best, best_d2 = flat, d2
                 ix += step
     return best
@@ -268,7 +304,7 @@ def frontier_add(positions: np.ndarray, headings: np.ndarray, gain: np.ndarray, 
                     wait[e, n] -= 1
                     target[e, n] = -1
                     continue
-                c = _nearest_uncovered(px, py, r, maps, e, n, free_mask, ox, oy, cell_size, nx, ny, walls)
+                c = _nearest_uncovered(px, py, r, 0.0, maps, e, n, free_mask, ox, oy, cell_size, nx, ny, walls)
                 if c < 0:
                     wait[e, n] = retry[n]
             target[e, n] = c
@@ -277,3 +313,78 @@ def frontier_add(positions: np.ndarray, headings: np.ndarray, gain: np.ndarray, 
             qx = ox + (c % nx + 0.5) * cell_size
             qy = oy + (c // nx + 0.5) * cell_size
             out[e, n] += g * toward(math.atan2(qy - py, qx - px), th)
+
+
+@njit(cache=True, error_model="numpy")
+def sweep_add(positions: np.ndarray, headings: np.ndarray, gain: np.ndarray, radius: np.ndarray, reach: np.ndarray,
+              lookahead: np.ndarray, angle: np.ndarray, far: np.ndarray, retry: np.ndarray, maps: np.ndarray,
+              free_mask: np.ndarray, ox: float, oy: float, cell_size: float, nx: int, ny: int, walls,
+              target: np.ndarray, wait: np.ndarray, out: np.ndarray) -> None:
+    """Add the sweep turn to ``out``.
+
+    Robot ``n`` probes its coverage map at ``p + reach (cos t, sin t)``, ``t = theta + angle, theta,
+    theta - angle``. Where any of these probes is *unsearched* (:func:`probe_unsearched` with ``radius[n]``:
+    no covered cell within the radius) the turn is ``gain (u_left - u_right) (1 - u_ahead)`` on those values.
+    Where none is, the robot heads for ``target[e, n]``, the nearest cell of its map within ``far`` and in
+    sight whose centre is unsearched (found again once it is searched, out of reach or out of sight; a
+    search that finds nothing waits ``retry[n]`` steps), at ``gain toward(bearing)``. Where there is none
+    either, the first rule on *uncovered* cells at ``lookahead``, the coverage bias's probes
+    (:func:`~swarmsearch.team.steering_kernels.probe_uncovered`), fills the gaps between the sweeps.
+    ``reach`` must exceed ``radius`` by more than half a cell's diagonal, else the robot's own trail counts
+    as searched ground ahead.
+
+    Args:
+        positions: ``(E, N, 2)``; headings: ``(E, N)`` [rad].
+        gain: ``(N,)`` [rad/s] (0: off); radius: ``(N,)`` the search radius [m]; reach: ``(N,)`` the distance
+            of the unsearched probes [m]; lookahead, angle: ``(N,)`` the coverage probes' ``bias_lookahead``
+            [m] and the half-angle of both sets of probes, ``bias_angle`` [rad]; far: ``(N,)`` how far
+            unsearched ground is looked for [m]; retry: ``(N,)`` int steps.
+        maps: ``(E, N, n_cells)`` bool, the robots' coverage maps.
+        free_mask, ox, oy, cell_size, nx, ny: the grid.
+        walls: ``(walls, wi, wf, cell_start, cell_walls)`` of :class:`~swarmsearch.world.mirror.PackedWalls`.
+        target: ``(E, N)`` int64, the unsearched cell headed for (-1: none), updated in place.
+        wait: ``(E, N)`` int64, steps left before a failed search is tried again, updated in place.
+        out: ``(E, N)`` turn rates, added to.
+    """
+    E, N = headings.shape
+    u = np.empty(3)
+    for e in range(E):
+        for n in range(N):
+            g = gain[n]
+            if g == 0.0:
+                continue
+            px, py, th, a, r = positions[e, n, 0], positions[e, n, 1], headings[e, n], angle[n], radius[n]
+            for k in range(3):
+                t = th + (1.0 - k) * a
+                u[k] = probe_unsearched(px + reach[n] * math.cos(t), py + reach[n] * math.sin(t), r, maps, e, n,
+                                        free_mask, ox, oy, cell_size, nx, ny)
+            if u[0] + u[1] + u[2] > 0.0:
+                target[e, n] = -1
+                out[e, n] += g * (u[0] - u[2]) * (1.0 - u[1])
+                continue
+            c = target[e, n]
+            if c >= 0:
+                qx = ox + (c % nx + 0.5) * cell_size
+                qy = oy + (c // nx + 0.5) * cell_size
+                if (qx - px) ** 2 + (qy - py) ** 2 > far[n] * far[n] or \
+                        probe_unsearched(qx, qy, r, maps, e, n, free_mask, ox, oy, cell_size, nx, ny) == 0.0 or \
+                        not _visible(walls, px, py, qx, qy):
+                    c = -1
+            if c < 0 and wait[e, n] > 0:
+                wait[e, n] -= 1
+            elif c < 0:
+                c = _nearest_uncovered(px, py, far[n], r, maps, e, n, free_mask, ox, oy, cell_size, nx, ny, walls)
+                if c < 0:
+                    wait[e, n] = retry[n]
+            target[e, n] = c
+            if c >= 0:
+                qx = ox + (c % nx + 0.5) * cell_size
+                qy = oy + (c // nx + 0.5) * cell_size
+                out[e, n] += g * toward(math.atan2(qy - py, qx - px), th)
+                continue
+            L = lookahead[n]  # no unsearched ground in view or in reach: fill the gaps cell by cell
+            for k in range(3):
+                t = th + (1.0 - k) * a
+                u[k] = probe_uncovered(px + L * math.cos(t), py + L * math.sin(t), maps, e, n, free_mask, ox, oy,
+                                       cell_size, nx, ny)
+            out[e, n] += g * (u[0] - u[2]) * (1.0 - u[1])
