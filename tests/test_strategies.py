@@ -336,13 +336,44 @@ def test_frontier_lowers_t90():
     assert np.median(t90[5.0]) < 0.8 * np.median(t90[0.0]), t90
 
 
+def searched_fraction(sc, seed, steps, reach=0.5, n_envs=4):
+    """Per env: the fraction of free cell centres within ``reach`` of the robots' path (sampled every step)
+    after ``steps`` steps, and the coverage then."""
+    sim = ss.Simulator(sc, n_envs=n_envs, seed=seed)
+    centres, free = sim.grid.centres[sim.grid.free_mask], sim.grid.free_mask
+    near = np.zeros((n_envs, len(centres)), bool)
+    for _ in range(steps):
+        sim.step()
+        d2 = ((centres[None, :, None, :] - sim.positions[:, None, :, :]) ** 2).sum(-1).min(-1)  # (E, cells)
+        near |= d2 <= reach * reach
+    return near.mean(axis=1), sim.coverage
+
+
+def test_the_sweep_searches_more_ground_per_metre_than_the_coverage_bias():
+    """One lorenz-swarm robot in the open square (0.25 m sensor), 4 envs, 300 s: the free ground within 0.5 m
+    of its path (the radius within which a hidden target of the search-scale arenas is found) is 64-68 %
+    with the sweep (search radius 0.5 m) against 52-57 % with the coverage bias at 10 rad/s in its place
+    (every env more, 1.17x on average), while its coverage map reads 36-37 % against 37.5-38 % (the sweep
+    leaves gaps between its passes)."""
+    base = team(1, "lorenz-swarm")
+    g = table_dict(base.robots[0])
+    assert g["coverage_bias"] == 0.0 and g["strategy"]["sweep"] > 0.0
+    bias = derive(base, robots=[dict(g, coverage_bias=10.0, strategy=dict(g["strategy"], sweep=0.0))])
+    searched, coverage = {}, {}
+    for name, sc in (("sweep", base), ("bias", bias)):
+        searched[name], coverage[name] = searched_fraction(sc, 6, 6000)
+    assert searched["sweep"].min() > searched["bias"].max(), searched
+    assert searched["sweep"].mean() > 1.1 * searched["bias"].mean(), searched
+    assert coverage["sweep"].mean() < coverage["bias"].mean(), coverage
+
+
 def test_the_chaotic_oscillator_still_drives_the_heading():
     """lorenz-swarm (every strategy on), 8 robots: the oscillators run exactly as without strategies; a
     1e-9 nudge of one robot's Lorenz state grows at lambda1 (the slope of log |dx| against oscillator time
     while 1e-7 < |dx| < 1e-1: measured 0.67, one trajectory with its alignment transient, against the 0.906 of
-    Lorenz's system; bounds 0.5-1.3) and ends 13 m away after 600 s; the entropy rate of the team's coarse
-    cells (1 m, sampled every 0.5 s) stays within 15 % of the same team's without strategies (measured: 1.87
-    against 1.86 bits)."""
+    Lorenz's system; bounds 0.5-1.3) and ends 14 m away after 600 s; the entropy rate of the team's coarse
+    cells (1 m, sampled every 0.5 s) stays within 15 % of the same team's without strategies (measured: 1.80
+    against 1.86 bits; 1.87 with the coverage bias in the sweep's place)."""
     lam = ss.lyapunov_spectrum(ss.oscillators.make("lorenz"), np.array([1.0, 1.0, 20.0]), dt=0.01,
                                t_transient=10.0, t_total=200.0)[0]
     assert lam > 0.8
