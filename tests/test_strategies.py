@@ -15,7 +15,8 @@ from swarmsearch.config.presets import apply_preset, load_preset
 from swarmsearch.config.scenario import derive, load_scenario_dict
 from swarmsearch.schema.spec import table_dict
 from swarmsearch.team.neighbors import neighbor_pairs
-from swarmsearch.team.strategy_kernels import _nearest_uncovered, dispersion_add, frontier_add, territory_add
+from swarmsearch.team.strategy_kernels import (_nearest_uncovered, dispersion_add, frontier_add, probe_unsearched,
+                                               sweep_add, territory_add)
 from swarmsearch.world.coverage import CoverageGrid
 
 
@@ -151,7 +152,7 @@ def test_ring_search_finds_the_nearest_visible_cell():
         p = rng.uniform(0.5, 9.5, 2)
         if 2.9 < p[1] < 3.5:
             continue
-        got = _nearest_uncovered(p[0], p[1], 4.0, maps, 0, 0, *grid_args(grid), walls)
+        got = _nearest_uncovered(p[0], p[1], 4.0, 0.0, maps, 0, 0, *grid_args(grid), walls)
         d = np.linalg.norm(centres - p, axis=1)
         ok = grid.free_mask & ~maps[0, 0] & (d <= 4.0)
         # in sight: the segment does not cross the obstacle's lower or upper edge line inside it
@@ -167,6 +168,90 @@ def test_ring_search_finds_the_nearest_visible_cell():
             assert got == -1
         else:
             assert d[got] == pytest.approx(d[ok].min()), trial
+
+
+def unsearched_reference(grid, maps, q, radius):
+    """In numpy: q in a free cell not covered, and no covered free cell whose centre is within ``radius`` of q."""
+    ix, iy = int(math.floor((q[0] - grid.origin[0]) / grid.cell_size)), int(math.floor((q[1] - grid.origin[1]) / grid.cell_size))
+    if not (0 <= ix < grid.nx and 0 <= iy < grid.ny):
+        return 0.0
+    own = iy * grid.nx + ix
+    if not grid.free_mask[own] or maps[own]:
+        return 0.0
+    near = np.linalg.norm(grid.centres - q, axis=1) <= radius
+    return 0.0 if (near & grid.free_mask & maps).any() else 1.0
+
+
+def test_a_probe_is_unsearched_only_when_its_whole_disk_is_uncovered():
+    grid, _ = frontier_setup(obstacles=[[[3.0, 3.0], [7.0, 3.0], [7.0, 3.4], [3.0, 3.4]]])
+    rng = np.random.default_rng(11)
+    seen = {0.0: 0, 1.0: 0}
+    for trial in range(300):
+        maps = rng.random(grid.n_cells) < rng.choice([0.005, 0.02, 0.1])
+        q, r = rng.uniform(-0.5, 10.5, 2), float(rng.choice([0.0, 0.3, 0.5, 0.75, 1.2]))
+        got = probe_unsearched(q[0], q[1], r, maps[None, None], 0, 0, *grid_args(grid))
+        want = unsearched_reference(grid, maps, q, r)
+        assert got == want, (trial, q, r)
+        seen[want] += 1
+    assert min(seen.values()) > 50, seen                          # both answers were tested
+    maps = np.zeros(grid.n_cells, bool)
+    maps[cell_of(grid, 5.1, 5.1)] = True                           # one covered cell, centred at (5.25, 5.25)
+    one = lambda x, y, r: probe_unsearched(x, y, r, maps[None, None], 0, 0, *grid_args(grid))
+    assert one(6.0, 5.25, 0.7) == 1.0 and one(6.0, 5.25, 0.8) == 0.0  # its centre 0.75 m away
+    assert one(5.25, 5.25, 0.0) == 0.0 and one(4.1, 5.3, 0.0) == 1.0
+
+
+def run_sweep(grid, walls, maps, pos, heading, gain=3.0, radius=0.5, reach=1.0, far=5.0):
+    target, wait, out = np.full((1, 1), -1, np.int64), np.zeros((1, 1), np.int64), np.zeros((1, 1))
+    one = np.ones(1)
+    sweep_add(pos, heading, gain * one, radius * one, reach * one, 0.5 * one, 0.8 * one, far * one,
+              np.full(1, 20, np.int64), maps, *grid_args(grid), walls, target, wait, out)
+    return out[0, 0], int(target[0, 0]), int(wait[0, 0])
+
+
+def test_the_sweep_turns_to_unsearched_ground_then_heads_for_it_then_fills_the_gaps():
+    grid, walls = frontier_setup()
+    pos, heading = np.array([[[5.0, 5.0]]]), np.zeros((1, 1))     # facing +x
+    maps = np.zeros((1, 1, grid.n_cells), bool)
+    assert run_sweep(grid, walls, maps, pos, heading) == (0.0, -1, 0)  # unsearched all round: no turn
+    # probes 1 m ahead at 0, +-0.8 rad: ahead (6, 5) and right (5.70, 4.28) near covered cells, left (5.70, 5.72) not
+    maps[0, 0, cell_of(grid, 6.0, 5.0)] = True
+    maps[0, 0, cell_of(grid, 5.7, 4.28)] = True
+    assert run_sweep(grid, walls, maps, pos, heading) == (3.0, -1, 0)
+    assert run_sweep(grid, walls, maps, pos, np.full((1, 1), math.pi))[0] == 0.0  # facing away: all unsearched
+    # everything covered but a 2 x 2 block of cells 3 m off: no probe sees unsearched ground, the robot heads
+    # for the nearest cell of the block whose centre has no covered cell within 0.5 m (none of the four: each
+    # has covered neighbours 0.5 m away) -> with radius 0.2 the block's nearest cell
+    maps[:] = True
+    block = [cell_of(grid, x, y) for x in (5.1, 5.6) for y in (8.1, 8.6)]  # centres (5.25|5.75, 8.25|8.75)
+    maps[0, 0, block] = False
+    turn, target, wait = run_sweep(grid, walls, maps, pos, heading, radius=0.2)
+    bearing = math.atan2(8.25 - 5.0, 5.25 - 5.0)
+    assert target == cell_of(grid, 5.1, 8.1) and turn == pytest.approx(3.0 * math.sin(bearing)) and wait == 0
+    # radius 0.5: no unsearched cell anywhere; the search waits 20 steps and the coverage bias's rule on
+    # uncovered cells (0.5 m ahead) decides: none of its probes is uncovered here -> no turn
+    assert run_sweep(grid, walls, maps, pos, heading, radius=0.5) == (0.0, -1, 20)
+    maps[0, 0, cell_of(grid, 5.0 + 0.5 * math.cos(0.8), 5.0 + 0.5 * math.sin(0.8))] = False  # the left probe's cell
+    assert run_sweep(grid, walls, maps, pos, heading, radius=0.5) == (3.0, -1, 20)
+
+
+def test_ring_search_with_a_search_radius_finds_the_nearest_unsearched_cell():
+    grid, walls = frontier_setup()
+    rng = np.random.default_rng(8)
+    centres = grid.centres
+    hits = 0
+    for trial in range(30):
+        maps = rng.random(grid.n_cells) < 0.4
+        p = rng.uniform(0.5, 9.5, 2)
+        got = _nearest_uncovered(p[0], p[1], 4.0, 0.5, maps[None, None], 0, 0, *grid_args(grid), walls)
+        d = np.linalg.norm(centres - p, axis=1)
+        ok = np.array([unsearched_reference(grid, maps, c, 0.5) == 1.0 for c in centres]) & (d <= 4.0)
+        if not ok.any():
+            assert got == -1
+        else:
+            hits += 1
+            assert d[got] == pytest.approx(d[ok].min()) and ok[got], trial
+    assert hits > 10
 
 
 # ---------------------------------------------------------------------------- what the strategies do
@@ -251,13 +336,44 @@ def test_frontier_lowers_t90():
     assert np.median(t90[5.0]) < 0.8 * np.median(t90[0.0]), t90
 
 
+def searched_fraction(sc, seed, steps, reach=0.5, n_envs=4):
+    """Per env: the fraction of free cell centres within ``reach`` of the robots' path (sampled every step)
+    after ``steps`` steps, and the coverage then."""
+    sim = ss.Simulator(sc, n_envs=n_envs, seed=seed)
+    centres, free = sim.grid.centres[sim.grid.free_mask], sim.grid.free_mask
+    near = np.zeros((n_envs, len(centres)), bool)
+    for _ in range(steps):
+        sim.step()
+        d2 = ((centres[None, :, None, :] - sim.positions[:, None, :, :]) ** 2).sum(-1).min(-1)  # (E, cells)
+        near |= d2 <= reach * reach
+    return near.mean(axis=1), sim.coverage
+
+
+def test_the_sweep_searches_more_ground_per_metre_than_the_coverage_bias():
+    """One lorenz-swarm robot in the open square (0.25 m sensor), 4 envs, 300 s: the free ground within 0.5 m
+    of its path (the radius within which a hidden target of the search-scale arenas is found) is 64-68 %
+    with the sweep (search radius 0.5 m) against 52-57 % with the coverage bias at 10 rad/s in its place
+    (every env more, 1.17x on average), while its coverage map reads 36-37 % against 37.5-38 % (the sweep
+    leaves gaps between its passes)."""
+    base = team(1, "lorenz-swarm")
+    g = table_dict(base.robots[0])
+    assert g["coverage_bias"] == 0.0 and g["strategy"]["sweep"] > 0.0
+    bias = derive(base, robots=[dict(g, coverage_bias=10.0, strategy=dict(g["strategy"], sweep=0.0))])
+    searched, coverage = {}, {}
+    for name, sc in (("sweep", base), ("bias", bias)):
+        searched[name], coverage[name] = searched_fraction(sc, 6, 6000)
+    assert searched["sweep"].min() > searched["bias"].max(), searched
+    assert searched["sweep"].mean() > 1.1 * searched["bias"].mean(), searched
+    assert coverage["sweep"].mean() < coverage["bias"].mean(), coverage
+
+
 def test_the_chaotic_oscillator_still_drives_the_heading():
     """lorenz-swarm (every strategy on), 8 robots: the oscillators run exactly as without strategies; a
     1e-9 nudge of one robot's Lorenz state grows at lambda1 (the slope of log |dx| against oscillator time
     while 1e-7 < |dx| < 1e-1: measured 0.67, one trajectory with its alignment transient, against the 0.906 of
-    Lorenz's system; bounds 0.5-1.3) and ends 13 m away after 600 s; the entropy rate of the team's coarse
-    cells (1 m, sampled every 0.5 s) stays within 15 % of the same team's without strategies (measured: 1.87
-    against 1.86 bits)."""
+    Lorenz's system; bounds 0.5-1.3) and ends 14 m away after 600 s; the entropy rate of the team's coarse
+    cells (1 m, sampled every 0.5 s) stays within 15 % of the same team's without strategies (measured: 1.80
+    against 1.86 bits; 1.87 with the coverage bias in the sweep's place)."""
     lam = ss.lyapunov_spectrum(ss.oscillators.make("lorenz"), np.array([1.0, 1.0, 20.0]), dt=0.01,
                                t_transient=10.0, t_total=200.0)[0]
     assert lam > 0.8
