@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from ..world.mirror import _hits
-from .steering_kernels import probe_uncovered
+from .steering_kernels import coverage_bias_one, probe_uncovered
 
 __all__ = ["dispersion_add", "frontier_add", "probe_unsearched", "sweep_add", "territory_add", "toward"]
 
@@ -382,9 +382,6 @@ def sweep_add(positions: np.ndarray, headings: np.ndarray, gain: np.ndarray, rad
                 qy = oy + (c // nx + 0.5) * cell_size
                 out[e, n] += g * toward(math.atan2(qy - py, qx - px), th)
                 continue
-            L = lookahead[n]  # no unsearched ground in view or in reach: fill the gaps cell by cell
-            for k in range(3):
-                t = th + (1.0 - k) * a
-                u[k] = probe_uncovered(px + L * math.cos(t), py + L * math.sin(t), maps, e, n, free_mask, ox, oy,
-                                       cell_size, nx, ny)
-            out[e, n] += g * (u[0] - u[2]) * (1.0 - u[1])
+            # no unsearched ground in view or in reach: fill the gaps cell by cell (the coverage bias)
+            out[e, n] += coverage_bias_one(px, py, th, g, lookahead[n], a, maps, e, n, free_mask, ox, oy, cell_size,
+                                           nx, ny)
