@@ -410,6 +410,9 @@ def test_dispersion_without_a_radio_is_a_one_line_error():
         ss.load_scenario("open-square", robots__0__strategy={"dispersion": 1.0})
     with pytest.raises(ss.ScenarioError, match=r"robots\[0\]\.strategy\.frontier_radius"):
         ss.load_scenario("open-square", robots__0__strategy={"frontier": 1.0, "frontier_radius": 0.0})
+    with pytest.raises(ss.ScenarioError, match=r"robots\[0\]\.strategy\.sweep_lookahead: 0\.6 m must exceed"):
+        ss.load_scenario("open-square", robots__0__strategy={"sweep": 1.0, "sweep_radius": 0.5, "sweep_lookahead": 0.6})
+    ss.load_scenario("open-square", robots__0__strategy={"sweep": 1.0, "sweep_radius": 0.5, "sweep_lookahead": 1.0})
 
 
 def test_a_restarted_env_runs_like_a_fresh_one_with_every_strategy():

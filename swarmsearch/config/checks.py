@@ -21,6 +21,7 @@ Every problem is reported through ``bad(field, message)``; nothing raises for ba
 from __future__ import annotations
 
 import functools
+import math
 from typing import Any, Callable
 
 import numpy as np
@@ -69,6 +70,13 @@ def check_rules(sc: Scenario, bad: Report) -> None:
         if g.strategy is not None and g.strategy.dispersion > 0 and not sc.comms.range > 0:
             bad(f"robots[{i}].strategy.dispersion", "turns away from the robots in radio range: needs "
                                                    f"[comms] range > 0, got {sc.comms.range:g}")
+        st = g.strategy
+        if st is not None and st.sweep > 0:
+            reach = st.sweep_radius + sc.sim.cell_size / math.sqrt(2.0)
+            if not st.sweep_lookahead > reach:
+                bad(f"robots[{i}].strategy.sweep_lookahead",
+                    f"{st.sweep_lookahead:g} m must exceed sweep_radius + half a cell's diagonal ({reach:.3g} m), "
+                    "else the robot's own trail counts as searched ground ahead")
     if sc.sim.collisions == "reflect" and sc.robots[0].radius <= 0:
         bad("sim.collisions", "'reflect' needs bodies: set robots.radius > 0")
     elif sc.sim.collisions == "reflect":
