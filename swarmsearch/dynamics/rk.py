@@ -153,8 +153,9 @@ def _rk_rows(kind, p, h, A, b, rk4, x, n_steps, every, out):
     """
     R, d = x.shape[0], x.shape[1]
     k = np.empty((max(b.shape[0], 1), 4))
-    out[0] = x
     for r in range(R):
+        for j in range(d):
+            out[0, r, j] = x[r, j]
         y0 = x[r, 0]
         y1 = x[r, 1] if d > 1 else 0.0
         y2 = x[r, 2] if d > 2 else 0.0

@@ -148,135 +148,139 @@ class Scratch(NamedTuple):
     box: np.ndarray
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst, klit):
-    """One step of every robot (see the module docstring); ``klit`` is a constant in each caller."""
-    pw, pg, rb, gr = walls, grid, robots, groups
-    pos, theta, sigma, phi, x_in, covered, visits, footprint, anchor, bounces, path_length, counts, maps, hits = state
-    use_maps = maps.shape[2] > 0
-    end, sigma_out, phi_out, theta_out, x_out = out.pos, out.sigma, out.phi, out.theta, out.x
-    flags_out = scr.flags
-    E, N = pos.shape[0], pos.shape[1]
-    gtab, gpar, gh, A, b = gr.table, gr.params, gr.h, gr.A, gr.b
-    G = gtab.shape[0]
-    use_scale, use_turn, use_delta = act.flags[0], act.flags[1], act.flags[2]
-    flags_out[0], flags_out[1] = 0, 0
-    k, trace, scratch, step, pre, psin, box = scr.stages, scr.trace, scr.slots, scr.step, scr.pre, scr.psin, scr.box
-    label = pw.label
-    drv = dv.on[0] != 0
-    # the steps first: a non-finite one changes nothing
-    for e in range(E):
-        for n in range(N):
-            px, py = pos[e, n, 0], pos[e, n, 1]
-            if use_delta:
-                dx, dy = act.delta[e, n, 0], act.delta[e, n, 1]
-                pre[e, n] = phi[e, n]
-                if drv:
-                    ln = math.hypot(dx, dy)
-                    ref = math.atan2(dy, dx) if ln > 0.0 else dst.psi[e, n]
-                    if dv.limited[n]:
-                        ps, om, vv, atl = follow(ref, dst.psi[e, n], ln / dt, dt, dv.turn[n], dv.speed[n],
-                                                 dv.half_base[n], dv.wheel[n])
-                        dst.omega[e, n], dst.v[e, n] = om, vv
-                        if atl:
-                            dst.limited_steps[e, n] += 1
-                        dx, dy = math.cos(ps) * vv * dt, math.sin(ps) * vv * dt
-                        ref = ps
-                    psin[e, n] = ref
-            else:
-                ph = phi[e, n]
-                th = theta[e, n]
-                if use_turn:
-                    ph = ph + act.turn[e, n] * dt
-                    g = rb.group[n]
-                    if klit >= 0:
-                        raw = _raw(klit, gpar[g], gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], x_in[e, n, 0],
-                                   x_in[e, n, 1], x_in[e, n, 2], x_in[e, n, 3])
-                    else:
-                        raw = _raw(gtab[g, 0], gpar[g], gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], x_in[e, n, 0],
-                                   x_in[e, n, 1], x_in[e, n, 2], x_in[e, n, 3])
-                    th = embed(sigma[e, n], rb.gain[n], raw, ph)
-                pre[e, n] = ph
-                sp = rb.speed[n] * act.scale[e, n] if use_scale else rb.speed[n]
-                if drv:
-                    if dv.limited[n]:  # the robot's own heading follows the chaotic one (team.drive)
-                        th, om, sp, atl = follow(th, dst.psi[e, n], sp, dt, dv.turn[n], dv.speed[n], dv.half_base[n],
-                                                 dv.wheel[n])
-                        dst.omega[e, n], dst.v[e, n] = om, sp
-                        if atl:
-                            dst.limited_steps[e, n] += 1
-                    psin[e, n] = th
-                tx = px + math.cos(th) * sp * dt
-                ty = py + math.sin(th) * sp * dt
-                dx, dy = tx - px, ty - py
-            if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(dx) and math.isfinite(dy)):
-                flags_out[0] = 1
-                return
-            step[e, n, 0], step[e, n, 1] = dx, dy
-    n_bounced = 0
-    n_walls = pw.walls.shape[0]
-    flags_out[2] = 0
-    for g in range(G):
-        flags_out[3 + g] = 1
-    for e in range(E):
-        for n in range(N):
-            sx, sy, rx, ry = pos[e, n, 0], pos[e, n, 1], step[e, n, 0], step[e, n, 1]
-            if n_walls == 0 or in_box(box, e, n, sx, sy, sx + rx, sy + ry):
-                ex, ey, trav, par, off, nb = sx + rx, sy + ry, free_length(rx, ry), 1.0, 0.0, 0
-            elif clear_step(pw.wi, pw.wf, pw.clear, sx, sy, sx + rx, sy + ry):
-                ex, ey, trav, par, off, nb = sx + rx, sy + ry, free_length(rx, ry), 1.0, 0.0, 0
-                take_box(pw.wi, pw.wf, pw.boxes, box, e, n, ex, ey)
-            else:
-                ex, ey, trav, par, off, nb = bounce_walls(pw.walls, pw.wi, pw.wf, pw.cell_start, pw.cell_walls,
-                                                          sx, sy, rx, ry, max_bounces, trace)
-                take_box(pw.wi, pw.wf, pw.boxes, box, e, n, ex, ey)
-                for i in range(nb):
-                    hits[e, label[int(trace[5 + i])]] += 1
-                scr.contact[e, n, 0], scr.contact[e, n, 1] = trace[0], trace[1]
-                scr.before[e, n, 0], scr.before[e, n, 1] = trace[2], trace[3]
-            end[e, n, 0], end[e, n, 1] = ex, ey
-            scr.travelled[e, n] = trav
-            scr.nbs[e, n] = nb
-            bounces[e, n] += nb
-            parity = act.cpar[e, n] * par
-            offset = par * act.coff[e, n] + off
-            if not rb.mirror[n]:
-                parity, offset = 1.0, 0.0
-            if drv:
-                dst.psi[e, n] = par * psin[e, n] + off
-            sigma_out[e, n] = sigma[e, n] * parity
-            phi_out[e, n] = parity * pre[e, n] + offset
-            scr.pending[e, n] = 0
-            if nb > 0 and inside_at(free.edges, free.params, ex, ey) != 1:
-                scr.pending[e, n] = 1  # outside or undecided: the caller applies the safety rule
-                n_bounced += 1
-            else:
-                path_length[e, n] += trav
-                if not unchanged(anchor, e, n, ex, ey):
-                    refresh(ex, ey, rb.r2[n], pg, footprint, anchor, e, n, scratch, covered, visits, counts, maps,
-                            use_maps)
-    for e in range(E):
+def _make_core(klit: int):
+    """The body of the step for family ``klit`` (``-1``: the family read per group), compiled without
+    reference counting.
+
+    ``klit`` is a constant of the closure, so that the family's field folds into the unrolled RK4 and
+    the run-time branch is pruned before typing. One function per family, not one body inlined into
+    each family's function: numba's splicing of the inlined body cost about 10 s of each family's
+    first compile, half of it.
+    """
+    fixed = klit >= 0
+
+    @njit(cache=True, error_model="numpy", _nrt=False)
+    def core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
+        """One step of every robot (see the module docstring)."""
+        pw, pg, rb, gr = walls, grid, robots, groups
+        pos, theta, sigma, phi, x_in, covered, visits, footprint, anchor, bounces, path_length, counts, maps, hits = state
+        use_maps = maps.shape[2] > 0
+        end, sigma_out, phi_out, theta_out, x_out = out.pos, out.sigma, out.phi, out.theta, out.x
+        flags_out = scr.flags
+        E, N = pos.shape[0], pos.shape[1]
+        gtab, gpar, gh, A, b = gr.table, gr.params, gr.h, gr.A, gr.b
+        G = gtab.shape[0]
+        use_scale, use_turn, use_delta = act.flags[0], act.flags[1], act.flags[2]
+        flags_out[0], flags_out[1] = 0, 0
+        k, trace, scratch, step, pre, psin, box = scr.stages, scr.trace, scr.slots, scr.step, scr.pre, scr.psin, scr.box
+        label = pw.label
+        drv = dv.on[0] != 0
+        # the steps first: a non-finite one changes nothing
+        for e in range(E):
+            for n in range(N):
+                px, py = pos[e, n, 0], pos[e, n, 1]
+                if use_delta:
+                    dx, dy = act.delta[e, n, 0], act.delta[e, n, 1]
+                    pre[e, n] = phi[e, n]
+                    if drv:
+                        ln = math.hypot(dx, dy)
+                        ref = math.atan2(dy, dx) if ln > 0.0 else dst.psi[e, n]
+                        if dv.limited[n]:
+                            ps, om, vv, atl = follow(ref, dst.psi[e, n], ln / dt, dt, dv.turn[n], dv.speed[n],
+                                                     dv.half_base[n], dv.wheel[n])
+                            dst.omega[e, n], dst.v[e, n] = om, vv
+                            if atl:
+                                dst.limited_steps[e, n] += 1
+                            dx, dy = math.cos(ps) * vv * dt, math.sin(ps) * vv * dt
+                            ref = ps
+                        psin[e, n] = ref
+                else:
+                    ph = phi[e, n]
+                    th = theta[e, n]
+                    if use_turn:
+                        ph = ph + act.turn[e, n] * dt
+                        g = rb.group[n]
+                        kg = klit if fixed else gtab[g, 0]
+                        raw = _raw(kg, gpar[g], gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], x_in[e, n, 0], x_in[e, n, 1],
+                                   x_in[e, n, 2], x_in[e, n, 3])
+                        th = embed(sigma[e, n], rb.gain[n], raw, ph)
+                    pre[e, n] = ph
+                    sp = rb.speed[n] * act.scale[e, n] if use_scale else rb.speed[n]
+                    if drv:
+                        if dv.limited[n]:  # the robot's own heading follows the chaotic one (team.drive)
+                            th, om, sp, atl = follow(th, dst.psi[e, n], sp, dt, dv.turn[n], dv.speed[n], dv.half_base[n],
+                                                     dv.wheel[n])
+                            dst.omega[e, n], dst.v[e, n] = om, sp
+                            if atl:
+                                dst.limited_steps[e, n] += 1
+                        psin[e, n] = th
+                    tx = px + math.cos(th) * sp * dt
+                    ty = py + math.sin(th) * sp * dt
+                    dx, dy = tx - px, ty - py
+                if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(dx) and math.isfinite(dy)):
+                    flags_out[0] = 1
+                    return
+                step[e, n, 0], step[e, n, 1] = dx, dy
+        n_bounced = 0
+        n_walls = pw.walls.shape[0]
+        flags_out[2] = 0
         for g in range(G):
-            p = gpar[g]
-            lo, hi = gtab[g, 6], gtab[g, 7]
-            if klit >= 0:
-                ok = _advance(klit, p, gh[g], A, b, gr.rk4, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], gtab[g, 1],
-                              x_in, x_out, e, lo, hi, sigma_out, phi_out, rb.gain, theta_out, k)
-            else:
-                ok = _advance(gtab[g, 0], p, gh[g], A, b, gr.rk4, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5],
-                              gtab[g, 1], x_in, x_out, e, lo, hi, sigma_out, phi_out, rb.gain, theta_out, k)
-            if not ok:
-                flags_out[3 + g] = 0
-                flags_out[2] += 1
-    flags_out[1] = n_bounced
+            flags_out[3 + g] = 1
+        for e in range(E):
+            for n in range(N):
+                sx, sy, rx, ry = pos[e, n, 0], pos[e, n, 1], step[e, n, 0], step[e, n, 1]
+                if n_walls == 0 or in_box(box, e, n, sx, sy, sx + rx, sy + ry):
+                    ex, ey, trav, par, off, nb = sx + rx, sy + ry, free_length(rx, ry), 1.0, 0.0, 0
+                elif clear_step(pw.wi, pw.wf, pw.clear, sx, sy, sx + rx, sy + ry):
+                    ex, ey, trav, par, off, nb = sx + rx, sy + ry, free_length(rx, ry), 1.0, 0.0, 0
+                    take_box(pw.wi, pw.wf, pw.boxes, box, e, n, ex, ey)
+                else:
+                    ex, ey, trav, par, off, nb = bounce_walls(pw.walls, pw.wi, pw.wf, pw.cell_start, pw.cell_walls,
+                                                              sx, sy, rx, ry, max_bounces, trace)
+                    take_box(pw.wi, pw.wf, pw.boxes, box, e, n, ex, ey)
+                    for i in range(nb):
+                        hits[e, label[int(trace[5 + i])]] += 1
+                    scr.contact[e, n, 0], scr.contact[e, n, 1] = trace[0], trace[1]
+                    scr.before[e, n, 0], scr.before[e, n, 1] = trace[2], trace[3]
+                end[e, n, 0], end[e, n, 1] = ex, ey
+                scr.travelled[e, n] = trav
+                scr.nbs[e, n] = nb
+                bounces[e, n] += nb
+                parity = act.cpar[e, n] * par
+                offset = par * act.coff[e, n] + off
+                if not rb.mirror[n]:
+                    parity, offset = 1.0, 0.0
+                if drv:
+                    dst.psi[e, n] = par * psin[e, n] + off
+                sigma_out[e, n] = sigma[e, n] * parity
+                phi_out[e, n] = parity * pre[e, n] + offset
+                scr.pending[e, n] = 0
+                if nb > 0 and inside_at(free.edges, free.params, ex, ey) != 1:
+                    scr.pending[e, n] = 1  # outside or undecided: the caller applies the safety rule
+                    n_bounced += 1
+                else:
+                    path_length[e, n] += trav
+                    if not unchanged(anchor, e, n, ex, ey):
+                        refresh(ex, ey, rb.r2[n], pg, footprint, anchor, e, n, scratch, covered, visits, counts, maps,
+                                use_maps)
+        for e in range(E):
+            for g in range(G):
+                p = gpar[g]
+                lo, hi = gtab[g, 6], gtab[g, 7]
+                kg = klit if fixed else gtab[g, 0]
+                ok = _advance(kg, p, gh[g], A, b, gr.rk4, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], gtab[g, 1], x_in,
+                              x_out, e, lo, hi, sigma_out, phi_out, rb.gain, theta_out, k)
+                if not ok:
+                    flags_out[3 + g] = 0
+                    flags_out[2] += 1
+        flags_out[1] = n_bounced
+
+    return core
 
 
-# Each kind's step is a body compiled without reference counting (``_<kind>_core``, the kind a constant,
-# so that its field folds into the unrolled RK4) and a wrapper that takes the arrays out of the pack
-# (a struct needs the reference counting).
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _mixed_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, -1)
+# Each kind's step is its body (``_<kind>_core``, :func:`_make_core`) and a wrapper that takes the arrays
+# out of the pack (a struct needs the reference counting).
+_mixed_core = _make_core(-1)
 
 
 @njit(cache=True, error_model="numpy")
@@ -285,9 +289,7 @@ def _step_mixed(pk, dt, max_bounces, state, act, out, dst):
                  pk.drive, dst)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _lorenz_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, 0)
+_lorenz_core = _make_core(LORENZ)
 
 
 @njit(cache=True, error_model="numpy")
@@ -296,9 +298,7 @@ def _step_lorenz(pk, dt, max_bounces, state, act, out, dst):
                  pk.drive, dst)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _arnold_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, 1)
+_arnold_core = _make_core(ARNOLD)
 
 
 @njit(cache=True, error_model="numpy")
@@ -307,9 +307,7 @@ def _step_arnold(pk, dt, max_bounces, state, act, out, dst):
                  pk.drive, dst)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _rossler_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, 2)
+_rossler_core = _make_core(ROSSLER)
 
 
 @njit(cache=True, error_model="numpy")
@@ -318,9 +316,7 @@ def _step_rossler(pk, dt, max_bounces, state, act, out, dst):
                  pk.drive, dst)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _nscroll_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, 3)
+_nscroll_core = _make_core(NSCROLL)
 
 
 @njit(cache=True, error_model="numpy")
@@ -329,9 +325,7 @@ def _step_nscroll(pk, dt, max_bounces, state, act, out, dst):
                  pk.drive, dst)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _hamilton_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, 4)
+_hamilton_core = _make_core(HAMILTON)
 
 
 @njit(cache=True, error_model="numpy")
@@ -340,9 +334,7 @@ def _step_hamilton(pk, dt, max_bounces, state, act, out, dst):
                  pk.drive, dst)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _vanderpol_core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst):
-    _step_impl(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scratch, drive, dst, 5)
+_vanderpol_core = _make_core(VANDERPOL)
 
 
 @njit(cache=True, error_model="numpy")
