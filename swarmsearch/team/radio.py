@@ -92,7 +92,9 @@ def _emit(pairs, n_out, cap, e, i, j, counts):
 def _sort_small(a, k):
     """Sort ``a[:k]`` in place (insertion sort; the runs gathered from cells are short)."""
     if k > 64:
-        a[:k] = np.sort(a[:k])
+        s = np.sort(a[:k])
+        for q in range(k):  # a loop, not a[:k] = s: a broadcast assignment compiles numba's shape-error text
+            a[q] = s[q]
         return
     for p in range(1, k):
         v = a[p]
@@ -421,9 +423,12 @@ def _deliver(known, shared, work, iwork, out):
                 slot[a, q] = shared[a, q]
         iwork[I_HEAD] = (head + 1) % latency
     else:
-        work[2 + (head + filled) % latency].reshape(m, f)[:, :] = shared
+        slot = work[2 + (head + filled) % latency].reshape(m, f)
+        for a in range(m):
+            for q in range(f):
+                slot[a, q] = shared[a, q]
+                out[a, q] = known[a, q]
         iwork[I_FILLED] = filled + 1
-        out[:, :] = known
 
 
 @njit(cache=True, error_model="numpy")
