@@ -155,11 +155,12 @@ def _make_core(klit: int):
     ``klit`` is a constant of the closure, so that the family's field folds into the unrolled RK4 and
     the run-time branch is pruned before typing. One function per family, not one body inlined into
     each family's function: numba's splicing of the inlined body cost about 10 s of each family's
-    first compile, half of it.
+    first compile, half of it. Each family's function has a name of its own (``_core_<klit>``), so that
+    it has its own file in numba's disk cache: processes that compile different families at once do
+    not overwrite one another's index.
     """
     fixed = klit >= 0
 
-    @njit(cache=True, error_model="numpy", _nrt=False)
     def core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
         """One step of every robot (see the module docstring)."""
         pw, pg, rb, gr = walls, grid, robots, groups
@@ -275,7 +276,8 @@ def _make_core(klit: int):
                     flags_out[2] += 1
         flags_out[1] = n_bounced
 
-    return core
+    core.__name__ = core.__qualname__ = f"_core_{klit if klit >= 0 else 'mixed'}"
+    return njit(cache=True, error_model="numpy", _nrt=False)(core)
 
 
 # Each kind's step is its body (``_<kind>_core``, :func:`_make_core`) and a wrapper that takes the arrays
