@@ -25,6 +25,7 @@ __all__ = [
     "lorenz",
     "arnold",
     "rossler",
+    "scroll_segment",
     "scroll_h1",
     "nscroll",
     "henon_heiles",
@@ -59,6 +60,17 @@ def rossler(p, y0, y1, y2, y3):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def scroll_segment(p, a):
+    """The segment ``k`` of the n-double scroll row ``p`` that holds ``a = |x|``: ``c_k <= a < c_{k+1}``
+    (``c_0 = 0``; at a breakpoint, the outer segment). Its slope is ``p[3 + k]``."""
+    n_seg = int(p[2])
+    k = 0
+    while k < n_seg - 1 and p[3 + n_seg + k] <= a:
+        k += 1
+    return k
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def scroll_h1(p, x):
     """The piecewise-linear characteristic ``h(x)`` of the n-double scroll row ``p``.
 
@@ -75,9 +87,7 @@ def scroll_h1(p, x):
     """
     n_seg = int(p[2])
     a = abs(x)
-    k = 0
-    while k < n_seg - 1 and p[3 + n_seg + k] <= a:
-        k += 1
+    k = scroll_segment(p, a)
     sgn = 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
     return sgn * (p[3 + 3 * n_seg - 1 + k] + p[3 + k] * (a - p[3 + 2 * n_seg - 1 + k]))
 

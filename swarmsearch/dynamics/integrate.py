@@ -22,6 +22,7 @@ __all__ = [
     "step",
     "integrate",
     "check_finite",
+    "blowup_error",
     "max_stable_dt",
     "BOUND",
 ]
@@ -212,10 +213,15 @@ def check_finite(x: np.ndarray, *, system_name: str, dt: Any, t: float, integrat
     with np.errstate(invalid="ignore"):
         ok = bool(np.all(np.abs(x) < BOUND))
     if not ok:
-        dt_text = f"{float(dt):g}" if np.ndim(dt) == 0 else f"up to {float(np.max(dt)):g}"
-        raise IntegrationError(
-            f"{system_name}: state became non-finite at t={t:g}, step size dt={dt_text} too large for {integrator}?"
-        )
+        raise blowup_error(system_name=system_name, dt=dt, t=t, integrator=integrator)
+
+
+def blowup_error(*, system_name: str, dt: Any, t: float, integrator: str = "the integrator") -> IntegrationError:
+    """The error of :func:`check_finite`: the state left ``|x| < BOUND`` at time ``t``."""
+    dt_text = f"{float(dt):g}" if np.ndim(dt) == 0 else f"up to {float(np.max(dt)):g}"
+    return IntegrationError(
+        f"{system_name}: state became non-finite at t={t:g}, step size dt={dt_text} too large for {integrator}?"
+    )
 
 
 def integrate(

@@ -6,8 +6,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import SwarmsearchError
-from .integrate import check_finite, get_tableau, integrate, step
+from ..errors import OscillatorError, SwarmsearchError
+from .integrate import blowup_error, check_finite, get_tableau, integrate, step
 
 __all__ = ["lyapunov_spectrum", "kaplan_yorke_dimension", "classify", "CHAOS_TOL"]
 
@@ -33,6 +33,12 @@ def lyapunov_spectrum(
     Jacobian). Every ``renorm_every`` steps ``Q = Q' R`` is factorised, ``log |R_ii|`` is
     accumulated and ``Q'`` replaces ``Q``. The exponents are the accumulated logs divided
     by the elapsed time ``t_total`` (after a transient of ``t_transient`` on the state only).
+
+    Built-in systems (the families with a compiled field, and coupled networks) run the compiled
+    loop of :mod:`swarmsearch.dynamics.benettin`: the same state trajectory to the last bit, the
+    tangent vectors re-orthonormalised by Gram-Schmidt. Any other system (a user's own, or a
+    subclass that replaces ``deriv`` or ``jacobian``) runs this loop in numpy with its own
+    ``deriv`` and ``jacobian``, about a thousand times slower.
 
     Args:
         system: an oscillator (``dim``, ``deriv``, ``jacobian``, ``initial``, ``name``).
@@ -66,9 +72,12 @@ def lyapunov_spectrum(
         raise SwarmsearchError(f"{system.name}: renorm_every must be >= 1, got {renorm_every}")
 
     n_tr = int(round(t_transient / dt))
+    n_blocks = max(1, int(round(t_total / (dt * renorm))))
+    compiled = _compiled_tangent(system)
+    if compiled is not None:
+        return _spectrum_compiled(compiled, system, x, dt, tab, k, n_tr, n_blocks, renorm, t_transient)
     if n_tr:
         x = integrate(system.deriv, x, dt, n_tr, tab, every=n_tr, system_name=system.name)[-1]
-    n_blocks = max(1, int(round(t_total / (dt * renorm))))
 
     lead = x.shape[:-1]
     y = np.empty(lead + (dim, 1 + k))
@@ -95,6 +104,57 @@ def lyapunov_spectrum(
                 check_finite(y, system_name=system.name, dt=dt, t=t_transient + (block + 1) * renorm * dt, integrator=tab.name)
                 check_finite(sums, system_name=system.name, dt=dt, t=t_transient + (block + 1) * renorm * dt, integrator=tab.name)
     spectrum = sums / (n_blocks * renorm * dt)
+    return -np.sort(-spectrum, axis=-1)
+
+
+def _compiled_tangent(system: Any) -> tuple[Any, tuple] | None:
+    """``(kernel, args)`` of the compiled Benettin loop for a built-in system, ``None`` for another.
+
+    A coupled network (``pack_network``) takes :func:`~swarmsearch.dynamics.benettin.network_spectrum`, a
+    family with a compiled field (``pack``, at most four components) takes
+    :func:`~swarmsearch.dynamics.benettin.family_spectrum`; anything else integrates through its own
+    ``deriv`` and ``jacobian`` in numpy.
+    """
+    from .oscillators.base import System, pack
+
+    if not isinstance(system, System):
+        return None
+    cls = type(system)
+    if hasattr(system, "pack_network"):
+        owner = next(c for c in cls.__mro__ if "pack_network" in vars(c))
+        if cls.deriv is not owner.deriv or cls.jacobian is not owner.jacobian:
+            return None
+        from .benettin import network_spectrum
+        from .network import tangent_args
+
+        return network_spectrum, tangent_args(system.pack_network(), system.dim // 3)
+    if system.dim > 4:
+        return None
+    try:
+        kind, params = pack(system)
+    except OscillatorError:
+        return None
+    owner = next(c for c in cls.__mro__ if "pack" in vars(c))
+    if cls.jacobian is not owner.jacobian:
+        return None
+    from .benettin import family_spectrum
+
+    return family_spectrum, (int(kind), np.ascontiguousarray(params, dtype=float), np.zeros((4, 4)))
+
+
+def _spectrum_compiled(compiled: tuple[Any, tuple], system: Any, x: np.ndarray, dt: float, tab: Any, k: int,
+                       n_tr: int, n_blocks: int, renorm: int, t_transient: float) -> np.ndarray:
+    """:func:`lyapunov_spectrum` through the compiled loop (the same checks at the same steps)."""
+    kernel, args = compiled
+    lead = x.shape[:-1]
+    flat = np.ascontiguousarray(x.reshape(-1, system.dim))
+    sums = np.empty((flat.shape[0], k))
+    a, b = np.ascontiguousarray(tab.a, dtype=float), np.ascontiguousarray(tab.b, dtype=float)
+    bad = kernel(args, a, b, float(dt), flat, k, n_tr, n_blocks, renorm, sums)
+    if bad >= 0:
+        t = bad * dt if bad == n_tr else t_transient + (bad - n_tr) * dt
+        raise blowup_error(system_name=system.name, dt=dt, t=t, integrator=tab.name)
+    spectrum = sums.reshape(lead + (k,)) / (n_blocks * renorm * dt)
     return -np.sort(-spectrum, axis=-1)
 
 

@@ -23,8 +23,10 @@ import numpy as np
 from numba import njit
 
 from .fields import nscroll
+from .jacobians import nscroll as nscroll_jacobian
 
-__all__ = ["LAW_CODES", "coupling_rows", "network_field", "network_rk_step"]
+__all__ = ["LAW_CODES", "coupling_rows", "network_field", "network_rk_step", "network_tangent", "network_jacobian_rows",
+           "tangent_args"]
 
 #: ``[coupling] law`` values and their kernel codes.
 LAW_CODES = {"diffusive": 0, "repulsive": 1}
@@ -163,3 +165,70 @@ def network_rk_step(p, strength, comp, law, scale, edges, weights, h, A, b, x, o
         for c in range(L):
             for q in range(3):
                 out[e, c, q] = x[e, c, q] + h * y[c, q]
+
+
+@njit(cache=True, error_model="numpy")
+def network_tangent(args, y, V, f, JV):
+    """The field of one network and its action on tangent vectors: ``f = f(y)``, ``JV = J(y) V``.
+
+    ``J`` is block-diagonal in the cells (each the n-double scroll's Jacobian) plus, on row
+    ``comp`` of each cell, the derivative of the coupling with respect to the x-components:
+    ``D w`` per edge (law 0), ``-D w (1 - 2 scale d^2) exp(-scale d^2)`` (law 1).
+
+    Args:
+        args: ``(p, strength, comp, law, scale, edges, weights, J, pos, neg)``: see
+            :func:`network_field` (``weights`` ``(1, M)``), a ``(4, 4)`` and two ``(L,)`` scratches.
+        y: ``(3 L,)`` cell-major state.
+        V: ``(3 L, k)`` tangent vectors (``k`` may be 0).
+        f: ``(3 L,)``, written.
+        JV: ``(3 L, k)``, written.
+    """
+    p, strength, comp, law, scale, edges, weights, J, pos, neg = args
+    L = y.shape[0] // 3
+    _cells_field(p, strength, comp, law, scale, edges, weights, 0, y.reshape((L, 3)), f.reshape((L, 3)), pos, neg)
+    k = V.shape[1]
+    for j in range(L):
+        nscroll_jacobian(p, y[3 * j], y[3 * j + 1], y[3 * j + 2], 0.0, J)
+        for i in range(3):
+            for c in range(k):
+                JV[3 * j + i, c] = J[i, 0] * V[3 * j, c] + J[i, 1] * V[3 * j + 1, c] + J[i, 2] * V[3 * j + 2, c]
+    for c in range(k):
+        for j in range(L):
+            pos[j] = 0.0
+            neg[j] = 0.0
+        for m in range(edges.shape[0]):
+            a, b = edges[m, 0], edges[m, 1]
+            dd = V[3 * b, c] - V[3 * a, c]
+            if law == 0:
+                dflux = weights[0, m] * dd
+            else:
+                d = y[3 * b] - y[3 * a]
+                dflux = -weights[0, m] * (1.0 - 2.0 * scale * d * d) * np.exp(-scale * d * d) * dd
+            pos[a] += dflux
+            neg[b] += dflux
+        for j in range(L):
+            JV[3 * j + comp, c] += (pos[j] - neg[j]) * strength
+
+
+@njit(cache=True, error_model="numpy")
+def network_jacobian_rows(args, x, out):
+    """The dense Jacobian of one network at every row of ``x`` ``(R, 3 L)`` into ``out`` ``(R, 3 L, 3 L)``
+    (:func:`network_tangent` applied to the identity)."""
+    n = x.shape[1]
+    eye = np.zeros((n, n))
+    for i in range(n):
+        eye[i, i] = 1.0
+    f = np.empty(n)
+    for r in range(x.shape[0]):
+        network_tangent(args, x[r], eye, f, out[r])
+
+
+def tangent_args(net, cells: int) -> tuple:
+    """The ``args`` of :func:`network_tangent` for a network's compiled form (scratch arrays included).
+
+    Args:
+        net: a :class:`~swarmsearch.dynamics.oscillators.Network` with ``(1, M)`` weights.
+        cells: number of cells L.
+    """
+    return (net.params, float(net.strength), int(net.comp), int(net.law), float(net.scale), net.edges, net.weights,
+            np.zeros((4, 4)), np.empty(cells), np.empty(cells))

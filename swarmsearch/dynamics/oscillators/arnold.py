@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..kinds import KINDS
-from .base import System, compiled_deriv
+from .base import System, compiled_deriv, compiled_jacobian
 
 __all__ = ["Arnold"]
 
@@ -60,14 +60,5 @@ class Arnold(System):
         return KINDS["arnold"], np.array([self.A, self.B, self.C], dtype=float)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian, ``(..., 3) -> (..., 3, 3)`` (zero diagonal: divergence-free)."""
-        x = np.asarray(x, dtype=float)
-        s, c = np.sin(x), np.cos(x)
-        jac = np.zeros(x.shape + (3,))
-        jac[..., 0, 1] = -self.C * s[..., 1]
-        jac[..., 0, 2] = self.A * c[..., 2]
-        jac[..., 1, 0] = self.B * c[..., 0]
-        jac[..., 1, 2] = -self.A * s[..., 2]
-        jac[..., 2, 0] = -self.B * s[..., 0]
-        jac[..., 2, 1] = self.C * c[..., 1]
-        return jac
+        """Jacobian, ``(..., 3) -> (..., 3, 3)`` (zero diagonal: divergence-free; compiled, :mod:`swarmsearch.dynamics.jacobians`)."""
+        return compiled_jacobian(self, x)

@@ -18,7 +18,7 @@ import numpy as np
 
 from ...errors import OscillatorError
 
-__all__ = ["System", "as_float", "as_int", "as_float_tuple", "pack", "compiled_deriv"]
+__all__ = ["System", "as_float", "as_int", "as_float_tuple", "pack", "compiled_deriv", "compiled_jacobian"]
 
 
 def as_float(system: str, key: str, value: Any) -> float:
@@ -245,6 +245,32 @@ def compiled_deriv(system: System, x: Any) -> np.ndarray:
     if x.ndim == 0 or x.shape[-1] != packed[2]:
         raise OscillatorError(f"{system.name}: states of shape {x.shape}, expected (..., {system.dim})")
     return _evaluate()(packed[0], packed[1], x)
+
+
+def compiled_jacobian(system: System, x: Any) -> np.ndarray:
+    """The Jacobian of a built-in system through its compiled form
+    (:func:`swarmsearch.dynamics.jacobians.evaluate_jacobian`).
+
+    Args:
+        system: a system with a compiled field.
+        x: states, shape ``(..., dim)``.
+
+    Returns:
+        ``J[..., i, j] = d f_i / d x_j``, shape ``(..., dim, dim)``.
+
+    Raises:
+        OscillatorError: the last axis is not ``dim`` long.
+    """
+    packed = system.__dict__.get("_packed")
+    if packed is None:
+        packed = system.pack() + (system.dim,)
+        object.__setattr__(system, "_packed", packed)
+    x = np.asarray(x, dtype=float)
+    if x.ndim == 0 or x.shape[-1] != packed[2]:
+        raise OscillatorError(f"{system.name}: states of shape {x.shape}, expected (..., {system.dim})")
+    from ..jacobians import evaluate_jacobian
+
+    return evaluate_jacobian(packed[0], packed[1], x)
 
 
 def _evaluate():

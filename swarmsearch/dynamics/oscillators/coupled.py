@@ -11,10 +11,10 @@ import numpy as np
 
 from ...errors import OscillatorError
 from .base import as_float, as_int
-from .scroll import NScroll, scroll_dh
+from .scroll import NScroll
 
 __all__ = ["COUPLING_LAWS", "MAX_REPULSION", "Hyperchaos", "Network", "diffusive_coupling", "graph_edges", "laplacian",
-           "repulsion_bound", "repulsive_slopes"]
+           "repulsion_bound"]
 
 _GRAPHS = ("path", "ring", "complete")
 #: Coupling laws: ``diffusive`` pulls coupled cells together, ``repulsive`` keeps them apart.
@@ -126,14 +126,6 @@ def repulsion_bound(strength: float, width: float, degree: int) -> float:
     """The bound ``D * width * exp(-1/2) * degree`` of a cell's repulsive coupling term (its flux per
     edge peaks at ``|d| = width``)."""
     return float(strength) * float(width) * math.exp(-0.5) * int(degree)
-
-
-def repulsive_slopes(x: np.ndarray, edges: np.ndarray, width: float) -> np.ndarray:
-    """Per edge, the slope ``g'(d) = (1 - d^2 / l^2) exp(-d^2 / (2 l^2))`` of the repulsive law's flux
-    ``g(d) = d exp(-d^2 / (2 l^2))`` at ``d = x_i - x_j``; ``x`` ``(..., L)`` -> ``(..., M)``."""
-    d = x[..., edges[:, 0]] - x[..., edges[:, 1]]
-    q = d * d / (float(width) ** 2)
-    return (1.0 - q) * np.exp(-0.5 * q)
 
 
 class Network(NamedTuple):
@@ -295,28 +287,14 @@ class Hyperchaos(NScroll):
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
         """Jacobian, ``(..., 3 L) -> (..., 3 L, 3 L)``: block-diagonal cells plus ``-D * laplacian``
-        (repulsive law: ``+D`` times the Laplacian weighted by the slopes :func:`repulsive_slopes`)."""
+        (repulsive law: ``+D`` times the Laplacian weighted by the flux slopes
+        ``(1 - d^2 / l^2) exp(-d^2 / (2 l^2))``); the compiled :func:`swarmsearch.dynamics.network.network_tangent` applied to the identity."""
+        from ..network import network_jacobian_rows, tangent_args
+
         x = np.asarray(x, dtype=float)
-        lead, cells = x.shape[:-1], self.cells
-        xc = x.reshape(lead + (cells, 3))
-        blocks = np.zeros(lead + (cells, 3, 3))
-        blocks[..., 0, 0] = -self.alpha * scroll_dh(xc[..., 0], self._m, self._c)
-        blocks[..., 0, 1] = self.alpha
-        blocks[..., 1, 0] = 1.0
-        blocks[..., 1, 1] = -1.0
-        blocks[..., 1, 2] = 1.0
-        blocks[..., 2, 1] = -self.beta
-        eye = np.eye(cells)
-        jac = blocks[..., :, :, None, :] * eye[:, None, :, None]
-        if self.law == "diffusive":
-            jac[..., :, self._k, :, 0] -= self.strength * self._lap
-        elif len(self._edges):
-            i, j = self._edges[:, 0], self._edges[:, 1]
-            s = self.strength * repulsive_slopes(xc[..., 0], self._edges, self.width)  # (..., M)
-            lap = np.zeros(lead + (cells, cells))
-            lap[..., i, j] -= s
-            lap[..., j, i] -= s
-            np.add.at(lap, (..., i, i), s)
-            np.add.at(lap, (..., j, j), s)
-            jac[..., :, self._k, :, 0] += lap
-        return jac.reshape(lead + (3 * cells, 3 * cells))
+        if x.ndim == 0 or x.shape[-1] != self.dim:
+            raise OscillatorError(f"{self.name}: states of shape {x.shape}, expected (..., {self.dim})")
+        flat = np.ascontiguousarray(x.reshape(-1, self.dim))
+        out = np.empty((flat.shape[0], self.dim, self.dim))
+        network_jacobian_rows(tangent_args(self.pack_network(), self.cells), flat, out)
+        return out.reshape(x.shape + (self.dim,))

@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..kinds import KINDS
-from .base import System, compiled_deriv
+from .base import System, compiled_deriv, compiled_jacobian
 
 __all__ = ["HenonHeiles"]
 
@@ -87,14 +87,5 @@ class HenonHeiles(System):
         return KINDS["hamilton"], np.array([self.lam], dtype=float)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian, ``(..., 4) -> (..., 4, 4)``."""
-        x = np.asarray(x, dtype=float)
-        q1, q2 = x[..., 0], x[..., 1]
-        jac = np.zeros(x.shape + (4,))
-        jac[..., 0, 2] = 1.0
-        jac[..., 1, 3] = 1.0
-        jac[..., 2, 0] = -1.0 - 2.0 * self.lam * q2
-        jac[..., 2, 1] = -2.0 * self.lam * q1
-        jac[..., 3, 0] = -2.0 * self.lam * q1
-        jac[..., 3, 1] = -1.0 + 2.0 * self.lam * q2
-        return jac
+        """Jacobian, ``(..., 4) -> (..., 4, 4)`` (compiled, :mod:`swarmsearch.dynamics.jacobians`)."""
+        return compiled_jacobian(self, x)

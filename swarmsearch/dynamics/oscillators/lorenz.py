@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..kinds import KINDS
-from .base import System, compiled_deriv
+from .base import System, compiled_deriv, compiled_jacobian
 
 __all__ = ["Lorenz"]
 
@@ -55,16 +55,5 @@ class Lorenz(System):
         return KINDS["lorenz"], np.array([self.sigma, self.rho, self.beta], dtype=float)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian, ``(..., 3) -> (..., 3, 3)``."""
-        x = np.asarray(x, dtype=float)
-        x1, x2, x3 = x[..., 0], x[..., 1], x[..., 2]
-        jac = np.zeros(x.shape + (3,))
-        jac[..., 0, 0] = -self.sigma
-        jac[..., 0, 1] = self.sigma
-        jac[..., 1, 0] = self.rho - x3
-        jac[..., 1, 1] = -1.0
-        jac[..., 1, 2] = -x1
-        jac[..., 2, 0] = x2
-        jac[..., 2, 1] = x1
-        jac[..., 2, 2] = -self.beta
-        return jac
+        """Jacobian, ``(..., 3) -> (..., 3, 3)`` (compiled, :mod:`swarmsearch.dynamics.jacobians`)."""
+        return compiled_jacobian(self, x)

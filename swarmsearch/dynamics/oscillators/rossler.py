@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..kinds import KINDS
-from .base import System, compiled_deriv
+from .base import System, compiled_deriv, compiled_jacobian
 
 __all__ = ["Rossler"]
 
@@ -52,13 +52,5 @@ class Rossler(System):
         return KINDS["rossler"], np.array([self.a, self.b, self.c], dtype=float)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian, ``(..., 3) -> (..., 3, 3)``."""
-        x = np.asarray(x, dtype=float)
-        jac = np.zeros(x.shape + (3,))
-        jac[..., 0, 1] = -1.0
-        jac[..., 0, 2] = -1.0
-        jac[..., 1, 0] = 1.0
-        jac[..., 1, 1] = self.a
-        jac[..., 2, 0] = x[..., 2]
-        jac[..., 2, 2] = x[..., 0] - self.c
-        return jac
+        """Jacobian, ``(..., 3) -> (..., 3, 3)`` (compiled, :mod:`swarmsearch.dynamics.jacobians`)."""
+        return compiled_jacobian(self, x)

@@ -9,7 +9,7 @@ import numpy as np
 
 from ...errors import OscillatorError
 from ..kinds import KINDS
-from .base import System, as_float_tuple, as_int, compiled_deriv
+from .base import System, as_float_tuple, as_int, compiled_deriv, compiled_jacobian
 
 __all__ = ["NScroll", "Chua", "scroll_h", "scroll_h_sum", "scroll_dh", "scroll_row", "default_breakpoints"]
 
@@ -180,16 +180,8 @@ class NScroll(System):
         return KINDS["nscroll"], scroll_row(self.alpha, self.beta, self._m, self._c, self._h_knots)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian, ``(..., 3) -> (..., 3, 3)`` (``h'`` is taken one-sided at breakpoints)."""
-        x = np.asarray(x, dtype=float)
-        jac = np.zeros(x.shape + (3,))
-        jac[..., 0, 0] = -self.alpha * scroll_dh(x[..., 0], self._m, self._c)
-        jac[..., 0, 1] = self.alpha
-        jac[..., 1, 0] = 1.0
-        jac[..., 1, 1] = -1.0
-        jac[..., 1, 2] = 1.0
-        jac[..., 2, 1] = -self.beta
-        return jac
+        """Jacobian, ``(..., 3) -> (..., 3, 3)`` (``h'`` is the outer slope at a breakpoint; compiled, :mod:`swarmsearch.dynamics.jacobians`)."""
+        return compiled_jacobian(self, x)
 
 
 @dataclass(frozen=True)

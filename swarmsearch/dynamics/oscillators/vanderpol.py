@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..kinds import KINDS
-from .base import System, compiled_deriv
+from .base import System, compiled_deriv, compiled_jacobian
 
 __all__ = ["VanDerPol"]
 
@@ -54,11 +54,5 @@ class VanDerPol(System):
         return KINDS["vanderpol"], np.array([self.mu], dtype=float)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian, ``(..., 2) -> (..., 2, 2)``."""
-        x = np.asarray(x, dtype=float)
-        x1, x2 = x[..., 0], x[..., 1]
-        jac = np.zeros(x.shape + (2,))
-        jac[..., 0, 1] = 1.0
-        jac[..., 1, 0] = -2.0 * self.mu * x1 * x2 - 1.0
-        jac[..., 1, 1] = self.mu * (1.0 - x1 * x1)
-        return jac
+        """Jacobian, ``(..., 2) -> (..., 2, 2)`` (compiled, :mod:`swarmsearch.dynamics.jacobians`)."""
+        return compiled_jacobian(self, x)

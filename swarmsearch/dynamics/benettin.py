@@ -1,0 +1,169 @@
+"""The compiled Benettin / QR loop: a state and its tangent vectors advanced together, re-orthonormalised.
+
+One loop, :func:`_make_spectrum`, compiled once for each tangent map: :func:`~swarmsearch.dynamics.jacobians.family_tangent`
+(the built-in families) and :func:`~swarmsearch.dynamics.network.network_tangent` (coupled networks).
+A tangent map ``tangent(args, y, V, f, JV)`` writes the field ``f(y)`` and ``J(y) V``.
+
+The state's stages follow :func:`swarmsearch.dynamics.integrate.step` (nonzero tableau entries only,
+summed left to right), so its trajectory is the numpy loop's to the last bit; the tangent vectors
+are re-orthonormalised by modified Gram-Schmidt, whose ``|R_ii|`` are those of a QR factorisation.
+Imported on first use by :func:`swarmsearch.dynamics.lyapunov.lyapunov_spectrum`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .integrate import BOUND
+from .jacobians import family_tangent
+from .network import network_tangent
+
+__all__ = ["family_spectrum", "network_spectrum"]
+
+
+def _make_spectrum(family: bool, name: str):
+    """The Benettin loop over :func:`family_tangent` (``family``) or :func:`network_tangent`, a compiled
+    function named ``name``.
+
+    The closure holds a constant flag, not the tangent map: numba keys its disk cache by the closure's
+    contents, and a function object pickles differently in every process (the cache would never hit).
+    The branch on the flag is pruned before typing.
+    """
+
+    def spectrum(args, A, b, h, x, k, n_transient, n_blocks, renorm, sums):
+        """Lyapunov sums of every row of ``x``.
+
+        Args:
+            args: the tangent map's arguments.
+            A: ``(s, s)`` stage matrix; b: ``(s,)`` weights; h: step size.
+            x: ``(R, n)`` starts (left as they are).
+            k: number of tangent vectors (leading exponents).
+            n_transient: state-only steps first.
+            n_blocks: re-orthonormalisations; renorm: steps between them.
+            sums: ``(R, k)``, written with the sums of ``log |R_ii|``.
+
+        Returns:
+            ``-1``, or the step (counted from the start, transient included) at whose check the state,
+            a tangent vector or a sum first left ``|v| < BOUND``. The checks come where the numpy loop
+            makes them: after the transient, after every 64th block and after the last.
+        """
+        R, n = x.shape[0], x.shape[1]
+        s = b.shape[0]
+        y, yt = np.empty(n), np.empty(n)
+        V, Vt = np.empty((n, k)), np.empty((n, k))
+        ks, KV = np.empty((s, n)), np.empty((s, n, k))
+        n_steps = n_transient + n_blocks * renorm
+        for r in range(R):
+            for q in range(n):
+                y[q] = x[r, q]
+                for c in range(k):
+                    V[q, c] = 1.0 if q == c else 0.0
+            for c in range(k):
+                sums[r, c] = 0.0
+            # one call site of the step (the transient advances no tangent vector): half the compile
+            for i in range(n_steps):
+                kk = 0 if i < n_transient else k
+                if family:
+                    _rk(family_tangent, args, A, b, h, y, V[:, :kk], yt, Vt[:, :kk], ks, KV[:, :, :kk])
+                else:
+                    _rk(network_tangent, args, A, b, h, y, V[:, :kk], yt, Vt[:, :kk], ks, KV[:, :, :kk])
+                if i + 1 == n_transient and not _bounded(y, V[:, :0]):
+                    return n_transient
+                done = i + 1 - n_transient
+                if done <= 0 or done % renorm != 0:
+                    continue
+                for c in range(k):
+                    for j in range(c):
+                        dot = 0.0
+                        for q in range(n):
+                            dot += V[q, j] * V[q, c]
+                        for q in range(n):
+                            V[q, c] -= dot * V[q, j]
+                    norm = 0.0
+                    for q in range(n):
+                        norm += V[q, c] * V[q, c]
+                    norm = math.sqrt(norm)
+                    sums[r, c] += math.log(norm)
+                    for q in range(n):
+                        V[q, c] /= norm
+                block = done // renorm - 1
+                if block % 64 == 63 or block == n_blocks - 1:
+                    ok = _bounded(y, V)
+                    for c in range(k):
+                        ok = ok and abs(sums[r, c]) < BOUND
+                    if not ok:
+                        return i + 1
+        return -1
+
+    spectrum.__name__ = spectrum.__qualname__ = name
+    return njit(cache=True, error_model="numpy")(spectrum)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _rk(tangent, args, A, b, h, y, V, yt, Vt, ks, KV):
+    """One explicit Runge-Kutta step of ``(y, V)`` in place (``yt``, ``Vt``, ``ks``, ``KV`` scratch)."""
+    n, k, s = y.shape[0], V.shape[1], b.shape[0]
+    for i in range(s):
+        first = True
+        for j in range(i):
+            aij = A[i, j]
+            if aij != 0.0:
+                if first:
+                    for q in range(n):
+                        yt[q] = aij * ks[j, q]
+                        for c in range(k):
+                            Vt[q, c] = aij * KV[j, q, c]
+                    first = False
+                else:
+                    for q in range(n):
+                        yt[q] = yt[q] + aij * ks[j, q]
+                        for c in range(k):
+                            Vt[q, c] = Vt[q, c] + aij * KV[j, q, c]
+        if first:
+            tangent(args, y, V, ks[i], KV[i])
+        else:
+            for q in range(n):
+                yt[q] = y[q] + h * yt[q]
+                for c in range(k):
+                    Vt[q, c] = V[q, c] + h * Vt[q, c]
+            tangent(args, yt, Vt, ks[i], KV[i])
+    first = True
+    for i in range(s):
+        bi = b[i]
+        if bi != 0.0:
+            if first:
+                for q in range(n):
+                    yt[q] = bi * ks[i, q]
+                    for c in range(k):
+                        Vt[q, c] = bi * KV[i, q, c]
+                first = False
+            else:
+                for q in range(n):
+                    yt[q] = yt[q] + bi * ks[i, q]
+                    for c in range(k):
+                        Vt[q, c] = Vt[q, c] + bi * KV[i, q, c]
+    for q in range(n):
+        y[q] = y[q] + h * yt[q]
+        for c in range(k):
+            V[q, c] = V[q, c] + h * Vt[q, c]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _bounded(y, V):
+    """Every entry of ``y`` and ``V`` has ``|v| < BOUND`` (false for NaN)."""
+    for q in range(y.shape[0]):
+        if not abs(y[q]) < BOUND:
+            return False
+        for c in range(V.shape[1]):
+            if not abs(V[q, c]) < BOUND:
+                return False
+    return True
+
+
+#: ``family_spectrum((kind, p, J), A, b, h, x, k, n_transient, n_blocks, renorm, sums)``.
+family_spectrum = _make_spectrum(True, "family_spectrum")
+#: ``network_spectrum((p, strength, comp, law, scale, edges, weights, J, pos, neg), A, b, h, x, ...)``.
+network_spectrum = _make_spectrum(False, "network_spectrum")
