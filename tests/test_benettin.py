@@ -96,6 +96,9 @@ def test_a_blow_up_is_reported_at_the_same_time_as_by_the_numpy_loop():
     assert messages[0] == messages[1] and "t=32" in messages[0]
     with pytest.raises(IntegrationError, match=r"lorenz: state became non-finite at t=10, step size dt=0.5"):
         lyapunov_spectrum(lorenz, dt=0.5, t_transient=10, t_total=50)
+    # in a batch, the earliest blow-up over the starts (a start that never blows up comes first here)
+    with pytest.raises(IntegrationError, match=r"at t=10, "):
+        lyapunov_spectrum(lorenz, np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 20.0]]), dt=0.5, t_transient=10, t_total=50)
 
 
 def test_the_lorenz_spectrum_converges_with_the_step_at_fourth_order():

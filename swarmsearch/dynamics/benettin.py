@@ -46,9 +46,9 @@ def _make_spectrum(family: bool, name: str):
             sums: ``(R, k)``, written with the sums of ``log |R_ii|``.
 
         Returns:
-            ``-1``, or the step (counted from the start, transient included) at whose check the state,
-            a tangent vector or a sum first left ``|v| < BOUND``. The checks come where the numpy loop
-            makes them: after the transient, after every 64th block and after the last.
+            ``-1``, or the earliest step over the rows (counted from the start, transient included) at
+            whose check the state, a tangent vector or a sum left ``|v| < BOUND``. The checks come where
+            the numpy loop makes them: after the transient, after every 64th block and after the last.
         """
         R, n = x.shape[0], x.shape[1]
         s = b.shape[0]
@@ -56,6 +56,7 @@ def _make_spectrum(family: bool, name: str):
         V, Vt = np.empty((n, k)), np.empty((n, k))
         ks, KV = np.empty((s, n)), np.empty((s, n, k))
         n_steps = n_transient + n_blocks * renorm
+        first_bad = -1
         for r in range(R):
             for q in range(n):
                 y[q] = x[r, q]
@@ -71,7 +72,8 @@ def _make_spectrum(family: bool, name: str):
                 else:
                     _rk(network_tangent, args, A, b, h, y, V[:, :kk], yt, Vt[:, :kk], ks, KV[:, :, :kk])
                 if i + 1 == n_transient and not _bounded(y, V[:, :0]):
-                    return n_transient
+                    first_bad = n_transient
+                    break
                 done = i + 1 - n_transient
                 if done <= 0 or done % renorm != 0:
                     continue
@@ -95,8 +97,10 @@ def _make_spectrum(family: bool, name: str):
                     for c in range(k):
                         ok = ok and abs(sums[r, c]) < BOUND
                     if not ok:
-                        return i + 1
-        return -1
+                        if first_bad < 0 or i + 1 < first_bad:
+                            first_bad = i + 1
+                        break
+        return first_bad
 
     spectrum.__name__ = spectrum.__qualname__ = name
     return njit(cache=True, error_model="numpy")(spectrum)
