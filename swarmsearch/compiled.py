@@ -26,11 +26,22 @@ class BoundKernel:
         self.call = self.__call__
 
     def __getstate__(self) -> dict:
-        """Pickled and copied without the entry point (bound again on the first call)."""
+        """Pickled and copied without the entry point (bound again on the first call), and the kernel by
+        its import path where it has one.
+
+        numba pickles a dispatcher by value: in another process it is rebuilt as a new function whose
+        name (a closure's, such as a step body's) need not be the one its disk cache is filed under, and
+        the first call compiled the step again (about 25 s). By name, the other process imports the
+        module's own kernel, which loads from the cache.
+        """
+        func = getattr(self.dispatcher, "py_func", None)
+        module, name = getattr(func, "__module__", None), getattr(func, "__qualname__", "")
+        if module and "<" not in name and _resolve(module, name) is self.dispatcher:
+            return {"kernel": (module, name)}
         return {"dispatcher": self.dispatcher}
 
     def __setstate__(self, state: dict) -> None:
-        self.__init__(state["dispatcher"])
+        self.__init__(_resolve(*state["kernel"]) if "kernel" in state else state["dispatcher"])
 
     def __call__(self, *args):
         if self._entry is not None:
@@ -41,3 +52,13 @@ class BoundKernel:
         compiled = self.dispatcher.overloads.get(tuple(typeof(a) for a in args))
         self._entry = self.call = getattr(compiled, "entry_point", None) or self.dispatcher
         return result
+
+
+def _resolve(module: str, qualname: str):
+    """The object ``module.qualname`` (``None`` where the module has no such name)."""
+    import importlib
+
+    obj = importlib.import_module(module)
+    for part in qualname.split("."):
+        obj = getattr(obj, part, None)
+    return obj

@@ -161,6 +161,35 @@ def test_arrays_set_from_outside_keep_the_compiled_types():
     np.testing.assert_array_equal(a.visits, b.visits)
 
 
+def test_an_unpickled_simulator_steps_with_the_cached_kernels_in_a_fresh_process(tmp_path):
+    """The kernels travel by name: another process imports them and loads them from the disk cache,
+    it does not rebuild and compile them again (as numba's own pickling of a dispatcher would)."""
+    import pickle
+
+    sim = Simulator(ss.load_scenario("office"), 1, seed=2)
+    sim.step(3)  # compiled (or loaded) and filed in the cache here
+    blob = tmp_path / "sim.pkl"
+    blob.write_bytes(pickle.dumps(sim))
+    code = (
+        "import pickle, sys\n"
+        "from swarmsearch.sim.kernels import KERNELS\n"
+        f"sim = pickle.loads(open({str(blob)!r}, 'rb').read())\n"
+        "sim.step(3)\n"
+        "k = sim._kernel.dispatcher\n"
+        "assert k is KERNELS[sim.model.kind], k\n"
+        "radio = sim.comms._radio.dispatcher\n"
+        "misses = sum(sum(d.stats.cache_misses.values()) for d in (k, radio))\n"
+        "hits = sum(sum(d.stats.cache_hits.values()) for d in (k, radio))\n"
+        "print(misses, hits, sim.positions.tobytes().hex())\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    misses, hits, positions = res.stdout.split()
+    assert (int(misses), int(hits)) == (0, 2)
+    sim.step(3)
+    assert positions == sim.positions.tobytes().hex()
+
+
 def test_a_simulator_pickles_and_copies_with_its_bound_kernels():
     import copy
     import pickle
