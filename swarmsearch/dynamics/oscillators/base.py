@@ -237,14 +237,8 @@ def compiled_deriv(system: System, x: Any) -> np.ndarray:
     Raises:
         OscillatorError: the last axis is not ``dim`` long.
     """
-    packed = system.__dict__.get("_packed")
-    if packed is None:
-        packed = system.pack() + (system.dim,)
-        object.__setattr__(system, "_packed", packed)
-    x = np.asarray(x, dtype=float)
-    if x.ndim == 0 or x.shape[-1] != packed[2]:
-        raise OscillatorError(f"{system.name}: states of shape {x.shape}, expected (..., {system.dim})")
-    return _evaluate()(packed[0], packed[1], x)
+    kind, params, x = _packed_states(system, x)
+    return _evaluate()(kind, params, x)
 
 
 def compiled_jacobian(system: System, x: Any) -> np.ndarray:
@@ -261,6 +255,18 @@ def compiled_jacobian(system: System, x: Any) -> np.ndarray:
     Raises:
         OscillatorError: the last axis is not ``dim`` long.
     """
+    from ..jacobians import evaluate_jacobian
+
+    kind, params, x = _packed_states(system, x)
+    return evaluate_jacobian(kind, params, x)
+
+
+def _packed_states(system: System, x: Any) -> tuple[int, np.ndarray, np.ndarray]:
+    """The system's compiled form (packed once, kept on the instance) and ``x`` as float64 states.
+
+    Raises:
+        OscillatorError: the last axis of ``x`` is not ``dim`` long.
+    """
     packed = system.__dict__.get("_packed")
     if packed is None:
         packed = system.pack() + (system.dim,)
@@ -268,9 +274,7 @@ def compiled_jacobian(system: System, x: Any) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     if x.ndim == 0 or x.shape[-1] != packed[2]:
         raise OscillatorError(f"{system.name}: states of shape {x.shape}, expected (..., {system.dim})")
-    from ..jacobians import evaluate_jacobian
-
-    return evaluate_jacobian(packed[0], packed[1], x)
+    return packed[0], packed[1], x
 
 
 def _evaluate():
