@@ -190,6 +190,22 @@ def test_an_unpickled_simulator_steps_with_the_cached_kernels_in_a_fresh_process
     assert positions == sim.positions.tobytes().hex()
 
 
+@pytest.mark.parametrize("name", ["office", "fig8-hyperchaos-walls", "yard-team"])
+def test_an_unpickled_simulator_hands_its_kernel_arguments_of_the_same_types(name):
+    """A copy's arrays keep the types the kernel was compiled for (a read-only array is another type
+    to numba: an unpickled one is writable, so the copy would compile the step again)."""
+    import pickle
+
+    from numba import typeof
+
+    sim = Simulator(ss.load_scenario(name), 1, seed=2)
+    sim.step(2)
+    twin = pickle.loads(pickle.dumps(sim))
+    twin.step(1)
+    assert str(typeof(twin._pack)) == str(typeof(sim._pack))
+    assert str(typeof(twin.state.kernel_view())) == str(typeof(sim.state.kernel_view()))
+
+
 def test_a_simulator_pickles_and_copies_with_its_bound_kernels():
     import copy
     import pickle

@@ -122,8 +122,10 @@ def build_model(*, dt: float, max_bounces: int, arena: Arena, grid: CoverageGrid
         drive: the drive limits (:func:`swarmsearch.team.drive.build_drive`).
     """
     n = len(speed)
-    A = np.ascontiguousarray(tableau.a, dtype=float)
-    b = np.ascontiguousarray(tableau.b, dtype=float)
+    # writable copies (the tableau's own arrays are read-only): an unpickled model's arrays are
+    # writable, and a read-only array is another type to numba, so the kernel would compile again
+    A = np.array(tableau.a, dtype=float)
+    b = np.array(tableau.b, dtype=float)
     rk4 = int(is_classical_rk4(A, b))
     group = np.full(n, -1, dtype=np.int64)
     rows, pars, steps, compiled = [], [], [], []
