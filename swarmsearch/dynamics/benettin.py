@@ -20,6 +20,7 @@ from numba import njit
 from .integrate import BOUND
 from .jacobians import family_tangent
 from .network import network_tangent
+from .rk import combine
 
 __all__ = ["family_spectrum", "network_spectrum"]
 
@@ -52,9 +53,10 @@ def _make_spectrum(family: bool, name: str):
         """
         R, n = x.shape[0], x.shape[1]
         s = b.shape[0]
-        y, yt = np.empty(n), np.empty(n)
-        V, Vt = np.empty((n, k)), np.empty((n, k))
-        ks, KV = np.empty((s, n)), np.empty((s, n, k))
+        # the state and its tangent vectors in one flat array, [y (n), V (n, k) by rows], the stages alike
+        u, ut = np.empty(n + n * k), np.empty(n + n * k)
+        ks = np.empty((s, n + n * k))
+        y, V = u[:n], u[n:].reshape(n, k)
         n_steps = n_transient + n_blocks * renorm
         first_bad = -1
         for r in range(R):
@@ -66,11 +68,11 @@ def _make_spectrum(family: bool, name: str):
                 sums[r, c] = 0.0
             # one call site of the step (the transient advances no tangent vector): half the compile
             for i in range(n_steps):
-                kk = 0 if i < n_transient else k
+                m = n if i < n_transient else n + n * k
                 if family:
-                    _rk(family_tangent, args, A, b, h, y, V[:, :kk], yt, Vt[:, :kk], ks, KV[:, :, :kk])
+                    _rk(family_tangent, args, A, b, h, n, u[:m], ut[:m], ks)
                 else:
-                    _rk(network_tangent, args, A, b, h, y, V[:, :kk], yt, Vt[:, :kk], ks, KV[:, :, :kk])
+                    _rk(network_tangent, args, A, b, h, n, u[:m], ut[:m], ks)
                 if i + 1 == n_transient and not _bounded(y, V[:, :0]):
                     first_bad = n_transient
                     break
@@ -107,52 +109,16 @@ def _make_spectrum(family: bool, name: str):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _rk(tangent, args, A, b, h, y, V, yt, Vt, ks, KV):
-    """One explicit Runge-Kutta step of ``(y, V)`` in place (``yt``, ``Vt``, ``ks``, ``KV`` scratch)."""
-    n, k, s = y.shape[0], V.shape[1], b.shape[0]
+def _rk(tangent, args, A, b, h, n, u, ut, ks):
+    """One explicit Runge–Kutta step in place of ``u`` ``(m,)``, a state ``y = u[:n]`` and its tangent
+    vectors ``V = u[n:]`` by rows (``(n, (m - n) / n)``; none in the transient), the stages in the
+    rows of ``ks`` ``(s, >= m)`` (``ut`` ``(m,)`` scratch)."""
+    m, s = u.shape[0], b.shape[0]
+    kk = (m - n) // n
     for i in range(s):
-        first = True
-        for j in range(i):
-            aij = A[i, j]
-            if aij != 0.0:
-                if first:
-                    for q in range(n):
-                        yt[q] = aij * ks[j, q]
-                        for c in range(k):
-                            Vt[q, c] = aij * KV[j, q, c]
-                    first = False
-                else:
-                    for q in range(n):
-                        yt[q] = yt[q] + aij * ks[j, q]
-                        for c in range(k):
-                            Vt[q, c] = Vt[q, c] + aij * KV[j, q, c]
-        if first:
-            tangent(args, y, V, ks[i], KV[i])
-        else:
-            for q in range(n):
-                yt[q] = y[q] + h * yt[q]
-                for c in range(k):
-                    Vt[q, c] = V[q, c] + h * Vt[q, c]
-            tangent(args, yt, Vt, ks[i], KV[i])
-    first = True
-    for i in range(s):
-        bi = b[i]
-        if bi != 0.0:
-            if first:
-                for q in range(n):
-                    yt[q] = bi * ks[i, q]
-                    for c in range(k):
-                        Vt[q, c] = bi * KV[i, q, c]
-                first = False
-            else:
-                for q in range(n):
-                    yt[q] = yt[q] + bi * ks[i, q]
-                    for c in range(k):
-                        Vt[q, c] = Vt[q, c] + bi * KV[i, q, c]
-    for q in range(n):
-        y[q] = y[q] + h * yt[q]
-        for c in range(k):
-            V[q, c] = V[q, c] + h * Vt[q, c]
+        at = ut if combine(A[i], i, h, u, ks, ut, ut) else u
+        tangent(args, at[:n], at[n:].reshape(n, kk), ks[i, :n], ks[i, n:m].reshape(n, kk))
+    combine(b, s, h, u, ks, ut, u)
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from .fields import nscroll
+from .rk import combine
 from .jacobians import nscroll as nscroll_jacobian
 
 __all__ = ["LAW_CODES", "coupling_rows", "network_field", "network_rk_step", "network_tangent", "network_jacobian_rows",
@@ -115,56 +116,23 @@ def network_rk_step(p, strength, comp, law, scale, edges, weights, h, A, b, x, o
         p, strength, comp, law, scale, edges, weights: see :func:`network_field`.
         h: step size.
         A: ``(s, s)`` stage matrix; b: ``(s,)`` weights.
-        x: ``(E, L, 3)`` states at the start of the step.
-        out: ``(E, L, 3)`` the new states, written (may not be ``x``).
+        x: ``(E, L, 3)`` C-contiguous states at the start of the step.
+        out: ``(E, L, 3)`` C-contiguous, the new states, written (may not be ``x``).
     """
     E, L = x.shape[0], x.shape[1]
-    s = b.shape[0]
-    k = np.empty((s, L, 3))
-    y = np.empty((L, 3))
+    s, m = b.shape[0], 3 * L
+    k = np.empty((s, m))  # each stage's field, the cells' states flat
+    y = np.empty(m)
     pos, neg = np.empty(L), np.empty(L)
     one = weights.shape[0] == 1
     for e in range(E):
         wr = 0 if one else e
+        xe = x[e].reshape(m)
         for i in range(s):
-            first = True
-            for j in range(i):
-                aij = A[i, j]
-                if aij != 0.0:
-                    if first:
-                        for c in range(L):
-                            for q in range(3):
-                                y[c, q] = aij * k[j, c, q]
-                        first = False
-                    else:
-                        for c in range(L):
-                            for q in range(3):
-                                y[c, q] = y[c, q] + aij * k[j, c, q]
-            if first:
-                for c in range(L):
-                    for q in range(3):
-                        y[c, q] = x[e, c, q]
-            else:
-                for c in range(L):
-                    for q in range(3):
-                        y[c, q] = x[e, c, q] + h * y[c, q]
-            _cells_field(p, strength, comp, law, scale, edges, weights, wr, y, k[i], pos, neg)
-        first = True
-        for i in range(s):
-            bi = b[i]
-            if bi != 0.0:
-                if first:
-                    for c in range(L):
-                        for q in range(3):
-                            y[c, q] = bi * k[i, c, q]
-                    first = False
-                else:
-                    for c in range(L):
-                        for q in range(3):
-                            y[c, q] = y[c, q] + bi * k[i, c, q]
-        for c in range(L):
-            for q in range(3):
-                out[e, c, q] = x[e, c, q] + h * y[c, q]
+            at = y if combine(A[i], i, h, xe, k, y, y) else xe
+            _cells_field(p, strength, comp, law, scale, edges, weights, wr, at.reshape(L, 3), k[i].reshape(L, 3), pos,
+                         neg)
+        combine(b, s, h, xe, k, y, out[e].reshape(m))
 
 
 @njit(cache=True, error_model="numpy")

@@ -15,7 +15,7 @@ from numba import njit
 from .fields import field
 from .kinds import ARNOLD, HAMILTON, LORENZ, NSCROLL, ROSSLER, VANDERPOL
 
-__all__ = ["is_classical_rk4", "rk_step4", "rk4_step4", "rk_general4", "rk_step", "rk_rows"]
+__all__ = ["combine", "is_classical_rk4", "rk_step4", "rk4_step4", "rk_general4", "rk_step", "rk_rows"]
 
 
 def is_classical_rk4(a: np.ndarray, b: np.ndarray) -> bool:
@@ -32,6 +32,43 @@ def is_classical_rk4(a: np.ndarray, b: np.ndarray) -> bool:
     pattern = np.zeros((4, 4), dtype=bool)
     pattern[1, 0] = pattern[2, 1] = pattern[3, 2] = True
     return bool(a.shape == (4, 4) and np.array_equal(a != 0, pattern) and np.all(b != 0))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def combine(c, count, h, x, k, acc, out):
+    """``out = x + h (c_0 k_0 + c_1 k_1 + ...)`` over the nonzero ``c_j`` with ``j < count``, summed left
+    to right: a stage's point (``c`` row ``i`` of ``A``, ``count = i``) or the update (``c = b``,
+    ``count = s``) of a state held in one flat array (the stepper of arrays of any size:
+    :func:`swarmsearch.dynamics.network.network_rk_step`, the Benettin loop's state with its tangent
+    vectors; :func:`rk_general4` is the same law on four scalars).
+
+    Args:
+        c: ``(>= count,)`` coefficients; h: step size.
+        x: ``(m,)`` the state at the start of the step.
+        k: ``(>= count, >= m)`` the stages' derivatives (row ``j``, first ``m`` entries).
+        acc: ``(m,)`` scratch for the sum (may be ``out``, not ``x``).
+        out: ``(m,)``, written (may be ``x``).
+
+    Returns:
+        False where no coefficient is nonzero: then nothing is written (the stage is evaluated at ``x``).
+    """
+    m = x.shape[0]
+    first = True
+    for j in range(count):
+        cj = c[j]
+        if cj != 0.0:
+            if first:
+                for q in range(m):
+                    acc[q] = cj * k[j, q]
+                first = False
+            else:
+                for q in range(m):
+                    acc[q] = acc[q] + cj * k[j, q]
+    if first:
+        return False
+    for q in range(m):
+        out[q] = x[q] + h * acc[q]
+    return True
 
 
 @njit(cache=True, error_model="numpy", inline="always")
