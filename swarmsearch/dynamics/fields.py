@@ -22,6 +22,10 @@ from .kinds import ARNOLD, HAMILTON, KINDS, LORENZ, NSCROLL, ROSSLER, VANDERPOL
 
 __all__ = [
     "KINDS",
+    "load4",
+    "load_row4",
+    "store4",
+    "store_row4",
     "lorenz",
     "arnold",
     "rossler",
@@ -38,6 +42,46 @@ __all__ = [
     "evaluate",
     "evaluate_scroll_h",
 ]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def load4(x):
+    """A state ``x`` ``(d,)``, ``1 <= d <= 4``, as the four scalars the fields take (zeros past ``d``)."""
+    d = x.shape[0]
+    return x[0], x[1] if d > 1 else 0.0, x[2] if d > 2 else 0.0, x[3] if d > 3 else 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def load_row4(x, r):
+    """Row ``r`` of states ``x`` ``(R, d)`` as :func:`load4` reads a state."""
+    d = x.shape[1]
+    return x[r, 0], x[r, 1] if d > 1 else 0.0, x[r, 2] if d > 2 else 0.0, x[r, 3] if d > 3 else 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def store4(out, z0, z1, z2, z3):
+    """The first ``d`` of four scalars into ``out`` ``(d,)``."""
+    d = out.shape[0]
+    out[0] = z0
+    if d > 1:
+        out[1] = z1
+    if d > 2:
+        out[2] = z2
+    if d > 3:
+        out[3] = z3
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def store_row4(out, r, z0, z1, z2, z3):
+    """The first ``d`` of four scalars into row ``r`` of ``out`` ``(R, d)``."""
+    d = out.shape[1]
+    out[r, 0] = z0
+    if d > 1:
+        out[r, 1] = z1
+    if d > 2:
+        out[r, 2] = z2
+    if d > 3:
+        out[r, 3] = z3
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -171,20 +215,10 @@ def _field_overload(kind, p, y0, y1, y2, y3):
 @njit(cache=True, error_model="numpy", inline="always")
 def _rows(kind, p, x, out):
     """The field of family ``kind`` at every row of ``x`` ``(R, d)`` into ``out`` (``kind`` a constant per caller)."""
-    d = x.shape[1]
     for r in range(x.shape[0]):
-        y0 = x[r, 0]
-        y1 = x[r, 1] if d > 1 else 0.0
-        y2 = x[r, 2] if d > 2 else 0.0
-        y3 = x[r, 3] if d > 3 else 0.0
+        y0, y1, y2, y3 = load_row4(x, r)
         f0, f1, f2, f3 = field(kind, p, y0, y1, y2, y3)
-        out[r, 0] = f0
-        if d > 1:
-            out[r, 1] = f1
-        if d > 2:
-            out[r, 2] = f2
-        if d > 3:
-            out[r, 3] = f3
+        store_row4(out, r, f0, f1, f2, f3)
 
 
 @njit(cache=True, error_model="numpy")

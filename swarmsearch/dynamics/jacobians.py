@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .fields import field_any, scroll_segment
+from .fields import field_any, load4, load_row4, scroll_segment, store4
 from .kinds import ARNOLD, HAMILTON, LORENZ, NSCROLL, ROSSLER, VANDERPOL
 
 __all__ = ["lorenz", "arnold", "rossler", "nscroll", "henon_heiles", "vanderpol", "jacobian_any", "family_tangent", "jacobian_rows", "evaluate_jacobian"]
@@ -107,18 +107,9 @@ def family_tangent(args, y, V, f, JV):
     """
     kind, p, J = args
     d = y.shape[0]
-    y0 = y[0]
-    y1 = y[1] if d > 1 else 0.0
-    y2 = y[2] if d > 2 else 0.0
-    y3 = y[3] if d > 3 else 0.0
+    y0, y1, y2, y3 = load4(y)
     f0, f1, f2, f3 = field_any(kind, p, y0, y1, y2, y3)
-    f[0] = f0
-    if d > 1:
-        f[1] = f1
-    if d > 2:
-        f[2] = f2
-    if d > 3:
-        f[3] = f3
+    store4(f, f0, f1, f2, f3)
     k = V.shape[1]
     if k == 0:
         return
@@ -137,10 +128,7 @@ def jacobian_rows(kind, p, x, out):
     J = np.zeros((4, 4))
     d = x.shape[1]
     for r in range(x.shape[0]):
-        y0 = x[r, 0]
-        y1 = x[r, 1] if d > 1 else 0.0
-        y2 = x[r, 2] if d > 2 else 0.0
-        y3 = x[r, 3] if d > 3 else 0.0
+        y0, y1, y2, y3 = load_row4(x, r)
         jacobian_any(kind, p, y0, y1, y2, y3, J)
         for i in range(d):
             for j in range(d):

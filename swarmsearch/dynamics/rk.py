@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .fields import field
+from .fields import field, load4, load_row4, store4, store_row4
 from .kinds import ARNOLD, HAMILTON, LORENZ, NSCROLL, ROSSLER, VANDERPOL
 
 __all__ = ["combine", "is_classical_rk4", "rk_step4", "rk4_step4", "rk_general4", "rk_step", "rk_rows"]
@@ -163,19 +163,9 @@ def rk_step(kind, p, h, A, b, rk4, x, out, k):
         out: ``(d,)``, written (may be ``x``).
         k: ``(s, 4)`` scratch.
     """
-    d = x.shape[0]
-    y0 = x[0]
-    y1 = x[1] if d > 1 else 0.0
-    y2 = x[2] if d > 2 else 0.0
-    y3 = x[3] if d > 3 else 0.0
+    y0, y1, y2, y3 = load4(x)
     z0, z1, z2, z3 = rk_step4(kind, p, h, A, b, rk4, y0, y1, y2, y3, k)
-    out[0] = z0
-    if d > 1:
-        out[1] = z1
-    if d > 2:
-        out[2] = z2
-    if d > 3:
-        out[3] = z3
+    store4(out, z0, z1, z2, z3)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -193,10 +183,7 @@ def _rk_rows(kind, p, h, A, b, rk4, x, n_steps, every, out):
     for r in range(R):
         for j in range(d):
             out[0, r, j] = x[r, j]
-        y0 = x[r, 0]
-        y1 = x[r, 1] if d > 1 else 0.0
-        y2 = x[r, 2] if d > 2 else 0.0
-        y3 = x[r, 3] if d > 3 else 0.0
+        y0, y1, y2, y3 = load_row4(x, r)
         for i in range(1, n_steps + 1):
             y0, y1, y2, y3 = rk_step4(kind, p, h, A, b, rk4, y0, y1, y2, y3, k)
             if i % every == 0:
@@ -208,13 +195,7 @@ def _rk_rows(kind, p, h, A, b, rk4, x, n_steps, every, out):
                     out[t, r, 2] = y2
                 if d > 3:
                     out[t, r, 3] = y3
-        x[r, 0] = y0
-        if d > 1:
-            x[r, 1] = y1
-        if d > 2:
-            x[r, 2] = y2
-        if d > 3:
-            x[r, 3] = y3
+        store_row4(x, r, y0, y1, y2, y3)
 
 
 @njit(cache=True, error_model="numpy")
