@@ -15,7 +15,7 @@ from numba import njit
 from .fields import field, load4, load_row4, store4, store_row4
 from .kinds import ARNOLD, HAMILTON, LORENZ, NSCROLL, ROSSLER, VANDERPOL
 
-__all__ = ["combine", "is_classical_rk4", "rk_step4", "rk4_step4", "rk_general4", "rk_step", "rk_rows"]
+__all__ = ["combine", "is_classical_rk4", "rk_step4", "rk4_step4", "rk4_step4w", "rk4_weights", "rk_general4", "rk_step", "rk_rows"]
 
 
 def is_classical_rk4(a: np.ndarray, b: np.ndarray) -> bool:
@@ -72,6 +72,42 @@ def combine(c, count, h, x, k, acc, out):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def rk4_weights(A, b):
+    """The seven coefficients ``(a10, a21, a32, b0, b1, b2, b3)`` of a tableau with the sparsity of
+    classical RK4, for :func:`rk4_step4w`: read once before a loop over robots, they leave the loop's
+    body free of loads that a store might alias, so that the compiler can run it on several robots at
+    once (SIMD)."""
+    return A[1, 0], A[2, 1], A[3, 2], b[0], b[1], b[2], b[3]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def rk4_step4w(kind, p, h, w, x0, x1, x2, x3):
+    """The classical-RK4 step of :func:`rk4_step4` with the tableau's coefficients ``w`` of :func:`rk4_weights`.
+
+    Args:
+        kind, p: family code and parameter row (see :func:`swarmsearch.dynamics.fields.field`).
+        h: step size.
+        w: ``(a10, a21, a32, b0, b1, b2, b3)``.
+        x0, x1, x2, x3: the state (zeros past the family's dimension).
+
+    Returns:
+        The new state, four components.
+    """
+    a1, a2, a3, b0, b1, b2, b3 = w
+    k00, k01, k02, k03 = field(kind, p, x0, x1, x2, x3)
+    k10, k11, k12, k13 = field(kind, p, x0 + h * (a1 * k00), x1 + h * (a1 * k01), x2 + h * (a1 * k02),
+                               x3 + h * (a1 * k03))
+    k20, k21, k22, k23 = field(kind, p, x0 + h * (a2 * k10), x1 + h * (a2 * k11), x2 + h * (a2 * k12),
+                               x3 + h * (a2 * k13))
+    k30, k31, k32, k33 = field(kind, p, x0 + h * (a3 * k20), x1 + h * (a3 * k21), x2 + h * (a3 * k22),
+                               x3 + h * (a3 * k23))
+    return (x0 + h * (b0 * k00 + b1 * k10 + b2 * k20 + b3 * k30),
+            x1 + h * (b0 * k01 + b1 * k11 + b2 * k21 + b3 * k31),
+            x2 + h * (b0 * k02 + b1 * k12 + b2 * k22 + b3 * k32),
+            x3 + h * (b0 * k03 + b1 * k13 + b2 * k23 + b3 * k33))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def rk4_step4(kind, p, h, A, b, x0, x1, x2, x3):
     """The classical-RK4 step of :func:`rk_step4`, unrolled (the same operations in the same order).
 
@@ -84,19 +120,7 @@ def rk4_step4(kind, p, h, A, b, x0, x1, x2, x3):
     Returns:
         The new state, four components.
     """
-    a1, a2, a3 = A[1, 0], A[2, 1], A[3, 2]
-    k00, k01, k02, k03 = field(kind, p, x0, x1, x2, x3)
-    k10, k11, k12, k13 = field(kind, p, x0 + h * (a1 * k00), x1 + h * (a1 * k01), x2 + h * (a1 * k02),
-                               x3 + h * (a1 * k03))
-    k20, k21, k22, k23 = field(kind, p, x0 + h * (a2 * k10), x1 + h * (a2 * k11), x2 + h * (a2 * k12),
-                               x3 + h * (a2 * k13))
-    k30, k31, k32, k33 = field(kind, p, x0 + h * (a3 * k20), x1 + h * (a3 * k21), x2 + h * (a3 * k22),
-                               x3 + h * (a3 * k23))
-    b0, b1, b2, b3 = b[0], b[1], b[2], b[3]
-    return (x0 + h * (b0 * k00 + b1 * k10 + b2 * k20 + b3 * k30),
-            x1 + h * (b0 * k01 + b1 * k11 + b2 * k21 + b3 * k31),
-            x2 + h * (b0 * k02 + b1 * k12 + b2 * k22 + b3 * k32),
-            x3 + h * (b0 * k03 + b1 * k13 + b2 * k23 + b3 * k33))
+    return rk4_step4w(kind, p, h, rk4_weights(A, b), x0, x1, x2, x3)
 
 
 @njit(cache=True, error_model="numpy", inline="always")

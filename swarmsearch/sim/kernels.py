@@ -33,7 +33,7 @@ from numba import njit
 
 from ..dynamics.fields import field
 from ..dynamics.kinds import ARNOLD, HAMILTON, LORENZ, NSCROLL, ROSSLER, VANDERPOL
-from ..dynamics.rk import rk4_step4, rk_general4
+from ..dynamics.rk import rk4_step4w, rk4_weights, rk_general4
 from ..team.drive import follow
 from ..team.heading import embed, raw_angle
 from ..world.cover import cover_robot, refresh, unchanged
@@ -44,6 +44,10 @@ __all__ = ["KERNELS", "STATE_DIM", "Scratch", "StepActions", "StepOut", "cover_b
 
 #: Width of the packed oscillator state of every robot.
 STATE_DIM = 4
+
+#: The least robots of a group stepped several at once (below it, copying the states costs more than
+#: the SIMD step saves).
+LANES_MIN = 8
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -59,14 +63,32 @@ def _raw(kind, p, mode, index, pi, pj, x0, x1, x2, x3):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _advance(kind, p, h, A, b, rk4, mode, index, pi, pj, d, x_in, x_out, e, lo, hi, sigma_out, phi_out, gain,
-             theta_out, k):
+             theta_out, k, lanes):
     """One Runge–Kutta step of robots ``lo..hi-1`` of env ``e`` (one group: family ``kind``, parameter row
     ``p``) and their new headings; returns False where a state became non-finite. The tableau's path
-    is chosen once for the group (a call per robot to the general path would cost more than the law)."""
+    is chosen once for the group (a call per robot to the general path would cost more than the law).
+
+    On the classical-RK4 path, for a group of at least :data:`LANES_MIN` robots, the states are copied
+    into the rows of ``lanes[0]`` (``lanes`` ``(2, 4, N)``, robot ``lo + j`` in column ``j``) and stepped
+    into ``lanes[1]`` by a loop whose body holds nothing but the law, which the compiler runs on several
+    robots at once (SIMD): the same operations on each robot, so the same bits."""
     ok = True
+    src, dst = lanes[0], lanes[1]
+    w = rk4_weights(A, b) if rk4 else (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    simd = rk4 and hi - lo >= LANES_MIN
+    if simd:
+        for j in range(hi - lo):
+            n = lo + j
+            src[0, j], src[1, j], src[2, j], src[3, j] = x_in[e, n, 0], x_in[e, n, 1], x_in[e, n, 2], x_in[e, n, 3]
+        for j in range(hi - lo):  # from 0: a loop from a start known only at run time is not vectorized
+            dst[0, j], dst[1, j], dst[2, j], dst[3, j] = rk4_step4w(kind, p, h, w, src[0, j], src[1, j], src[2, j],
+                                                                    src[3, j])
     for n in range(lo, hi):
-        if rk4:
-            y0, y1, y2, y3 = rk4_step4(kind, p, h, A, b, x_in[e, n, 0], x_in[e, n, 1], x_in[e, n, 2], x_in[e, n, 3])
+        if simd:
+            j = n - lo
+            y0, y1, y2, y3 = dst[0, j], dst[1, j], dst[2, j], dst[3, j]
+        elif rk4:
+            y0, y1, y2, y3 = rk4_step4w(kind, p, h, w, x_in[e, n, 0], x_in[e, n, 1], x_in[e, n, 2], x_in[e, n, 3])
         else:
             y0, y1, y2, y3 = rk_general4(kind, p, h, A, b, x_in[e, n, 0], x_in[e, n, 1], x_in[e, n, 2],
                                          x_in[e, n, 3], k)
@@ -127,7 +149,8 @@ class Scratch(NamedTuple):
         step: ``(E, N, 2)`` each robot's step before the mirror mapping [m]; pre: ``(E, N)`` its heading
             offset before it; psin: ``(E, N)`` (``(0, 0)`` without drive limits) a limited robot's own
             heading before it;
-        stages: ``(s, 4)`` Runge–Kutta stages; trace: ``(6 + max_bounces,)`` a bounce's record;
+        stages: ``(s, 4)`` Runge–Kutta stages; lanes: ``(2, 4, N)`` the oscillator states of an env as
+            rows, before and after a classical-RK4 step; trace: ``(6 + max_bounces,)`` a bounce's record;
         slots: ``(S,)`` int, a footprint being made;
         box: ``(E, N, 4)`` each robot's clear rectangle (:func:`swarmsearch.world.mirror.in_box`; a
             cache, empty at first).
@@ -143,6 +166,7 @@ class Scratch(NamedTuple):
     pre: np.ndarray
     psin: np.ndarray
     stages: np.ndarray
+    lanes: np.ndarray
     trace: np.ndarray
     slots: np.ndarray
     box: np.ndarray
@@ -270,7 +294,7 @@ def _make_core(klit: int):
                 lo, hi = gtab[g, 6], gtab[g, 7]
                 kg = klit if fixed else gtab[g, 0]
                 ok = _advance(kg, p, gh[g], A, b, gr.rk4, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], gtab[g, 1], x_in,
-                              x_out, e, lo, hi, sigma_out, phi_out, rb.gain, theta_out, k)
+                              x_out, e, lo, hi, sigma_out, phi_out, rb.gain, theta_out, k, scr.lanes)
                 if not ok:
                     flags_out[3 + g] = 0
                     flags_out[2] += 1

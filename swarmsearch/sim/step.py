@@ -39,7 +39,8 @@ def new_scratch(model: Model, n_envs: int) -> Scratch:
                    before=np.zeros((E, N, 2)), pending=np.zeros((E, N), dtype=np.uint8),
                    flags=np.zeros(3 + model.groups.table.shape[0], dtype=np.int64), step=np.zeros((E, N, 2)),
                    pre=np.zeros((E, N)), psin=np.zeros((E, N) if drive else (0, 0)),
-                   stages=np.zeros((max(model.groups.b.shape[0], 1), 4)), trace=np.zeros(6 + model.max_bounces),
+                   stages=np.zeros((max(model.groups.b.shape[0], 1), 4)), lanes=np.zeros((2, 4, N)),
+                   trace=np.zeros(6 + model.max_bounces),
                    slots=np.zeros(model.grid.offsets.shape[0] ** 2, dtype=np.int64),
                    box=np.tile([np.inf, -np.inf, np.inf, -np.inf], (E, N, 1)))
 
