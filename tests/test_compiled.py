@@ -218,3 +218,32 @@ def test_a_simulator_pickles_and_copies_with_its_bound_kernels():
         twin.step(20)
         np.testing.assert_array_equal(twin.positions, sim.positions)
         np.testing.assert_array_equal(twin.known, sim.known)
+
+
+@pytest.mark.parametrize("family", ["lorenz", "arnold", "rossler", "chua", "nscroll", "hamilton"])
+def test_a_group_stepped_several_robots_at_once_has_the_bits_of_one_robot_stepped_alone(family):
+    """A group of at least ``LANES_MIN`` robots takes the SIMD Runge-Kutta step; each robot's new state
+    is that of the scalar classical-RK4 step of it alone, bit for bit."""
+    from numba import njit
+
+    from swarmsearch.dynamics.rk import rk4_step4
+    from swarmsearch.sim.kernels import LANES_MIN
+
+    @njit
+    def alone(kind, p, h, A, b, x):
+        return rk4_step4(kind, p, h, A, b, x[0], x[1], x[2], x[3])
+
+    count = LANES_MIN + 3  # and a remainder past a multiple of the vector width
+    scenario = ss.load_scenario("open-square", robots__0__count=count, robots__0__oscillator=family,
+                                robots__0__params=None, robots__0__state=None, robots__0__state_jitter=0.3)
+    sim = Simulator(scenario, 2, seed=3)
+    groups = sim.model.groups
+    assert groups.rk4 and groups.table.shape[0] == 1 and groups.table[0, 7] - groups.table[0, 6] == count
+    kind, p, h = int(groups.table[0, 0]), groups.params[0], float(groups.h[0])
+    for _ in range(3):
+        before = sim.state.x.copy()
+        sim.step()
+        want = np.array([[alone(kind, p, h, groups.A, groups.b, before[e, n]) for n in range(count)]
+                         for e in range(2)])
+        assert np.unique(before[..., 0]).size == 2 * count  # every robot its own state
+        np.testing.assert_array_equal(sim.state.x, want)
