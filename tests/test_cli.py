@@ -130,3 +130,22 @@ def test_the_readme_main_job_shows_the_mission(tmp_path):
     # the run is drawn: the end differs from the start over a good part of the picture (covered ground)
     assert first.shape == last.shape and (np.abs(first - last).sum(axis=-1) > 30).mean() > 0.2
     assert f"wrote {run / 'trajectory.npz'}, {run / 'summary.json'}, {png}, {gif}" in out
+
+
+def test_the_run_picture_states_how_many_targets_were_found():
+    """The title of ``--plot``'s figure counts the targets found in the drawn env, as the report does;
+    a scenario without targets says nothing of them."""
+    import swarmsearch as ss
+    from swarmsearch.environment.render import plot_run
+
+    sim = ss.Simulator(ss.load_scenario("yard-team"), 1, seed=0)
+    seen = []
+    for _ in range(2):
+        title = plot_run(sim, None).axes[0].get_title()
+        assert title.startswith(f"yard-team  t = {sim.time:.0f} s  coverage {sim.coverage[0]:.1%}")
+        assert title.endswith(f"  targets found {int(sim.found[0].sum())}/3")
+        seen.append(int(sim.found[0].sum()))
+        sim.step(int(round(70.0 / sim.dt)))
+    assert seen[0] == 0 and seen[1] > 0
+    plain = ss.Simulator(ss.load_scenario("open-square"), 1, seed=0)
+    assert "targets" not in plot_run(plain, None).axes[0].get_title()

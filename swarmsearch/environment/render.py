@@ -105,7 +105,8 @@ def plot_run(sim: "Simulator", traj: "Trajectory | None", path=None, env: int = 
         traj: recorded trajectory (``None``: robots only).
         path: PNG path to save; ``None`` returns the figure.
         env: which env to draw.
-        title: figure title (default: the scenario name).
+        title: figure title (default: the scenario name, the time, the coverage and, with targets, how
+            many were found).
         links: draw the communication links of the last step.
     """
     plt = _plt()
@@ -121,7 +122,11 @@ def plot_run(sim: "Simulator", traj: "Trajectory | None", path=None, env: int = 
     ax.scatter(sim.positions[env, :, 0], sim.positions[env, :, 1], s=18, c=colours, edgecolors="black", zorder=6)
     if sim.arena.unbounded and traj is not None:
         frame_path(ax, sim, traj, env)
-    ax.set_title(title or f"{sim.scenario.name}  t = {sim.time:.0f} s  coverage {sim.coverage[env]:.1%}", fontsize=10)
+    if title is None:
+        title = f"{sim.scenario.name}  t = {sim.time:.0f} s  coverage {sim.coverage[env]:.1%}"
+        if sim.discovery.n_targets:
+            title += f"  targets found {int(sim.found[env].sum())}/{sim.discovery.n_targets}"
+    ax.set_title(title, fontsize=10)
     fig.tight_layout()
     if path is None:
         return fig
