@@ -41,6 +41,7 @@ __all__ = [
     "scroll_h_rows",
     "evaluate",
     "evaluate_scroll_h",
+    "over_rows",
 ]
 
 
@@ -275,6 +276,27 @@ def scroll_h_rows(p, x, out):
         out[r] = scroll_h1(p, x[r])
 
 
+def over_rows(rows, params: np.ndarray, x, item_ndim: int, out_item: tuple[int, ...]) -> np.ndarray:
+    """A compiled row function over any leading axes of ``x`` (numpy in, numpy out).
+
+    Args:
+        rows: ``rows(params, flat, out)``, ``flat`` ``(R, *item)`` into ``out`` ``(R, *out_item)``.
+        params: its parameter row ``(P,)`` float64.
+        x: ``(..., *item)``, where ``item`` is the last ``item_ndim`` axes.
+        item_ndim: the number of trailing axes of one item of ``x``.
+        out_item: the shape of one item of the result.
+
+    Returns:
+        ``(..., *out_item)``.
+    """
+    x = np.asarray(x, dtype=float)
+    lead = x.shape[:x.ndim - item_ndim]
+    flat = np.ascontiguousarray(x.reshape((-1,) + x.shape[x.ndim - item_ndim:]))
+    out = np.empty((flat.shape[0],) + tuple(out_item))
+    rows(params, flat, out)
+    return out.reshape(lead + tuple(out_item))
+
+
 def evaluate(kind: int, params: np.ndarray, x: np.ndarray) -> np.ndarray:
     """The field of family ``kind`` over any leading axes (numpy in, numpy out).
 
@@ -286,21 +308,10 @@ def evaluate(kind: int, params: np.ndarray, x: np.ndarray) -> np.ndarray:
     Returns:
         ``f(x)``, shape ``(..., d)``.
     """
-    x = np.asarray(x, dtype=float)
-    if x.ndim == 2 and x.flags.c_contiguous:
-        out = np.empty(x.shape)
-        ROWS_BY_KIND[kind](params, x, out)
-        return out
-    flat = np.ascontiguousarray(x.reshape(-1, x.shape[-1]))
-    out = np.empty(flat.shape)
-    ROWS_BY_KIND[kind](params, flat, out)
-    return out.reshape(x.shape)
+    d = np.shape(x)[-1]
+    return over_rows(ROWS_BY_KIND[kind], params, x, 1, (d,))
 
 
 def evaluate_scroll_h(params: np.ndarray, x: np.ndarray) -> np.ndarray:
     """``h(x)`` of the n-double scroll row ``params`` elementwise, any shape."""
-    x = np.asarray(x, dtype=float)
-    flat = np.ascontiguousarray(x.reshape(-1))
-    out = np.empty_like(flat)
-    scroll_h_rows(params, flat, out)
-    return out.reshape(x.shape)
+    return over_rows(scroll_h_rows, params, x, 0, ())

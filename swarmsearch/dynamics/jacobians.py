@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .fields import field_any, load4, load_row4, scroll_segment, store4
+from .fields import field_any, load4, load_row4, over_rows, scroll_segment, store4
 from .kinds import ARNOLD, HAMILTON, LORENZ, NSCROLL, ROSSLER, VANDERPOL
 
 __all__ = ["lorenz", "arnold", "rossler", "nscroll", "henon_heiles", "vanderpol", "jacobian_any", "family_tangent", "jacobian_rows", "evaluate_jacobian"]
@@ -146,9 +146,5 @@ def evaluate_jacobian(kind: int, params: np.ndarray, x: np.ndarray) -> np.ndarra
     Returns:
         ``J[..., i, j] = d f_i / d x_j``, shape ``(..., d, d)``.
     """
-    x = np.asarray(x, dtype=float)
-    d = x.shape[-1]
-    flat = np.ascontiguousarray(x.reshape(-1, d))
-    out = np.empty((flat.shape[0], d, d))
-    jacobian_rows(kind, params, flat, out)
-    return out.reshape(x.shape + (d,))
+    d = np.shape(x)[-1]
+    return over_rows(lambda p, flat, out: jacobian_rows(kind, p, flat, out), params, x, 1, (d, d))
