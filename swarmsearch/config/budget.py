@@ -37,6 +37,8 @@ LIMITS: dict[str, float] = {
     "edges": 1e5,           # wall edges of the arena (polygon sides; a circle or VDP disk is 64 of them)
     "bounces": 1e3,         # sim.max_bounces (the step's trace holds one entry per reflection)
     "vdp_mu": 100.0,        # mu of a VDP target or obstacle (its limit cycle is integrated at setup)
+    "patrol_points": 1e5,   # points of interest of [patrol] (a list, or the free cells of "cells")
+    "waypoints": 1e4,       # waypoints of one transit target
 }
 
 #: Sides of the polygon a disk (arena.circles, a VDP obstacle) becomes (shapely's buffer, 16 per quadrant).
@@ -82,6 +84,12 @@ def _points(sc: Scenario):
     for key in ("targets", "vdp_obstacles"):
         for i, o in enumerate(getattr(sc, key)):
             yield f"{key}[{i}].position", o.position
+    for i, t in enumerate(sc.targets):
+        for k, p in enumerate(t.motion.waypoints if t.motion is not None else ()):
+            yield f"targets[{i}].motion.waypoints[{k}]", p
+    if sc.patrol is not None and not isinstance(sc.patrol.points, str):
+        for k, p in enumerate(sc.patrol.points):
+            yield f"patrol.points[{k}]", p
 
 
 def estimate_bytes(sc: Scenario) -> dict[str, float]:
@@ -137,6 +145,20 @@ def check_budget(sc: Scenario, bad: Report) -> None:
             if o.mu > limit("vdp_mu"):
                 bad(f"{key}[{i}].mu", f"{o.mu:g}, over the limit of {limit('vdp_mu'):g} (SWARMSEARCH_MAX_VDP_MU; "
                                       "its limit cycle is integrated at setup with a step of 0.02 / mu)")
+    for i, t in enumerate(sc.targets):
+        if t.motion is not None and len(t.motion.waypoints) > limit("waypoints"):
+            bad(f"targets[{i}].motion.waypoints", f"{len(t.motion.waypoints)} waypoints, over the limit of "
+                                                  f"{limit('waypoints'):g} (SWARMSEARCH_MAX_WAYPOINTS)")
+    if sc.patrol is not None:
+        n_points = None
+        if isinstance(sc.patrol.points, str):
+            x0, y0, x1, y1 = scenario_extent(sc)
+            n_points = max(1.0, (x1 - x0) / sim.cell_size) * max(1.0, (y1 - y0) / sim.cell_size)
+        else:
+            n_points = len(sc.patrol.points)
+        if n_points > limit("patrol_points"):
+            bad("patrol.points", f"{n_points:.3g} points of interest, over the limit of {limit('patrol_points'):g} "
+                                 "(SWARMSEARCH_MAX_PATROL_POINTS)")
     n = sum(g.count for g in sc.robots)
     if n > limit("robots"):
         bad("robots.count", f"{n} robots, over the limit of {limit('robots'):g} (SWARMSEARCH_MAX_ROBOTS)")

@@ -26,13 +26,15 @@ from typing import Any, Callable
 
 import numpy as np
 import shapely
+from shapely.geometry import LineString
 from shapely.geometry import Point as ShapelyPoint
 from shapely.geometry import Polygon as ShapelyPolygon
 from shapely.geometry import box
 
 from ..errors import SwarmsearchError, did_you_mean
 from .budget import check_budget, limit, scenario_extent
-from ..schema.spec import BASELINE_PLANNERS, CELL_SYSTEMS, ArenaSpec, RobotGroupSpec, Scenario, TargetSpec, VdpObstacleSpec
+from ..schema.spec import (BASELINE_PLANNERS, CELL_SYSTEMS, PATROL_PLANNERS, ArenaSpec, RobotGroupSpec, Scenario,
+                           TargetSpec, VdpObstacleSpec)
 
 __all__ = ["Report", "check_scenario", "check_rules", "check_partial", "check_semantics", "arena_rules",
            "group_rules", "object_rules", "PLANNER_PARAMS"]
@@ -88,6 +90,28 @@ def check_rules(sc: Scenario, bad: Report) -> None:
     for key in ("targets", "vdp_obstacles"):
         for i, o in enumerate(getattr(sc, key)):
             object_rules(key, i, o, bad)
+    patrol_rules(sc, bad)
+
+
+def patrol_rules(sc: Scenario, bad: Report) -> None:
+    """Patrol planners against ``[patrol]``, intruders against the horizon."""
+    for i, g in enumerate(sc.robots):
+        if g.oscillator in PATROL_PLANNERS and sc.patrol is None:
+            bad(f"robots[{i}].oscillator", f"{g.oscillator} patrols the points of interest: needs a [patrol] table")
+    duration = sc.sim.duration
+    if sc.patrol is not None and sc.patrol.warmup >= duration:
+        bad("patrol.warmup", f"{sc.patrol.warmup:g} s leaves nothing of the {duration:g} s run to measure")
+    agents = 0
+    for i, it in enumerate(sc.intruders):
+        f = f"intruders[{i}]"
+        if it.strategy != "agent" and it.dwell >= duration:
+            bad(f"{f}.dwell", f"{it.dwell:g} s is not shorter than the run (sim.duration = {duration:g} s)")
+        if it.strategy == "watching" and it.watch + it.dwell >= duration:
+            bad(f"{f}.watch", f"watch + dwell = {it.watch + it.dwell:g} s is not shorter than the run "
+                              f"(sim.duration = {duration:g} s)")
+        agents += it.strategy == "agent"
+    if agents > 1:
+        bad("intruders", f"{agents} entries with strategy = 'agent': give one, with its count")
 
 
 def check_partial(data: Any, bad: Report) -> None:
@@ -157,9 +181,21 @@ def group_rules(i: int, g: RobotGroupSpec, bad: Report) -> None:
 
 
 def object_rules(key: str, i: int, o: TargetSpec | VdpObstacleSpec, bad: Report) -> None:
-    """``influence >= radius``."""
+    """``influence >= radius``; a target's motion: a speed unless static, waypoints for a transit only."""
     if o.influence < o.radius:
         bad(f"{key}[{i}].influence", f"must be >= radius ({o.radius:g}), got {o.influence:g}")
+    m = getattr(o, "motion", None)
+    if m is None:
+        return
+    f = f"{key}[{i}].motion"
+    if m.kind != "static" and not m.speed > 0:
+        bad(f"{f}.speed", f"a {m.kind} target needs speed > 0, got {m.speed:g}")
+    if m.kind == "static" and m.speed > 0:
+        bad(f"{f}.speed", "a static target does not move (give a kind, or leave speed out)")
+    if m.kind == "transit" and not m.waypoints:
+        bad(f"{f}.waypoints", "a transit target needs at least one waypoint")
+    if m.kind != "transit" and m.waypoints:
+        bad(f"{f}.waypoints", f"only used with kind = 'transit', got kind = {m.kind!r}")
 
 
 def _polygon(points: tuple, field: str, bad: Report) -> None:
@@ -299,6 +335,30 @@ def _check_geometry(sc: Scenario, bad: Report) -> None:
         problem = where(o.position, with_disks=False)
         if problem:
             bad(f"vdp_obstacles[{i}].position", f"{list(o.position)} is {problem}")
+    moving = centres if centres is not None else (free if bounded else None)
+    for i, t in enumerate(sc.targets):
+        m = t.motion
+        if m is None or m.kind == "static" or moving is None:
+            continue
+        f = f"targets[{i}]"
+        if where(t.position, with_disks=True) is None and not moving.intersects(ShapelyPoint(t.position)):
+            bad(f"{f}.position", f"{list(t.position)}: a moving target starts in the robots' free space "
+                                 "(farther than the body radius from walls and obstacles)")
+        loop = (t.position, *m.waypoints, t.position)
+        for k, p in enumerate(m.waypoints):
+            if not moving.intersects(ShapelyPoint(p)):
+                bad(f"{f}.motion.waypoints[{k}]", f"{list(p)} is not in the robots' free space")
+        for k in range(len(loop) - 1):
+            leg = LineString([loop[k], loop[k + 1]])
+            if m.waypoints and leg.length > 0 and not moving.buffer(1e-9).contains(leg):
+                bad(f"{f}.motion.waypoints", f"the leg {list(loop[k])} -> {list(loop[k + 1])} crosses a wall or "
+                                             "obstacle (add a waypoint around it)")
+                break
+    if sc.patrol is not None and not isinstance(sc.patrol.points, str):
+        for k, p in enumerate(sc.patrol.points):
+            problem = where(p, with_disks=True)
+            if problem:
+                bad(f"patrol.points[{k}]", f"{list(p)} is {problem}")
 
 
 def _check_oscillators(sc: Scenario, bad: Report) -> None:

@@ -39,6 +39,12 @@ ON_FOUND: tuple[str, ...] = ("stay", "dwell", "release")
 GRAPHS: tuple[str, ...] = ("path", "ring", "complete", "comms")
 #: ``coupling.component`` values.
 COMPONENTS: tuple[str, ...] = ("x", "y")
+#: ``targets.motion.kind`` values.
+MOTION_KINDS: tuple[str, ...] = ("static", "random_walk", "levy", "transit", "evasive")
+#: ``intruders.strategy`` values, from least to most informed (``agent``: a learning agent of the env).
+INTRUDER_STRATEGIES: tuple[str, ...] = ("random", "watching", "predicting", "agent")
+#: Planners that patrol the points of interest of ``[patrol]`` (they need it).
+PATROL_PLANNERS: tuple[str, ...] = ("cyclic", "chaotic_tour")
 
 __all__ = ["CELL_SYSTEMS",
     "BASELINE_PLANNERS",
@@ -49,6 +55,12 @@ __all__ = ["CELL_SYSTEMS",
     "DriveSpec",
     "StrategySpec",
     "TargetSpec",
+    "MotionSpec",
+    "PatrolSpec",
+    "IntruderSpec",
+    "MOTION_KINDS",
+    "INTRUDER_STRATEGIES",
+    "PATROL_PLANNERS",
     "VdpObstacleSpec",
     "SearchSpec",
     "CommsSpec",
@@ -92,6 +104,14 @@ ParamValue = one_of({"integer": (Integer, lambda v: isinstance(v, int) and not i
                     "number or array of numbers")
 #: Named parameters.
 Params = dict[Text, ParamValue]
+#: A planner parameter: a number, an array of numbers, or a name (``chaotic_tour``'s ``source``).
+PlannerParamValue = one_of({"integer": (Integer, lambda v: isinstance(v, int) and not isinstance(v, bool)),
+                            "array": (Numbers, is_array),
+                            "name": (Text, is_text),
+                            "number": (Number, lambda v: True)}, "expected a number, an array of numbers or a name",
+                           "number, array of numbers or string")
+#: Named planner parameters.
+PlannerParams = dict[Text, PlannerParamValue]
 PolygonAtLeast3 = Annotated[Polygon, _at_least(3, "a polygon needs at least 3 points")]
 
 
@@ -322,8 +342,12 @@ class RobotGroupSpec:
             ``2`` or more (the paper's robot, eq. 10): a network of that many cells inside every robot,
             coupled among themselves by ``[coupling]``, the heading read from the network's state.
         drive: drive limits (``None``: the ideal robot, whose heading is the chaotic heading).
-        detection_probability: per step, the probability that the robot detects a target whose detection
-            radius it is within (1: always, the paper's sensor).
+        detection_probability: the probability that the robot detects a target within one second spent
+            inside its detection radius (1: at once, the paper's sensor); per step it is
+            ``1 - (1 - p) ** dt``, so that the find rate does not depend on ``dt``.
+        odometry_noise: drift of the position estimate [m per m travelled] that position-using planners
+            (lawnmower, cyclic, chaotic_tour, territory, frontier, sweep) steer by; chaotic oscillators
+            read no position.
         strategy: team search strategies (``None``: none; :class:`StrategySpec`).
         radius: body radius [m] (0: the paper's point robot). Walls and obstacles keep the body's centre
             this far away (the free space is shrunk once at setup); every group of a scenario has the
@@ -346,7 +370,7 @@ class RobotGroupSpec:
                                   json_schema_extra=_unit("m"))
     start: Start = Field("random", description="`\"random\"` (seeded, in free space) or `count` points in "
                                                "the free space", json_schema_extra=_unit("m"))
-    planner_params: Params = Field(default_factory=dict, description="parameters of a baseline planner")
+    planner_params: PlannerParams = Field(default_factory=dict, description="parameters of a baseline planner")
     coverage_bias: CoverageBias = 0.0
     bias_lookahead: BiasLookahead = 1.0
     bias_angle: BiasAngle = 0.8
@@ -360,11 +384,16 @@ class RobotGroupSpec:
     drive: Optional[DriveSpec] = Field(None, description="drive limits (below); absent: the ideal robot",
                                        json_schema_extra={"doc_default": "none"})
     detection_probability: Number = Field(1.0, gt=0.0, le=1.0, description="probability that the robot detects "
-                                                                           "a target it is within reach of, drawn "
-                                                                           "anew every step (seeded)")
+                                                                           "a target within one second in reach "
+                                                                           "of it (a rate: the same whatever `dt`; "
+                                                                           "seeded)")
     report_noise: Number = Field(0.0, ge=0.0, description="standard deviation of the noise on the position the "
                                                           "robot reports to the team, each axis, drawn anew every "
                                                           "step (seeded)", json_schema_extra=_unit("m"))
+    odometry_noise: Number = Field(0.0, ge=0.0, le=10.0, description="drift of the position estimate that "
+                                                                    "position-using planners steer by, per metre "
+                                                                    "travelled (0: they know the true position)",
+                                   json_schema_extra=_unit("m/m"))
     strategy: Optional[StrategySpec] = Field(None, description="team search strategies (below); absent: none",
                                              json_schema_extra={"doc_default": "none"})
 
@@ -378,6 +407,41 @@ Blend = Annotated[Literal["rising", "edge", "force", "printed"], Field(
                 "`edge` (1 at the radius), `force` (eq. 14 normalised), `printed` (as printed)")]
 Influence = Annotated[Number, Field(gt=0.0, description="radius of the field; `>= radius`",
                                     json_schema_extra=_unit("m"))]
+
+
+@spec
+class MotionSpec:
+    """How a target moves (``kind = "static"``: it does not, the paper's target).
+
+    A moving target is a point in the robots' free space: it is mirror-mapped off walls and obstacles
+    by the robots' law, so it never leaves the arena nor enters an obstacle. Its random draws come
+    from a stream of its own (:mod:`swarmsearch.targets.motion`).
+
+    Attributes:
+        kind: ``static``, ``random_walk`` (heading diffusion ``turn_noise``), ``levy`` (straight
+            flights of Lévy-distributed length, exponent ``mu``, at least ``flight_min``), ``transit``
+            (the loop start, ``waypoints``..., back to the start, at ``speed``), ``evasive`` (straight
+            away from the nearest robot within ``flee_radius``, a random walk otherwise).
+        speed: [m/s]; turn_noise: [rad/√s]; mu: Lévy exponent of the flight lengths, in (1, 3];
+        flight_min: shortest flight [m]; waypoints: ``[[x, y], ...]`` [m]; flee_radius: [m].
+    """
+
+    kind: Literal["static", "random_walk", "levy", "transit", "evasive"] = Field(
+        "static", description="`static`, `random_walk`, `levy`, `transit` or `evasive`")
+    speed: Number = Field(0.0, ge=0.0, le=1e3, description="speed of a moving target; > 0 unless static",
+                          json_schema_extra=_unit("m/s"))
+    turn_noise: Number = Field(1.0, ge=0.0, le=1e3, description="random_walk and evasive: heading diffusion "
+                                                               "(the heading's std after 1 s)",
+                               json_schema_extra=_unit("rad/sqrt(s)"))
+    mu: Number = Field(2.0, gt=1.0, le=3.0, description="levy: exponent of the flight-length density "
+                                                      "`p(l) ~ l^-mu`, `l >= flight_min`")
+    flight_min: Number = Field(1.0, gt=0.0, le=1e6, description="levy: shortest flight",
+                               json_schema_extra=_unit("m"))
+    waypoints: tuple[Point, ...] = Field((), description="transit: the points visited after `position`, in "
+                                                         "order, then back to `position`; each leg in free space",
+                                         json_schema_extra=_unit("m"))
+    flee_radius: Number = Field(3.0, gt=0.0, le=1e6, description="evasive: flees the nearest robot within it",
+                                json_schema_extra=_unit("m"))
 
 
 @spec
@@ -396,6 +460,8 @@ class TargetSpec:
     field: FieldKind = "vdp"
     mu: Mu = 1.0
     blend: Blend = "rising"
+    motion: Optional[MotionSpec] = Field(None, description="how the target moves (below); absent: static",
+                                         json_schema_extra={"doc_default": "static"})
 
 
 @spec
@@ -468,6 +534,57 @@ class CouplingSpec:
 
 Groups = Annotated[tuple[RobotGroupSpec, ...], _at_least(1, "needs at least one [[robots]] group")]
 
+PatrolPoints = one_of({"cells": (Literal["cells"], is_text),
+                       "points": (Annotated[tuple[Point, ...], _at_least(1, "needs at least one point")], is_array)},
+                      "expected \"cells\" or a list of [x, y] points", "`\"cells\"` or array of `[x, y]`")
+
+
+@spec
+class PatrolSpec:
+    """Points of interest a team patrols, and how idleness is measured (:mod:`swarmsearch.world.idleness`).
+
+    Attributes:
+        points: ``[[x, y], ...]`` in the free space, or ``"cells"``: the centre of every free coverage cell.
+        radius: a point is visited when a robot's centre is within it [m] (``None``: each robot's
+            sensor radius).
+        warmup: the first seconds, left out of the idleness metrics [s].
+    """
+
+    points: PatrolPoints = Field(description="`[[x, y], ...]` in the free space, or `\"cells\"` (every free "
+                                             "coverage cell's centre)", json_schema_extra=_unit("m"))
+    radius: Optional[Number] = Field(None, gt=0.0, le=1e6, description="visit radius around a point",
+                                     json_schema_extra={"unit": "m", "doc_default": "the sensor radius"})
+    warmup: Number = Field(0.0, ge=0.0, description="seconds left out of the metrics",
+                           json_schema_extra=_unit("s"))
+
+
+@spec
+class IntruderSpec:
+    """Intruders who strike at the patrol points and need ``dwell`` seconds there undetected
+    (:mod:`swarmsearch.world.intruders`).
+
+    Attributes:
+        strategy: ``random`` (a random point and time), ``watching`` (watches for ``watch`` seconds,
+            strikes where its record says is safest), ``predicting`` (forecasts the team from its state
+            known up to ``precision``), ``agent`` (``count`` learning agents of the PettingZoo env).
+        dwell: penetration time [s]; attempts: attempts evaluated per run; watch: [s]; precision:
+            absolute error of each known state component.
+    """
+
+    strategy: Literal["random", "watching", "predicting", "agent"] = Field(
+        description="`random`, `watching`, `predicting` or `agent`")
+    dwell: Number = Field(15.0, gt=0.0, description="penetration time: undetected this long, the intruder wins",
+                          json_schema_extra=_unit("s"))
+    attempts: Integer = Field(100, ge=1, le=100_000, description="attempts evaluated per run")
+    watch: Number = Field(100.0, gt=0.0, description="watching: how long it watches before it strikes",
+                          json_schema_extra=_unit("s"))
+    precision: Number = Field(1e-3, gt=0.0, le=1e3, description="predicting: error of every state component "
+                                                               "it knows")
+    count: Integer = Field(1, ge=1, le=64, description="agent: intruder agents in the env")
+    view_radius: Number = Field(5.0, gt=0.0, le=1e6, description="agent: how far it sees robots",
+                                json_schema_extra=_unit("m"))
+    speed: Number = Field(1.0, gt=0.0, le=1e3, description="agent: its top speed", json_schema_extra=_unit("m/s"))
+
 
 @spec
 class Scenario:
@@ -494,6 +611,8 @@ class Scenario:
     comms: CommsSpec = Field(default_factory=CommsSpec, description="communication graph")
     coupling: CouplingSpec = Field(default_factory=CouplingSpec, description="coupling of hyperchaos cells "
                                                                              "across robots")
+    patrol: Optional[PatrolSpec] = Field(None, description="points of interest to patrol; absent: no patrol")
+    intruders: tuple[IntruderSpec, ...] = Field((), description="intruders evaluated against the patrol")
     source: Optional[str] = dataclasses.field(default=None, compare=False)
 
     @property
@@ -523,6 +642,12 @@ class Scenario:
         for key, default in _LATER_COUPLING.items():  # likewise
             if d["coupling"].get(key) == default:
                 d["coupling"].pop(key)
+        for key, default in _LATER_TOP.items():
+            if d.get(key) == default:
+                d.pop(key)
+        for target in d["targets"]:
+            if target.get("motion") is None:
+                target.pop("motion", None)
         for group in d["robots"]:  # fields added since results were stored count only off their default
             for key, default in _LATER_FIELDS.items():
                 if group.get(key) == default:
@@ -533,7 +658,9 @@ class Scenario:
 #: Robot-group fields added after benchmark results were stored (keyed by the hash), with the default
 #: at which they are left out of the hash.
 _LATER_FIELDS = {"cells": 1, "radius": 0.0, "drive": None, "detection_probability": 1.0, "report_noise": 0.0,
-                 "strategy": None}
+                 "strategy": None, "odometry_noise": 0.0}
+#: Top-level tables added after benchmark results were stored, with the default left out of the hash.
+_LATER_TOP = {"patrol": None, "intruders": ()}
 #: ``[coupling]`` fields added after benchmark results were stored, with the default left out of the hash.
 _LATER_COUPLING = {"law": "diffusive", "width": 0.1}
 
