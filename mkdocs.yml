@@ -32,6 +32,7 @@ nav:
       - Communication and coupling: communication.md
       - What coupling does: coupling.md
       - Robots with bodies: bodies.md
+      - "Patrol: idleness and intruders": patrol.md
   - Paper gallery: gallery/index.md
   - Guide:
       - Scenario format: scenario-format.md

@@ -227,7 +227,7 @@ def cmd_run(args) -> int:
     # every file through a temporary file and os.replace: a full disk leaves no truncated file
     with replacing(out / "trajectory.npz") as tmp:
         np.savez_compressed(tmp, t=traj.t, positions=traj.positions, headings=traj.headings,
-                            coverage=traj.coverage, found=traj.found,
+                            coverage=traj.coverage, found=traj.found, target_positions=traj.target_positions,
                             covered=sim.covered.reshape(sim.n_envs, g.ny, g.nx),
                             free=g.free_mask.reshape(g.ny, g.nx), origin=g.origin, cell_size=g.cell_size)
     summary = run_summary(sim, seed=args.seed, record_every=every, wall_time=wall, version=__version__)
@@ -265,6 +265,26 @@ def _robot_list(robots: list[int]) -> str:
     if len(robots) > 2 and robots == list(range(robots[0], robots[-1] + 1)):
         return f"{robots[0]}-{robots[-1]}"
     return ", ".join(str(n) for n in robots)
+
+
+def _num(v, fmt: str = "{:.1f}") -> str:
+    return "–" if v is None else fmt.format(v)
+
+
+def _patrol_line(p: dict) -> str:
+    """One env's patrol metrics, one line."""
+    return (f"patrol of {len(p['points'])} points: idleness mean {_num(p['idleness_mean'])} s, worst "
+            f"{_num(p['idleness_worst'])} s; {sum(p['visits'])} visits, interval {_num(p['interval_mean'])} s, "
+            f"CV {_num(p['interval_cv'], '{:.2f}')}")
+
+
+def _intruder_text(r: dict) -> str:
+    """``watching (dwell 5 s) 3/100 = 0.03 [0.01, 0.08]``."""
+    if not r["attempts"]:
+        return f"{r['strategy']} (dwell {r['dwell']:g} s): run too short"
+    lo, hi = r["ci95"]
+    return (f"{r['strategy']} (dwell {r['dwell']:g} s) {r['detected']}/{r['attempts']} = {r['probability']:.2f} "
+            f"[{lo:.2f}, {hi:.2f}]")
 
 
 #: Envs reported one by one by ``run`` (the rest in one line; every env is in summary.json).
@@ -310,7 +330,10 @@ def _print_report(sim, s: dict, written: list[Path]) -> None:
             print(f"{head}targets found: {int(d.found[e].sum())}/{d.n_targets}")
             for k in range(d.n_targets):
                 x, y = d.centres[k]
-                what = f"    target {k} at ({x:g}, {y:g}){', hidden' if d.hidden[k] else ''}: "
+                motion = sc.targets[k].motion
+                moving = motion is not None and motion.kind != "static"
+                start = f"{motion.kind.replace('_', ' ')} from" if moving else "at"
+                what = f"    target {k} {start} ({x:g}, {y:g}){', hidden' if d.hidden[k] else ''}: "
                 if not d.found[e, k]:
                     print(what + f"not found in {s['duration']:g} s")
                     continue
@@ -318,12 +341,17 @@ def _print_report(sim, s: dict, written: list[Path]) -> None:
                 knew = int(d.known[e, :, k].sum())
                 all_knew = d.all_known_time[e, k]
                 when_all = f"all by t = {all_knew:.1f} s" if np.isfinite(all_knew) else "not all by the end"
-                print(what + f"found at t = {d.found_time[e, k]:.1f} s by robot {n} ({labels[n]}); "
+                where = "at ({:.1f}, {:.1f}) ".format(*d.found_position[e, k]) if moving else ""
+                print(what + f"found {where}at t = {d.found_time[e, k]:.1f} s by robot {n} ({labels[n]}); "
                       f"{knew}/{sim.n_robots} robots knew, {when_all}")
         by_wall = s["envs"][e]["bounces"]["by_wall"]
         walls = f" ({', '.join(f'{name} {n}' for name, n in by_wall.items())})" if len(by_wall) > 1 else ""
         print(f"{head}bounces off walls and obstacles: {int(sim.bounces[e].sum())}{walls}, "
               f"mean path length {float(sim.path_length[e].mean()):.1f} m")
+        if "patrol" in s["envs"][e]:
+            print(f"{head}{_patrol_line(s['envs'][e]['patrol'])}")
+    if s.get("intruders"):
+        print("  intruders detected: " + "; ".join(_intruder_text(r) for r in s["intruders"]))
     if sim.n_envs > REPORT_ENVS:
         print(f"  ... and {sim.n_envs - REPORT_ENVS} more envs: coverage {coverage.mean():.1%} on average "
               f"({coverage.min():.1%} to {coverage.max():.1%}); every env in summary.json")

@@ -20,7 +20,7 @@ def plain_bent_step(disc: Discovery, start, theta, speed, dt):
                                 active, blend=disc.blend)
     end = start + vel * dt
     parity, offset = np.ones(theta.shape), np.zeros(theta.shape)
-    centre = disc.centres[np.maximum(disc.search_target, 0)]
+    centre = disc.search_centre  # where each searched target was found
     s = disc.searching & (np.linalg.norm(start - centre, axis=-1) <= disc.search.radius)
     if s.any():
         e2, p, o = tg.reflect_in_disk(start[s], end[s], centre[s], np.full(int(s.sum()), disc.search.radius))
@@ -48,7 +48,10 @@ def test_the_compiled_bent_step_equals_the_public_laws(seed):
     disc.sensed[...] = rng.random(disc.sensed.shape) < 0.5
     disc.searching[...] = rng.random((E, N)) < 0.4
     disc.search_target[...] = np.where(disc.searching, rng.integers(0, disc.n_targets, (E, N)), -1)
-    near = disc.centres[np.maximum(disc.search_target, 0)] + rng.uniform(-0.8, 0.8, (E, N, 2))
+    # found where they are, or 0.3 m away (a moving target that was found there)
+    disc.search_centre[...] = disc.centres[np.maximum(disc.search_target, 0)] + \
+        np.where(rng.random((E, N, 1)) < 0.5, 0.0, rng.uniform(-0.3, 0.3, (E, N, 2)))
+    near = disc.search_centre + rng.uniform(-0.8, 0.8, (E, N, 2))
     start = np.where((disc.searching & (rng.random((E, N)) < 0.8))[..., None], near, start)
     dt = 0.8  # long steps: several reflections off the search circle in one step
     got = disc.bent_step(start, theta, speed, None, dt)

@@ -146,10 +146,11 @@ def test_packaged_target_scenarios_find_and_record_events():
 
 
 def _plain_changes(pos, centres, radii, k, sensor, known, sensed, searching, until, dwell, t):
-    """The distance tests of one observation written with plain numpy (the rules of the docs)."""
-    rel = pos[:, :, None, :] - centres[None, None, :k]
+    """The distance tests of one observation written with plain numpy (the rules of the docs); ``centres``
+    ``(E, K + O, 2)``, each env's objects."""
+    rel = pos[:, :, None, :] - centres[:, None, :k]
     within = rel[..., 0] * rel[..., 0] + rel[..., 1] * rel[..., 1] <= radii[:k] * radii[:k]
-    d = np.linalg.norm(pos[:, :, None, :] - centres[None, None, k:], axis=-1)
+    d = np.linalg.norm(pos[:, :, None, :] - centres[:, None, k:], axis=-1)
     rim = d <= radii[None, None, k:] + sensor[None, :, None]
     ended = searching & (until <= t + 1e-12) if dwell else np.zeros_like(searching)
     return within & ~known, rim & ~sensed, ended
@@ -162,8 +163,8 @@ def test_the_compiled_distance_tests_equal_plain_numpy(seed):
     rng = np.random.default_rng(seed)
     E, N, K, O = 3, 9, 2 + seed % 3, seed % 4
     pos = rng.uniform(0, 10, size=(E, N, 2))
-    centres = rng.uniform(0, 10, size=(K + O, 2))
-    centres[0] = pos[0, 0] + [0.5, 0.0]  # one robot exactly at the radius below
+    centres = rng.uniform(0, 10, size=(E, K + O, 2))  # each env's own (targets move)
+    centres[0, 0] = pos[0, 0] + [0.5, 0.0]  # one robot exactly at the radius below
     radii = rng.uniform(0.3, 2.0, size=K + O)
     radii[0] = 0.5
     sensor = rng.uniform(0.1, 0.5, size=N)
@@ -181,7 +182,7 @@ def test_the_compiled_distance_tests_equal_plain_numpy(seed):
         sensed_time[0, 0] = absorbed_time[0, 0] = 0.5  # set before: kept
         _changes_kernel(pos, centres, radii, K, sensor, known, sensed, searching, until, dwell, np.full(E, 1.0),
                         new_t, new_o, ended, counts, reach, influence, field_hidden, sensed_time, absorbed_time)
-        d = np.linalg.norm(pos[:, :, None] - centres[None, None], axis=-1)  # (E, N, K + O)
+        d = np.linalg.norm(pos[:, :, None] - centres[:, None], axis=-1)  # (E, N, K + O)
         acts = np.concatenate([~known & ~field_hidden[1, :K].astype(bool), sensed | (d[..., K:] <= reach[:, K:])],
                               axis=-1) & field_hidden[0].astype(bool)
         want_s = np.where((d <= reach).any(axis=1), 1.0, np.nan)

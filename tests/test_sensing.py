@@ -1,4 +1,5 @@
-"""Imperfect sensing: ``[[robots]] detection_probability``, one seeded trial per step within reach."""
+"""Imperfect sensing: ``[[robots]] detection_probability``, the probability of a detection within one
+second in reach: one seeded trial per step within reach, of probability ``q = 1 - (1 - p) ** dt``."""
 
 from __future__ import annotations
 
@@ -9,16 +10,18 @@ from scipy.stats import binomtest
 import swarmsearch as ss
 from swarmsearch.config.scenario import load_scenario_dict
 
-#: Each binomial test fails by chance with this probability (two-sided); the file has 5 of them (below 5e-6 in all).
+#: Each binomial test fails by chance with this probability (two-sided); the file has 11 of them (about 1e-5 in all).
 ALPHA = 1e-6
 
 
-def _parked(p: float, seed=None, n_envs: int = 4000) -> ss.Simulator:
+def _parked(p: float, seed=None, n_envs: int = 4000, dt: float = 1.0) -> ss.Simulator:
     """A robot parked (speed 0) inside a target's detection radius in every env: every step until it
-    detects the target is one Bernoulli trial of probability ``p`` (the first at reset, t = 0)."""
+    detects the target is one Bernoulli trial of probability ``1 - (1 - p) ** dt`` (the first at reset,
+    t = 0); at ``dt = 1`` s that is ``p``."""
     sc = load_scenario_dict({
-        "name": "parked", "arena": {"boundary": [[0, 0], [4, 0], [4, 4], [0, 4]]},
-        "robots": [{"count": 1, "speed": 0.0, "start": [[2.1, 2.0]], "detection_probability": p}],
+        "name": "parked", "arena": {"boundary": [[0, 0], [4, 0], [4, 4], [0, 4]]}, "sim": {"dt": dt},
+        "robots": [{"count": 1, "oscillator": "billiard", "speed": 0.0, "start": [[2.1, 2.0]],
+                    "detection_probability": p}],
         "targets": [{"position": [2.0, 2.0], "radius": 0.5, "field": "none"}],
         "search": {"on_found": "release"}})
     return ss.Simulator(sc, n_envs=n_envs, seed=seed if seed is not None else 11)
@@ -35,6 +38,19 @@ def test_detections_follow_the_binomial_law(p) -> None:
     # every failed trial is counted: an env found at step j missed j times, one never found missed 4
     j = np.where(sim.found[:, 0], np.rint(sim.discovery.found_time[:, 0] / sim.dt), 4)
     assert np.array_equal(sim.discovery.missed[:, 0], j.astype(np.int64))
+
+
+@pytest.mark.parametrize("p", [0.2, 0.7])
+def test_the_find_rate_does_not_depend_on_the_step(p) -> None:
+    """``detection_probability`` is per second in reach: at dt = 0.02, 0.01 and 0.005 s the fraction of
+    envs found within 1 s (one trial at t = 0, then one per step) is p (binomial, each dt apart), and the
+    per-step probability is ``1 - (1 - p) ** dt``."""
+    for dt in (0.02, 0.01, 0.005):
+        sim = _parked(p, n_envs=3000, dt=dt, seed=int(1000 * dt))
+        q = 1.0 - (1.0 - p) ** dt
+        assert sim.discovery.step_probability[0] == pytest.approx(q, rel=1e-12)
+        sim.step(int(round(1.0 / dt)) - 1)  # trials at t = 0, dt, ..., 1 - dt: 1/dt trials in all
+        assert binomtest(int(sim.found[:, 0].sum()), sim.n_envs, p).pvalue > ALPHA
 
 
 def test_geometric_waiting_time() -> None:

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import SwarmsearchError, did_you_mean
 from ..schema.spec import HeadingSpec, Scenario, table_dict
-from ..sim.summary import bench_events
+from ..sim.summary import bench_events, bench_patrol
 from . import metrics as mx
 from .policy import is_policy, load_policy
 
@@ -224,7 +224,11 @@ def measure(sim, steps: int, advance: Callable[[], None] | None = None) -> dict:
         A dict with the metric columns and ``curve_t``, ``curve`` (``CURVE_POINTS + 1`` samples),
         ``components_curve`` and ``connectivity_curve`` (the communication graph's components and
         algebraic connectivity at the same times; ``components`` and ``connectivity`` are their
-        means), ``visits`` ``(ny, nx)`` and ``free`` masks.
+        means), ``visits`` ``(ny, nx)`` and ``free`` masks; with ``[patrol]`` or ``[[intruders]]`` the
+        columns of :func:`~swarmsearch.sim.summary.bench_patrol` (``idleness_mean``, ``idleness_worst``,
+        ``interval_cv``, ``detect_<strategy>``); Koopman's references for finding one target,
+        ``koopman_find`` (static: ``A / Σ 2 r v``) and ``koopman_moving_find`` (``A / Σ 2 r E|v_r − v_t|``,
+        the mean relative speed ``relative_speed`` measured over the run and the moving targets).
     """
     g = sim.grid
     coarse = COARSE_RADII * float(np.mean(sim.sensor_radius))
@@ -238,8 +242,16 @@ def measure(sim, steps: int, advance: Callable[[], None] | None = None) -> dict:
     advance = advance or sim.step
     free = g.free_mask
     red90 = math.nan  # redundancy when the coverage first reaches 90 %
+    moving = sim.motion is not None
+    relative = np.zeros(sim.n_robots)  # sum over steps and moving targets of |v_robot - v_target| [m/s]
+    before, targets_before = sim.positions[0].copy(), sim.target_positions[0] if moving else None
     for k in range(1, steps + 1):
         advance()
+        if moving:
+            now, targets_now = sim.positions[0], sim.target_positions[0]
+            rel = (now - before)[:, None] - (targets_now - targets_before)[None, sim.motion.table.code != 0]
+            relative += np.hypot(rel[..., 0], rel[..., 1]).sum(axis=1) / sim.dt
+            before, targets_before = now.copy(), targets_now
         cov[k] = sim.coverage[0]
         if cov[k] >= 0.9 - 1e-12 and red90 != red90:
             red90 = mx.redundancy(sim.visits[0][free], sim.covered[0][free])
@@ -254,6 +266,11 @@ def measure(sim, steps: int, advance: Callable[[], None] | None = None) -> dict:
     rate = mx.reference_rate(sim.sensor_radius, np.minimum(sim.speed, np.minimum(drive.speed, drive.wheel))
                              if drive.on[0] else sim.speed)
     area = sim.arena.area
+    # Koopman's reference for a moving target: the sweep width times the mean relative speed (measured)
+    n_moving = int((sim.motion.table.code != 0).sum()) if moving else 0
+    rel_speed = relative / max(steps * n_moving, 1) if moving else (
+        np.minimum(sim.speed, np.minimum(drive.speed, drive.wheel)) if drive.on[0] else sim.speed)
+    moving_rate = mx.moving_reference_rate(sim.sensor_radius, rel_speed)
     return {
         "coverage": float(cov[-1]),
         "t50": mx.threshold_time(t, cov, 0.5), "t90": mx.threshold_time(t, cov, 0.9),
@@ -270,6 +287,9 @@ def measure(sim, steps: int, advance: Callable[[], None] | None = None) -> dict:
         "path_length": float(sim.path_length[0].sum()),
         "koopman_t90": mx.koopman_time(0.9, rate, area),
         "sweep_t90": mx.sweep_time(0.9, rate, area),
+        "koopman_find": mx.koopman_find_time(rate, area),
+        "koopman_moving_find": mx.koopman_find_time(moving_rate, area),
+        "relative_speed": float(np.mean(rel_speed)),
         "components": float(np.mean([m["components"] for m in topo])),
         "connectivity": float(np.mean([m["algebraic_connectivity"] for m in topo])),
         "curve_t": t[pick].tolist(), "curve": cov[pick].tolist(),
@@ -279,6 +299,7 @@ def measure(sim, steps: int, advance: Callable[[], None] | None = None) -> dict:
         "visits": visits.reshape(g.ny, g.nx), "free": free.reshape(g.ny, g.nx),
         "bounds": list(sim.arena.bounds), "cell_size": g.cell_size,
         **bench_events(sim),
+        **bench_patrol(sim),
     }
 
 
@@ -331,7 +352,8 @@ def run_job(job: Job) -> dict:
         return row
     visits, free = m.pop("visits"), m.pop("free")
     for k in ("coverage", "t50", "t90", "t99", "t_first_target", "t_all_targets", "t_all_known", "redundancy",
-              "redundancy_90", "uniformity", "entropy_rate", "path_length", "koopman_t90", "sweep_t90", "components", "connectivity"):
+              "redundancy_90", "uniformity", "entropy_rate", "path_length", "koopman_t90", "sweep_t90", "components", "connectivity",
+              "koopman_find", "koopman_moving_find", "relative_speed"):
         m[k] = _num(m[k])
     row.update(m)
     row.update(status="ok", error="", wall_time=time.perf_counter() - t0)

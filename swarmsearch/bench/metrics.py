@@ -41,7 +41,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["threshold_time", "uniformity", "redundancy", "coarse_shape", "coarse_cells", "coarse_closed",
-           "entropy_rate", "positional_entropy_rate", "reference_rate", "koopman_time", "sweep_time"]
+           "entropy_rate", "positional_entropy_rate", "reference_rate", "koopman_time", "sweep_time",
+           "moving_reference_rate", "mean_relative_speed", "koopman_find_time"]
 
 _LN2 = float(np.log(2.0))
 
@@ -202,6 +203,30 @@ def positional_entropy_rate(cells: np.ndarray) -> float:
 def reference_rate(sensor_radius: np.ndarray, speed: np.ndarray) -> float:
     """Search rate ``R = Σ_n 2 r_n v_n`` [m²/s] of a team; ``(N,)`` arrays."""
     return float(np.sum(2.0 * np.asarray(sensor_radius) * np.asarray(speed)))
+
+
+def moving_reference_rate(sensor_radius: np.ndarray, relative_speed: np.ndarray) -> float:
+    """Koopman's random-search rate for a moving target, ``R = Σ_n 2 r_n E|v_n − v_t|`` [m²/s]: the
+    sweep width of each robot times its mean speed relative to the target; ``(N,)`` arrays. For a static
+    target ``E|v_n − v_t| = v_n`` and this is :func:`reference_rate`."""
+    return float(np.sum(2.0 * np.asarray(sensor_radius) * np.asarray(relative_speed)))
+
+
+def mean_relative_speed(v: float, u: float) -> float:
+    """``E|v_r − v_t|`` of a robot at speed ``v`` and a target at speed ``u`` whose headings are
+    independent and uniform: ``(2 / π) (v + u) E(m)``, ``m = 4 u v / (u + v)²``, with ``E`` the complete
+    elliptic integral of the second kind (``scipy.special.ellipe``, parameter ``m``)."""
+    from scipy.special import ellipe
+
+    if v + u == 0:
+        return 0.0
+    return float(2.0 / np.pi * (v + u) * ellipe(4.0 * u * v / (u + v) ** 2))
+
+
+def koopman_find_time(rate: float, area: float) -> float:
+    """Mean time to the first detection of one target under Koopman's random search, ``A / R``
+    (the detections a Poisson process of rate ``R / A``; ``inf`` when ``R = 0``)."""
+    return float(area / rate) if rate > 0 else float("inf")
 
 
 def koopman_time(level: float, rate: float, area: float) -> float:

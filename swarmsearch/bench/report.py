@@ -4,6 +4,10 @@ The interval is Student's ``mean ± t(0.975, n − 1) s / sqrt(n)`` over the see
 (a time that was never reached has no value; the count reached is shown as ``k/n``). Each row also
 gives the two reference times to 90 % coverage (Koopman's random search and the sweep limit).
 
+A scenario with ``[patrol]`` or ``[[intruders]]`` also gets a patrol table: mean idleness, worst
+idleness, the intervals' coefficient of variation and each intruder strategy's detection probability
+(:data:`PATROL_METRICS`, ``detect_<strategy>`` columns), where the rows have them.
+
 A suite with body variants (``[[bodies]]``) also gets, per scenario, the planners' coverage, time to
 90 % coverage and find times under every variant side by side (:func:`body_table`).
 """
@@ -18,7 +22,8 @@ import numpy as np
 
 from .store import atomic_write
 
-__all__ = ["summarise", "mean_ci", "write_report", "body_table", "TABLE_METRICS", "BODY_METRICS"]
+__all__ = ["summarise", "mean_ci", "write_report", "body_table", "patrol_columns", "TABLE_METRICS", "BODY_METRICS",
+           "PATROL_METRICS"]
 
 #: (column, header, format) of the report tables.
 TABLE_METRICS: tuple[tuple[str, str, str], ...] = (
@@ -37,6 +42,20 @@ BODY_METRICS: tuple[tuple[str, str, str], ...] = (
     ("coverage", "coverage", "{:.3f}"), ("t90", "t90 [s]", "{:.1f}"),
     ("t_first_target", "t first [s]", "{:.1f}"), ("t_all_targets", "t all [s]", "{:.1f}"),
 )
+
+
+#: (column, header, format) of the patrol table; then one ``detect_<strategy>`` column per intruder entry.
+PATROL_METRICS: tuple[tuple[str, str, str], ...] = (
+    ("idleness_mean", "mean idleness [s]", "{:.1f}"), ("idleness_worst", "worst idleness [s]", "{:.1f}"),
+    ("interval_cv", "interval CV", "{:.2f}"),
+)
+
+
+def patrol_columns(rows: list[dict]) -> list[tuple[str, str, str]]:
+    """The patrol table's columns that some row has: :data:`PATROL_METRICS`, then ``detect_*`` in order."""
+    have = {k for r in rows for k in r}
+    detect = [k for k in dict.fromkeys(k for r in rows for k in r) if k.startswith("detect_")]
+    return [c for c in PATROL_METRICS if c[0] in have] + [(k, f"P(detect) {k[7:]}", "{:.2f}") for k in detect]
 
 
 def mean_ci(values: list) -> tuple[float, float, int]:
@@ -62,7 +81,8 @@ def summarise(rows: list[dict]) -> dict:
     for scen, by in groups.items():
         out[scen] = {}
         for key, rs in by.items():
-            stats = {m: (*mean_ci([r.get(m) for r in rs]), len(rs)) for m, _, _ in TABLE_METRICS}
+            stats = {m: (*mean_ci([r.get(m) for r in rs]), len(rs))
+                     for m, _, _ in TABLE_METRICS + tuple(patrol_columns(rs))}
             for m in ("koopman_t90", "sweep_t90"):
                 stats[m] = (*mean_ci([r.get(m) for r in rs]), len(rs))
             out[scen][key] = stats
@@ -166,6 +186,14 @@ def write_report(out: Path, rows: list[dict], jobs, suites, figures: bool = True
             cells += [f"{st['koopman_t90'][0]:.1f}", f"{st['sweep_t90'][0]:.1f}"]
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
+        patrol = patrol_columns([r for r in rows if r.get("scenario") == scen and r.get("status") == "ok"])
+        if patrol:
+            head = ["planner", "robots"] + [h for _, h, _ in patrol]
+            lines += [f"### {scen}: patrol", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+            for (planner, robots), st in sorted(by.items(), key=lambda kv: (kv[0][1], kv[0][0])):
+                lines.append("| " + " | ".join([planner, str(robots)] + [_cell(st[m], f) if m in st else "–"
+                                                                         for m, _, f in patrol]) + " |")
+            lines.append("")
         if bodies:
             table = body_table(rows, scen, bodies)
             if table:

@@ -229,12 +229,17 @@ def check_semantics(sc: Scenario, bad: Report) -> None:
     _check_coupling(sc, bad)
 
 
-#: The parameters of each baseline planner: ``name: (low, high, low_open)`` bounds.
-PLANNER_PARAMS: dict[str, dict[str, tuple[float, float, bool]]] = {
+#: The parameters of each baseline planner: ``name: (low, high, low_open)`` bounds of a number, or
+#: ``None`` for a name (``chaotic_tour``'s ``source``: an oscillator of ``oscillators.names()``);
+#: ``component`` is a whole number.
+PLANNER_PARAMS: dict[str, dict[str, tuple[float, float, bool] | None]] = {
     "random_walk": {"diffusion": (0.0, 1e4, False)},
     "billiard": {},
     "levy": {"alpha": (0.0, 10.0, True), "t_min": (0.0, 1e4, True)},
     "lawnmower": {"spacing": (0.0, 1e6, True), "patience": (0.0, 1e4, True), "slack": (0.0, 1e6, False)},
+    "cyclic": {"patience": (0.0, 1e4, True), "slack": (0.0, 1e6, False)},
+    "chaotic_tour": {"source": None, "component": (0.0, 63.0, False), "time_scale": (0.0, 1e3, True),
+                     "jitter": (0.0, 1e3, False), "patience": (0.0, 1e4, True), "slack": (0.0, 1e6, False)},
 }
 
 
@@ -253,17 +258,43 @@ def _check_planner_params(sc: Scenario, bad: Report) -> None:
                 names = ", ".join(known) or "none"
                 bad(f"{f}.{key}", f"unknown parameter of {g.oscillator}{did_you_mean(key, known)} (it takes: {names})")
                 continue
+            if known[key] is None:
+                from ..dynamics import oscillators as osc
+
+                names = list(osc.names())
+                if not isinstance(value, str) or value not in names:
+                    bad(f"{f}.{key}", f"unknown oscillator {value!r}{did_you_mean(str(value), names)} "
+                                      f"(one of {', '.join(names)})")
+                continue
             lo, hi, open_low = known[key]
             ok = isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value) \
                 and (value > lo if open_low else value >= lo) and value <= hi
             if not ok:
                 bad(f"{f}.{key}", f"{value!r}: expected a number {'>' if open_low else '>='} {lo:g} and <= {hi:g}")
+            elif key == "component" and not float(value).is_integer():
+                bad(f"{f}.{key}", f"{value!r}: expected a whole number (a component of the source)")
+        if g.oscillator == "chaotic_tour":
+            _check_tour_source(g, f, bad)
         if g.oscillator == "lawnmower" and "spacing" in g.planner_params and not bad_value(g.planner_params["spacing"]):
             x0, y0, x1, y1 = scenario_extent(sc)
             rows = max(x1 - x0, y1 - y0) / float(g.planner_params["spacing"])
             if rows > limit("lawnmower_rows"):
                 bad(f"{f}.spacing", f"{g.planner_params['spacing']:g} m gives {rows:.3g} sweep rows, over the limit "
                                     f"of {limit('lawnmower_rows'):g} (SWARMSEARCH_MAX_LAWNMOWER_ROWS)")
+
+
+def _check_tour_source(g: RobotGroupSpec, f: str, bad: Report) -> None:
+    """``chaotic_tour``'s ``component`` exists in its ``source``."""
+    from ..dynamics import oscillators as osc
+
+    source = g.planner_params.get("source", "lorenz")
+    comp = g.planner_params.get("component", 0)
+    number = isinstance(comp, (int, float)) and not isinstance(comp, bool) and np.isfinite(comp)
+    if not isinstance(source, str) or source not in osc.names() or not number or not float(comp).is_integer():
+        return
+    dim = osc.make(source).dim
+    if int(comp) >= dim:
+        bad(f"{f}.component", f"{comp!r}: {source} has {dim} components (0..{dim - 1})")
 
 
 def bad_value(v: Any) -> bool:

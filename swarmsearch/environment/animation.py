@@ -116,6 +116,9 @@ def write_gif(sim: "Simulator", traj: "Trajectory", path, env: int = 0, frames: 
     notes = [ax.text(d.centres[k][0], d.centres[k][1] + max(d.radii[k], 0.3) + 0.25, "", ha="center", va="bottom",
                      fontsize=7, color="darkred", zorder=7,
                      bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.75)) for k in range(K)]
+    tracks = traj.target_positions if sim.motion is not None else None  # (T, E, K, 2) of moving targets
+    target_trails = [ax.plot([], [], lw=0.8, ls="--", color="tab:red", alpha=0.8, zorder=3)[0]
+                     for _ in range(K if tracks is not None else 0)]
     links = LineCollection([], colors="tab:purple", linewidths=0.7, alpha=0.6, zorder=5)
     ax.add_collection(links)
     trails = [ax.plot([], [], lw=0.8, color=colours[n], zorder=2)[0] for n in range(N)]
@@ -146,6 +149,10 @@ def write_gif(sim: "Simulator", traj: "Trajectory", path, env: int = 0, frames: 
             i, j = np.nonzero(np.triu(dist <= comm_range, 1))
             links.set_segments(np.stack([p[i], p[j]], axis=1))
         dots.set_offsets(p)
+        for k, line in enumerate(target_trails):  # a moving target: its disc where it is, its recent path
+            line.set_data(tracks[lo: s + 1, env, k, 0], tracks[lo: s + 1, env, k, 1])
+            discs[k].center = tuple(tracks[s, env, k])
+            notes[k].set_position((tracks[s, env, k, 0], tracks[s, env, k, 1] + max(d.radii[k], 0.3) + 0.25))
         n_known = known[s, env].sum(axis=-1) if known is not None else np.zeros(N)
         dots.set_array(np.asarray(n_known, dtype=float))
         n_found = int(traj.found[s, env].sum()) if K else 0
@@ -164,7 +171,7 @@ def write_gif(sim: "Simulator", traj: "Trajectory", path, env: int = 0, frames: 
         if K:
             txt += f"\ntargets found {n_found}/{K}; robots that know every one found: {all_know}/{N}"
         title.set_text(txt)
-        return (img, *trails, links, dots, title, *discs, *notes)
+        return (img, *trails, *target_trails, links, dots, title, *discs, *notes)
 
     # blitting: the axes' frame, ticks, labels and legend are drawn once; what lies inside the axes
     # (coverage, arena, targets, paths, links, robots) and the title are drawn again on every frame

@@ -193,7 +193,8 @@ class ObservationBuilder:
         E, N = sim.n_envs, sim.n_robots
         if len(self._target_centres) == 0:
             return np.zeros((E, N, 2)), np.zeros((E, N, 1))
-        rel = self._target_centres[None, None] - sim.positions[:, :, None, :]   # (E, N, K, 2)
+        targets = sim.discovery.positions[:, None, : len(self._target_centres)]  # (E, 1, K, 2): targets move
+        rel = targets - sim.positions[:, :, None, :]                            # (E, N, K, 2)
         candidate = self._target_on_map[None, None] & ~sim.discovery.known       # (E, N, K)
         dist = np.where(candidate, np.hypot(rel[..., 0], rel[..., 1]), np.inf)
         k = dist.argmin(axis=-1)                                                # (E, N)

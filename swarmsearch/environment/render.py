@@ -14,7 +14,7 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover
     from ..sim.simulator import Simulator, Trajectory
 
-__all__ = ["draw_arena", "draw_targets", "plot_run", "animate_run", "frame_rgb"]
+__all__ = ["draw_arena", "draw_patrol", "draw_targets", "plot_run", "animate_run", "frame_rgb"]
 
 
 def _plt():
@@ -55,13 +55,39 @@ def draw_arena(ax, sim: "Simulator", coverage: bool = True, env: int = 0) -> Non
     ax.set_ylabel("y [m]")
 
 
+def draw_patrol(ax, sim: "Simulator", env: int = 0, colorbar: bool = True):
+    """The points of interest of ``[patrol]`` coloured by their mean idleness in env ``env`` (the idleness
+    map; :mod:`swarmsearch.world.idleness`), each with its visit radius; nothing without ``[patrol]``.
+
+    Returns:
+        The scatter of the points (``None`` when there are none).
+    """
+    patrol = sim.patrol
+    if patrol is None or sim.scenario.patrol is None or not patrol.table.n_points:
+        return None
+    from matplotlib.patches import Circle
+
+    pts, table = patrol.table.points, patrol.table
+    idle = patrol.mean_idleness_by_point(env)
+    if not table.cells:
+        r = float(table.radius.max(initial=0.0))
+        for x, y in pts:
+            ax.add_patch(Circle((x, y), r, fill=False, lw=0.5, ls="--", color="0.4", zorder=4))
+    size = 6 if table.cells else 60
+    sc = ax.scatter(pts[:, 0], pts[:, 1], c=np.nan_to_num(idle), s=size, cmap="magma_r", marker="s" if table.cells
+                    else "D", edgecolors="none" if table.cells else "black", vmin=0.0, zorder=5)
+    if colorbar:
+        ax.figure.colorbar(sc, ax=ax, fraction=0.046, pad=0.02, label="mean idleness [s]")
+    return sc
+
+
 def draw_targets(ax, sim: "Simulator", env: int = 0) -> None:
     """Targets (found: filled), VDP obstacles, influence radii and search circles."""
     from matplotlib.patches import Circle
 
     d = sim.discovery
     for k in range(d.n_targets + d.n_obstacles):
-        c, r, infl = d.centres[k], d.radii[k], d.influence[k]
+        c, r, infl = d.positions[env, k], d.radii[k], d.influence[k]  # where it is now (targets move)
         is_target = k < d.n_targets
         colour = "tab:red" if is_target else "tab:blue"
         hidden = d.hidden[k]
@@ -70,8 +96,21 @@ def draw_targets(ax, sim: "Simulator", env: int = 0) -> None:
                             lw=1.5, ls="--" if hidden else "-", alpha=0.9, zorder=4))
         ax.add_patch(Circle(c, infl, facecolor="none", edgecolor=colour, lw=0.6, ls=":", zorder=4))
         if is_target and sim.scenario.search.on_found != "release":
-            ax.add_patch(Circle(c, sim.scenario.search.radius, facecolor="none", edgecolor="tab:orange",
+            # a search is centred where the target was found (where it is, for a static one)
+            where = d.found_position[env, k] if filled and sim.motion is not None else c
+            ax.add_patch(Circle(where, sim.scenario.search.radius, facecolor="none", edgecolor="tab:orange",
                                 lw=0.8, ls="-.", zorder=4))
+
+
+def draw_target_tracks(ax, sim: "Simulator", traj: "Trajectory", env: int = 0) -> None:
+    """The recorded paths of the moving targets (red, dashed), their start marked; nothing when all are static."""
+    if sim.motion is None or traj.target_positions is None:
+        return
+    moving = sim.motion.table.code != 0
+    for k in np.nonzero(moving)[0]:
+        track = traj.target_positions[:, env, k]
+        ax.plot(track[:, 0], track[:, 1], color="tab:red", lw=0.8, ls="--", alpha=0.8, zorder=3)
+        ax.plot(*track[0], marker="x", color="tab:red", ms=5, zorder=4)
 
 
 def _draw_links(ax, sim: "Simulator", env: int) -> None:
@@ -113,6 +152,9 @@ def plot_run(sim: "Simulator", traj: "Trajectory | None", path=None, env: int = 
     fig, ax = plt.subplots(figsize=(6.4, 6.4), dpi=110)
     draw_arena(ax, sim, coverage=True, env=env)
     draw_targets(ax, sim, env)
+    if traj is not None:
+        draw_target_tracks(ax, sim, traj, env)
+    draw_patrol(ax, sim, env)
     colours = plt.cm.tab10(np.arange(sim.n_robots) % 10)
     if traj is not None:
         for n in range(sim.n_robots):
@@ -126,6 +168,9 @@ def plot_run(sim: "Simulator", traj: "Trajectory | None", path=None, env: int = 
         title = f"{sim.scenario.name}  t = {sim.time:.0f} s  coverage {sim.coverage[env]:.1%}"
         if sim.discovery.n_targets:
             title += f"  targets found {int(sim.found[env].sum())}/{sim.discovery.n_targets}"
+        if sim.patrol is not None and sim.scenario.patrol is not None:
+            mean = sim.patrol.metrics(env)["idleness_mean"]
+            title += "" if mean is None else f"  mean idleness {mean:.1f} s"
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
     if path is None:

@@ -24,7 +24,7 @@ from pydantic_core import PydanticCustomError
 from .base import Bool, Integer, Number, Numbers, Point, Polygon, Text, is_array, is_text, one_of, spec
 
 #: Non-chaotic baseline controllers a robot group may name instead of an oscillator.
-BASELINE_PLANNERS: tuple[str, ...] = ("random_walk", "levy", "billiard", "lawnmower")
+BASELINE_PLANNERS: tuple[str, ...] = ("random_walk", "levy", "billiard", "lawnmower", "cyclic", "chaotic_tour")
 #: Oscillators whose ``state`` is the state of one cell, repeated over the robots of the group.
 CELL_SYSTEMS: tuple[str, ...] = ("hyperchaos",)
 #: ``heading.mode`` values.
@@ -226,7 +226,7 @@ BiasAngle = Annotated[Number, Field(gt=0.0, lt=3.1416, description="half-angle b
                                                                    "probes", json_schema_extra=_unit("rad"))]
 OscillatorName = Annotated[Text, Field(description="a name of `swarmsearch.dynamics.oscillators.names()` "
                                                    "or a baseline planner (`random_walk`, `levy`, "
-                                                   "`billiard`, `lawnmower`)")]
+                                                   "`billiard`, `lawnmower`, `cyclic`, `chaotic_tour`)")]
 OscillatorParams = Annotated[Params, Field(description="oscillator parameters by name (the system's "
                                                        "defaults when empty), accepted by "
                                                        "`oscillators.make`; not for a baseline planner")]
@@ -561,7 +561,7 @@ class PatrolSpec:
 @spec
 class IntruderSpec:
     """Intruders who strike at the patrol points and need ``dwell`` seconds there undetected
-    (:mod:`swarmsearch.world.intruders`).
+    (:mod:`swarmsearch.sim.intruders`).
 
     Attributes:
         strategy: ``random`` (a random point and time), ``watching`` (watches for ``watch`` seconds,

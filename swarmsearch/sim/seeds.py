@@ -1,7 +1,8 @@
 """The simulator's seeds: one seed for the batch, or one per env, and the random streams spawned from it.
 
 Every simulator has one seed sequence per purpose — initial conditions (child 0), controller noise
-(child 1), radio drops (child 2), imperfect sensing (child 3) and position reports (child 4) — so that
+(child 1), radio drops (child 2), imperfect sensing (child 3), position reports (child 4) and the targets'
+motion (child 5, :func:`motion_keys`), and odometry drift (child 7, :func:`odometry_streams`) — so that
 drawing more from one shifts none of the others. Seeded per env (a sequence of E ints), env ``e`` has its own five, the children of
 ``SeedSequence(seed[e])``, and runs exactly like a one-env simulator seeded ``seed[e]``.
 """
@@ -14,7 +15,8 @@ from ..errors import SwarmsearchError
 from ..team.streams import Child, EnvStreams
 from .arguments import seed_value
 
-__all__ = ["check_seed", "env_children", "generator", "report_streams", "sense_streams"]
+__all__ = ["check_seed", "env_children", "generator", "motion_keys", "odometry_streams", "report_streams",
+           "sense_streams"]
 
 
 def generator(seq: np.random.SeedSequence) -> np.random.Generator:
@@ -61,3 +63,20 @@ def sense_streams(children, seed_seq: np.random.SeedSequence | None):
 def report_streams(children, seed_seq: np.random.SeedSequence | None):
     """The position-report stream (``report_noise``): child 4, as :func:`sense_streams` makes child 3."""
     return _child_streams(children, seed_seq, 4)
+
+
+def odometry_streams(children, seed_seq: np.random.SeedSequence | None):
+    """The odometry-drift stream (``odometry_noise``, :mod:`swarmsearch.team.odometry`): child 7, as
+    :func:`sense_streams` makes child 3."""
+    return _child_streams(children, seed_seq, 7)
+
+
+def motion_keys(children, seed_seq: np.random.SeedSequence | None, n_envs: int) -> np.ndarray:
+    """``(E,)`` uint64, the keys of the targets' counter-based draws (:mod:`swarmsearch.targets.motion`):
+    from child 5 of each env's seed sequence (``children`` a list of :func:`env_children`), or E keys of
+    the batch's ``seed_seq``'s child 5."""
+    if isinstance(children, list):
+        return np.array([np.random.SeedSequence(c[0].seed, spawn_key=(5,)).generate_state(1, np.uint64)[0]
+                         for c in children], dtype=np.uint64)
+    seq = np.random.SeedSequence(seed_seq.entropy, spawn_key=tuple(seed_seq.spawn_key) + (5,))
+    return seq.generate_state(n_envs, np.uint64)

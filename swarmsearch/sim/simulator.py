@@ -30,16 +30,19 @@ from ..dynamics import integrate
 from ..errors import IntegrationError, SwarmsearchError
 from ..schema.spec import Scenario
 from ..targets.discovery import Discovery
+from ..targets.motion import TargetMotion, motion_table
 from ..team.comms import CommsState, spread
 from ..team.drive import build_drive, new_drive_state
 from ..team.heading import embed
 from ..team.planners import Controller, make_controller
 from ..team.steering import coverage_bias_turn
+from ..team.odometry import Odometry
 from ..team.reports import PositionReports
 from ..team.strategies import Strategies
 from ..team.streams import EnvStreams
 from ..world.arena import Arena
 from ..world.coverage import CoverageGrid
+from ..world.idleness import Patrol, patrol_table
 from .arguments import fits_in_memory, real_array, whole
 from .backend import BACKENDS, resolve_backend
 from .contacts import CONTACT_PASSES, START_PASSES, ContactSolver
@@ -48,7 +51,7 @@ from .kernels import KERNELS, STATE_DIM, StepActions
 from .model import build_model
 from .pack import StepPack, step_pack
 from .recording import Trajectory, record
-from .seeds import check_seed, env_children, generator, report_streams, sense_streams
+from .seeds import check_seed, env_children, generator, motion_keys, odometry_streams, report_streams, sense_streams
 from .state import State
 from .step import BoundKernel, new_scratch
 from .step import step as compiled_step
@@ -120,15 +123,18 @@ class Simulator:
         self.bias_lookahead = np.concatenate([np.full(g.count, g.bias_lookahead, float) for g in groups])
         self.bias_angle = np.concatenate([np.full(g.count, g.bias_angle, float) for g in groups])
         self._biased = bool(self.bias_gain.any())
+        self.grid = CoverageGrid(self.arena.space, self.arena.bounds, scenario.sim.cell_size,
+                                 float(self.sensor_radius.max()))
+        patrol = scenario.patrol  # the patrol planners' points of interest ("cells": the free cells' centres)
+        points = None if patrol is None else (self.grid.centres[self.grid.free_mask] if isinstance(patrol.points, str)
+                                              else np.asarray(patrol.points, dtype=float))
         self.controllers: list[Controller] = []
         self._live_coupling: list[LiveCoupling | None] = []
         for g in groups:
             system, live = coupled_system(scenario.coupling, g)
-            self.controllers.append(make_controller(g, self.tableau, system, arena=self.arena))
+            self.controllers.append(make_controller(g, self.tableau, system, arena=self.arena, points=points))
             self._live_coupling.append(live)
         mirror = np.concatenate([np.full(g.count, c.mirror) for g, c in zip(groups, self.controllers)])
-        self.grid = CoverageGrid(self.arena.space, self.arena.bounds, scenario.sim.cell_size,
-                                 float(self.sensor_radius.max()))
         self.model = build_model(dt=self.dt, max_bounces=int(scenario.sim.max_bounces), arena=self.arena,
                                  grid=self.grid, tableau=self.tableau, controllers=self.controllers,
                                  group_slices=self.group_slices, live=[lv is not None for lv in self._live_coupling],
@@ -141,6 +147,11 @@ class Simulator:
         self._networks = [compiled_network(ctrl) for ctrl in self.controllers]
         self._kernel = BoundKernel(KERNELS[self.model.kind])
         self._collide = scenario.sim.collisions == "reflect"
+        table = motion_table(scenario.targets)
+        #: the targets' motion (:class:`~swarmsearch.targets.motion.TargetMotion`), ``None`` when all are static
+        self.motion = None if table is None else TargetMotion(table, self.model.walls, self.model.free,
+                                                              scenario.sim.max_bounces)
+        self._patrol_table = patrol_table(scenario, self.grid, self.sensor_radius)  # None: no points to patrol
         self._static_keys = tuple(vars(self)) + ("_static_keys",)  # what reset() leaves as it is
         self._fresh_sims: dict[int, Simulator] = {}
         self.reset(seed)
@@ -186,6 +197,10 @@ class Simulator:
         noisy = bool((self.report_noise > 0.0).any())
         self.reports = PositionReports(self.report_noise,
                                        report_streams(self._children, self._seed_seq) if noisy else None)
+        drift = np.concatenate([np.full(g.count, g.odometry_noise, float) for g in self.scenario.robots])
+        #: the position estimates of the position-using planners (:mod:`swarmsearch.team.odometry`)
+        self.odometry = Odometry(drift, odometry_streams(self._children, self._seed_seq) if (drift > 0).any()
+                                 else None, self.n_envs)
         E, N = self.n_envs, self.n_robots
         fits_in_memory("n_envs", E, E * (24.0 * self.grid.n_cells + 512.0 * N))  # before E envs of arrays
         if self._collide:
@@ -212,12 +227,16 @@ class Simulator:
                            contacts=np.zeros(E, dtype=np.int64), contact_steps=np.zeros((E, N), dtype=np.int64),
                            robot_contacts=np.zeros((E, N), dtype=np.int64))
         self._reported = self.reports.report(positions)  # the reports of the start positions
+        #: visits and idleness of the points of interest (:class:`~swarmsearch.world.idleness.Patrol`), or None
+        self.patrol = None if self._patrol_table is None else Patrol(self._patrol_table, positions)
         self._views: list[np.ndarray | None] = [None] * len(self.states)
         self._pack_states()
         if keep_maps:
             self._mark_robot_maps()
         self.discovery = Discovery(self.scenario, E, N, self.sensor_radius, self.detection_probability,
-                                   self.sense_rng)
+                                   self.sense_rng, self.dt)
+        if self.motion is not None:
+            self.state.targets = self.motion.start(motion_keys(self._children, self._seed_seq, E))
         c = self.scenario.comms
         self.comms = CommsState(E, N, self.discovery.n_shared, c.range, c.latency, c.drop, comms_rng)
         self.discovery.observe(self)
@@ -290,7 +309,10 @@ class Simulator:
         for gi in range(len(self.states)):
             self.states[gi][idx] = fresh.states[gi]
         self.discovery.take_rows(idx, fresh.discovery)
+        self.odometry.take_rows(idx, fresh.odometry)
         self.comms.take_rows(idx, fresh.comms)
+        if self.patrol is not None:
+            self.patrol.take_rows(idx, fresh.patrol)
         if self.strategies.on:
             self._strategy_state.take_rows(idx, fresh._strategy_state)
         pairs = [(self.noise_rng, fresh.noise_rng), (self.sense_rng, fresh.sense_rng)]
@@ -437,6 +459,16 @@ class Simulator:
         return self.state.n_covered / max(self.grid.n_free, 1)
 
     @property
+    def target_positions(self) -> np.ndarray:
+        """``(E, K, 2)`` where each env's targets are now [m] (the scenario's positions for static targets)."""
+        return self.discovery.positions[:, : self.discovery.n_targets].copy()
+
+    @property
+    def idleness(self) -> np.ndarray | None:
+        """``(E, P)`` each point of interest's idleness now [s] (:mod:`swarmsearch.world.idleness`), or None."""
+        return None if self.patrol is None else self.patrol.idleness(self.env_time)
+
+    @property
     def found(self) -> np.ndarray:
         """``(E, K)`` bool: some robot has come within the target's radius."""
         return self.discovery.found.copy()
@@ -475,8 +507,9 @@ class Simulator:
 
     def _compute_headings(self) -> np.ndarray:
         raw = np.empty((self.n_envs, self.n_robots))
+        estimate = self.odometry.estimate(self.positions)  # what the planners know of the positions
         for sl, ctrl, x in zip(self.group_slices, self.controllers, self.states):
-            raw[:, sl] = ctrl.raw_heading(x, self.positions[:, sl])
+            raw[:, sl] = ctrl.raw_heading(x, estimate[:, sl])
         return embed(self.sigma, self.gain, raw, self.phi)
 
     @property
@@ -531,7 +564,8 @@ class Simulator:
             turn = bias if turn is None else turn + bias
         if self.strategies.on:
             c = self.comms
-            steer = self.strategies.turn(self._strategy_state, state.positions, state.theta, self.robot_map,
+            steer = self.strategies.turn(self._strategy_state, self.odometry.estimate(state.positions), state.theta,
+                                         self.robot_map,
                                          c.last_pairs if c.last_labels is not None else None, c.last_labels,
                                          self.reported_positions)
             turn = steer if turn is None else turn + steer
@@ -563,9 +597,15 @@ class Simulator:
         if self._pack is None:
             self._pack = step_pack(model, scratch)
         out = compiled_step(model, state, actions, scratch, self.arena.contains_fast, self._kernel, self._pack)
+        self.odometry.update(state.path_length)
         self.time = (self.steps_done + 1) * dt
         self.steps_done += 1
+        if self.motion is not None:  # the targets move after the robots, evaders fleeing where the robots are now
+            self.motion.step(state.targets, state.positions, dt)
+            disc.place_targets(state.targets.positions)
         disc.observe(self)
+        if self.patrol is not None:
+            self.patrol.update(self.state.positions, self.env_time)
         if self.scenario.comms.share_coverage and self.comms.last_labels is not None:
             self.robot_map = spread(self.state.robot_maps, self.comms.last_labels)
         self._adopt(out.x)
@@ -573,6 +613,7 @@ class Simulator:
             return  # every group was advanced by the kernel and stayed finite
         pairs = self.comms.last_pairs
         theta = state.theta
+        estimate = self.odometry.estimate(state.positions)
         for gi, (sl, ctrl) in enumerate(zip(self.group_slices, self.controllers)):
             if model.compiled[gi]:
                 ok = scratch.flags[3 + int(model.robots.group[sl.start])]
@@ -583,14 +624,14 @@ class Simulator:
                 with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is reported just below
                     self.states[gi] = ctrl.advance(self.states[gi], dt, self.noise_rng,
                                                    coupling_term(self._live_coupling[gi], sl, self.n_envs, pairs),
-                                                   positions=state.positions[:, sl])
+                                                   positions=estimate[:, sl])
                 ok = np.isfinite(self.states[gi]).all()
             if not ok:
                 name = getattr(getattr(ctrl, "system", None), "name", type(ctrl).__name__)
                 raise IntegrationError(f"{name}: state became non-finite at t={self.time:g} s; "
                                        f"dt={dt:g} (time_scale included) is too large for {self.tableau.name}")
             if not model.compiled[gi]:
-                theta[:, sl] = embed(state.sigma[:, sl], self.gain[sl], ctrl.raw_heading(self.states[gi], state.positions[:, sl]),
+                theta[:, sl] = embed(state.sigma[:, sl], self.gain[sl], ctrl.raw_heading(self.states[gi], estimate[:, sl]),
                                      state.phi[:, sl])
 
     def _mark_robot_maps(self) -> None:

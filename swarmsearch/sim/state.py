@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..targets.motion import MotionState
 from ..team.drive import DriveState
 
 __all__ = ["State"]
@@ -33,6 +34,8 @@ class State:
         contacts: ``(E,)`` int, robot-robot contacts resolved (``[sim] collisions = "reflect"``), one per
             touching pair and step; contact_steps: ``(E, N)`` int, steps each robot spent in contact;
             robot_contacts: ``(E, N)`` int, the contacts each robot was in (each contact counts for both).
+        targets: where the moving targets are (:class:`~swarmsearch.targets.motion.MotionState`), ``None``
+            when every target is static.
     """
 
     positions: np.ndarray
@@ -53,6 +56,7 @@ class State:
     contacts: np.ndarray
     contact_steps: np.ndarray
     robot_contacts: np.ndarray
+    targets: MotionState | None = None
 
     #: the arrays with the env axis first that :meth:`take_rows` copies (``robot_maps`` and ``drive`` aside)
     ROWS = ("positions", "theta", "sigma", "phi", "x", "path_length", "bounces", "covered", "visits", "footprint",
@@ -67,6 +71,8 @@ class State:
         if self.drive.psi.shape[0]:
             for a, b in zip(self.drive, other.drive):
                 a[idx] = b
+        if self.targets is not None:
+            self.targets.take_rows(idx, other.targets)
 
     def kernel_view(self) -> tuple:
         """The tuple the step kernel reads (and updates in place where it says so)."""

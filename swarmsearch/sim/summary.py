@@ -14,7 +14,9 @@ discovery kernel (no per-step Python here):
 * robots with bodies, drive limits and imperfect sensors (docs/bodies.md): robot-robot contacts (count
   and robot-seconds in contact, ``state.contacts``, ``state.contact_steps``), robot-seconds at the
   turn-rate bound (``state.drive.limited_steps``) and detections missed by chance
-  (``discovery.missed``); all zero for the paper's ideal robots.
+  (``discovery.missed``); all zero for the paper's ideal robots;
+* with ``[patrol]``: the idleness metrics of the points of interest (:mod:`swarmsearch.world.idleness`),
+  and with ``[[intruders]]`` their detection probabilities (:mod:`swarmsearch.sim.intruders`).
 
 Times are seconds of simulated time, ``None`` where the thing did not happen.
 """
@@ -25,7 +27,11 @@ import math
 
 import numpy as np
 
-__all__ = ["AGENT_KEYS", "agent_counts", "bench_events", "body_counts", "counts_bodies", "env_summary", "run_summary"]
+from ..errors import SwarmsearchError
+from .intruders import STRATEGIES, evaluate_intruders
+
+__all__ = ["AGENT_KEYS", "agent_counts", "bench_events", "body_counts", "counts_bodies", "env_summary",
+           "bench_patrol", "patrol_summary", "run_summary"]
 
 #: The per-robot entries of :func:`agent_counts` (the env's infos), in order.
 AGENT_KEYS = ("contacts", "contact_time", "turn_limit_time", "missed_detections")
@@ -35,7 +41,22 @@ def _t(v: float) -> float | None:
     return None if v is None or not math.isfinite(v) else float(v)
 
 
-def env_summary(sim, env: int = 0) -> dict:
+def patrol_summary(sim, envs=None) -> dict | None:
+    """The ``patrol`` section: ``{"points", "radius", "warmup", "idleness_mean", "idleness_worst",
+    "visits", "interval_mean", "interval_std", "interval_cv"}`` over the envs ``envs`` (default all;
+    :meth:`~swarmsearch.world.idleness.Patrol.metrics`), ``None`` without a ``[patrol]`` table. ``radius``
+    is one number when every robot's visit radius is the same, else the list per robot."""
+    if sim.patrol is None or sim.scenario.patrol is None:
+        return None
+    table = sim.patrol.table
+    radius = table.radius.tolist()
+    m = sim.patrol.metrics(envs)
+    m.pop("intervals")
+    return {"points": table.points.tolist(), "radius": radius[0] if len(set(radius)) == 1 else radius,
+            "warmup": table.warmup, **m}
+
+
+def env_summary(sim, env: int = 0, intruders=None) -> dict:
     """The checkable record of one env of a simulator after (part of) a run.
 
     Returns:
@@ -43,7 +64,10 @@ def env_summary(sim, env: int = 0) -> dict:
         "vdp_obstacles": [...], "searches": [...]}``; a target is ``{"index", "position", "hidden",
         "sensed", "absorbed", "found", "found_by", "all_known"}``, an obstacle ``{"index", "position",
         "hidden", "sensed", "absorbed"}``, a search ``{"robot", "target", "start", "end"}`` (``end``
-        ``None`` while it lasts); ``"bodies"``: :func:`body_counts`.
+        ``None`` while it lasts); ``"bodies"``: :func:`body_counts`; with ``[patrol]``, ``"patrol"``
+        (:func:`patrol_summary` of the env); with ``intruders`` (the
+        :func:`~swarmsearch.sim.intruders.evaluate_intruders` of the run, evaluated once for all envs),
+        ``"intruders"``: each entry's result in this env.
     """
     d = sim.discovery
     names = sim.arena.wall_names
@@ -71,7 +95,18 @@ def env_summary(sim, env: int = 0) -> dict:
     coverage = sim.state.n_covered[env] / max(sim.grid.n_free, 1)
     return {"env": int(env), "coverage": float(coverage),
             "bounces": {"total": int(sim.bounces[env].sum()), "by_wall": by_wall},
-            "targets": targets, "vdp_obstacles": obstacles, "searches": searches, "bodies": body_counts(sim, env)}
+            "targets": targets, "vdp_obstacles": obstacles, "searches": searches, "bodies": body_counts(sim, env),
+            **_patrol_parts(sim, env, intruders)}
+
+
+def _patrol_parts(sim, env, intruders) -> dict:
+    parts = {}
+    patrol = patrol_summary(sim, env)
+    if patrol is not None:
+        parts["patrol"] = patrol
+    if intruders:
+        parts["intruders"] = [o.result(env) for o in intruders]
+    return parts
 
 
 def body_counts(sim, env: int = 0) -> dict:
@@ -116,8 +151,18 @@ def run_summary(sim, *, seed=None, record_every: int | None = None, wall_time: f
         sim: the simulator after the run.
         seed: the seed it was built with; record_every: the trajectory's sampling; wall_time: [s];
         version: the package version.
+
+    With ``[patrol]``, ``"patrol"`` is :func:`patrol_summary` over all envs; with ``[[intruders]]``,
+    ``"intruders"`` lists each entry's result pooled over the envs (every env's own in ``envs``).
     """
     scenario, g = sim.scenario, sim.grid
+    intruders = evaluate_intruders(sim)
+    extra = {}
+    patrol = patrol_summary(sim)
+    if patrol is not None:
+        extra["patrol"] = patrol
+    if intruders:
+        extra["intruders"] = [o.result() for o in intruders]
     return {
         "scenario": scenario.name,
         "scenario_hash": scenario.hash,
@@ -142,7 +187,8 @@ def run_summary(sim, *, seed=None, record_every: int | None = None, wall_time: f
         "walls": list(sim.arena.wall_names),
         "path_length_mean": float(sim.path_length.mean()),
         "events": len(sim.events),
-        "envs": [env_summary(sim, e) for e in range(sim.n_envs)],
+        **extra,
+        "envs": [env_summary(sim, e, intruders) for e in range(sim.n_envs)],
         "wall_time_s": wall_time,
         "version": version,
     }
@@ -156,3 +202,27 @@ def bench_events(sim) -> dict:
     return {"bounces": s["bounces"]["total"], "wall_bounces": s["bounces"]["by_wall"],
             "target_events": s["targets"], "obstacle_events": s["vdp_obstacles"], **s["bodies"]}
 
+
+
+def bench_patrol(sim) -> dict:
+    """The patrol columns of a bench row (env 0): ``idleness_mean``, ``idleness_worst``, ``interval_cv``
+    with ``[patrol]``, and ``detect_<strategy>`` (the detection probability; ``detect_<strategy>_<i>`` for
+    a second entry of a strategy, ``i`` its place in ``intruders``) per evaluated intruder entry. A
+    ``predicting`` entry is ``None`` on a run its replay cannot reproduce (a policy's run, with actions)."""
+    row: dict = {}
+    patrol = patrol_summary(sim, 0)
+    if patrol is not None:
+        row.update({k: patrol[k] for k in ("idleness_mean", "idleness_worst", "interval_cv")})
+    try:
+        outcomes = evaluate_intruders(sim)
+    except SwarmsearchError:  # only the predicting intruders replay the run
+        outcomes = evaluate_intruders(sim, tuple(s for s in STRATEGIES if s != "predicting"))
+    done = {o.index: o for o in outcomes}
+    for i, it in enumerate(sim.scenario.intruders):
+        if it.strategy not in STRATEGIES:
+            continue
+        key = f"detect_{it.strategy}"
+        if key in row:
+            key = f"{key}_{i}"
+        row[key] = done[i].result(0)["probability"] if i in done else None
+    return row

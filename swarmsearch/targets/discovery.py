@@ -12,7 +12,14 @@ Bookkeeping of one :class:`~swarmsearch.sim.simulator.Simulator`, all arrays wit
   others;
 * a robot in concentric search moves inside the disk of the search radius around its target, behind a
   virtual circular mirror, for ``dwell`` seconds (``dwell``), forever (``stay``) or not at all
-  (``release``).
+  (``release``);
+* targets may move (:mod:`swarmsearch.targets.motion`): :attr:`Discovery.positions` holds where every
+  object is in each env (the simulator places the moving targets there every step), and a concentric
+  search is centred where its target was when the robot found it (:attr:`Discovery.search_centre`), not
+  where the target has gone since;
+* imperfect sensors detect at a rate: ``detection_probability`` is the probability of a detection
+  within one second in reach, so a robot in reach detects with probability ``1 - (1 - p) ** dt`` per
+  step and the find rate does not depend on ``dt``.
 """
 
 from __future__ import annotations
@@ -40,11 +47,15 @@ class Discovery:
         sensor_radius: ``(N,)`` robot sensor radii [m].
 
     Attributes:
-        found: ``(E, K)`` bool; ``found_time`` ``(E, K)`` [s], NaN until found.
+        found: ``(E, K)`` bool; ``found_time`` ``(E, K)`` [s], NaN until found; ``found_position``
+            ``(E, K, 2)`` [m], where the target was when found (NaN until then).
         known: ``(E, N, K)`` bool, robot n knows target k has been found.
         sensed: ``(E, N, Ko)`` bool, robot n has sensed VDP obstacle o (always true for visible ones).
         all_known_time: ``(E, K)`` first time every robot knew of target k, NaN until then.
-        searching: ``(E, N)`` bool; ``search_target`` ``(E, N)`` int; ``search_until`` ``(E, N)`` [s].
+        searching: ``(E, N)`` bool; ``search_target`` ``(E, N)`` int; ``search_until`` ``(E, N)`` [s];
+            ``search_centre`` ``(E, N, 2)`` [m], where the searched target was when found.
+        centres: ``(K + Ko, 2)`` the objects' positions in the scenario (targets, then VDP obstacles);
+        positions: ``(E, K + Ko, 2)`` where they are now in each env (moving targets move).
         sensed_time: ``(E, K + Ko)`` [s], targets then VDP obstacles: the first time a robot's sensor
             reached the object's rim (distance <= radius + sensor radius), NaN until then.
         absorbed_time: ``(E, K + Ko)`` [s]: the first time a robot the object's field acts on (a
@@ -57,7 +68,7 @@ class Discovery:
     """
 
     def __init__(self, scenario: Scenario, n_envs: int, n_robots: int, sensor_radius: np.ndarray,
-                 detection_probability: np.ndarray | None = None, rng=None):
+                 detection_probability: np.ndarray | None = None, rng=None, dt: float = 1.0):
         E, N = n_envs, n_robots
         self.search = scenario.search
         tgts, obs = scenario.targets, scenario.vdp_obstacles
@@ -65,6 +76,7 @@ class Discovery:
         self.n_shared = self.n_targets + self.n_obstacles
         objs = (*tgts, *obs)
         self.centres = np.array([o.position for o in objs], dtype=float).reshape(-1, 2)
+        self.positions = np.ascontiguousarray(np.broadcast_to(self.centres, (E,) + self.centres.shape)).copy()
         self.radii = np.array([o.radius for o in objs], dtype=float)
         self.influence = np.array([o.influence for o in objs], dtype=float)
         self.mu = np.array([o.mu for o in objs], dtype=float)
@@ -81,6 +93,7 @@ class Discovery:
         self.sensor_radius = np.asarray(sensor_radius, dtype=float)
         self.found = np.zeros((E, self.n_targets), dtype=bool)
         self.found_time = np.full((E, self.n_targets), np.nan)
+        self.found_position = np.full((E, self.n_targets, 2), np.nan)
         self.all_known_time = np.full((E, self.n_targets), np.nan)
         # what the radio shares: known targets then sensed obstacles, one (E, N, K + Ko) array of
         # which ``known`` and ``sensed`` are views
@@ -98,15 +111,19 @@ class Discovery:
         self.searching = np.zeros((E, N), dtype=bool)
         self.search_target = np.full((E, N), -1, dtype=np.int64)
         self.search_until = np.zeros((E, N))
+        self.search_centre = np.zeros((E, N, 2))
         self.events: list[dict] = []
         self.sensed_time = np.full((E, self.n_shared), np.nan)
         self.absorbed_time = np.full((E, self.n_shared), np.nan)
         self._reach = self.radii[None, :] + self.sensor_radius[:, None]  # (N, K + Ko)
         self._field_hidden = np.stack([self.has_field, self.hidden]).astype(np.uint8)  # (2, K + Ko)
-        #: (N,) per-step detection probability of each robot; (E, K) int, detections missed by chance;
-        #: (E, N) int, the same per robot
+        #: (N,) each robot's probability of a detection within one second in reach; (E, K) int,
+        #: detections missed by chance; (E, N) int, the same per robot
         self.detection_probability = (np.ones(N) if detection_probability is None
                                       else np.asarray(detection_probability, dtype=float))
+        #: (N,) the same per step of ``dt``: ``1 - (1 - p) ** dt``
+        with np.errstate(divide="ignore"):  # p = 1: log1p(-1) = -inf, and the step probability is 1
+            self.step_probability = -np.expm1(float(dt) * np.log1p(-self.detection_probability))
         self._imperfect = bool((self.detection_probability < 1.0).any())
         self._sense_rng = rng
         self.missed = np.zeros((E, self.n_targets), dtype=np.int64)
@@ -117,7 +134,7 @@ class Discovery:
         order): what is found and known, the searches, the event times; ``other``'s events join this
         one's with their env renumbered."""
         for name in ("found", "found_time", "all_known_time", "searching", "search_target", "search_until",
-                     "sensed_time", "absorbed_time", "missed", "missed_by_robot"):
+                     "search_centre", "positions", "found_position", "sensed_time", "absorbed_time", "missed", "missed_by_robot"):
             getattr(self, name)[idx] = getattr(other, name)
         if self.known.base is self._shared and self.sensed.base is self._shared:
             self._shared[idx] = other._shared
@@ -141,13 +158,17 @@ class Discovery:
         E, N = start.shape[:2]
         delta, parity, offset = np.empty((E, N, 2)), np.empty((E, N)), np.empty((E, N))
         bent_steps(start, theta, speed, theta if scale is None else scale, scale is not None, float(dt),
-                   self.centres, self.field_radii, self.influence, self.mu, self.stable,
+                   self.positions, self.field_radii, self.influence, self.mu, self.stable,
                    self._blend_codes, FORM_CODES["standard"], SCALES["full"], self.has_field, self.hidden, self.known,
-                   self.sensed, self._fields_on, self.searching, self.search_target, float(self.search.radius),
+                   self.sensed, self._fields_on, self.searching, self.search_centre, float(self.search.radius),
                    delta, parity, offset, self._active_row)
         return delta, parity, offset
 
     # ------------------------------------------------------------------ per step, after the move
+    def place_targets(self, positions: np.ndarray) -> None:
+        """Put the targets of every env where they are now: ``positions`` ``(E, K, 2)``."""
+        self.positions[:, : self.n_targets] = positions
+
     def observe(self, sim) -> None:
         """Detect, sense, start and end searches, spread knowledge; append events.
 
@@ -162,7 +183,7 @@ class Discovery:
             return
         t = sim.env_time  # (E,): each env's own clock (envs of a batch may have been reset apart)
         counts = self._counts
-        _changes_kernel(np.ascontiguousarray(pos, dtype=np.float64), self.centres, self.radii, self.n_targets,
+        _changes_kernel(np.ascontiguousarray(pos, dtype=np.float64), self.positions, self.radii, self.n_targets,
                         self.sensor_radius, self.known, self.sensed, self.searching, self.search_until,
                         self._dwell, t, self._new_t, self._new_o, self._ended, counts, self._reach, self.influence,
                         self._field_hidden, self.sensed_time, self.absorbed_time)
@@ -198,11 +219,11 @@ class Discovery:
 
     def _chance(self, new: np.ndarray) -> int:
         """Imperfect sensing: each robot within reach of a target it does not know detects it with its
-        probability this step (one uniform per such (env, robot, target), from the sensing stream, in
-        the order of the env); the others are removed from ``new`` ``(E, N, K)`` and counted in
+        per-step probability :attr:`step_probability` (one uniform per such (env, robot, target), from the
+        sensing stream, in the order of the env); the others are removed from ``new`` ``(E, N, K)`` and counted in
         :attr:`missed` (per target) and :attr:`missed_by_robot`. Returns the number missed."""
         e, n, k = np.nonzero(new)
-        p = self.detection_probability[n]
+        p = self.step_probability[n]
         draw = p < 1.0
         if not draw.any():
             return 0
@@ -220,6 +241,7 @@ class Discovery:
         for e, k in zip(*np.nonzero(first_find)):
             n = int(np.argmax(new[e, :, k]))
             self.found_time[e, k] = t[e]
+            self.found_position[e, k] = self.positions[e, k]
             self._event(t[e], e, n, k, "found")
         self.found |= new.any(axis=1)
         for e, n, k in zip(*np.nonzero(new)):
@@ -229,9 +251,12 @@ class Discovery:
             return
         starts = new.any(axis=2) & ~self.searching
         if starts.any():
-            d = np.linalg.norm(pos[:, :, None, :] - self.centres[None, None, : self.n_targets], axis=-1)
+            d = np.linalg.norm(pos[:, :, None, :] - self.positions[:, None, : self.n_targets], axis=-1)
             d = np.where(new, d, np.inf)
             self.search_target = np.where(starts, d.argmin(axis=2), self.search_target)
+            where = np.take_along_axis(self.positions[:, : self.n_targets],
+                                       np.maximum(self.search_target, 0)[..., None], axis=1)  # (E, N, 2)
+            self.search_centre = np.where(starts[..., None], where, self.search_centre)
             until = np.inf if self.search.on_found == "stay" else (t + self.search.dwell)[:, None]
             self.search_until = np.where(starts, until, self.search_until)
             self.searching |= starts
@@ -249,7 +274,7 @@ def _changes_kernel(pos, centres, radii, n_targets, sensor_radius, known, sensed
 
     Args:
         pos: (E, N, 2) positions.
-        centres, radii: (K + Ko, 2) and (K + Ko,), targets first.
+        centres, radii: (E, K + Ko, 2), each env's objects, and (K + Ko,), targets first.
         n_targets: K.
         sensor_radius: (N,).
         known: (E, N, K) bool; sensed: (E, N, Ko) bool.
@@ -265,7 +290,7 @@ def _changes_kernel(pos, centres, radii, n_targets, sensor_radius, known, sensed
             reaches the object / a robot the field acts on is within its influence radius.
     """
     n_envs, n_robots = pos.shape[0], pos.shape[1]
-    n_obs = centres.shape[0] - n_targets
+    n_obs = centres.shape[1] - n_targets
     n_end, n_obs_new, n_new = 0, 0, 0
     for e in range(n_envs):
         for n in range(n_robots):
@@ -275,8 +300,8 @@ def _changes_kernel(pos, centres, radii, n_targets, sensor_radius, known, sensed
             px, py = pos[e, n, 0], pos[e, n, 1]
             for o in range(n_obs):
                 c = n_targets + o
-                dx = px - centres[c, 0]
-                dy = py - centres[c, 1]
+                dx = px - centres[e, c, 0]
+                dy = py - centres[e, c, 1]
                 d = math.sqrt(dx * dx + dy * dy)
                 v = (not sensed[e, n, o]) and d <= radii[c] + sensor_radius[n]
                 new_o[e, n, o] = v
@@ -287,12 +312,12 @@ def _changes_kernel(pos, centres, radii, n_targets, sensor_radius, known, sensed
                         and math.isnan(absorbed_time[e, c])):
                     absorbed_time[e, c] = t[e]
             for k in range(n_targets):
-                v = (not known[e, n, k]) and detect_at(px, py, centres[k, 0], centres[k, 1], radii[k])
+                v = (not known[e, n, k]) and detect_at(px, py, centres[e, k, 0], centres[e, k, 1], radii[k])
                 new_t[e, n, k] = v
                 n_new += v
                 if math.isnan(sensed_time[e, k]) or math.isnan(absorbed_time[e, k]):
-                    dx = px - centres[k, 0]
-                    dy = py - centres[k, 1]
+                    dx = px - centres[e, k, 0]
+                    dy = py - centres[e, k, 1]
                     d = math.sqrt(dx * dx + dy * dy)
                     if d <= reach[n, k] and math.isnan(sensed_time[e, k]):
                         sensed_time[e, k] = t[e]

@@ -9,7 +9,9 @@ controller gets mirror mapping off walls for free.
 Chaotic controllers integrate an oscillator (:mod:`swarmsearch.dynamics.oscillators`); the baselines are
 ``random_walk`` (Brownian heading), ``billiard`` (straight lines), ``levy`` (straight runs of
 power-law length with uniformly random new headings) and ``lawnmower`` (a boustrophedon sweep of the
-free space along rows ``2 × sensor radius`` apart, split between the robots of the group).
+free space along rows ``2 × sensor radius`` apart, split between the robots of the group); the patrol
+planners ``cyclic`` and ``chaotic_tour`` (:mod:`swarmsearch.team.patrol`) are built by
+:func:`make_controller` too.
 
 The baselines' per-step laws are compiled (:mod:`swarmsearch.team.planner_kernels`); their
 controllers draw the random numbers from the given generator and pass them in. Each baseline names
@@ -410,13 +412,17 @@ _BASELINES: Mapping[str, type[Controller]] = {"random_walk": RandomWalk, "billia
                                               "lawnmower": Lawnmower}
 
 
+#: The patrol planners (:mod:`swarmsearch.team.patrol`), built with the points of interest.
+_PATROL = ("cyclic", "chaotic_tour")
+
+
 def planner_names() -> list[str]:
-    """Every name a robot group may use: the oscillators and the baselines."""
-    return sorted(set(osc.names()) | set(_BASELINES))
+    """Every name a robot group may use: the oscillators, the baselines and the patrol planners."""
+    return sorted(set(osc.names()) | set(_BASELINES) | set(_PATROL))
 
 
 def make_controller(group: RobotGroupSpec, tableau: integrate.Tableau, coupling_system=None, *,
-                    arena=None) -> Controller:
+                    arena=None, points: np.ndarray | None = None) -> Controller:
     """The controller of a robot group.
 
     Args:
@@ -424,12 +430,25 @@ def make_controller(group: RobotGroupSpec, tableau: integrate.Tableau, coupling_
         tableau: integrator tableau for oscillators.
         coupling_system: an already built coupled network for this group (hyperchaos), else ``None``.
         arena: the :class:`~swarmsearch.world.arena.Arena`, needed by planners that plan over the free space
-            (``lawnmower``).
+            (``lawnmower``, ``cyclic``, ``chaotic_tour``).
+        points: ``(P, 2)`` the points of interest of ``[patrol]``, needed by the patrol planners
+            (``cyclic``, ``chaotic_tour``: :mod:`swarmsearch.team.patrol`).
 
     Raises:
-        ScenarioError: bad planner parameters, or ``lawnmower`` without an arena.
+        ScenarioError: bad planner parameters, or a planner without the arena or points it needs.
     """
     name = group.oscillator
+    if name in _PATROL:
+        if arena is None or points is None:
+            raise ScenarioError(f"robots.oscillator: {name} needs the arena and the patrol points "
+                                "(make_controller(..., arena=..., points=...))")
+        from .patrol import ChaoticTour, Cyclic
+
+        try:
+            return {"cyclic": Cyclic, "chaotic_tour": ChaoticTour}[name](arena, points, group.speed,
+                                                                         **dict(group.planner_params))
+        except TypeError as exc:
+            raise ScenarioError(f"robots.planner_params: {exc}") from None
     if name == "lawnmower":
         if arena is None:
             raise ScenarioError("robots.oscillator: lawnmower needs the arena (make_controller(..., arena=...))")

@@ -1,0 +1,273 @@
+"""Patrol planners: the team goes from point of interest to point of interest by free-space shortest paths.
+
+Both planners route over :class:`~swarmsearch.team.tour.Routes` (the visibility graph of the free
+space) and head straight for their current waypoint (``mirror = False``, like the lawnmower). They
+differ in how the next point is chosen when a robot reaches its point:
+
+* ``cyclic``: the fixed tour of :func:`~swarmsearch.team.tour.tour_order`; robot ``j`` of ``Ng``
+  first heads for the tour stop nearest to arc position ``j / Ng`` of the tour's length, then
+  follows the tour, so the robots are spread evenly along it. Deterministic.
+* ``chaotic_tour``: the chaotic waypoint patrol (Martins-Filho & Macau 2007; Curiac & Volosencu
+  2012). Each robot integrates its own orbit of the oscillator ``source`` (default ``lorenz``; any
+  name of :func:`swarmsearch.dynamics.oscillators.names`), started at the system's initial state plus
+  a seeded uniform jitter of half-width ``jitter``, at ``time_scale`` oscillator time units per
+  second. When the robot reaches its point, component ``component`` of its orbit is read as a symbol:
+  the orbit's range is cut at the quantiles of that component on the attractor (a reference run of
+  64 orbits over 60 time units after a transient of 30, at setup), into ``P - 1`` regions that the orbit visits equally often, and region ``s``
+  names the point ``s`` among the ``P - 1`` points other than the current one (so it never stays).
+  The first point of a robot is read the same way from ``P`` regions.
+
+State per robot, ``(E, Ng, 4 + ds)``: (current waypoint node, target point, time on this leg, time
+allowed for it, then the source's ``ds`` state values for ``chaotic_tour``). Node ``k < P`` is point
+``k``, node ``P + u`` a reflex vertex (:attr:`~swarmsearch.team.tour.Routes.nodes`); ``-1``: route from
+the robot's position (at the start, and after a leg took longer than ``patience × length / v +
+slack`` seconds, e.g. pushed off its way by a target field). A waypoint counts as reached within
+``0.5001 v dt`` (the step is ``v dt`` long). The per-step law is numpy over ``(E, Ng)``; only robots
+that reach a waypoint (a few per step) look their next hop up (memoised) in Python.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from ..dynamics import integrate
+from ..dynamics import oscillators as osc
+from ..errors import ScenarioError, did_you_mean
+from .planners import Controller
+from .tour import Routes, tour_order
+
+__all__ = ["ChaoticTour", "Cyclic", "PatrolPlanner", "symbol_edges"]
+
+
+@functools.lru_cache(maxsize=32)
+def _attractor_samples(source: str, component: int) -> np.ndarray:
+    """Sorted samples of one component of ``source``'s default system on its attractor (setup only)."""
+    system = osc.make(source)
+    tableau = integrate.get_tableau("rk4")
+    rng = np.random.default_rng(12345)  # a fixed reference, the same for every scenario
+    x = np.asarray(system.initial, dtype=float)[None, None, :] + rng.uniform(-0.05, 0.05, (64, 1, system.dim))
+    out = []
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(4500):  # 30 time units of transient, then 60 sampled every 0.06
+            x = integrate.step(system.deriv, x, 0.02, tableau)
+            if k >= 1500 and k % 3 == 0:
+                out.append(x[:, 0, component].copy())
+    s = np.concatenate(out)
+    s = s[np.isfinite(s)]
+    if s.size < 1000:
+        raise ScenarioError(f"robots.planner_params.source: the {source} orbit does not stay finite")
+    return np.sort(s)
+
+
+def symbol_edges(source: str, component: int, regions: int) -> np.ndarray:
+    """The ``regions - 1`` cuts of component ``component`` of ``source``'s orbit into ``regions``
+    equally visited regions (quantiles on the attractor); region ``s`` is ``searchsorted(edges, x)``."""
+    if regions <= 1:
+        return np.zeros(0)
+    return np.quantile(_attractor_samples(source, component), np.arange(1, regions) / regions)
+
+
+class PatrolPlanner(Controller):
+    """Shared routing of the patrol planners (see the module).
+
+    Args:
+        arena: the :class:`~swarmsearch.world.arena.Arena` (its ``free`` space of the robots' centres).
+        points: ``(P, 2)`` the points of interest.
+        speed: v [m/s].
+        patience: factor on a leg's straight travel time before the robot re-routes from where it is.
+        slack: seconds added to the time allowed for a leg.
+    """
+
+    mirror = False
+    row_draws = True
+    #: the planner's registry name
+    name = "patrol"
+    #: source state values after the four routing values
+    source_dim = 0
+
+    def __init__(self, arena, points: np.ndarray, speed: float = 1.0, patience: float = 2.0, slack: float = 5.0):
+        if not patience > 0 or not slack >= 0:
+            raise ScenarioError(f"robots.planner_params: {self.name} needs patience > 0, slack >= 0")
+        self.speed, self.patience, self.slack = float(speed), float(patience), float(slack)
+        self.routes = Routes(arena.free, points)
+        self.n_points = self.routes.n_points
+        self.state_dim = 4 + self.source_dim
+
+    # ------------------------------------------------------------------ to override
+    def _first_targets(self, state: np.ndarray) -> np.ndarray:
+        """``(E, Ng)`` int, each robot's first point."""
+        raise NotImplementedError
+
+    def _next_targets(self, current: np.ndarray, state_rows: np.ndarray) -> np.ndarray:
+        """``(M,)`` int, the next points of robots at their points ``current`` ``(M,)`` (state rows ``(M, d)``)."""
+        raise NotImplementedError
+
+    def _advance_own(self, state: np.ndarray, dt: float) -> None:
+        """Advance the planner's own part of ``state`` (in place)."""
+
+    # ------------------------------------------------------------------ the law
+    def _allowed(self, d: np.ndarray) -> np.ndarray:
+        if self.speed <= 0:
+            return np.full(np.shape(d), np.inf)
+        return self.patience * d / self.speed + self.slack
+
+    def _waypoints(self, state: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        """``(E, Ng, 2)`` the current waypoints (routing from the position where the node is -1)."""
+        w = state[..., 0].astype(np.int64)
+        wp = self.routes.nodes[np.maximum(w, 0)]
+        for e, j in zip(*np.nonzero(w < 0)):
+            wp[e, j] = self.routes.nodes[self.routes.hop_from(positions[e, j], int(state[e, j, 1]))]
+        return wp
+
+    def advance(self, state, dt, rng, coupling=None, positions=None):
+        if positions is None:
+            raise ValueError(f"{self.name} needs the robots' positions")
+        pos = np.broadcast_to(positions, state.shape[:-1] + (2,))
+        x = np.array(state, dtype=float)
+        self._advance_own(x, float(dt))
+        x[..., 2] += dt
+        w = x[..., 0].astype(np.int64)
+        t = x[..., 1].astype(np.int64)
+        wp = self.routes.nodes[np.maximum(w, 0)]
+        dist = np.hypot(wp[..., 0] - pos[..., 0], wp[..., 1] - pos[..., 1])
+        reached = (w >= 0) & (dist <= 0.5001 * self.speed * dt)
+        lost = ~reached & ((w < 0) | (x[..., 2] > x[..., 3]))
+        if not (reached.any() or lost.any()):
+            return x
+        visited = reached & (w == t)
+        if visited.any():
+            t[visited] = self._next_targets(t[visited], x[visited])
+            x[..., 1] = t
+        routes = self.routes
+        for e, j in zip(*np.nonzero(reached | lost)):
+            if reached[e, j]:
+                nxt = routes.hop(int(w[e, j]), int(t[e, j]))
+            else:
+                nxt = routes.hop_from(pos[e, j], int(t[e, j]))
+            x[e, j, 0] = nxt
+            x[e, j, 2] = 0.0
+            x[e, j, 3] = self._allowed(float(np.hypot(*(routes.nodes[nxt] - pos[e, j]))))
+        return x
+
+    def raw_heading(self, state, positions=None):
+        if positions is None:
+            return np.zeros(state.shape[:-1])
+        pos = np.broadcast_to(positions, state.shape[:-1] + (2,))
+        wp = self._waypoints(state, pos)
+        return np.arctan2(wp[..., 1] - pos[..., 1], wp[..., 0] - pos[..., 0])
+
+    def initial_state(self, rng, n_envs, count):
+        x = np.zeros((n_envs, count, self.state_dim))
+        self._init_own(rng, x)
+        x[..., 0] = -1.0
+        x[..., 1] = self._first_targets(x)
+        x[..., 3] = np.inf
+        return x
+
+    def _init_own(self, rng, x: np.ndarray) -> None:
+        """Fill the planner's own part of a new state ``x`` (in place)."""
+
+
+class Cyclic(PatrolPlanner):
+    """The fixed tour, robots spread evenly along it (see the module).
+
+    Attributes:
+        order: ``(P,)`` the tour's points in order; arcs: ``(P,)`` the arc position [m] of each stop;
+        length: the tour's length [m].
+    """
+
+    name = "cyclic"
+
+    def __init__(self, arena, points, speed: float = 1.0, patience: float = 2.0, slack: float = 5.0):
+        super().__init__(arena, points, speed, patience, slack)
+        r = self.routes
+        P = self.n_points
+        lengths = r.lengths() if P <= 400 else None
+        self.order = tour_order(lengths, r.points)
+        nxt = np.roll(self.order, -1)
+        legs = np.array([lengths[a, b] if lengths is not None else r.length(int(a), int(b))
+                         for a, b in zip(self.order, nxt)]) if P > 1 else np.zeros(1)
+        if not np.isfinite(legs).all():
+            raise ScenarioError("patrol.points: no free-space path along the tour")
+        self.arcs = np.concatenate([[0.0], np.cumsum(legs)[:-1]])
+        self.length = float(legs.sum())
+        self._next = np.empty(P, dtype=np.int64)
+        self._next[self.order] = nxt
+
+    def _first_targets(self, state):
+        count = state.shape[1]
+        offsets = np.arange(count) / count * self.length
+        gap = np.abs(self.arcs[None, :] - offsets[:, None])
+        if self.length > 0:
+            gap = np.minimum(gap, self.length - gap)      # along the closed tour
+        first = self.order[np.argmin(gap, axis=1)]         # the stop nearest to each offset
+        return np.broadcast_to(first, state.shape[:2])
+
+    def _next_targets(self, current, state_rows):
+        return self._next[current]
+
+
+class ChaoticTour(PatrolPlanner):
+    """The chaotic waypoint patrol (see the module).
+
+    Args:
+        source: the oscillator whose orbit names the points (a name of ``oscillators.names()``).
+        component: the component read as a symbol.
+        time_scale: oscillator time per robot second.
+        jitter: half-width of the seeded uniform perturbation of each robot's start state.
+    """
+
+    name = "chaotic_tour"
+    chaotic = True
+
+    def __init__(self, arena, points, speed: float = 1.0, source: str = "lorenz", component: int = 0,
+                 time_scale: float = 1.0, jitter: float = 0.01, patience: float = 2.0, slack: float = 5.0):
+        names = osc.names()
+        if not isinstance(source, str) or source not in names:
+            raise ScenarioError(f"robots.planner_params.source: unknown oscillator {source!r}"
+                                f"{did_you_mean(str(source), names)} (one of {', '.join(names)})")
+        self.system = osc.make(source)
+        if not (isinstance(component, (int, np.integer)) or float(component).is_integer()) \
+                or not 0 <= int(component) < self.system.dim:
+            raise ScenarioError(f"robots.planner_params.component: {component!r} is not a component of {source} "
+                                f"(0..{self.system.dim - 1})")
+        if not time_scale > 0 or not jitter >= 0:
+            raise ScenarioError("robots.planner_params: chaotic_tour needs time_scale > 0, jitter >= 0")
+        self.source_dim = self.system.dim
+        super().__init__(arena, points, speed, patience, slack)
+        self.source, self.component = source, int(component)
+        self.time_scale, self.jitter = float(time_scale), float(jitter)
+        self.tableau = integrate.get_tableau("rk4")
+        P = self.n_points
+        #: cuts into P - 1 regions (the next point, the current one left out); into P (the first point)
+        self.edges = symbol_edges(source, self.component, max(P - 1, 1))
+        self.first_edges = symbol_edges(source, self.component, P)
+
+    def _source(self, x: np.ndarray) -> np.ndarray:
+        return x[..., 4:4 + self.source_dim]
+
+    def _init_own(self, rng, x):
+        base = np.broadcast_to(np.asarray(self.system.initial, dtype=float), x.shape[:2] + (self.source_dim,))
+        src = np.array(base)
+        if self.jitter > 0:
+            src += rng.uniform(-self.jitter, self.jitter, size=src.shape)
+        x[..., 4:] = src
+
+    def _advance_own(self, x, dt):
+        x[..., 4:] = integrate.step(self.system.deriv, np.ascontiguousarray(x[..., 4:]), dt * self.time_scale,
+                                    self.tableau)
+
+    def symbols(self, state: np.ndarray) -> np.ndarray:
+        """``(...)`` the region (0..P-2) of each robot's source state in ``state`` ``(..., d)``."""
+        return np.searchsorted(self.edges, self._source(state)[..., self.component])
+
+    def _first_targets(self, state):
+        return np.searchsorted(self.first_edges, self._source(state)[..., self.component])
+
+    def _next_targets(self, current, state_rows):
+        if self.n_points == 1:
+            return current
+        s = self.symbols(state_rows)
+        return s + (s >= current)
