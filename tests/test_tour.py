@@ -244,3 +244,47 @@ def test_a_patrol_planner_without_a_patrol_table_is_an_error():
     with pytest.raises(ScenarioError, match=r"robots\[0\].oscillator: cyclic patrols .* needs a \[patrol\] table"):
         load_scenario_dict({"name": "x", "arena": {"boundary": [[0, 0], [5, 0], [5, 5], [0, 5]]},
                             "sim": {"dt": 0.05, "duration": 10.0}, "robots": [{"oscillator": "cyclic"}]})
+
+
+def test_chaotic_tour_with_candidates_picks_among_the_idlest_unclaimed_points():
+    """``candidates = k``: every pick is one of the k points the team left idle longest, never one another
+    robot heads for; k = 1 is the idlest-first patrol, whose returns are more regular than the plain
+    chaotic choice's (a lower interval CV)."""
+    from swarmsearch.team.patrol import ChaoticTour
+
+    sims = {}
+    for k in (0, 1, 2):
+        sim = Simulator(scenario("chaotic_tour", count=2, params={"candidates": k} if k else {}), seed=4)
+        ctrl = sim.controllers[0]
+        assert isinstance(ctrl, ChaoticTour) and ctrl.memory == bool(k)
+        picks = 0
+        for _ in range(6000):
+            before = sim.states[0].copy()
+            sim.step()
+            after = sim.states[0]
+            for j in np.nonzero(after[0, :, 1] != before[0, :, 1])[0]:
+                if not k:
+                    continue
+                picks += 1
+                idle = before[0, j, 4 + ctrl.source_dim:].copy()
+                cur = int(before[0, j, 1])
+                idle[cur] = 0.0
+                new = int(after[0, j, 1])
+                others = [int(after[0, i, 1]) for i in range(2) if i != j]
+                assert new != cur and new not in others
+                allowed = [p for p in range(len(idle)) if p != cur and p not in others]
+                rank = sorted(allowed, key=lambda p: -idle[p]).index(new)
+                assert rank < k
+        if k:
+            assert picks > 20
+        sims[k] = sim
+    cv = {}
+    for k in (0, 1):
+        sim = Simulator(scenario("chaotic_tour", count=2, params={"candidates": k} if k else {}), seed=5)
+        t = sim.run(8000, record_every=1)
+        times, pts = visit_starts(t, POINTS, radius=0.5)
+        gaps = intervals(times, pts, len(POINTS))
+        cv[k] = float(np.std(gaps) / np.mean(gaps))
+    assert cv[1] < 0.7 * cv[0], cv  # the memory makes the returns more regular
+    with pytest.raises(ScenarioError, match="candidates"):
+        Simulator(scenario("chaotic_tour", params={"candidates": 5}))

@@ -109,11 +109,12 @@ def with_robots(scenario: Scenario, count: int) -> Scenario:
 
 def with_body(scenario: Scenario, body) -> Scenario:
     """Every robot group given a suite's body variant (:class:`~swarmsearch.schema.suite.BodyVariant`):
-    its ``radius``, ``drive``, ``detection_probability``, ``report_noise`` and ``speed`` where it sets them, and
-    ``[sim] collisions``."""
+    its ``radius``, ``drive``, ``detection_probability``, ``report_noise``, ``speed`` and ``odometry_noise`` where
+    it sets them, and ``[sim] collisions``."""
     from ..config.scenario import derive
 
-    fields = {k: getattr(body, k) for k in ("radius", "drive", "detection_probability", "report_noise", "speed")
+    fields = {k: getattr(body, k) for k in ("radius", "drive", "detection_probability", "report_noise", "speed",
+                                            "odometry_noise")
               if getattr(body, k) is not None}
     changes: dict = {}
     if fields:

@@ -146,6 +146,8 @@ def _describe(body) -> str:
         parts.append(f"detection probability {body.detection_probability:g}")
     if body.report_noise is not None:
         parts.append(f"report noise {body.report_noise:g} m")
+    if getattr(body, "odometry_noise", None) is not None:
+        parts.append(f"odometry drift {body.odometry_noise:g} m/m")
     if body.collisions is not None:
         parts.append(f"collisions {body.collisions}")
     return ", ".join(parts) if parts else "the scenario's own robots"

@@ -239,7 +239,8 @@ PLANNER_PARAMS: dict[str, dict[str, tuple[float, float, bool] | None]] = {
     "lawnmower": {"spacing": (0.0, 1e6, True), "patience": (0.0, 1e4, True), "slack": (0.0, 1e6, False)},
     "cyclic": {"patience": (0.0, 1e4, True), "slack": (0.0, 1e6, False)},
     "chaotic_tour": {"source": None, "component": (0.0, 63.0, False), "time_scale": (0.0, 1e3, True),
-                     "jitter": (0.0, 1e3, False), "patience": (0.0, 1e4, True), "slack": (0.0, 1e6, False)},
+                     "jitter": (0.0, 1e3, False), "patience": (0.0, 1e4, True), "slack": (0.0, 1e6, False),
+                     "candidates": (0.0, 1e5, False)},
 }
 
 
@@ -271,8 +272,8 @@ def _check_planner_params(sc: Scenario, bad: Report) -> None:
                 and (value > lo if open_low else value >= lo) and value <= hi
             if not ok:
                 bad(f"{f}.{key}", f"{value!r}: expected a number {'>' if open_low else '>='} {lo:g} and <= {hi:g}")
-            elif key == "component" and not float(value).is_integer():
-                bad(f"{f}.{key}", f"{value!r}: expected a whole number (a component of the source)")
+            elif key in ("component", "candidates") and not float(value).is_integer():
+                bad(f"{f}.{key}", f"{value!r}: expected a whole number")
         if g.oscillator == "chaotic_tour":
             _check_tour_source(g, f, bad)
         if g.oscillator == "lawnmower" and "spacing" in g.planner_params and not bad_value(g.planner_params["spacing"]):

@@ -16,6 +16,10 @@ modulates the chaotic controller through a speed scale and a heading-offset rate
   truncations: all ``True`` after ``max_cycles`` steps; then ``agents`` becomes ``[]``.
 - Seeding (Gymnasium convention, :mod:`swarmsearch.environment.seeding`): ``reset(seed=s)``
   reproduces, ``reset()`` starts a new episode, ``reset(options={"replay": True})`` replays the last.
+- Intruders: a scenario with an ``[[intruders]]`` entry of ``strategy = "agent"`` adds the agents
+  ``intruder_0 … intruder_{K-1}`` after the robots, with their own spaces, rewards and episode ends
+  (:mod:`swarmsearch.environment.intruder_agents`); the robots then also earn ``catch`` per intruder
+  detected, and the episode terminates once every intruder has won. Without one, nothing changes.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from pettingzoo import AECEnv, ParallelEnv
 from ..compiled import BoundKernel
 from ..errors import SwarmsearchError, did_you_mean
 from .action_kernel import clip_actions, take_actions
+from .intruder_agents import IntruderAgents, IntruderRewardSpec, agent_entry, intruder_names
 from .observation import ObservationBuilder
 from .rewards import RewardSpec, Rewards, combine, team_terms
 from .seeding import EpisodeSeeds, fresh_root
@@ -100,6 +105,8 @@ class SwarmSearchParallelEnv(ParallelEnv):
         area_reward: reward per m² of newly covered free area.
         find_reward: reward per newly found target.
         time_cost: cost paid by every robot at every env step.
+        intruder_reward: the intruder agents' terms (:class:`~swarmsearch.environment.intruder_agents.IntruderRewardSpec`
+            or a dict of its fields; ``None``: win +1, caught −1, catch +1 to the robots, no shaping).
         infos: ``"full"`` (the team's entries in every agent's info, every step), ``"final"`` (only
             at the episode's last step; empty dicts before) or ``"none"`` (always empty dicts).
         state_scale: divisor inside ``tanh`` for the oscillator entries of the observation.
@@ -112,8 +119,10 @@ class SwarmSearchParallelEnv(ParallelEnv):
     Attributes:
         sim: the :class:`~swarmsearch.sim.simulator.Simulator` (``n_envs = 1``).
         scenario: the resolved scenario.
-        possible_agents, agents: agent names.
-        state_space: Box of :meth:`state` (all robots' observations concatenated, agent order).
+        possible_agents, agents: agent names (the robots, then the intruders).
+        intruders: the :class:`~swarmsearch.environment.intruder_agents.IntruderAgents` (one env), or
+            ``None`` without intruder agents.
+        state_space: Box of :meth:`state` (all agents' observations concatenated, agent order).
     """
 
     metadata = {"name": "swarmsearch_v0", "render_modes": ["human", "rgb_array"], "is_parallelizable": True,
@@ -126,7 +135,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
                  find_reward: float = 10.0, time_cost: float = 0.0,
                  infos: Literal["full", "final", "none"] = "full", state_scale: float = 10.0,
                  patch: int = 5, tail: int = 50, render_size: int = 480, backend: str | None = None,
-                 **overrides: Any):
+                 intruder_reward: IntruderRewardSpec | dict | None = None, **overrides: Any):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise SwarmsearchError(f"render_mode {render_mode!r} is not one of None, 'human', 'rgb_array'"
                                    f"{did_you_mean(render_mode, self.metadata['render_modes'])}")
@@ -163,6 +172,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
         self._obs = ObservationBuilder(self.sim, state_scale=state_scale, patch=patch)
         n = self.sim.n_robots
         self.possible_agents = [f"robot_{i}" for i in range(n)]
+        self._robots = self.possible_agents  # the robots' names (the same list without intruder agents)
         self.agents: list[str] = []
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
         self._observation_spaces = {a: spaces.Box(self._obs.low, self._obs.high, dtype=np.float32)
@@ -172,6 +182,13 @@ class SwarmSearchParallelEnv(ParallelEnv):
         self.observation_spaces = self._observation_spaces  # the same cached objects, for tools reading the dicts
         self.action_spaces = self._action_spaces
         self.state_space = spaces.Box(np.tile(self._obs.low, n), np.tile(self._obs.high, n), dtype=np.float32)
+        #: the intruder agents (``None`` without an ``agent`` entry in ``[[intruders]]``)
+        self.intruders: IntruderAgents | None = None
+        self._intruder_index: dict[str, int] = {}
+        if agent_entry(self.scenario) is not None:
+            self._setup_intruders(IntruderRewardSpec.of(intruder_reward))
+        elif intruder_reward is not None:
+            IntruderRewardSpec.of(intruder_reward)  # checked all the same
         step_time = self.sim.dt * self.substeps
         self.metadata = {**type(self).metadata, "render_fps": max(1, int(round(1.0 / step_time)))}
         self._cell_area = self.sim.grid.cell_size**2
@@ -213,8 +230,51 @@ class SwarmSearchParallelEnv(ParallelEnv):
         """The (cached) action Box of an agent: ``(speed scale in [0, 1], turn in [-1, 1])``."""
         return self._action_spaces[self._check_agent(agent)]
 
+    def _setup_intruders(self, rewards: IntruderRewardSpec) -> None:
+        """Add the intruder agents: their state, names and spaces (scenarios with an ``agent`` entry)."""
+        it = IntruderAgents(self.sim, [self.seeds.root], rewards)
+        self.intruders = it
+        names = intruder_names(it.count)
+        self._intruder_index = {a: k for k, a in enumerate(names)}
+        self.possible_agents = self._robots + names
+        for a in names:
+            self._observation_spaces[a] = it.observation_space()
+            self._action_spaces[a] = it.action_space()
+        low = self.state_space.low
+        self.state_space = spaces.Box(np.concatenate([low, np.tile(it.low, it.count)]),
+                                      np.concatenate([self.state_space.high, np.tile(it.high, it.count)]),
+                                      dtype=np.float32)
+        self._intruder_obs = it.observe(self.sim)[0]
+
+    def _split_actions(self, actions) -> tuple[dict | None, np.ndarray]:
+        """``(the robots' action dict, the intruders' actions (1, K, 2))``; a missing intruder stands still."""
+        if actions is not None and not isinstance(actions, dict):
+            raise SwarmsearchError(f"actions must be a dict of agent name -> action, got {type(actions).__name__}")
+        it, index = self.intruders, self._intruder_index
+        out = np.zeros((1, it.count, 2))
+        if not actions:
+            return actions, out
+        robots = {}
+        for agent, act in actions.items():
+            k = index.get(agent)
+            if k is None:
+                robots[agent] = act
+                continue
+            if act is None:
+                continue
+            v = np.asarray(act)
+            if v.dtype.kind not in "biuf":
+                raise SwarmsearchError(f"action of {agent} must be real numbers, got dtype {v.dtype}")
+            v = v.astype(float).reshape(-1)
+            if v.shape != (2,):
+                raise SwarmsearchError(f"action of {agent} must have 2 entries (vx, vy), got {v.size}")
+            if not np.isfinite(v).all():
+                raise SwarmsearchError(f"action of {agent} is not finite: {v.tolist()}")
+            out[0, k] = v
+        return robots, out
+
     def _check_agent(self, agent: str) -> str:
-        if agent not in self._index:
+        if agent not in self._index and agent not in self._intruder_index:
             raise SwarmsearchError(f"unknown agent {agent!r}{did_you_mean(agent, self.possible_agents)}")
         return agent
 
@@ -252,6 +312,9 @@ class SwarmSearchParallelEnv(ParallelEnv):
         self._tail.clear()
         self._tail.append(self.sim.positions[0].copy())
         self._current = self._obs.build(self.sim)[0]
+        if self.intruders is not None:
+            self.intruders.reset(self.sim, [episode_seed])
+            self._intruder_obs = self.intruders.observe(self.sim)[0]
         return self._observations(), self._infos(False)
 
     def step(self, actions: dict[str, Any]):
@@ -266,9 +329,20 @@ class SwarmSearchParallelEnv(ParallelEnv):
         """
         if not self.agents:
             raise SwarmsearchError("step() after the episode ended; call reset() first")
+        it = self.intruders
+        if it is not None:
+            actions, velocity = self._split_actions(actions)
+            velocity = it.velocities(velocity)
+            it.begin_step()
         speed, turn = self._action_arrays(actions)
         own, sim = self._rewards, self.sim
-        if own is None:
+        if it is not None:  # the intruders move and meet the robots after every simulator step
+            for _ in range(self.substeps):
+                sim.advance(1, speed_scale=speed, turn=turn)
+                if own is not None:
+                    own.substep(sim)
+                it.substep(sim, velocity)
+        elif own is None:
             sim.advance(self.substeps, speed_scale=speed, turn=turn)
         else:  # own credit reads the sensors' cells after every simulator step
             for _ in range(self.substeps):
@@ -289,13 +363,27 @@ class SwarmSearchParallelEnv(ParallelEnv):
         done = n_targets > 0 and found == n_targets
         cut = self._cycles >= self.max_cycles
         agents = self.agents
+        if it is not None:
+            reward = reward + float(it.robot_bonus()[0])
+            done = done or bool(it.won[0].all())
+            self._intruder_obs = it.observe(sim)[0]
         obs, infos = self._observations(), self._infos(done or cut)
         if own is None:
             rewards = dict.fromkeys(agents, float(reward))
         else:
-            rewards = dict(zip(self.possible_agents, reward.tolist()))
+            rewards = dict(zip(self._robots, reward.tolist()))
         terminations = dict.fromkeys(agents, done)
         truncations = dict.fromkeys(agents, cut)
+        if it is not None:
+            index = self._intruder_index
+            won, got = it.step_won[0], it.step_rewards[0]
+            for a in agents:
+                k = index.get(a)
+                if k is not None:
+                    rewards[a] = float(got[k])
+                    terminations[a] = done or bool(won[k])
+            if not (done or cut):
+                self.agents = [a for a in agents if not terminations[a]]
         if done or cut:
             self.agents = []
         if self.render_mode == "human":
@@ -307,7 +395,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
         if actions is not None and not isinstance(actions, dict):
             raise SwarmsearchError(f"actions must be a dict of agent name -> action, got {type(actions).__name__}")
         a = self._actions
-        if actions and len(actions) == len(self.possible_agents) and list(actions) == self.possible_agents:
+        if actions and len(actions) == len(self._robots) and list(actions) == self._robots:
             # the common case: every agent, in order, each a 2-vector: one conversion, one compiled clip
             try:
                 v = np.asarray(list(actions.values()))
@@ -368,34 +456,63 @@ class SwarmSearchParallelEnv(ParallelEnv):
 
     def _observations(self) -> dict[str, np.ndarray]:
         rows = self._current  # a fresh array each step (the builder's); each agent gets its own row
+        if self.intruders is not None:
+            index, irows, ii = self._index, self._intruder_obs, self._intruder_index
+            return {a: rows[index[a]] if a in index else irows[ii[a]] for a in self.agents}
         if len(self.agents) == len(rows):  # every agent alive, in order: the rows as they come
             return dict(zip(self.agents, rows))
         index = self._index
         return {a: rows[index[a]] for a in self.agents}
 
     def _infos(self, last: bool) -> dict[str, dict]:
-        """The info dicts: the team's entries in each (``infos="full"``, or ``"final"`` at the last step)."""
+        """The info dicts: the team's entries in each (``infos="full"``, or ``"final"`` at the last step);
+        an intruder's: ``caught`` (times detected), ``won``, ``dwell`` (progress), ``time``, ``cycle``."""
+        if self.intruders is None:
+            return self._robot_infos(last, self.agents)
+        mode = self.infos_mode
+        index = self._intruder_index
+        robots = [a for a in self.agents if a not in index]
+        out = self._robot_infos(last, robots)
+        it = self.intruders
+        empty = mode != "full" and (mode == "none" or not last)
+        time, cycle = float(self.sim.time), self._cycles
+        for a in self.agents:
+            k = index.get(a)
+            if k is not None:
+                out[a] = {} if empty else {"caught": int(it.caught[0, k]), "won": bool(it.won[0, k]),
+                                           "dwell": float(it.clock[0, k] / it.dwell_steps), "time": time,
+                                           "cycle": cycle}
+        return out
+
+    def _robot_infos(self, last: bool, agents: list[str]) -> dict[str, dict]:
+        """The robots' info dicts (``agents``: the robots alive)."""
         mode = self.infos_mode
         if mode != "full" and (mode == "none" or not last):
-            return {a: {} for a in self.agents}
+            return {a: {} for a in agents}
         n_free = max(self.sim.grid.n_free, 1)
         coverage, area = self._n_covered / n_free, self._n_covered * self._cell_area
         found, time, cycle = self._n_found, float(self.sim.time), self._cycles
         if not self._body_infos:  # one dict of the team's entries, a copy for each agent
             team = {"coverage": coverage, "covered_area": area, "targets_found": found, "time": time, "cycle": cycle}
-            return {a: team.copy() for a in self.agents}
+            return {a: team.copy() for a in agents}
         per = agent_counts(self.sim)
         rows = list(zip(*(per[k][0].tolist() for k in AGENT_KEYS)))  # (N,) tuples of the robots' counts
         index = self._index
         return {a: {"coverage": coverage, "covered_area": area, "targets_found": found, "time": time, "cycle": cycle,
-                    **dict(zip(AGENT_KEYS, rows[index[a]]))} for a in self.agents}
+                    **dict(zip(AGENT_KEYS, rows[index[a]]))} for a in agents}
 
     def observe(self, agent: str) -> np.ndarray:
         """The current observation of one agent (a copy)."""
-        return self._current[self._index[self._check_agent(agent)]].copy()
+        k = self._intruder_index.get(self._check_agent(agent))
+        if k is not None:
+            return self._intruder_obs[k].copy()
+        return self._current[self._index[agent]].copy()
 
     def state(self) -> np.ndarray:
-        """The global state: every robot's observation concatenated in agent order, ``(N * D,)`` float32."""
+        """The global state: every robot's observation concatenated in agent order, ``(N * D,)`` float32
+        (then every intruder's, ``(N * D + K * D_i,)``, with intruder agents)."""
+        if self.intruders is not None:
+            return np.concatenate([self._current.reshape(-1), self._intruder_obs.reshape(-1)])
         return self._current.reshape(-1).copy()
 
     # ------------------------------------------------------------------ rendering
@@ -466,6 +583,7 @@ def parallel_env(scenario: Scenario | str | os.PathLike = "fig6-lorenz-walls", *
                  find_reward: float = 10.0, time_cost: float = 0.0,
                  infos: Literal["full", "final", "none"] = "full", state_scale: float = 10.0,
                  patch: int = 5, tail: int = 50, render_size: int = 480, backend: str | None = None,
+                 intruder_reward: IntruderRewardSpec | dict | None = None,
                  **overrides: Any) -> SwarmSearchParallelEnv:
     """The PettingZoo ``ParallelEnv`` of a scenario: ``parallel_env("office", seed=0)``.
 
@@ -476,7 +594,8 @@ def parallel_env(scenario: Scenario | str | os.PathLike = "fig6-lorenz-walls", *
                                   seed=seed, max_turn_rate=max_turn_rate, reward_credit=reward_credit,
                                   area_reward=area_reward, find_reward=find_reward, time_cost=time_cost,
                                   infos=infos, state_scale=state_scale, patch=patch, tail=tail,
-                                  render_size=render_size, backend=backend, **overrides)
+                                  render_size=render_size, backend=backend, intruder_reward=intruder_reward,
+                                  **overrides)
 
 
 def env(scenario: Scenario | str | os.PathLike = "fig6-lorenz-walls", *,
@@ -486,7 +605,7 @@ def env(scenario: Scenario | str | os.PathLike = "fig6-lorenz-walls", *,
         find_reward: float = 10.0, time_cost: float = 0.0,
         infos: Literal["full", "final", "none"] = "full", state_scale: float = 10.0,
         patch: int = 5, tail: int = 50, render_size: int = 480, backend: str | None = None,
-        **overrides: Any) -> "AECEnv":
+        intruder_reward: IntruderRewardSpec | dict | None = None, **overrides: Any) -> "AECEnv":
     """The AEC env of a scenario: ``parallel_to_aec`` of :func:`parallel_env` (order-enforcing wrapped),
     with the same arguments."""
     from pettingzoo.utils.conversions import parallel_to_aec
@@ -495,4 +614,5 @@ def env(scenario: Scenario | str | os.PathLike = "fig6-lorenz-walls", *,
                                         seed=seed, max_turn_rate=max_turn_rate, reward_credit=reward_credit,
                                         area_reward=area_reward, find_reward=find_reward, time_cost=time_cost,
                                         infos=infos, state_scale=state_scale, patch=patch, tail=tail,
-                                        render_size=render_size, backend=backend, **overrides))
+                                        render_size=render_size, backend=backend,
+                                        intruder_reward=intruder_reward, **overrides))

@@ -12,6 +12,16 @@ Shapes (float32 observations, float64 rewards):
 - ``reset(seed=None, options=None) -> (obs (E, N, D), infos)``;
 - ``step(actions (E, N, 2)) -> (obs (E, N, D), rewards (E, N), terminated (E,), truncated (E,), infos)``.
 
+Intruder agents (a scenario with an ``[[intruders]]`` entry of ``strategy = "agent"``,
+:mod:`~swarmsearch.environment.intruder_agents`) are a second group beside the robots, the robots' API
+unchanged: ``step(actions, intruder_actions=(E, K, 2))`` (``None``: they stand still), and after every
+``reset`` and ``step`` the attributes ``intruder_obs`` ``(E, K, D_i)``, ``intruder_rewards`` ``(E, K)``,
+``intruder_terminated`` and ``intruder_truncated`` ``(E, K)`` (an intruder's episode ends at its win,
+or with its sub-env's; a winner then idles, frozen, reward 0, until its sub-env ends). The robots'
+rewards include ``catch`` per intruder detected; a sub-env also terminates once all its intruders won.
+At an autoreset, ``infos["final_intruder_obs"]`` ``(E, K, D_i)`` (mask ``infos["_final_intruder_obs"]``)
+holds the finished episode's last intruder observations and ``intruder_obs`` the new episode's first.
+
 Autoreset: Gymnasium's ``SAME_STEP`` mode (``metadata["autoreset_mode"]``). A sub-env that terminates
 or is truncated at a step is reset within that step: the observation returned for it is the first
 observation of its next episode; the last observation of the finished episode is in
@@ -43,6 +53,7 @@ from ..sim.arguments import number, whole
 from ..sim.simulator import Simulator
 from ..sim.summary import agent_counts, counts_bodies
 from .action_kernel import clip_actions
+from .intruder_agents import IntruderAgents, IntruderRewardSpec, agent_entry, intruder_names
 from .observation import ObservationBuilder
 from .parallel import resolve_scenario
 from .rewards import RewardSpec, Rewards
@@ -76,6 +87,8 @@ class SwarmSearchVectorEnv(VectorEnv):
             (``DISABLED``): they are reported terminated or truncated and go on stepping as they are
             (the simulator does not stop), until the caller resets — for evaluations over a fixed time.
         backend: kept for old callers; the simulator's step is compiled whatever it says.
+        intruder_reward: the intruder agents' terms (:class:`~swarmsearch.environment.intruder_agents.IntruderRewardSpec`
+            or a dict of its fields; ``None``: the defaults).
         **overrides: scenario overrides, e.g. ``sim__dt=0.05``, ``robots__0__count=4``.
 
     Attributes:
@@ -87,6 +100,10 @@ class SwarmSearchVectorEnv(VectorEnv):
             spaces of :class:`~swarmsearch.environment.parallel.SwarmSearchParallelEnv`'s agents).
         seeds: one :class:`~swarmsearch.environment.seeding.EpisodeSeeds` per sub-env.
         cycles: ``(E,)`` env steps of each sub-env's current episode.
+        intruders: the :class:`~swarmsearch.environment.intruder_agents.IntruderAgents` of all E
+            sub-envs, or ``None``; n_intruders: K (0 without); intruder_agents: their names;
+            intruder_observation_space, intruder_action_space: Boxes ``(D_i,)`` and ``(2,)`` of one;
+            intruder_obs, intruder_rewards, intruder_terminated, intruder_truncated: see the module.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
@@ -95,7 +112,8 @@ class SwarmSearchVectorEnv(VectorEnv):
                  max_cycles: int | None = None, substeps: int = 1, max_turn_rate: float = 1.0,
                  reward_credit: str = "team", area_reward: float = 1.0, find_reward: float = 10.0,
                  time_cost: float = 0.0, state_scale: float = 10.0, patch: int = 5, autoreset: bool = True,
-                 backend: str | None = None, **overrides: Any):
+                 backend: str | None = None, intruder_reward: IntruderRewardSpec | dict | None = None,
+                 **overrides: Any):
         whole("n_envs", n_envs, 1)
         whole("substeps", substeps, 1)
         number("max_turn_rate", max_turn_rate, 0.0)
@@ -147,6 +165,20 @@ class SwarmSearchVectorEnv(VectorEnv):
         self._body_infos = counts_bodies(self.scenario)
         self._started = False
         self._count()
+        ispec = IntruderRewardSpec.of(intruder_reward)
+        self.intruders = None if agent_entry(self.scenario) is None else \
+            IntruderAgents(self.sim, [s.root for s in self.seeds], ispec)
+        K = 0 if self.intruders is None else self.intruders.count
+        self.n_intruders = K
+        self.intruder_agents = intruder_names(K)
+        if self.intruders is not None:
+            self.intruder_observation_space = self.intruders.observation_space()
+            self.intruder_action_space = self.intruders.action_space()
+            self.intruder_obs = self.intruders.observe(self.sim)
+            self._intruder_flags(np.zeros((E, K)), np.zeros((E, K), bool), np.zeros((E, K), bool))
+
+    def _intruder_flags(self, rewards: np.ndarray, terminated: np.ndarray, truncated: np.ndarray) -> None:
+        self.intruder_rewards, self.intruder_terminated, self.intruder_truncated = rewards, terminated, truncated
 
     # ------------------------------------------------------------------ episodes
     def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
@@ -181,13 +213,21 @@ class SwarmSearchVectorEnv(VectorEnv):
         self.cycles[:] = 0
         self._count()
         self._rewards.reset(self.sim)
+        it = self.intruders
+        if it is not None:
+            it.reset(self.sim, episode)
+            self.intruder_obs = it.observe(self.sim)
+            self._intruder_flags(np.zeros(it.clock.shape), np.zeros(it.clock.shape, bool),
+                                 np.zeros(it.clock.shape, bool))
         return self._obs.build(self.sim), self._infos()
 
-    def step(self, actions: np.ndarray):
+    def step(self, actions: np.ndarray, intruder_actions: np.ndarray | None = None):
         """One env step of every sub-env; finished sub-envs restart (``SAME_STEP`` autoreset).
 
         Args:
             actions: ``(E, N, 2)`` ``(speed scale, turn)`` per robot, clipped to the action box.
+            intruder_actions: ``(E, K, 2)`` velocities of the intruder agents in units of their top
+                speed, clipped to ``[-1, 1]``; ``None``: they stand still (scenarios with intruder agents).
 
         Returns:
             ``(obs (E, N, D) float32, rewards (E, N) float64, terminated (E,) bool, truncated (E,) bool,
@@ -200,9 +240,23 @@ class SwarmSearchVectorEnv(VectorEnv):
             self._started = True
             for s in self.seeds:  # stepping without a reset runs episode 0, as built
                 s.next()
+        it = self.intruders
+        if it is not None:
+            velocity = it.velocities(intruder_actions)
+            it.begin_step()
+            alive = ~it.won
+        elif intruder_actions is not None:
+            raise SwarmsearchError("intruder_actions given, but the scenario has no intruder agents "
+                                   "([[intruders]] with strategy = 'agent')")
         speed, turn = self._action_arrays(actions)
         sim = self.sim
-        if self.reward_spec.per_substep:  # own credit reads the sensors' cells after every simulator step
+        if it is not None:  # the intruders move and meet the robots after every simulator step
+            for _ in range(self.substeps):
+                sim.advance(1, speed_scale=speed, turn=turn)
+                if self.reward_spec.per_substep:
+                    self._rewards.substep(sim)
+                it.substep(sim, velocity)
+        elif self.reward_spec.per_substep:  # own credit reads the sensors' cells after every simulator step
             for _ in range(self.substeps):
                 sim.advance(1, speed_scale=speed, turn=turn)
                 self._rewards.substep(sim)
@@ -215,6 +269,12 @@ class SwarmSearchVectorEnv(VectorEnv):
         obs = self._obs.build(sim)
         terminated = (found == self._n_targets) if self._n_targets else np.zeros(self.num_envs, dtype=bool)
         truncated = self.cycles >= self.max_cycles
+        if it is not None:
+            rewards = rewards + it.robot_bonus()[:, None]
+            terminated = terminated | it.won.all(axis=1)
+            iobs = it.observe(sim)
+            self._intruder_flags(it.step_rewards.copy(), it.step_won | (terminated[:, None] & alive),
+                                 truncated[:, None] & alive)
         infos = self._infos()
         done = terminated | truncated
         if self.autoreset and done.any():
@@ -223,7 +283,8 @@ class SwarmSearchVectorEnv(VectorEnv):
             final_obs[idx] = obs[idx]
             final_info = {k: np.where(done.reshape((-1,) + (1,) * (v.ndim - 1)), v, np.zeros_like(v))
                           for k, v in infos.items()}
-            sim.reset_envs(idx, [self.seeds[e].next() for e in idx])
+            fresh = [self.seeds[e].next() for e in idx]
+            sim.reset_envs(idx, fresh)
             self.cycles[idx] = 0
             self._n_covered[idx] = sim.n_covered[idx]
             self._n_found[idx] = self._found()[idx]
@@ -231,6 +292,14 @@ class SwarmSearchVectorEnv(VectorEnv):
             obs = self._obs.build(sim)
             infos = self._infos()
             infos.update(final_obs=final_obs, _final_obs=done, final_info=final_info, _final_info=done)
+            if it is not None:
+                final_iobs = np.zeros_like(iobs)
+                final_iobs[idx] = iobs[idx]
+                it.reset_rows(sim, idx, fresh)
+                iobs = it.observe(sim)
+                infos.update(final_intruder_obs=final_iobs, _final_intruder_obs=done)
+        if it is not None:
+            self.intruder_obs = iobs
         return obs, rewards, terminated, truncated, infos
 
     def _action_arrays(self, actions) -> tuple[np.ndarray, np.ndarray]:
@@ -307,7 +376,8 @@ def vector_env(scenario: Scenario | str | os.PathLike, n_envs: int, seed: int | 
                max_cycles: int | None = None, substeps: int = 1, max_turn_rate: float = 1.0,
                reward_credit: str = "team", area_reward: float = 1.0, find_reward: float = 10.0,
                time_cost: float = 0.0, state_scale: float = 10.0, patch: int = 5, autoreset: bool = True,
-               backend: str | None = None, **overrides: Any) -> SwarmSearchVectorEnv:
+               backend: str | None = None, intruder_reward: IntruderRewardSpec | dict | None = None,
+               **overrides: Any) -> SwarmSearchVectorEnv:
     """The batched vector env of a scenario: ``vector_env("open-square", 512, seed=0)``.
 
     The arguments are those of :class:`SwarmSearchVectorEnv`; ``**overrides`` are scenario overrides
@@ -316,4 +386,5 @@ def vector_env(scenario: Scenario | str | os.PathLike, n_envs: int, seed: int | 
     return SwarmSearchVectorEnv(scenario, n_envs, seed, max_cycles=max_cycles, substeps=substeps,
                                 max_turn_rate=max_turn_rate, reward_credit=reward_credit, area_reward=area_reward,
                                 find_reward=find_reward, time_cost=time_cost, state_scale=state_scale, patch=patch,
-                                autoreset=autoreset, backend=backend, **overrides)
+                                autoreset=autoreset, backend=backend, intruder_reward=intruder_reward,
+                                **overrides)

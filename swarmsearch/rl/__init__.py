@@ -1,6 +1,7 @@
 """Adapters of the batched vector env (:func:`swarmsearch.vector_env`) to RL clients.
 
-- :func:`to_sb3`: a Stable-Baselines3 ``VecEnv`` of E·N agents sharing one policy;
+- :func:`to_sb3`: a Stable-Baselines3 ``VecEnv`` of E·N agents sharing one policy (or, with
+  ``group="intruders"``, of the E·K intruder agents against the robots' chaotic patrol);
 - :func:`to_torchrl`: a TorchRL ``EnvBase`` with batch size ``(E,)`` and one agent group ``"agents"``.
 
 Each imports its client only when called (``pip install "swarmsearch[rl]"``): ``import
@@ -15,6 +16,7 @@ from ..errors import SwarmsearchError
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..environment.vector import SwarmSearchVectorEnv
+    from .sb3_intruders import SB3IntruderVecEnv
     from .sb3_vec import SB3VecEnv
     from .torchrl_env import TorchRLEnv
 
@@ -30,12 +32,22 @@ def _require(module: str, package: str) -> None:
         raise SwarmsearchError(f"{package} is not installed: pip install \"swarmsearch[rl]\"") from None
 
 
-def to_sb3(venv: "SwarmSearchVectorEnv") -> "SB3VecEnv":
-    """The vector env as a Stable-Baselines3 ``VecEnv`` of ``E * N`` agents (one policy for all robots).
+def to_sb3(venv: "SwarmSearchVectorEnv", group: str = "robots") -> "SB3VecEnv | SB3IntruderVecEnv":
+    """The vector env as a Stable-Baselines3 ``VecEnv``.
 
-    See :class:`swarmsearch.rl.sb3_vec.SB3VecEnv`.
+    Args:
+        venv: the vector env.
+        group: ``"robots"``: ``E * N`` agents, one policy for all robots
+            (:class:`swarmsearch.rl.sb3_vec.SB3VecEnv`); ``"intruders"``: the ``E * K`` intruder agents,
+            the robots on their chaotic planner (:class:`swarmsearch.rl.sb3_intruders.SB3IntruderVecEnv`).
     """
+    if group not in ("robots", "intruders"):
+        raise SwarmsearchError(f"to_sb3: group must be 'robots' or 'intruders', got {group!r}")
     _require("stable_baselines3", "stable-baselines3")
+    if group == "intruders":
+        from .sb3_intruders import SB3IntruderVecEnv
+
+        return SB3IntruderVecEnv(venv)
     from .sb3_vec import SB3VecEnv
 
     return SB3VecEnv(venv)

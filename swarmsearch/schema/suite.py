@@ -50,7 +50,8 @@ class BodyVariant:
 
     Attributes:
         name: the variant's name (the rows' ``body`` column; planners are shown as ``planner[name]``).
-        radius, drive, detection_probability, report_noise, speed: set on every robot group (``[[robots]]``).
+        radius, drive, detection_probability, report_noise, speed, odometry_noise: set on every robot group
+            (``[[robots]]``).
         collisions: ``[sim] collisions``.
     """
 
@@ -61,12 +62,15 @@ class BodyVariant:
     drive: Optional[DriveSpec] = Field(None, description="drive limits of every group",
                                        json_schema_extra={"doc_default": "the scenario's"})
     detection_probability: Optional[Annotated[Number, Field(gt=0.0, le=1.0)]] = Field(
-        None, description="per-step detection probability of every group",
+        None, description="detection probability (within one second in reach) of every group",
         json_schema_extra={"doc_default": "the scenario's"})
     report_noise: Optional[Annotated[Number, Field(ge=0.0)]] = Field(
         None, description="position-report noise of every group", json_schema_extra={"unit": "m", "doc_default": "the scenario's"})
     speed: Optional[Annotated[Number, Field(gt=0.0)]] = Field(
         None, description="speed of every group", json_schema_extra={"unit": "m/s", "doc_default": "the scenario's"})
+    odometry_noise: Optional[Annotated[Number, Field(ge=0.0, le=10.0)]] = Field(
+        None, description="drift of the position estimate of every group's position-using planner",
+        json_schema_extra={"unit": "m/m", "doc_default": "the scenario's"})
     collisions: Optional[Literal["none", "reflect"]] = Field(
         None, description="`[sim] collisions`", json_schema_extra={"doc_default": "the scenario's"})
 

@@ -13,7 +13,8 @@ at some step time in ``[t0, t0 + dwell]`` (to 1e-9 of a step) — read from the 
   watch when no visit comes again; at ``T - dwell`` at the latest);
 * ``predicting``: at a uniformly random step ``t0`` in ``[warmup, T - dwell]`` it knows every robot's
   position and controller state up to ``±precision`` per component (uniform errors; a position whose
-  error would leave the free space is known exactly), but not the robots' future random draws
+  error would leave the free space is known exactly; so are the discrete components of a planner's
+  state, its ``exact_state``: waypoint and target indices), but not the robots' future random draws
   (controller noise, radio drops: the forecast draws its own). It copies the simulator at ``t0``,
   perturbs it, simulates ``dwell`` forward, and strikes at ``t0`` at the point its forecast leaves
   unvisited longest within the dwell (ties at random). Its copies come from a *replay* of the run
@@ -44,8 +45,8 @@ from ..errors import SwarmsearchError
 from ..team.streams import EnvStreams
 from .seeds import generator
 
-__all__ = ["INTRUDER_STREAM", "IntruderOutcome", "STRATEGIES", "caught", "evaluate_intruders", "intruder_rng",
-           "longest_idle", "wilson"]
+__all__ = ["INTRUDER_STREAM", "IntruderOutcome", "STRATEGIES", "caught", "evaluate_intruders", "forget_draws",
+           "intruder_rng", "longest_idle", "perturb", "wilson"]
 
 #: The child of the simulator's seed sequence the intruders draw from.
 INTRUDER_STREAM = 6
@@ -259,6 +260,29 @@ def _copy(sim):
     return copy.deepcopy(sim, memo)
 
 
+def perturb(snap, env: int, rng: np.random.Generator, precision: float) -> None:
+    """What a predicting intruder knows of env ``env`` of ``snap`` (in place): every robot's position and
+    controller state plus a uniform error of half-width ``precision`` per component (a position that
+    would leave the free space, and a controller's ``exact_state`` components, are kept exact). Call
+    :meth:`~swarmsearch.sim.simulator.Simulator.refresh_headings` (or :func:`forget_draws`) after."""
+    pos = snap.positions[env] + rng.uniform(-precision, precision, size=snap.positions[env].shape)
+    inside = snap.arena.contains(pos)
+    snap.positions[env] = np.where(inside[:, None], pos, snap.positions[env])
+    for x, ctrl in zip(snap.states, snap.controllers):
+        dx = rng.uniform(-precision, precision, size=x[env].shape)
+        dx[..., list(ctrl.exact_state)] = 0.0  # indices (waypoint, target) are known exactly
+        x[env] = x[env] + dx
+
+
+def forget_draws(snap, seeder: np.random.Generator) -> None:
+    """Give ``snap`` new controller-noise and radio streams seeded from ``seeder`` (a forecast does not
+    know the run's future draws) and recompute its headings from its (perturbed) states."""
+    snap.noise_rng = _fresh_streams(seeder, snap.noise_rng)
+    if getattr(snap.comms, "rng", None) is not None:
+        snap.comms.rng = _fresh_streams(seeder, snap.comms.rng)
+    snap.refresh_headings()
+
+
 def _forecast(sim, out: list[IntruderOutcome], forecasts: list) -> None:
     """The predicting intruders' points: replay the run, copy it at each attempt's step, perturb, forecast."""
     if np.any(sim.env_steps != sim.steps_done):
@@ -282,17 +306,8 @@ def _forecast(sim, out: list[IntruderOutcome], forecasts: list) -> None:
         snap = _copy(replay)
         prec = float(it.precision)
         for _, _, e, _ in group:
-            rng = rngs[e]
-            pos = snap.positions[e] + rng.uniform(-prec, prec, size=snap.positions[e].shape)
-            inside = sim.arena.contains(pos)
-            snap.positions[e] = np.where(inside[:, None], pos, snap.positions[e])
-            for x in snap.states:
-                x[e] = x[e] + rng.uniform(-prec, prec, size=x[e].shape)
-        seeder = rngs[group[0][2]]
-        snap.noise_rng = _fresh_streams(seeder, snap.noise_rng)
-        if getattr(snap.comms, "rng", None) is not None:
-            snap.comms.rng = _fresh_streams(seeder, snap.comms.rng)
-        snap.refresh_headings()
+            perturb(snap, e, rngs[e], prec)
+        forget_draws(snap, rngs[group[0][2]])
         snap.step(m)
         o = out[slot]
         for _, _, e, a in group:

@@ -163,6 +163,19 @@ class Simulator:
         state["_pack"] = None
         return state
 
+    def __setstate__(self, state: dict) -> None:
+        """A copy's (or an unpickled) ``states`` of the compiled groups are arrays of their own (copies do
+        not keep numpy views): make them views of its ``state.x`` again, or changes made to them before
+        the copy's first step (a forecast's perturbation) would be lost."""
+        self.__dict__.update(state)
+        views, states = self.__dict__.get("_views"), self.__dict__.get("states")
+        if views is None or states is None or "state" not in self.__dict__:
+            return
+        for gi in self._compiled_groups:
+            if views[gi] is states[gi]:  # else: set from outside, taken over by _pack_states at the next step
+                d = views[gi].shape[-1]
+                views[gi] = states[gi] = self.state.x[:, self.group_slices[gi], :d]
+
     def reset(self, seed: int | Sequence[int] | None = None) -> None:
         """Restart every env from t = 0. A new ``seed`` reseeds; ``None`` keeps the current seed
         sequence(s), so ``reset()`` replays the same run.

@@ -15,10 +15,15 @@ differ in how the next point is chosen when a robot reaches its point:
   the orbit's range is cut at the quantiles of that component on the attractor (a reference run of
   64 orbits over 60 time units after a transient of 30, at setup), into ``P - 1`` regions that the orbit visits equally often, and region ``s``
   names the point ``s`` among the ``P - 1`` points other than the current one (so it never stays).
-  The first point of a robot is read the same way from ``P`` regions.
+  The first point of a robot is read the same way from ``P`` regions. With ``candidates = k`` (``1 <=
+  k <= P - 1``; 0, the default, is all ``P - 1``) the symbol picks among the ``k`` points the team
+  has left idle longest (the team shares its arrivals: every robot of the group keeps the time since
+  each point was last reached by one of them), read from ``k`` regions: the chaos keeps the choice
+  unpredictable, the memory keeps the idleness near a tour's.
 
-State per robot, ``(E, Ng, 4 + ds)``: (current waypoint node, target point, time on this leg, time
-allowed for it, then the source's ``ds`` state values for ``chaotic_tour``). Node ``k < P`` is point
+State per robot, ``(E, Ng, 4 + ds [+ P])``: (current waypoint node, target point, time on this leg, time
+allowed for it, then the source's ``ds`` state values for ``chaotic_tour``, then with ``candidates``
+the ``P`` seconds since the team last reached each point). Node ``k < P`` is point
 ``k``, node ``P + u`` a reflex vertex (:attr:`~swarmsearch.team.tour.Routes.nodes`); ``-1``: route from
 the robot's position (at the start, and after a leg took longer than ``patience × length / v +
 slack`` seconds, e.g. pushed off its way by a target field). A waypoint counts as reached within
@@ -86,6 +91,8 @@ class PatrolPlanner(Controller):
     name = "patrol"
     #: source state values after the four routing values
     source_dim = 0
+    #: the waypoint node and the target point are indices
+    exact_state = (0, 1)
 
     def __init__(self, arena, points: np.ndarray, speed: float = 1.0, patience: float = 2.0, slack: float = 5.0):
         if not patience > 0 or not slack >= 0:
@@ -106,6 +113,13 @@ class PatrolPlanner(Controller):
 
     def _advance_own(self, state: np.ndarray, dt: float) -> None:
         """Advance the planner's own part of ``state`` (in place)."""
+
+    def _on_arrivals(self, state: np.ndarray, arrived: np.ndarray, points: np.ndarray) -> None:
+        """Robots ``arrived`` ``(E, Ng)`` bool reached their points ``points`` ``(E, Ng)`` (``state`` in place)."""
+
+    def _choose(self, state: np.ndarray, arrived: np.ndarray, targets: np.ndarray) -> None:
+        """The next points of the robots ``arrived`` ``(E, Ng)``, written into ``targets`` ``(E, Ng)``."""
+        targets[arrived] = self._next_targets(targets[arrived], state[arrived])
 
     # ------------------------------------------------------------------ the law
     def _allowed(self, d: np.ndarray) -> np.ndarray:
@@ -138,7 +152,8 @@ class PatrolPlanner(Controller):
             return x
         visited = reached & (w == t)
         if visited.any():
-            t[visited] = self._next_targets(t[visited], x[visited])
+            self._on_arrivals(x, visited, t)
+            self._choose(x, visited, t)
             x[..., 1] = t
         routes = self.routes
         for e, j in zip(*np.nonzero(reached | lost)):
@@ -223,7 +238,8 @@ class ChaoticTour(PatrolPlanner):
     chaotic = True
 
     def __init__(self, arena, points, speed: float = 1.0, source: str = "lorenz", component: int = 0,
-                 time_scale: float = 1.0, jitter: float = 0.01, patience: float = 2.0, slack: float = 5.0):
+                 time_scale: float = 1.0, jitter: float = 0.01, patience: float = 2.0, slack: float = 5.0,
+                 candidates: int = 0):
         names = osc.names()
         if not isinstance(source, str) or source not in names:
             raise ScenarioError(f"robots.planner_params.source: unknown oscillator {source!r}"
@@ -241,23 +257,58 @@ class ChaoticTour(PatrolPlanner):
         self.time_scale, self.jitter = float(time_scale), float(jitter)
         self.tableau = integrate.get_tableau("rk4")
         P = self.n_points
-        #: cuts into P - 1 regions (the next point, the current one left out); into P (the first point)
-        self.edges = symbol_edges(source, self.component, max(P - 1, 1))
+        if not (float(candidates).is_integer() and 0 <= int(candidates) <= max(P - 1, 0)):
+            raise ScenarioError(f"robots.planner_params.candidates: {candidates!r} must be a whole number in "
+                                f"0..{max(P - 1, 0)} (the points other than the current one; 0: all)")
+        #: how many of the idlest other points the symbol chooses from (P - 1: any of them)
+        self.candidates = int(candidates) or max(P - 1, 1)
+        self.memory = bool(candidates) and P > 1
+        if self.memory:
+            self.state_dim += P
+        #: cuts into `candidates` regions (the next point, the current one left out); into P (the first point)
+        self.edges = symbol_edges(source, self.component, self.candidates)
+        self.all_edges = symbol_edges(source, self.component, max(P - 1, 1))
         self.first_edges = symbol_edges(source, self.component, P)
 
     def _source(self, x: np.ndarray) -> np.ndarray:
         return x[..., 4:4 + self.source_dim]
+
+    def _idle(self, x: np.ndarray) -> np.ndarray:
+        return x[..., 4 + self.source_dim:]
 
     def _init_own(self, rng, x):
         base = np.broadcast_to(np.asarray(self.system.initial, dtype=float), x.shape[:2] + (self.source_dim,))
         src = np.array(base)
         if self.jitter > 0:
             src += rng.uniform(-self.jitter, self.jitter, size=src.shape)
-        x[..., 4:] = src
+        x[..., 4:4 + self.source_dim] = src  # the idleness memory (if any) starts at 0: the start is a visit
 
     def _advance_own(self, x, dt):
-        x[..., 4:] = integrate.step(self.system.deriv, np.ascontiguousarray(x[..., 4:]), dt * self.time_scale,
-                                    self.tableau)
+        d = self.source_dim
+        x[..., 4:4 + d] = integrate.step(self.system.deriv, np.ascontiguousarray(x[..., 4:4 + d]),
+                                         dt * self.time_scale, self.tableau)
+        if self.memory:
+            self._idle(x)[...] += dt
+
+    def _on_arrivals(self, x, arrived, points):
+        if self.memory:  # every robot of the env's group learns that the point was reached
+            for e, j in zip(*np.nonzero(arrived)):
+                x[e, :, 4 + self.source_dim + points[e, j]] = 0.0
+
+    def _choose(self, x, arrived, targets):
+        if not self.memory:
+            return super()._choose(x, arrived, targets)
+        # robot by robot (a few per step): the points other robots of the env head for are taken
+        s = self.symbols(x)
+        for e, j in zip(*np.nonzero(arrived)):
+            idle = np.array(self._idle(x[e, j]))
+            idle[targets[e]] = -np.inf  # its own point and the others' points
+            idlest = np.argsort(-idle, kind="stable")[: self.candidates]
+            free = int(np.isfinite(idle[idlest]).sum())
+            if free:
+                targets[e, j] = idlest[min(int(s[e, j]) * free // self.candidates, free - 1)]
+            else:  # every other point is taken: the plain symbol
+                targets[e, j] = self._next_targets(targets[e, j:j + 1], x[e, j:j + 1])[0]
 
     def symbols(self, state: np.ndarray) -> np.ndarray:
         """``(...)`` the region (0..P-2) of each robot's source state in ``state`` ``(..., d)``."""
@@ -269,5 +320,8 @@ class ChaoticTour(PatrolPlanner):
     def _next_targets(self, current, state_rows):
         if self.n_points == 1:
             return current
-        s = self.symbols(state_rows)
+        if self.memory:  # the plain symbol over all P - 1 other points
+            s = np.searchsorted(self.all_edges, self._source(state_rows)[..., self.component])
+        else:
+            s = self.symbols(state_rows)
         return s + (s >= current)

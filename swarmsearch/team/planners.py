@@ -52,6 +52,9 @@ class Controller(ABC):
     #: ``random``, ``uniform`` and ``standard_normal`` (then a batch seeded per env draws it in one
     #: call on :class:`~swarmsearch.team.streams.EnvStreams`, each env's rows from its own stream).
     row_draws: bool = False
+    #: Components of the state that are discrete (waypoint and target indices, read by truncation):
+    #: a forecaster who knows the state to ±precision knows these exactly (:mod:`swarmsearch.sim.intruders`).
+    exact_state: tuple[int, ...] = ()
 
     @abstractmethod
     def initial_state(self, rng: np.random.Generator, n_envs: int, count: int) -> np.ndarray:
@@ -291,6 +294,7 @@ class Lawnmower(_Baseline):
     """
 
     state_dim = 3
+    exact_state = (0,)  # the waypoint index
     mirror = False
     kind = pk.PLANNER_KINDS["lawnmower"]
 

@@ -1,0 +1,109 @@
+"""Stable-Baselines3: the intruder agents of the vector env as one ``VecEnv``, against a fixed patrol.
+
+Agent ``k = e * K + j`` of the ``VecEnv`` is ``intruder_j`` of sub-env ``e``: observations ``(E·K, D_i)``
+float32 and actions ``(E·K, 2)`` are the vector env's ``intruder_obs`` ``(E, K, D_i)`` and
+``intruder_actions`` ``(E, K, 2)`` reshaped; rewards ``(E·K,)`` its ``intruder_rewards``. The robots are
+not learners here: every step they get the neutral action ``(1, 0)``, which is the chaotic planner of
+the scenario bit for bit (the fixed patrol the intruders learn to beat).
+
+An agent is done when its intruder's episode ends (its win, or its sub-env's end); its info then carries
+``terminal_observation`` and ``TimeLimit.truncated``. With ``count = 1`` (the natural setting) a win
+ends the sub-env, so every SB3 episode is one intruder's episode. With ``count > 1`` a winner idles
+(frozen observation, reward 0, not done) until its sub-env ends, and those steps run on into its next
+episode in SB3's view. Seeding as :class:`~swarmsearch.rl.sb3_vec.SB3VecEnv`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+from ..errors import SwarmsearchError
+
+__all__ = ["SB3IntruderVecEnv"]
+
+
+class SB3IntruderVecEnv(VecEnv):
+    """A Stable-Baselines3 ``VecEnv`` of the intruder agents of a
+    :class:`~swarmsearch.environment.vector.SwarmSearchVectorEnv` (robots on their chaotic planner).
+
+    Args:
+        venv: the vector env (with its default ``SAME_STEP`` autoreset) of a scenario with intruder agents.
+
+    Attributes:
+        venv: the vector env; num_envs: E·K; n_sub_envs: E; n_intruders: K.
+    """
+
+    def __init__(self, venv):
+        if not getattr(venv, "autoreset", False):
+            raise SwarmsearchError("to_sb3 needs a vector env that resets finished sub-envs itself "
+                                   "(vector_env(..., autoreset=True), the default)")
+        if getattr(venv, "intruders", None) is None:
+            raise SwarmsearchError("to_sb3(group='intruders') needs a scenario with intruder agents "
+                                   "([[intruders]] with strategy = 'agent')")
+        self.venv = venv
+        self.n_sub_envs, self.n_intruders = int(venv.num_envs), int(venv.n_intruders)
+        self.render_mode = None
+        super().__init__(self.n_sub_envs * self.n_intruders, venv.intruder_observation_space,
+                         venv.intruder_action_space)
+        self._actions: np.ndarray | None = None
+        self._dim = int(venv.intruder_observation_space.shape[0])
+        self._robots = np.tile(np.array([1.0, 0.0], np.float32), (self.n_sub_envs, int(venv.n_agents), 1))
+
+    # ------------------------------------------------------------------ the VecEnv protocol
+    def reset(self) -> np.ndarray:
+        """Reset every sub-env: ``(E·K, D_i)`` observations."""
+        self.venv.reset(seed=self._seeds[0], options=self._options[0] or None)
+        self._reset_seeds()
+        self._reset_options()
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return self.venv.intruder_obs.reshape(self.num_envs, self._dim)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = actions
+
+    def step_wait(self):
+        """``(obs (E·K, D_i), rewards (E·K,) float32, dones (E·K,) bool, infos)``."""
+        E, K = self.n_sub_envs, self.n_intruders
+        actions = np.asarray(self._actions)
+        if actions.size != E * K * 2:
+            raise SwarmsearchError(f"actions must hold {E * K} x 2 numbers (sub-envs x intruders, then vx and vy), "
+                                   f"got shape {actions.shape}")
+        venv = self.venv
+        _, _, terminated, truncated, infos = venv.step(self._robots, actions.reshape(E, K, 2))
+        obs = venv.intruder_obs
+        term, trunc = venv.intruder_terminated, venv.intruder_truncated
+        ended = term | trunc
+        out_infos: list[dict[str, Any]] = [{} for _ in range(E * K)]
+        if ended.any():
+            reset = terminated | truncated
+            final = infos.get("final_intruder_obs")
+            for e, j in zip(*np.nonzero(ended)):
+                last = final[e, j] if reset[e] else obs[e, j]
+                out_infos[e * K + j] = {"terminal_observation": last,
+                                        "TimeLimit.truncated": bool(trunc[e, j] and not term[e, j])}
+        return (obs.reshape(E * K, self._dim), venv.intruder_rewards.reshape(E * K).astype(np.float32),
+                ended.reshape(E * K), out_infos)
+
+    def close(self) -> None:
+        self.venv.close()
+
+    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        """The vector env's attribute, once per agent asked for (every agent sees the same env)."""
+        return [getattr(self.venv, attr_name) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        setattr(self.venv, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
+        """Call a method of the vector env once, the result repeated per agent asked for."""
+        result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
+        return [result for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self):
+        return [None for _ in range(self.num_envs)]
