@@ -288,3 +288,19 @@ def test_chaotic_tour_with_candidates_picks_among_the_idlest_unclaimed_points():
     assert cv[1] < 0.7 * cv[0], cv  # the memory makes the returns more regular
     with pytest.raises(ScenarioError, match="candidates"):
         Simulator(scenario("chaotic_tour", params={"candidates": 5}))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_cyclic_robots_from_random_starts_end_up_evenly_spaced(seed):
+    """Robots cannot wait, so the first stops space them: from random starts, two robots' visits of each
+    point alternate at half the lap (interval CV < 0.1 after the first lap)."""
+    sim = Simulator(scenario("cyclic", count=2), seed=seed)
+    ctrl = sim.controllers[0]
+    tr = sim.run(8000, record_every=1)
+    times, pts = visit_starts(tr, POINTS, radius=0.5)
+    lap = ctrl.length / 1.0
+    keep = times > 1.5 * lap
+    gaps = intervals(times[keep], pts[keep], len(POINTS))
+    assert len(gaps) > 20
+    assert np.std(gaps) / np.mean(gaps) < 0.1, (np.mean(gaps), np.std(gaps))
+    assert np.mean(gaps) == pytest.approx(lap / 2, rel=0.1)

@@ -4,9 +4,12 @@ Both planners route over :class:`~swarmsearch.team.tour.Routes` (the visibility 
 space) and head straight for their current waypoint (``mirror = False``, like the lawnmower). They
 differ in how the next point is chosen when a robot reaches its point:
 
-* ``cyclic``: the fixed tour of :func:`~swarmsearch.team.tour.tour_order`; robot ``j`` of ``Ng``
-  first heads for the tour stop nearest to arc position ``j / Ng`` of the tour's length, then
-  follows the tour, so the robots are spread evenly along it. Deterministic.
+* ``cyclic``: the fixed tour of :func:`~swarmsearch.team.tour.tour_order`, the robots spread evenly
+  along it. A robot cannot wait (its speed is the scenario's), so the spacing is made by the choice
+  of first stops: at its first step each env's group reads where its robots are, and robot ``j``
+  takes the stop ``s_j`` that brings its phase on the tour, ``arc(s_j) - length(start_j, s_j)``
+  (metres at a common speed), nearest to robot 0's phase plus ``j / Ng`` of the tour's length, robot
+  0's stop chosen so that the phases miss their slots least; then each follows the tour. Deterministic.
 * ``chaotic_tour``: the chaotic waypoint patrol (Martins-Filho & Macau 2007; Curiac & Volosencu
   2012). Each robot integrates its own orbit of the oscillator ``source`` (default ``lorenz``; any
   name of :func:`swarmsearch.dynamics.oscillators.names`), started at the system's initial state plus
@@ -117,6 +120,9 @@ class PatrolPlanner(Controller):
     def _on_arrivals(self, state: np.ndarray, arrived: np.ndarray, points: np.ndarray) -> None:
         """Robots ``arrived`` ``(E, Ng)`` bool reached their points ``points`` ``(E, Ng)`` (``state`` in place)."""
 
+    def _start(self, state: np.ndarray, positions: np.ndarray, envs: np.ndarray) -> None:
+        """At the first step of envs ``envs`` ``(E,)`` bool, with the robots at ``positions`` (``state`` in place)."""
+
     def _choose(self, state: np.ndarray, arrived: np.ndarray, targets: np.ndarray) -> None:
         """The next points of the robots ``arrived`` ``(E, Ng)``, written into ``targets`` ``(E, Ng)``."""
         targets[arrived] = self._next_targets(targets[arrived], state[arrived])
@@ -140,6 +146,9 @@ class PatrolPlanner(Controller):
             raise ValueError(f"{self.name} needs the robots' positions")
         pos = np.broadcast_to(positions, state.shape[:-1] + (2,))
         x = np.array(state, dtype=float)
+        fresh = np.isinf(x[..., 3]).all(axis=1)  # envs whose robots have not moved yet (the first step)
+        if fresh.any():
+            self._start(x, pos, fresh)
         self._advance_own(x, float(dt))
         x[..., 2] += dt
         w = x[..., 0].astype(np.int64)
@@ -219,6 +228,39 @@ class Cyclic(PatrolPlanner):
             gap = np.minimum(gap, self.length - gap)      # along the closed tour
         first = self.order[np.argmin(gap, axis=1)]         # the stop nearest to each offset
         return np.broadcast_to(first, state.shape[:2])
+
+    def _start(self, state, positions, envs):
+        for e in np.nonzero(envs)[0]:
+            state[e, :, 1] = self.spaced_stops(positions[e])
+
+    def spaced_stops(self, starts: np.ndarray) -> np.ndarray:
+        """``(Ng,)`` the first stops of robots at ``starts`` ``(Ng, 2)`` that spread their phases on the
+        tour evenly: for each stop of robot 0, robot ``j`` takes the stop whose phase ``arc - length`` is
+        nearest to robot 0's plus ``j / Ng`` of the tour; the choice whose phases miss their slots least
+        (the stops are discrete: the spacing is as even as the legs allow)."""
+        L = self.length
+        arc = np.empty(self.n_points)
+        arc[self.order] = self.arcs
+        reach = np.array([[self.routes.length_from(p, k) for k in range(self.n_points)] for p in starts])  # (Ng, P)
+        reach = np.where(np.isfinite(reach), reach, 1e300)
+        n = len(starts)
+        if L <= 0 or n == 1:
+            return np.full(n, int(np.argmin(reach[0])), dtype=np.int64)
+        best, best_cost = None, np.inf
+        for s0 in range(self.n_points):  # robot 0's stop, then each other robot's nearest phase to its slot
+            phase0 = arc[s0] - reach[0, s0]
+            stops, miss_total = [s0], 0.0
+            for j in range(1, n):
+                miss = np.abs((arc - reach[j] - (phase0 + j / n * L) + 0.5 * L) % L - 0.5 * L)
+                k = int(np.argmin(miss + 1e-9 * reach[j]))  # ties: the nearer stop
+                stops.append(k)
+                miss_total += miss[k]
+            cost = miss_total + 1e-6 * max(reach[j, k] for j, k in enumerate(stops))  # ties: the sooner start
+            if cost < best_cost:
+                best, best_cost = stops, cost
+        return np.array(best, dtype=np.int64)
+
+
 
     def _next_targets(self, current, state_rows):
         return self._next[current]

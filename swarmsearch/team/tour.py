@@ -268,6 +268,17 @@ class Routes:
         dist, first = self._spread(self._legs(xy, self._free))
         return self._first(dist, first, t, direct, d_direct)
 
+    def length_from(self, xy: np.ndarray, t: int) -> float:
+        """Shortest free-space length [m] from a free position ``xy`` ``(2,)`` to point ``t`` (inf: no path)."""
+        xy = np.asarray(xy, dtype=float)
+        d_direct = float(np.linalg.norm(xy - self.points[t]))
+        if bool(self._sees(xy[None], self.points[t][None], self._free)[0]):
+            return d_direct
+        if self.n_vertices == 0:
+            return float("inf")
+        dist, _ = self._spread(self._legs(xy, self._free))
+        return float(np.min(dist + self._to_point(t), initial=np.inf))
+
     def path(self, a: int, b: int) -> np.ndarray:
         """The waypoints ``(W, 2)`` of the shortest route from point ``a`` to point ``b``, both included."""
         nodes = [a]
