@@ -33,6 +33,7 @@ nav:
       - What coupling does: coupling.md
       - Robots with bodies: bodies.md
       - "Patrol: idleness and intruders": patrol.md
+      - When chaos pays: when-chaos-pays.md
       - Learning intruders: intruders.md
   - Paper gallery: gallery/index.md
   - Guide:
