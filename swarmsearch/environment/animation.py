@@ -109,10 +109,11 @@ def write_gif(sim: "Simulator", traj: "Trajectory", path, env: int = 0, frames: 
                             ls="--" if d.hidden[k] else "-", zorder=4))
     discs = [ax.add_patch(Circle(d.centres[k], max(d.radii[k], 0.3), facecolor="none", edgecolor="tab:red", lw=1.5,
                                  ls="--" if d.hidden[k] else "-", zorder=4)) for k in range(K)]
-    if sim.scenario.search.on_found != "release":  # the concentric search's virtual mirror
+    mirrors = []  # the concentric search's virtual mirror: round a moving target's place of find, once found
+    if sim.scenario.search.on_found != "release":
         for k in range(K):
-            ax.add_patch(Circle(d.centres[k], sim.scenario.search.radius, facecolor="none", edgecolor="tab:orange",
-                                lw=0.8, ls="-.", zorder=4))
+            mirrors.append(ax.add_patch(Circle(d.centres[k], sim.scenario.search.radius, facecolor="none",
+                                               edgecolor="tab:orange", lw=0.8, ls="-.", zorder=4)))
     notes = [ax.text(d.centres[k][0], d.centres[k][1] + max(d.radii[k], 0.3) + 0.25, "", ha="center", va="bottom",
                      fontsize=7, color="darkred", zorder=7,
                      bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.75)) for k in range(K)]
@@ -152,6 +153,11 @@ def write_gif(sim: "Simulator", traj: "Trajectory", path, env: int = 0, frames: 
         for k, line in enumerate(target_trails):  # a moving target: its disc where it is, its recent path
             line.set_data(tracks[lo: s + 1, env, k, 0], tracks[lo: s + 1, env, k, 1])
             discs[k].center = tuple(tracks[s, env, k])
+            if mirrors:
+                found_k = bool(traj.found[s, env, k])
+                mirrors[k].set_visible(found_k)
+                if found_k:
+                    mirrors[k].center = tuple(d.found_position[env, k])
             notes[k].set_position((tracks[s, env, k, 0], tracks[s, env, k, 1] + max(d.radii[k], 0.3) + 0.25))
         n_known = known[s, env].sum(axis=-1) if known is not None else np.zeros(N)
         dots.set_array(np.asarray(n_known, dtype=float))
