@@ -304,3 +304,8 @@ def test_cyclic_robots_from_random_starts_end_up_evenly_spaced(seed):
     assert len(gaps) > 20
     assert np.std(gaps) / np.mean(gaps) < 0.1, (np.mean(gaps), np.std(gaps))
     assert np.mean(gaps) == pytest.approx(lap / 2, rel=0.1)
+
+
+def test_more_candidates_than_other_points_is_a_one_line_error_at_validation():
+    with pytest.raises(ScenarioError, match=r"robots\[0\]\.planner_params\.candidates: 5: more than the 4 points"):
+        scenario("chaotic_tour", params={"candidates": 5})

@@ -276,6 +276,11 @@ def _check_planner_params(sc: Scenario, bad: Report) -> None:
                 bad(f"{f}.{key}", f"{value!r}: expected a whole number")
         if g.oscillator == "chaotic_tour":
             _check_tour_source(g, f, bad)
+            k = g.planner_params.get("candidates", 0)
+            if sc.patrol is not None and not isinstance(sc.patrol.points, str) and isinstance(k, (int, float)) \
+                    and not isinstance(k, bool) and np.isfinite(k) and k > len(sc.patrol.points) - 1:
+                bad(f"{f}.candidates", f"{k!r}: more than the {len(sc.patrol.points) - 1} points other than the "
+                                       "current one (0: all of them)")
         if g.oscillator == "lawnmower" and "spacing" in g.planner_params and not bad_value(g.planner_params["spacing"]):
             x0, y0, x1, y1 = scenario_extent(sc)
             rows = max(x1 - x0, y1 - y0) / float(g.planner_params["spacing"])
