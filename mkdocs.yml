@@ -48,4 +48,5 @@ nav:
       - Chaotic search tuning: search-tuning.md
       - Performance: performance.md
       - Architecture: architecture.md
+      - "Files, code and output": security.md
   - Contributing: contributing.md

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import SwarmsearchError, printable, slug
+from .errors import SwarmsearchError, error_line, printable, slug
 from .files import replacing, write_text
 
 __all__ = ["build_parser", "main"]
@@ -161,10 +161,13 @@ def cmd_list(args) -> int:
     from .team.planners import planner_names
     from .config.scenario import list_scenarios, load_scenario
 
-    print("scenarios:")
+    print("scenarios:")  # names and descriptions come from files: printed through printable, as elsewhere
     for name in list_scenarios():
-        desc = load_scenario(name).description.strip().splitlines()
-        print(f"  {name:34s} {desc[0] if desc else ''}")
+        try:
+            desc = load_scenario(name).description.strip().splitlines()
+        except SwarmsearchError as exc:  # a broken file on SWARMSEARCH_SCENARIO_PATH: said, the rest listed
+            desc = [f"(invalid: {_one_line(exc)})"]
+        print(error_line(f"  {name:34s} {desc[0] if desc else ''}"))
     print("oscillators:")
     for name in osc.names():
         print(f"  {name}")
@@ -176,7 +179,7 @@ def cmd_list(args) -> int:
     for name in list_presets():
         preset = load_preset(name)
         sizes = f" [tuned for {preset.team_range}]" if preset.team_sizes else ""
-        print(f"  {name:34s} {preset.description.split(':')[0]}{sizes}")
+        print(error_line(f"  {name:34s} {preset.description.split(':')[0]}{sizes}"))
     return 0
 
 
@@ -193,7 +196,7 @@ def cmd_validate(args) -> int:
         if problems:
             bad += 1
             for line in problems[:MAX_PROBLEM_LINES]:
-                print(printable(line), file=sys.stderr)
+                print(error_line(line), file=sys.stderr)
             if len(problems) > MAX_PROBLEM_LINES:
                 print(printable(f"{f}: and {len(problems) - MAX_PROBLEM_LINES} more problems"), file=sys.stderr)
         else:
@@ -208,6 +211,7 @@ def cmd_run(args) -> int:
     from .sim.simulator import Simulator
     from .sim.summary import run_summary
 
+    _need_extras(args)  # before anything runs: not a traceback after the whole simulation
     overrides = {} if args.duration is None else {"sim__duration": args.duration}
     scenario = load_scenario(args.scenario, **overrides)
     out = args.out or Path("runs") / slug(scenario.name)
@@ -218,6 +222,11 @@ def cmd_run(args) -> int:
     for flag, path in (("--plot", args.plot), ("--animate", args.animate)):
         if path is not None:
             _folder(flag, path.parent)
+    from .compiled import step_cache_is_cold
+
+    if step_cache_is_cold() and not args.quiet:  # a fresh install: say why nothing moves for a while
+        print("swarmsearch: compiling the step for this machine (first run only, about a minute on two cores; "
+              "later runs load it from numba's cache)", file=sys.stderr, flush=True)
     sim = Simulator(scenario, n_envs=args.envs, seed=args.seed)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -248,6 +257,23 @@ def cmd_run(args) -> int:
         written.append(args.animate)
     _print_report(sim, summary, written)
     return 0
+
+
+def _need_extras(args) -> None:
+    """Fail naming the flag when ``--plot`` or ``--animate`` is given and the ``plot`` extra
+    (matplotlib, and pillow for a GIF) cannot be imported."""
+    import importlib
+
+    for flag, given, modules in (("--plot", args.plot, ("matplotlib",)),
+                                 ("--animate", args.animate, ("matplotlib", "PIL"))):
+        if given is None:
+            continue
+        for module in modules:
+            try:
+                importlib.import_module(module)
+            except Exception as exc:  # ImportError, or a broken install
+                raise UsageError(f"{flag}: needs {'pillow' if module == 'PIL' else module}, which cannot be "
+                                 f"imported ({type(exc).__name__}); pip install \"swarmsearch[plot]\"") from None
 
 
 def _folder(flag: str, path: Path) -> None:
@@ -369,8 +395,19 @@ def cmd_chaos(args) -> int:
     if args.cells is not None and args.cells > limit("coupled_cells"):
         raise UsageError(f"--cells: a network of {args.cells} cells, over the limit of {limit('coupled_cells'):g} "
                          "(SWARMSEARCH_MAX_COUPLED_CELLS)")
-    report = chaos_report(args.oscillator, dict(args.param), cells=args.cells, dt=args.dt,
-                          t_transient=args.transient, t_total=args.total)
+    from .dynamics.chaos import UntrustedIntegration
+
+    try:
+        report = chaos_report(args.oscillator, dict(args.param), cells=args.cells, dt=args.dt,
+                              t_transient=args.transient, t_total=args.total)
+    except UntrustedIntegration as e:  # named by the flags, not by chaos_report's arguments
+        text = str(e)
+        for name, flag in (("t_total:", "--total:"), ("dt:", "--dt:"), ("params.cells:", "--param cells:"),
+                           ("cells:", "--cells:")):
+            if text.startswith(name):
+                text = flag + text[len(name):]
+                break
+        raise UsageError(text.replace("t_transient ", "--transient ").replace("t_total ", "--total ")) from None
     print(json.dumps(report, indent=2) if args.json else format_report(report))
     return 0
 
@@ -418,14 +455,14 @@ def main(argv: list[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
     except SwarmsearchError as exc:
-        print(printable(f"swarmsearch: error: {_one_line(exc)}"), file=sys.stderr)
+        print(error_line(f"swarmsearch: error: {_one_line(exc)}"), file=sys.stderr)
         return 2
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
-        print(printable(f"swarmsearch: error: {where}{exc.strerror or _one_line(exc)}"), file=sys.stderr)
+        print(error_line(f"swarmsearch: error: {where}{exc.strerror or _one_line(exc)}"), file=sys.stderr)
         return 2
     except (MemoryError, RecursionError, OverflowError) as exc:  # a last guard: budgets are checked before
-        print(printable(f"swarmsearch: error: {type(exc).__name__}: {_one_line(exc)}"), file=sys.stderr)
+        print(error_line(f"swarmsearch: error: {type(exc).__name__}: {_one_line(exc)}"), file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("swarmsearch: interrupted", file=sys.stderr)

@@ -2,7 +2,32 @@
 
 from __future__ import annotations
 
-__all__ = ["BoundKernel"]
+import os
+import pathlib
+import sys
+
+__all__ = ["BoundKernel", "step_cache_is_cold"]
+
+
+def step_cache_is_cold() -> bool:
+    """Whether numba's disk cache holds no compiled step kernel yet (a fresh install or cache): the first
+    run then compiles for a minute or so before it moves. Reads the cache folder only; compiles nothing.
+
+    The step's bodies are cached as ``kernels._core_<family>-<line>.py<ver>.nbi`` beside
+    ``swarmsearch/sim/kernels.py`` (under ``NUMBA_CACHE_DIR`` when that is set)."""
+    here = pathlib.Path(__file__).resolve().parent / "sim"
+    tag = f"py{sys.version_info.major}{sys.version_info.minor}"
+    places = [here / "__pycache__"]
+    root = os.environ.get("NUMBA_CACHE_DIR")
+    if root:
+        places = [p for p in pathlib.Path(root).rglob("*") if p.is_dir() and p.name in ("sim", "__pycache__")] or []
+    for place in places:
+        try:
+            if any(place.glob(f"kernels._core_*.{tag}.nbi")):
+                return False
+        except OSError:
+            continue
+    return True
 
 
 class BoundKernel:

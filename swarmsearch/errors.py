@@ -4,7 +4,7 @@ its message on one line and exits with status 2."""
 from __future__ import annotations
 
 __all__ = ["SwarmsearchError", "ScenarioError", "OscillatorError", "IntegrationError", "did_you_mean", "slug",
-           "printable"]
+           "printable", "error_line", "MAX_LINE"]
 
 
 class SwarmsearchError(ValueError):
@@ -55,3 +55,17 @@ def printable(text: str) -> str:
     """``text`` safe for a terminal: control characters (ANSI escapes, carriage returns, NUL) written
     as ``\\x1b``-style escapes."""
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+
+
+#: Most characters of one error or warning line the command line prints (the rest is counted, not shown).
+MAX_LINE = 400
+
+
+def error_line(text: str, limit: int = MAX_LINE) -> str:
+    """``text`` on one line, :func:`printable`, cut to ``limit`` characters with a suffix saying how
+    many were cut (an error quoting a 200,000-character value stays readable)."""
+    line = printable(" ".join(str(text).splitlines()))
+    if len(line) <= limit:
+        return line
+    keep = max(limit - 40, 1)
+    return f"{line[:keep]} ... ({len(line) - keep} more characters cut)"

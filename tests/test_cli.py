@@ -149,3 +149,27 @@ def test_the_run_picture_states_how_many_targets_were_found():
     assert seen[0] == 0 and seen[1] > 0
     plain = ss.Simulator(ss.load_scenario("open-square"), 1, seed=0)
     assert "targets" not in plot_run(plain, None).axes[0].get_title()
+
+
+def test_a_cold_step_cache_is_told_from_a_warm_one(tmp_path):
+    """What ``run`` reads before it builds anything to say, on a fresh cache, that it compiles first:
+    an empty ``NUMBA_CACHE_DIR`` is cold, one holding a step body's index is warm, and this suite's
+    own cache is warm."""
+    import os
+    import subprocess
+    import sys
+
+    from swarmsearch.compiled import step_cache_is_cold
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    (tmp_path / "cache").mkdir()
+    assert step_cache_is_cold.__module__ == "swarmsearch.compiled"
+    code = ("import os, sys; from swarmsearch.compiled import step_cache_is_cold as c; print(c())")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "True"
+    (tmp_path / "cache" / "x" / "sim").mkdir(parents=True)
+    tag = f"py{sys.version_info.major}{sys.version_info.minor}"
+    (tmp_path / "cache" / "x" / "sim" / f"kernels._core_0-1.{tag}.nbi").write_bytes(b"")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+    assert not step_cache_is_cold()  # this suite's own cache holds the step (other tests ran it)

@@ -1,6 +1,6 @@
 """``swarmsearch bench``: arguments and the command.
 
-Exit status: 0 every job ok, 1 some job failed (its row says why), 2 bad input.
+Exit status: 0 every job ok, 1 some job failed (its row says why) or some job run left no row, 2 bad input.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..errors import SwarmsearchError, printable, slug
+from ..errors import SwarmsearchError, error_line, printable, slug
 from .executors import DEFAULT_RETRIES, EXECUTORS, execute
 from .jobs import Job
 from .progress import Progress
@@ -174,9 +174,13 @@ def _run(journal: Journal, out: Path, jobs: list[Job], suites, *, executor, sche
           + (f", {again} retried after a worker died" if again else "")
           + (f", {missing} still to run (--resume)" if missing else ""))
     for r in failed[:5]:
-        print(printable(f"  failed: {'/'.join(str(r[k]) for k in ('scenario', 'planner', 'robots', 'seed'))}: "
-                        f"{r['error']}"), file=sys.stderr)
-    return 1 if failed else 0
+        print(error_line(f"  failed: {'/'.join(str(r[k]) for k in ('scenario', 'planner', 'robots', 'seed'))}: "
+                         f"{r['error']}"), file=sys.stderr)
+    lost = [j for j in todo if j.key not in journal.rows]  # asked for now, yet no row: never exit 0 on them
+    if lost:
+        print(error_line(f"bench: error: {len(lost)} of the {len(todo)} jobs run now left no row (first: "
+                         f"{'/'.join(map(str, lost[0].key))}); they run again with --resume"), file=sys.stderr)
+    return 1 if failed or lost else 0
 
 
 def _versions() -> dict:

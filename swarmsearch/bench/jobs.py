@@ -338,6 +338,9 @@ def run_job(job: Job) -> dict:
         variant = job.variant()
         extra["scenario_hash"] = variant.hash
         steps = int(round(job.duration / variant.sim.dt))
+        from ..config.budget import check_run
+
+        check_run(variant, 1, steps + 1, flag="duration")  # the job records every step (its curve)
         if is_policy(job.planner):
             sim, advance = _policy_run(variant, job, steps)
         else:

@@ -71,15 +71,21 @@ def load_policy(name: str) -> Callable[[np.ndarray], np.ndarray]:
         return _sb3_policy(name, target, attr)
     if target.endswith(".py"):
         path = Path(target)
-        if not path.is_file():
+        if not os.path.lexists(path):
             raise SwarmsearchError(f"planner {name!r}: no such file {target}")
         mod_name = f"_swarmsearch_policy_{abs(hash(str(path.resolve())))}"
         module = sys.modules.get(mod_name)
         if module is None:
+            from ..config.budget import limit
+            from ..files import read_text
+
+            # read as every file is (a regular file within SWARMSEARCH_MAX_FILE_BYTES); the text checked is run
+            source = read_text(path, target, lambda field, msg: SwarmsearchError(f"planner {name!r}: {field}: {msg}"),
+                               what="a .py file", max_bytes=limit("file_bytes"))
             spec = importlib.util.spec_from_file_location(mod_name, path)
             module = importlib.util.module_from_spec(spec)
             try:
-                spec.loader.exec_module(module)
+                exec(compile(source, str(path), "exec"), module.__dict__)
             except (Exception, SystemExit) as exc:  # a module that calls sys.exit() must not end the bench
                 raise SwarmsearchError(f"planner {name!r}: importing {target} failed: "
                                        f"{type(exc).__name__}: {exc}") from None
@@ -105,8 +111,12 @@ def _sb3_policy(name: str, target: str, algorithm: str) -> Callable[[np.ndarray]
     """A saved Stable-Baselines3 model as a policy: one shared policy for every robot of every env
     (the layout of :func:`swarmsearch.rl.to_sb3`), deterministic actions."""
     path = Path(target)
-    if not path.is_file():
+    if not os.path.lexists(path):
         raise SwarmsearchError(f"planner {name!r}: no such file {target}")
+    from ..files import check_regular
+
+    check_regular(path, target, lambda field, msg: SwarmsearchError(f"planner {name!r}: {field}: {msg}"),
+                  what="a .zip file", max_bytes=None)  # a model may be large; a FIFO or device is refused
     if algorithm not in SB3_ALGORITHMS:
         raise SwarmsearchError(f"planner {name!r}: a saved model names its algorithm, one of "
                                f"{', '.join(SB3_ALGORITHMS)} (policy:MODEL.zip:PPO)")

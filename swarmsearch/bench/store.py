@@ -8,7 +8,8 @@ with a warning naming its line number (its job runs again on ``--resume``).
 
 While a bench writes ``DIR`` it holds an exclusive lock on ``DIR/.lock`` (``fcntl.flock``, released
 by the kernel when the process ends, however it ends): a second bench on the same ``DIR`` fails at
-once with an error naming the folder, so two benches never mix their rows in the tables.
+once with an error naming the folder, so two benches never mix their rows in the tables. A bench that
+finishes removes ``.lock`` (one killed leaves it, unlocked, for the next to take).
 """
 
 from __future__ import annotations
@@ -22,8 +23,11 @@ import sys
 from pathlib import Path
 
 from ..errors import SwarmsearchError
-from ..files import write_text
+from ..files import check_regular, read_bytes, write_text
 from .jobs import COLUMNS, KEY
+
+#: Largest journal read on ``--resume`` (a row is a few kB; a bench has at most 100,000 jobs).
+JOURNAL_BYTES = 2e9
 
 __all__ = ["Journal", "row_key", "atomic_write", "write_csv", "format_value"]
 
@@ -75,6 +79,13 @@ class Journal:
         self.path = self.out / self.NAME
         self.rows: dict[tuple, dict] = {}
         self._lock = _lock(self.out)
+        if os.path.lexists(self.path):  # a FIFO or device in its place: refused, not opened (appends would hang)
+            try:
+                check_regular(self.path, str(self.path), _fail(self.path), what="a journal file",
+                              max_bytes=JOURNAL_BYTES, env=None)
+            except BaseException:
+                self.close()
+                raise
         if self.path.exists() and self.path.stat().st_size > 0:
             if not resume:
                 self.close()
@@ -87,20 +98,30 @@ class Journal:
     def read(path: Path) -> dict[tuple, dict]:
         """Rows by key (the last line of a key wins); a torn line is skipped."""
         rows: dict[tuple, dict] = {}
-        with open(path, "rb") as fh:
-            lines = fh.read().split(b"\n")
+        blob = read_bytes(path, str(path), _fail(path), what="a journal file", max_bytes=JOURNAL_BYTES, env=None)
+        lines = blob.split(b"\n")
+        bad: list[int] = []
         for n, raw in enumerate(lines, 1):
             if not raw.strip():
                 continue
             try:
                 row = json.loads(raw.decode("utf-8"))
-            except (UnicodeDecodeError, json.JSONDecodeError):
+            except (ValueError, RecursionError):  # not UTF-8, not JSON, nested too deep
                 if n < len(lines) - 1 or raw.endswith(b"}"):  # not merely a torn last line
-                    print(f"swarmsearch: warning: {path}:{n}: not a UTF-8 JSON row; skipped (its job runs again)",
-                          file=sys.stderr)
+                    bad.append(n)
                 continue
-            if isinstance(row, dict) and all(k in row for k in KEY):
-                rows[row_key(row)] = row
+            key = row_key(row) if isinstance(row, dict) and all(k in row for k in KEY) else None
+            if key is None or not all(_key_part(v) for v in key) or \
+                    any(isinstance(row.get(c), (list, dict)) for c in COLUMNS):
+                bad.append(n)
+                continue
+            rows[key] = row
+        if bad:
+            where = ",".join(map(str, bad[:5])) + (",..." if len(bad) > 5 else "")
+            many = len(bad) > 1
+            print(f"swarmsearch: warning: {path}:{where}: {len(bad)} line{'s' if many else ''} not "
+                  f"{'rows' if many else 'a row'} (not UTF-8 JSON, or no valid key); skipped (their jobs run "
+                  f"again), {len(rows)} rows kept", file=sys.stderr)
         return rows
 
     def _heal(self) -> None:
@@ -115,6 +136,10 @@ class Journal:
     def close(self) -> None:
         """Release the folder's lock."""
         if self._lock is not None:
+            try:  # removed while still held: a bench that opened it since finds it gone and takes a new one
+                os.unlink(self.out / ".lock")
+            except OSError:
+                pass
             self._lock.close()
             self._lock = None
 
@@ -136,6 +161,16 @@ class Journal:
         self.rows[row_key(row)] = row
 
 
+def _key_part(v) -> bool:
+    """Whether ``v`` may be part of a row's key: a string, a whole number or ``None``."""
+    return v is None or isinstance(v, str) or (isinstance(v, int) and not isinstance(v, bool))
+
+
+def _fail(path: Path):
+    """``fail(field, message)`` of :mod:`swarmsearch.files` for ``path``."""
+    return lambda field, message: SwarmsearchError(f"{path}: {field}: {message}")
+
+
 def _lock(out: Path):
     """An exclusive lock on ``out/.lock``, held by the returned open file.
 
@@ -146,21 +181,34 @@ def _lock(out: Path):
         import fcntl
     except ImportError:  # pragma: no cover - not POSIX: no lock
         return None
-    fh = open(out / ".lock", "a+")
-    try:
-        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
+    path = out / ".lock"
+    if os.path.lexists(path):
+        check_regular(path, str(path), _fail(path), what="a lock file", max_bytes=None)
+    while True:
+        fh = open(path, "a+")
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.close()
+            raise SwarmsearchError(f"{out}: another bench is writing this folder; wait for it to finish "
+                                   "or choose another --out") from None
+        try:  # the file locked is still the one named .lock (a finished bench removes it before releasing it)
+            same = os.path.samestat(os.fstat(fh.fileno()), os.stat(path))
+        except OSError:
+            same = False
+        if same:
+            break
         fh.close()
-        raise SwarmsearchError(f"{out}: another bench is writing this folder; wait for it to finish "
-                               "or choose another --out") from None
-    try:
-        fh.seek(0)
-        fh.truncate()
-        fh.write(f"{os.getpid()}\n")
-        fh.flush()
+    try:  # unbuffered: nothing is left to flush (and fail again) on close
+        os.ftruncate(fh.fileno(), 0)
+        os.write(fh.fileno(), f"{os.getpid()}\n".encode())
     except OSError as exc:  # a full disk: no lock, no bench
+        try:
+            os.unlink(path)
+        except OSError:
+            pass
         fh.close()
-        raise OSError(exc.errno, exc.strerror, str(out / ".lock")) from exc
+        raise OSError(exc.errno, exc.strerror, str(path)) from exc
     return fh
 
 

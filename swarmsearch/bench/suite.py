@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import tomllib
 from pathlib import Path
 
 from ..errors import ScenarioError, SwarmsearchError, did_you_mean
@@ -39,6 +38,8 @@ SUITE_DIR: Path = Path(__file__).resolve().parents[2] / "benchmarks" / "suites"
 DEFAULT_SEEDS = 3
 #: Most jobs one bench command builds (scenarios x planners x team sizes x seeds).
 MAX_JOBS = 100_000
+#: Most distinct entries of one list of a suite file (scenarios, planners, robots, durations, bodies).
+MAX_LIST = 10_000
 
 
 class SuiteError(SwarmsearchError):
@@ -60,33 +61,82 @@ def list_suites() -> list[str]:
 
 def _suite_file(arg: str) -> Path | None:
     """The suite file ``arg`` names, or ``None`` when it names a scenario."""
+    found = _suite_data(arg)
+    return None if found is None else found[0]
+
+
+def _suite_data(arg: str) -> tuple[Path, dict] | None:
+    """``(file, tables)`` of the suite ``arg`` names (read once), or ``None`` when it names a scenario."""
     if (SUITE_DIR / f"{arg}.toml").is_file() and not (arg.endswith(".toml") or os.sep in arg):
-        return SUITE_DIR / f"{arg}.toml"
+        return SUITE_DIR / f"{arg}.toml", _read(SUITE_DIR / f"{arg}.toml", arg)
     p = Path(arg)
     if p.suffix == ".toml" and p.is_file():
-        try:
-            data = tomllib.loads(p.read_text())
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise SuiteError(f"{arg}: not valid TOML ({exc})") from None
-        return p if "scenarios" in data and "arena" not in data else None
+        data = _read(p, arg)
+        return (p, data) if "scenarios" in data and "arena" not in data else None
     return None
 
 
-def load_suite(name_or_path: str) -> Suite:
+def _read(path: Path, where: str) -> dict:
+    """The tables of a suite file, read as every file is (:func:`swarmsearch.files.read_toml`: a regular
+    file within ``SWARMSEARCH_MAX_FILE_BYTES``, nesting and integers bounded)."""
+    from ..config.budget import limit
+    from ..files import read_toml
+
+    def fail(field: str, message: str) -> SuiteError:
+        return SuiteError(f"{where}: {field}: {message}")
+
+    return read_toml(path, where, fail, what="a suite .toml file", max_bytes=limit("file_bytes"))
+
+
+def _bounded(data: dict, where: str) -> tuple[dict, list[str]]:
+    """``data`` with duplicate entries of its lists removed, and the problems found before any
+    per-entry validation: a scenario or planner name holding a NUL byte or a control character, a
+    list longer than :data:`MAX_LIST`."""
+    problems: list[str] = []
+    data = dict(data)
+    for key in ("scenarios", "planners"):
+        items = data.get(key)
+        if not isinstance(items, list):
+            continue
+        for i, item in enumerate(items):
+            if isinstance(item, str) and any(ord(c) < 0x20 or ord(c) == 0x7F for c in item):
+                what = "a NUL byte" if "\x00" in item else "a control character"
+                expected = "a scenario name or path" if key == "scenarios" else "a planner name"
+                problems.append(f"{where}: {key}[{i}]: holds {what}; expected {expected}")
+                break
+        if all(isinstance(x, str) for x in items):
+            data[key] = list(dict.fromkeys(items))
+    robots, durations = data.get("robots"), data.get("durations")
+    plain = lambda xs: isinstance(xs, list) and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in xs)
+    if plain(robots) and durations is None:
+        data["robots"] = list(dict.fromkeys(robots))
+    elif plain(robots) and plain(durations) and len(robots) == len(durations):
+        pairs = list(dict.fromkeys(zip(robots, durations)))
+        data["robots"], data["durations"] = [r for r, _ in pairs], [d for _, d in pairs]
+    for key in ("scenarios", "planners", "robots", "durations", "bodies"):
+        items = data.get(key)
+        if isinstance(items, list) and len(items) > MAX_LIST:
+            problems.append(f"{where}: {key}: {len(items)} distinct entries, over the limit of {MAX_LIST}")
+    return data, problems
+
+
+def load_suite(name_or_path: str, _found: tuple[Path, dict] | None = None) -> Suite:
     """Read and check a suite file (schema: :class:`swarmsearch.schema.suite.Suite`).
 
     Raises:
         SuiteError: unreadable file; else one line ``<file>: <field>: <problem>`` per problem
             (unknown keys, wrong types, out of range).
     """
-    path = _suite_file(name_or_path)
-    if path is None:
+    found = _found or _suite_data(name_or_path)
+    if found is None:
         raise SuiteError(f"{name_or_path}: no such suite{did_you_mean(name_or_path, list_suites())}")
+    path, data = found
     where = str(name_or_path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise SuiteError(f"{where}: not valid TOML ({exc})") from None
+    data, problems = _bounded(data, where)  # bounded and without duplicates before validation
+    if problems:
+        n = len(problems)
+        more = f" (and {n - 1} more problem{'s' if n > 2 else ''})" if n > 1 else ""
+        raise SuiteError(problems[0] + more, problems)
     from ..schema.problems import validate
 
     problems = [f"{where}: source: unknown key 'source' (set by the loader)"] if "source" in data else []
@@ -127,14 +177,34 @@ def build_jobs(targets: list[str], planners: list[str] | None = None, robots: li
     suites: list[Suite] = []
     loose: list[str] = []
     for t in targets:
-        if _suite_file(t) is not None:
-            s = load_suite(t)
+        found = _suite_data(t)
+        if found is not None:
+            s = load_suite(t, found)
             suites.append(s)
             groups.append((s.name, list(s.scenarios), s))
         else:
             loose.append(t)
     if loose:
-        groups.append(("", loose, None))
+        groups.append(("", list(dict.fromkeys(loose)), None))
+    planners = None if planners is None else list(dict.fromkeys(planners))
+    robots = None if robots is None else list(dict.fromkeys(robots))
+    total = 0
+    for _, names, suite in groups:  # the job count, before any scenario is loaded
+        p_list = planners or (list(suite.planners) if suite and suite.planners else [None])
+        r_list = robots or (list(suite.robots) if suite and suite.robots else [None])
+        b_list = list(suite.bodies) if suite and suite.bodies else [None]
+        n_seeds = seeds or (suite.seeds if suite and suite.seeds else DEFAULT_SEEDS)
+        n = len(names) * len(p_list) * len(r_list) * len(b_list) * n_seeds
+        total += n
+        if n > MAX_JOBS or total > MAX_JOBS:
+            where = f"{suite.source}: seeds" if suite else "--seeds"
+            bodies = f" x {len(b_list)} body variants" if len(b_list) > 1 else ""
+            over = "" if n > MAX_JOBS else f" (with the {total - n} jobs of the targets before it)"
+            raise SuiteError(f"{where}: {len(names)} scenarios x {len(p_list)} planners x {len(r_list)} team sizes"
+                             f"{bodies} x {n_seeds} seeds{over} is over the limit of {MAX_JOBS} jobs per bench")
+    for p in dict.fromkeys(p for _, _, suite in groups
+                           for p in (planners or (list(suite.planners) if suite and suite.planners else []))):
+        _check_planner(p)  # unknown names fail before anything runs
     loaded: list[tuple[str, list, Suite | None]] = []
     for suite_name, names, suite in groups:
         scs = [load_scenario(name, **({"sim__dt": suite.dt} if suite and suite.dt else {})) for name in names]
@@ -147,16 +217,8 @@ def build_jobs(targets: list[str], planners: list[str] | None = None, robots: li
         r_list = robots or (list(suite.robots) if suite and suite.robots else [None])
         b_list = list(suite.bodies) if suite and suite.bodies else [None]
         n_seeds = seeds or (suite.seeds if suite and suite.seeds else DEFAULT_SEEDS)
-        if len(scs) * len(p_list) * len(r_list) * len(b_list) * n_seeds > MAX_JOBS:
-            where = f"{suite.source}: seeds" if suite else "--seeds"
-            bodies = f" x {len(b_list)} body variants" if len(b_list) > 1 else ""
-            raise SuiteError(f"{where}: {len(scs)} scenarios x {len(p_list)} planners x {len(r_list)} team sizes"
-                             f"{bodies} x {n_seeds} seeds is over the limit of {MAX_JOBS} jobs per bench")
         for scenario in scs:
             label = labels[_identity(scenario)]
-            for p in p_list:
-                if p is not None:
-                    _check_planner(p)  # unknown names fail before anything runs
             dur_all = duration or (suite.duration if suite and suite.duration else None) or scenario.sim.duration
             per_size = not duration and not robots and suite is not None and suite.durations is not None
             for ri, r in enumerate(r_list):

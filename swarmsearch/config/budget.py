@@ -12,58 +12,17 @@ from typing import Callable
 import numpy as np
 
 from ..errors import SwarmsearchError
+from ..limits import CEILINGS, LIMITS, limit
 from ..schema.spec import CELL_SYSTEMS, Scenario
 
-__all__ = ["DISK_EDGES", "LIMITS", "check_budget", "check_run", "estimate_bytes", "limit", "scenario_extent"]
+__all__ = ["CEILINGS", "DISK_EDGES", "LIMITS", "check_budget", "check_run", "estimate_bytes", "limit", "scenario_extent"]
 
 #: ``bad(field, message)``: records one problem.
 Report = Callable[[str, str], None]
 
 
-#: Documented limits of one scenario (``docs/scenario-format.md``, "Limits"). Each is overridden by the
-#: environment variable ``SWARMSEARCH_MAX_<NAME>`` (upper case), e.g. ``SWARMSEARCH_MAX_MEMORY=64e9``.
-LIMITS: dict[str, float] = {
-    "coordinate": 1e6,      # |x|, |y| of every point [m]
-    "steps": 1e8,           # duration / dt
-    "robots": 10_000,       # robots in the team
-    "cells": 1e8,           # coverage grid cells of the arena's bounding box
-    "footprint": 1e6,       # grid cells under one sensor disk
-    "coupled_cells": 32,    # cells of one coupled hyperchaos network (its Jacobian is checked for stability)
-    "lawnmower_rows": 1e5,  # rows of a lawnmower sweep (extent / spacing)
-    "param": 1e4,           # |oscillator parameter|, |planner parameter|
-    "state": 1e4,           # |oscillator state component|
-    "memory": 8e9,          # estimated bytes of one env's arrays and a run's recording
-    "file_bytes": 4e6,      # size of a scenario file
-    "edges": 1e5,           # wall edges of the arena (polygon sides; a circle or VDP disk is 64 of them)
-    "bounces": 1e3,         # sim.max_bounces (the step's trace holds one entry per reflection)
-    "vdp_mu": 100.0,        # mu of a VDP target or obstacle (its limit cycle is integrated at setup)
-    "patrol_points": 1e5,   # points of interest of [patrol] (a list, or the free cells of "cells")
-    "waypoints": 1e4,       # waypoints of one transit target
-}
-
 #: Sides of the polygon a disk (arena.circles, a VDP obstacle) becomes (shapely's buffer, 16 per quadrant).
 DISK_EDGES = 64
-
-
-def limit(name: str) -> float:
-    """The limit ``name`` of :data:`LIMITS`, or the value of ``SWARMSEARCH_MAX_<NAME>``.
-
-    Raises:
-        SwarmsearchError: the environment variable is not a positive number.
-    """
-    import os
-
-    var = f"SWARMSEARCH_MAX_{name.upper()}"
-    text = os.environ.get(var)
-    if text is None:
-        return LIMITS[name]
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not (value > 0 and np.isfinite(value)):
-        raise SwarmsearchError(f"{var}: expected a positive number, got {text!r}")
-    return value
 
 
 def _points(sc: Scenario):
@@ -101,10 +60,17 @@ def estimate_bytes(sc: Scenario) -> dict[str, float]:
     cells = max(1.0, (x1 - x0) / sc.sim.cell_size) * max(1.0, (y1 - y0) / sc.sim.cell_size)
     n = float(sum(g.count for g in sc.robots))
     share = bool(getattr(sc.comms, "share_coverage", False)) if hasattr(sc, "comms") else False
-    foot = sum(g.count * np.pi * (g.sensor_radius / sc.sim.cell_size + 1.0) ** 2 for g in sc.robots)
+    foot = sum(g.count * np.pi * _square(g.sensor_radius / sc.sim.cell_size + 1.0) for g in sc.robots)
     steps = sc.sim.duration / sc.sim.dt
+    facts = max(1.0, float(len(sc.targets) + len(sc.vdp_obstacles)))
+    queue = (float(sc.comms.latency) + 2.0) * n * facts if sc.comms.range > 0 else 0.0
     return {"grid": 24.0 * cells, "maps": n * cells if share else 0.0, "footprints": 16.0 * foot,
-            "coupling": 8.0 * n * n, "recording": 8.0 * (steps + 1.0) * (n + 1.0)}
+            "coupling": 8.0 * n * n, "comms": queue, "recording": 8.0 * (steps + 1.0) * (n + 1.0)}
+
+
+def _square(x: float) -> float:
+    """``x * x`` (``inf`` past the float range, where ``x ** 2`` raises OverflowError)."""
+    return float(x) * float(x)
 
 
 def scenario_extent(sc: Scenario) -> tuple[float, float, float, float]:
@@ -119,7 +85,9 @@ def _gib(b: float) -> str:
 
 def check_budget(sc: Scenario, bad: Report) -> None:
     """Refuse a scenario whose size is over :data:`LIMITS`, before anything is built: every message
-    names the field, the estimate and the limit's environment variable."""
+    names the field, the estimate and the limit's environment variable. The memory limit is checked
+    on what one env allocates (not a recording: :func:`check_run` checks that for ``run`` and
+    ``bench``, which record)."""
     lim = limit("coordinate")
     for field, p in _points(sc):
         if max(abs(p[0]), abs(p[1])) > lim:
@@ -162,6 +130,10 @@ def check_budget(sc: Scenario, bad: Report) -> None:
     n = sum(g.count for g in sc.robots)
     if n > limit("robots"):
         bad("robots.count", f"{n} robots, over the limit of {limit('robots'):g} (SWARMSEARCH_MAX_ROBOTS)")
+        return  # the estimates below scale with n
+    if sc.comms.latency > limit("latency"):
+        bad("comms.latency", f"{sc.comms.latency} steps, over the limit of {limit('latency'):g} "
+                             "(SWARMSEARCH_MAX_LATENCY)")
     x0, y0, x1, y1 = scenario_extent(sc)
     cells = max(1.0, (x1 - x0) / sim.cell_size) * max(1.0, (y1 - y0) / sim.cell_size)
     if cells > limit("cells"):
@@ -169,7 +141,7 @@ def check_budget(sc: Scenario, bad: Report) -> None:
                              f"of {limit('cells'):g} (SWARMSEARCH_MAX_CELLS)")
     for i, g in enumerate(sc.robots):
         f = f"robots[{i}]"
-        foot = np.pi * (g.sensor_radius / sim.cell_size) ** 2
+        foot = np.pi * _square(g.sensor_radius / sim.cell_size)
         if foot > limit("footprint"):
             bad(f"{f}.sensor_radius", f"{g.sensor_radius:g} m covers {foot:.3g} cells of {sim.cell_size:g} m, over "
                                       f"the limit of {limit('footprint'):g} (SWARMSEARCH_MAX_FOOTPRINT)")
@@ -187,12 +159,13 @@ def check_budget(sc: Scenario, bad: Report) -> None:
         if g.state_jitter > limit("state"):
             bad(f"{f}.state_jitter", f"{g.state_jitter:g} is beyond {limit('state'):g} (SWARMSEARCH_MAX_STATE)")
     est = estimate_bytes(sc)
+    del est["recording"]  # what loading, stepping and the envs allocate; run and bench check their recording
     total = sum(est.values())
     if total > limit("memory"):
         worst = max(est, key=est.get)
         field = {"grid": "sim.cell_size", "maps": "comms.share_coverage", "footprints": "robots.sensor_radius",
-                 "coupling": "robots.count", "recording": "sim.duration"}[worst]
-        bad(field, f"the run would need about {_gib(total)} ({worst} {_gib(est[worst])}), over the limit of "
+                 "coupling": "robots.count", "comms": "comms.latency"}[worst]
+        bad(field, f"one env would need about {_gib(total)} ({worst} {_gib(est[worst])}), over the limit of "
                    f"{_gib(limit('memory'))} (SWARMSEARCH_MAX_MEMORY, bytes)")
 
 
@@ -210,7 +183,7 @@ def check_run(sc: Scenario, n_envs: int, samples: int = 0, flag: str = "--envs")
     est = estimate_bytes(sc)
     n = sum(g.count for g in sc.robots)
     k = len(sc.targets) + len(sc.vdp_obstacles)
-    per_env = est["grid"] + est["maps"] + est["footprints"] + est["coupling"] + 512.0 * n
+    per_env = est["grid"] + est["maps"] + est["footprints"] + est["coupling"] + est["comms"] + 512.0 * n
     total = float(n_envs) * (per_env + float(samples) * 8.0 * (3 * n + 1 + k))
     if total > limit("memory"):
         raise SwarmsearchError(f"{flag}: {n_envs} envs of {sc.name or 'the scenario'} would need about {_gib(total)}, "

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import os
 import pathlib
-import tomllib
 from typing import Any, Mapping
 
 from ..errors import ScenarioError, SwarmsearchError, did_you_mean
@@ -58,16 +57,16 @@ def load_preset(name_or_path: str | os.PathLike) -> Preset:
     Raises:
         ScenarioError: one line ``<file>: <field>: <problem>`` per problem (``.problems``).
     """
+    from ..files import read_toml
+    from .budget import limit
+
     path = _path(name_or_path)
     f = str(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ScenarioError(f"{f}: file: not found") from None
-    except (UnicodeDecodeError, IsADirectoryError):
-        raise ScenarioError(f"{f}: file: not a UTF-8 text file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{f}: syntax: {exc}") from None
+
+    def fail(field: str, message: str) -> ScenarioError:  # the scenario loader's checks: regular file, size
+        return ScenarioError(f"{f}: {field}: {message}")
+
+    data = read_toml(path, f, fail, what="a preset .toml file", max_bytes=limit("file_bytes"))
     from ..schema.problems import validate
 
     preset, problems = validate(Preset, {"name": path.stem, **data}, f)

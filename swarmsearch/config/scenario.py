@@ -25,7 +25,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .. import files as _files
 from ..errors import ScenarioError, did_you_mean
+from ..files import read_toml
 from ..schema.spec import Scenario
 from ..schema.spec import CELL_SYSTEMS
 from .budget import limit
@@ -108,68 +110,20 @@ def _resolve(path_or_name: str | os.PathLike) -> tuple[pathlib.Path, str]:
 
 
 def _read(path: pathlib.Path, file: str) -> dict:
+    """The tables of a scenario file, read by :func:`swarmsearch.files.read_toml` (the one reader of
+    every file: a regular file, within ``SWARMSEARCH_MAX_FILE_BYTES``, nesting and integers bounded)."""
     def fail(field: str, message: str) -> ScenarioError:
         line = f"{file}: {field}: {message}"
         return ScenarioError(line, [line])
 
-    if path.is_dir():
-        raise fail("file", "is a directory, expected a .toml file")
-    try:
-        st = path.stat()
-        if not stat.S_ISREG(st.st_mode):
-            raise fail("file", "not a regular file (a FIFO, socket or device), expected a .toml file")
-        max_bytes = limit("file_bytes")
-        if st.st_size > max_bytes:
-            raise fail("file", f"{st.st_size} bytes, over the limit of {max_bytes:g} (SWARMSEARCH_MAX_FILE_BYTES)")
-        with open(path, "rb") as fh:
-            blob = fh.read(int(max_bytes) + 1)
-    except FileNotFoundError:
-        raise fail("file", "no such file") from None
-    except OSError as e:
-        raise fail("file", f"cannot be read ({e.strerror or e})") from None
-    if len(blob) > max_bytes:
-        raise fail("file", f"over the limit of {max_bytes:g} bytes (SWARMSEARCH_MAX_FILE_BYTES)")
-    if b"\x00" in blob:
-        raise fail("file", "not a text file (binary content)")
-    try:
-        text = blob.decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise fail("file", f"not UTF-8 text (byte 0x{blob[e.start]:02x} at offset {e.start})") from None
-    text = text.removeprefix("\ufeff")  # a byte-order mark, as some editors write: not part of the TOML
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise fail("syntax", f"TOML syntax error: {e}") from None
-    except RecursionError:
-        raise fail("syntax", f"nested deeper than Python can parse (at most {MAX_DEPTH} levels are allowed)") from None
-    problem = _too_big(data, "", 0)
-    if problem is not None:
-        raise fail(*problem)
-    return data
+    return read_toml(path, file, fail, max_bytes=limit("file_bytes"))
 
 
 #: Deepest nesting of tables and arrays in a scenario file.
-MAX_DEPTH = 16
+MAX_DEPTH = _files.MAX_DEPTH
 #: Largest integer magnitude in a scenario file (a 64-bit integer).
-MAX_INT = 2**63 - 1
-
-
-def _too_big(value: Any, field: str, depth: int) -> tuple[str, str] | None:
-    """``(field, message)`` of the first value nested deeper than :data:`MAX_DEPTH` or an integer
-    beyond :data:`MAX_INT`, else ``None``."""
-    if depth > MAX_DEPTH:
-        return (field or "file", f"nested deeper than {MAX_DEPTH} levels")
-    if isinstance(value, bool):
-        return None
-    if isinstance(value, int) and abs(value) > MAX_INT:
-        return (field or "file", f"integer of {len(str(abs(value)))} digits, beyond 64 bits")
-    items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
-    for k, v in items:
-        sub = f"{field}[{k}]" if isinstance(k, int) else (f"{field}.{k}" if field else str(k))
-        found = _too_big(v, sub, depth + 1)
-        if found is not None:
-            return found
-    return None
+MAX_INT = _files.MAX_INT
+_too_big = _files.too_big
 
 
 def load_scenario(path_or_name: str | os.PathLike, **overrides: Any) -> Scenario:
@@ -212,7 +166,13 @@ def load_scenario_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
 
     Raises:
         ScenarioError: see :func:`load_scenario`.
+        SwarmsearchError: ``source`` is not a non-empty string.
     """
+    if not isinstance(source, str) or not source or "\x00" in source or len(source) > 4096:
+        from ..errors import SwarmsearchError
+
+        raise SwarmsearchError(f"source must be a non-empty string naming the data (at most 4096 characters), "
+                               f"got {type(source).__name__}")
     default = "scenario" if source.startswith("<") else pathlib.Path(source).stem
     return _build(_plain(data), source, default, source=None if source == "<dict>" else source)
 

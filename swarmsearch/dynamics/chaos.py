@@ -7,10 +7,10 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import oscillators as osc
-from ..errors import OscillatorError
+from ..errors import OscillatorError, SwarmsearchError
 from .lyapunov import CHAOS_TOL, classify, kaplan_yorke_dimension, lyapunov_spectrum
 
-__all__ = ["chaos_report", "format_report", "DEFAULTS"]
+__all__ = ["chaos_report", "format_report", "DEFAULTS", "MIN_STEPS", "MIN_TIME", "SUM_TOL", "UntrustedIntegration"]
 
 #: Defaults of ``swarmsearch chaos``.
 DEFAULTS: dict[str, float] = {"dt": 0.01, "t_transient": 100.0, "t_total": 2000.0}
@@ -54,8 +54,16 @@ def chaos_report(
         ``{"name", "params", "dim", "x0", "dt", "t_transient", "t_total", "spectrum",
         "sum", "kaplan_yorke", "n_positive", "verdict"}`` with plain Python values.
 
+    A verdict needs an integration that can be trusted, so before integrating this refuses a
+    ``t_total`` shorter than :data:`MIN_STEPS` steps or :data:`MIN_TIME` time units, a network over
+    ``SWARMSEARCH_MAX_COUPLED_CELLS`` cells and a ``dt`` past the integrator's stable step (the
+    loader's check); after, a spectrum whose sum differs from the mean divergence of the field
+    (the trace of the Jacobian along the orbit) by more than :data:`SUM_TOL`.
+
     Raises:
         OscillatorError: unknown system or parameter, or ``cells`` for a system without cells.
+        UntrustedIntegration: (a ``SwarmsearchError``) the horizon, the step, the cells or the
+            spectrum's sum, naming ``t_total`` / ``dt`` / ``cells``.
     """
     kwargs = dict(params or {})
     if cells is not None:
@@ -63,9 +71,14 @@ def chaos_report(
         if "cells" not in cls.param_names():
             raise OscillatorError(f"{name}: has no cells (only coupled systems such as 'hyperchaos' do)")
         kwargs["cells"] = cells
+    if "cells" in kwargs:
+        _check_cells(kwargs["cells"], "cells" if cells is not None else "params.cells")
     system = osc.make(name, **kwargs)
+    _check_horizon(dt, t_transient, t_total)
     start = system.initial if x0 is None else system.check_state(x0)
+    _check_stable(system, dt, None if x0 is None else start)
     spectrum = lyapunov_spectrum(system, start, dt=dt, t_transient=t_transient, t_total=t_total)
+    _check_divergence(system, start, spectrum, dt, t_transient, t_total)
     return {
         "name": name,
         "params": {k: _plain(v) for k, v in system.params.items()},
@@ -80,6 +93,86 @@ def chaos_report(
         "n_positive": int(np.sum(spectrum > tol)),
         "verdict": classify(spectrum, tol),
     }
+
+
+#: The shortest measuring time of a verdict, in steps of ``dt`` and in the system's time units.
+MIN_STEPS = 1000
+MIN_TIME = 10.0
+#: ``|sum of the spectrum - mean divergence| <= SUM_TOL[0] + SUM_TOL[1] * |mean divergence|``.
+SUM_TOL = (0.05, 0.05)
+#: Steps of the orbit over which the mean divergence is measured (at most; after the transient).
+DIVERGENCE_STEPS = 20_000
+
+
+class UntrustedIntegration(SwarmsearchError):
+    """The integration behind a chaos verdict cannot be trusted (too short, unstable step, or a
+    spectrum that disagrees with the field's divergence)."""
+
+
+def _check_horizon(dt: float, t_transient: float, t_total: float) -> None:
+    from ..limits import limit
+
+    dt = _number("dt", dt)
+    t_total = _number("t_total", t_total)
+    t_transient = _number("t_transient", t_transient)
+    if not dt > 0:
+        raise UntrustedIntegration(f"dt must be > 0, got {dt:g}")
+    steps = (t_transient + t_total) / dt
+    if steps > limit("steps"):
+        raise UntrustedIntegration(f"t_total: (t_transient {t_transient:g} + t_total {t_total:g}) / dt {dt:g} is "
+                                   f"{steps:.3g} steps, over the limit of {limit('steps'):g} (SWARMSEARCH_MAX_STEPS)")
+    if t_total / dt < MIN_STEPS or t_total < MIN_TIME:
+        raise UntrustedIntegration(f"t_total: {t_total:g} at dt = {dt:g} is {t_total / dt:.3g} steps: a verdict needs "
+                                   f"at least {MIN_STEPS} steps and {MIN_TIME:g} time units")
+
+
+def _number(name: str, value: Any) -> float:
+    """``value`` as a finite float >= 0, naming ``name``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise SwarmsearchError(f"{name} must be a real number, got {value!r}")
+    v = float(value)
+    if not np.isfinite(v) or v < 0:
+        raise SwarmsearchError(f"{name} must be a finite number >= 0, got {value!r}")
+    return v
+
+
+def _check_cells(cells: Any, name: str) -> None:
+    from ..limits import limit
+
+    if isinstance(cells, (int, float, np.integer, np.floating)) and not isinstance(cells, bool) \
+            and cells > limit("coupled_cells"):
+        raise UntrustedIntegration(f"{name}: a network of {cells:g} cells, over the limit of "
+                                   f"{limit('coupled_cells'):g} (SWARMSEARCH_MAX_COUPLED_CELLS)")
+
+
+def _check_stable(system: Any, dt: float, x0: Any) -> None:
+    """``dt`` within the stable step of RK4 on ``system`` (the loader's check of ``sim.dt``)."""
+    from .integrate import get_tableau, max_stable_dt
+
+    stable = float(max_stable_dt(system, get_tableau("rk4"), x0=None if x0 is None else np.asarray(x0, dtype=float)))
+    if dt > stable:
+        raise UntrustedIntegration(f"dt: {dt:g} is too large for {system.name}: rk4 stays stable only below about "
+                                   f"{stable:.3g}")
+
+
+def _check_divergence(system: Any, start: np.ndarray, spectrum: np.ndarray, dt: float, t_transient: float,
+                      t_total: float) -> None:
+    """The sum of the spectrum against the time average of ``trace J(x)`` along the orbit (Liouville)."""
+    from .integrate import integrate
+
+    n_tr = int(round(t_transient / dt))
+    n = min(max(1, int(round(t_total / dt))), DIVERGENCE_STEPS)
+    every = max(1, n // 5000)
+    x = np.asarray(start, dtype=float)
+    if n_tr:
+        x = integrate(system.deriv, x, dt, n_tr, "rk4", every=n_tr, system_name=system.name)[-1]
+    orbit = integrate(system.deriv, x, dt, n, "rk4", every=every, system_name=system.name)
+    with np.errstate(all="ignore"):
+        div = float(np.mean(np.trace(system.jacobian(orbit), axis1=-2, axis2=-1)))
+    total = float(np.sum(spectrum))
+    if not (np.isfinite(div) and abs(total - div) <= SUM_TOL[0] + SUM_TOL[1] * abs(div)):
+        raise UntrustedIntegration(f"the spectrum sums to {total:+.4g} but the mean divergence of {system.name} along "
+                                   f"the orbit is {div:+.4g}: the integration cannot be trusted (lower dt)")
 
 
 def format_report(report: Mapping[str, Any]) -> str:

@@ -65,11 +65,15 @@ class ObservationBuilder:
     """
 
     def __init__(self, sim: "Simulator", state_scale: float = 10.0, patch: int = 5):
-        state_scale = float(state_scale)
-        if not np.isfinite(state_scale) or state_scale <= 0:
-            raise SwarmsearchError(f"state_scale must be a positive number, got {state_scale}")
-        if int(patch) != patch or patch < 1 or patch % 2 == 0:
+        from ..sim.arguments import bounded_whole, number
+
+        state_scale = number("state_scale", state_scale, 0.0)
+        if state_scale <= 0:
+            raise SwarmsearchError(f"state_scale must be a positive number, got {state_scale!r}")
+        p = bounded_whole("patch", patch, 1, "patch")  # before the (E, N, P^2) patch arrays are allocated
+        if p % 2 == 0:
             raise SwarmsearchError(f"patch must be an odd whole number >= 1, got {patch!r}")
+        patch = p
         self.state_scale = state_scale
         self.patch = int(patch)
         self.slices: dict[str, slice] = {}

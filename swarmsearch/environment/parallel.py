@@ -39,7 +39,7 @@ from .intruder_agents import IntruderAgents, IntruderRewardSpec, agent_entry, in
 from .observation import ObservationBuilder
 from .rewards import RewardSpec, Rewards, combine, team_terms
 from .seeding import EpisodeSeeds, fresh_root
-from ..sim.arguments import number, whole
+from ..sim.arguments import agent_name, bounded_whole, generator_hint, number, reset_options, whole
 from ..sim.simulator import Simulator
 from ..sim.summary import AGENT_KEYS, agent_counts, counts_bodies
 from ..schema.spec import Scenario
@@ -144,13 +144,14 @@ class SwarmSearchParallelEnv(ParallelEnv):
         if infos not in INFOS:
             raise SwarmsearchError(f"infos {infos!r} is not one of {', '.join(map(repr, INFOS))}"
                                    f"{did_you_mean(str(infos), INFOS)}")
-        whole("substeps", substeps, 1)
+        bounded_whole("substeps", substeps, 1, "steps")
         number("max_turn_rate", max_turn_rate, 0.0)
         self.reward_spec = RewardSpec(credit=reward_credit, area_reward=area_reward, find_reward=find_reward,
                                       time_cost=time_cost)
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-            raise SwarmsearchError(f"seed must be a whole number >= 0 or None, got {seed!r}")
-        whole("tail", tail, 0)
+            raise SwarmsearchError(f"seed must be a whole number >= 0 or None, got {seed!r}{generator_hint(seed)}")
+        bounded_whole("tail", tail, 0, "steps")
+        render_size = bounded_whole("render_size", render_size, 1, "render_size")
         self.scenario = resolve_scenario(scenario, **overrides)
         self.substeps = int(substeps)
         if max_cycles is None:
@@ -274,6 +275,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
         return robots, out
 
     def _check_agent(self, agent: str) -> str:
+        agent_name(agent)
         if agent not in self._index and agent not in self._intruder_index:
             raise SwarmsearchError(f"unknown agent {agent!r}{did_you_mean(agent, self.possible_agents)}")
         return agent
@@ -291,9 +293,9 @@ class SwarmSearchParallelEnv(ParallelEnv):
         Returns:
             ``(observations, infos)``: dicts keyed by agent.
         """
-        replay = bool(options.get("replay", False)) if options else False
+        replay = reset_options(options, strict=False)
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
-            raise SwarmsearchError(f"seed must be a whole number >= 0 or None, got {seed!r}")
+            raise SwarmsearchError(f"seed must be a whole number >= 0 or None, got {seed!r}{generator_hint(seed)}")
         if replay and seed is not None:
             raise SwarmsearchError("reset: give either a seed or options={'replay': True}, not both")
         if replay and self.seeds.last is not None:

@@ -62,10 +62,8 @@ class RewardSpec:
                                    f"{did_you_mean(str(self.credit), CREDITS)}")
         for name in ("area_reward", "find_reward", "time_cost"):
             value = getattr(self, name)
-            try:
-                ok = np.isfinite(float(value))
-            except (TypeError, ValueError):
-                ok = False
+            real = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+            ok = real and bool(np.isfinite(float(value)))  # a string, even "1", is not a number
             if not ok:
                 raise SwarmsearchError(f"{name} must be a finite number, got {value!r}")
             object.__setattr__(self, name, float(value))

@@ -49,7 +49,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from ..config.budget import check_run
 from ..errors import SwarmsearchError
 from ..schema.spec import Scenario
-from ..sim.arguments import number, whole
+from ..sim.arguments import bounded_whole, number, whole
 from ..sim.simulator import Simulator
 from ..sim.summary import agent_counts, counts_bodies
 from .action_kernel import clip_actions
@@ -115,7 +115,7 @@ class SwarmSearchVectorEnv(VectorEnv):
                  backend: str | None = None, intruder_reward: IntruderRewardSpec | dict | None = None,
                  **overrides: Any):
         whole("n_envs", n_envs, 1)
-        whole("substeps", substeps, 1)
+        bounded_whole("substeps", substeps, 1, "steps")
         number("max_turn_rate", max_turn_rate, 0.0)
         self.reward_spec = RewardSpec(credit=reward_credit, area_reward=area_reward, find_reward=find_reward,
                                       time_cost=time_cost)
@@ -193,12 +193,9 @@ class SwarmSearchVectorEnv(VectorEnv):
         Returns:
             ``(obs (E, N, D) float32, infos)``: infos is a dict of ``(E,)`` arrays.
         """
-        replay = False
-        if options:
-            unknown = [k for k in options if k != "replay"]
-            if unknown:
-                raise SwarmsearchError(f"reset options: unknown key {unknown[0]!r}; the only option is 'replay'")
-            replay = bool(options["replay"])
+        from ..sim.arguments import reset_options
+
+        replay = reset_options(options)
         if replay and seed is not None:
             raise SwarmsearchError("reset: give either a seed or options={'replay': True}, not both")
         if replay:
@@ -358,13 +355,18 @@ class SwarmSearchVectorEnv(VectorEnv):
 def _roots(seed, n_envs: int) -> list[int]:
     """The sub-envs' root seeds, with one-line errors for bad input."""
     if isinstance(seed, bool) or (isinstance(seed, (int, np.integer)) and seed < 0):
-        raise SwarmsearchError(f"seed must be a whole number >= 0, a list of {n_envs} of them, or None; got {seed!r}")
+        from ..sim.arguments import generator_hint
+
+        raise SwarmsearchError(f"seed must be a whole number >= 0, a list of {n_envs} of them, or None; got {seed!r}"
+                               f"{generator_hint(seed)}")
     if seed is not None and not isinstance(seed, (int, np.integer)):
         try:
             seeds = list(seed)
         except TypeError:
+            from ..sim.arguments import generator_hint
+
             raise SwarmsearchError(f"seed must be a whole number >= 0, a list of {n_envs} of them, or None; "
-                                   f"got {seed!r}") from None
+                                   f"got {seed!r}{generator_hint(seed)}") from None
         if any(isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0 for s in seeds):
             raise SwarmsearchError(f"seed: every seed must be a whole number >= 0, got {seeds!r}")
         if len(seeds) != n_envs:

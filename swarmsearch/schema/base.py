@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Callable, Literal, Union
 
-from pydantic import ConfigDict, Discriminator, Field, Tag
+from pydantic import AfterValidator, ConfigDict, Discriminator, Field, Tag
 from pydantic.dataclasses import dataclass
 
 __all__ = ["CONFIG", "spec", "Number", "Integer", "Bool", "Text", "Point", "Polygon", "Numbers",
@@ -21,8 +21,15 @@ CONFIG = ConfigDict(extra="forbid")
 
 #: A finite number; an integer is accepted and stored as a float; a boolean is rejected.
 Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
-#: An integer (a float or a boolean is rejected).
-Integer = Annotated[int, Field(strict=True)]
+def _int64(value: int) -> int:
+    """An integer within 64 bits (what TOML holds; a dict given in code may carry more)."""
+    if not -2**63 <= value < 2**63:
+        raise ValueError(f"an integer of {value.bit_length()} bits, beyond the 64-bit range")
+    return value
+
+
+#: An integer within 64 bits (a float or a boolean is rejected).
+Integer = Annotated[int, Field(strict=True), AfterValidator(_int64)]
 #: ``true`` or ``false``.
 Bool = Annotated[bool, Field(strict=True)]
 #: A string.

@@ -111,6 +111,8 @@ def _message(tp: Any, err: Mapping[str, Any]) -> str:
         return f"expected a string, got {_got(value)}"
     if kind == "finite_number":
         return f"must be finite, got {value!r}"
+    if kind == "value_error" and isinstance(ctx.get("error"), ValueError):
+        return str(ctx["error"])
     for name, op in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
         if kind == {"gt": "greater_than", "ge": "greater_than_equal", "lt": "less_than",
                     "le": "less_than_equal"}[name]:

@@ -528,7 +528,7 @@ class CouplingSpec:
     law: Literal["diffusive", "repulsive"] = Field(
         "diffusive", description="`diffusive`: D (x_l - x_j), pulls coupled cells together (the paper's); "
                                  "`repulsive`: D (x_j - x_l) exp(-(x_j - x_l)^2 / (2 width^2)), keeps them apart")
-    width: Number = Field(0.1, gt=0.0, description="width of the repulsive law (differences of x it acts over); "
+    width: Number = Field(0.1, ge=1e-6, description="width of the repulsive law (differences of x it acts over); "
                                                    "only with `law = \"repulsive\"`")
 
 

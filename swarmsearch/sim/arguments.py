@@ -11,7 +11,8 @@ import numpy as np
 
 from ..errors import SwarmsearchError
 
-__all__ = ["whole", "number", "seed_value", "real_array", "fits_in_memory", "MAX_SEED"]
+__all__ = ["whole", "bounded_whole", "number", "seed_value", "real_array", "fits_in_memory", "reset_options", "agent_name",
+           "generator_hint", "MAX_SEED"]
 
 #: Seeds are whole numbers in ``[0, MAX_SEED)`` (the entropy a SeedSequence keeps without loss).
 MAX_SEED = 2**128
@@ -32,6 +33,22 @@ def whole(name: str, value: Any, minimum: int = 0) -> int:
     if not ok or value < minimum:
         raise SwarmsearchError(f"{name} must be a whole number >= {minimum}, got {value!r}")
     return int(value)
+
+
+def bounded_whole(name: str, value: Any, minimum: int, limit_name: str) -> int:
+    """:func:`whole`, and at most the limit ``limit_name`` of :data:`swarmsearch.config.budget.LIMITS`
+    (a keyword that allocates or loops: ``patch``, ``render_size``, ``substeps``, ``tail``).
+
+    Raises:
+        SwarmsearchError: naming ``name`` and ``SWARMSEARCH_MAX_<LIMIT_NAME>``.
+    """
+    from ..limits import limit
+
+    v = whole(name, value, minimum)
+    if v > limit(limit_name):
+        raise SwarmsearchError(f"{name} = {v}, over the limit of {limit(limit_name):g} "
+                               f"(SWARMSEARCH_MAX_{limit_name.upper()})")
+    return v
 
 
 def number(name: str, value: Any, low: float | None = None, high: float | None = None) -> float:
@@ -59,6 +76,50 @@ def seed_value(name: str, value: Any) -> int:
     if not _is_int(value) or not 0 <= value < MAX_SEED:
         raise SwarmsearchError(f"{name} must be a whole number in [0, 2**128), got {value!r}")
     return int(value)
+
+
+def generator_hint(value: Any) -> str:
+    """``" (a numpy Generator is not a seed: ...)"`` for a Generator or RandomState, else ``""``.
+
+    Seeds are whole numbers: a Generator would be consumed by every reset that reads it, so it is
+    refused rather than drawn from; pass ``int(rng.integers(2**63))`` to seed from one."""
+    if isinstance(value, (np.random.Generator, np.random.RandomState, np.random.SeedSequence)):
+        return " (a numpy Generator is not a seed: pass one drawn from it, e.g. int(rng.integers(2**63)))"
+    return ""
+
+
+def reset_options(value: Any, strict: bool = True) -> bool:
+    """``reset(options=...)``: ``None`` or a dict whose key ``"replay"`` is a bool (or 0 / 1); returns it.
+    ``strict``: no other key (the vector env); else other keys are ignored (PettingZoo's api_test
+    passes some to the parallel env).
+
+    Raises:
+        SwarmsearchError: naming ``options``.
+    """
+    from collections.abc import Mapping
+
+    if value is None:
+        return False
+    if not isinstance(value, Mapping):
+        raise SwarmsearchError(f"options must be a dict or None, got {type(value).__name__}")
+    unknown = [k for k in value if k != "replay"]
+    if unknown and strict:
+        raise SwarmsearchError(f"reset options: unknown key {unknown[0]!r}; the only option is 'replay'")
+    replay = value.get("replay", False)
+    if not (isinstance(replay, (bool, np.bool_)) or (_is_int(replay) and replay in (0, 1))):
+        raise SwarmsearchError(f"options['replay'] must be True or False, got {replay!r}")
+    return bool(replay)
+
+
+def agent_name(value: Any) -> str:
+    """An agent name must be a string (a list or other unhashable value is refused naming ``agent``).
+
+    Raises:
+        SwarmsearchError: naming ``agent``.
+    """
+    if not isinstance(value, str):
+        raise SwarmsearchError(f"agent must be an agent name (a string), got {type(value).__name__}")
+    return value
 
 
 def real_array(name: str, value: Any, shape: tuple[int, ...], low: float | None = None,

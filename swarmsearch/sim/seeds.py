@@ -35,7 +35,10 @@ def check_seed(seed, n_envs: int) -> None:
             seed_value("seed", seed)
         return
     if isinstance(seed, (str, bytes, float, complex)) or not hasattr(seed, "__len__"):
-        raise SwarmsearchError(f"seed must be a whole number >= 0, a list of {n_envs} of them, or None; got {seed!r}")
+        from .arguments import generator_hint
+
+        raise SwarmsearchError(f"seed must be a whole number >= 0, a list of {n_envs} of them, or None; got {seed!r}"
+                               f"{generator_hint(seed)}")
     for s in seed:
         seed_value("seed", s)
 

@@ -558,7 +558,12 @@ class Simulator:
     def advance(self, n: int, speed_scale: np.ndarray | None = None, turn: np.ndarray | None = None) -> None:
         """:meth:`step` without its argument checks, for adapters whose arrays are already checked:
         ``n`` an int >= 0, ``speed_scale`` and ``turn`` C-contiguous float64 ``(E, N)`` arrays (or
-        ``None``), finite, ``speed_scale`` in [0, 1] (the envs clip their actions to the action box)."""
+        ``None``), finite, ``speed_scale`` in [0, 1] (the envs clip their actions to the action box).
+        Arrays that are not so go through :meth:`step`'s checks (an error names the argument)."""
+        if speed_scale is not None and not _fast_ok(speed_scale, self.n_envs, self.n_robots, 0.0, 1.0):
+            speed_scale = real_array("speed_scale", speed_scale, (self.n_envs, self.n_robots), 0.0, 1.0)
+        if turn is not None and not _fast_ok(turn, self.n_envs, self.n_robots, -np.inf, np.inf):
+            turn = real_array("turn", turn, (self.n_envs, self.n_robots))
         for _ in range(n):
             self._step_once(speed_scale, turn)
             if self._collide:
@@ -669,6 +674,18 @@ class Simulator:
             The :class:`~swarmsearch.sim.recording.Trajectory` of the samples.
         """
         return record(self, whole("n_steps", n_steps, 0), whole("record_every", record_every, 1), progress)
+
+
+def _fast_ok(a, n_envs: int, n_robots: int, low: float, high: float) -> bool:
+    """Whether ``a`` is already what :meth:`Simulator.advance` takes: a C-contiguous float64
+    ``(E, N)`` array, finite, within ``[low, high]`` (a few microseconds; else the full checks run)."""
+    if type(a) is not np.ndarray or a.dtype != np.float64 or a.shape != (n_envs, n_robots) \
+            or not a.flags.c_contiguous:
+        return False
+    if not a.size:
+        return True
+    lo, hi = float(a.min()), float(a.max())
+    return low <= lo and hi <= high and -np.inf < lo and hi < np.inf
 
 
 def _as_en(values, n_envs: int, n_robots: int) -> np.ndarray:

@@ -13,7 +13,7 @@ from ...errors import OscillatorError
 from .base import as_float, as_int
 from .scroll import NScroll
 
-__all__ = ["COUPLING_LAWS", "MAX_REPULSION", "Hyperchaos", "Network", "diffusive_coupling", "graph_edges", "laplacian",
+__all__ = ["COUPLING_LAWS", "MAX_REPULSION", "MIN_WIDTH", "Hyperchaos", "Network", "diffusive_coupling", "graph_edges", "laplacian",
            "repulsion_bound"]
 
 _GRAPHS = ("path", "ring", "complete")
@@ -25,6 +25,8 @@ COUPLING_LAWS = ("diffusive", "repulsive")
 #: throw a cell out of it: 8 y-coupled cells on a path from 32 starts each, 500 time units, escaped
 #: nowhere for bounds up to 0.12 (widths 0.1-1) and in 3 % of the runs at 0.18 (width 0.5).
 MAX_REPULSION = 0.12
+#: Smallest width of the repulsive law (its ``1 / (2 width^2)`` must stay a finite number).
+MIN_WIDTH = 1e-6
 
 
 def diffusive_coupling(x_cells: np.ndarray, edges: np.ndarray, weights: Any = 1.0, strength: Any = 1.0,
@@ -200,6 +202,11 @@ class Hyperchaos(NScroll):
     def _validate(self) -> None:
         super()._validate()
         cells = as_int(self.name, "cells", self.cells, 1)
+        from ...limits import limit
+
+        if cells > limit("network_cells"):  # before the L x L Laplacian is allocated
+            raise OscillatorError(f"hyperchaos: cells = {cells}, over the limit of {limit('network_cells'):g} "
+                                  "(SWARMSEARCH_MAX_NETWORK_CELLS; the Laplacian is an L x L table)")
         object.__setattr__(self, "cells", cells)
         object.__setattr__(self, "strength", as_float(self.name, "strength", self.strength))
         if self.coupling not in ("x", "y"):
@@ -207,8 +214,8 @@ class Hyperchaos(NScroll):
         if self.law not in COUPLING_LAWS:
             raise OscillatorError(f"hyperchaos: law must be one of {', '.join(COUPLING_LAWS)}, got {self.law!r}")
         width = as_float(self.name, "width", self.width)
-        if not width > 0 or not np.isfinite(width):
-            raise OscillatorError(f"hyperchaos: width must be a finite number > 0, got {self.width!r}")
+        if not MIN_WIDTH <= width or not np.isfinite(width):  # 1 / (2 width^2) must stay finite
+            raise OscillatorError(f"hyperchaos: width must be a finite number >= {MIN_WIDTH:g}, got {self.width!r}")
         object.__setattr__(self, "width", width)
         if not isinstance(self.graph, (str, nx.Graph)):
             try:
