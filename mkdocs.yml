@@ -39,6 +39,7 @@ nav:
   - Guide:
       - Scenario format: scenario-format.md
       - Simulator: simulator.md
+      - Replay page: replay.md
       - PettingZoo environment: environment.md
       - Vector environment: vector-env.md
       - "Learning: RL clients": learning.md

@@ -112,6 +112,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--plot", type=_suffixed(PLOT_SUFFIXES, "--plot"), default=None, metavar="PNG",
                    help="figure file (.png, .pdf, .svg)")
     r.add_argument("--animate", type=_suffixed((".gif",), "--animate"), default=None, metavar="GIF")
+    r.add_argument("--html", type=_suffixed((".html", ".htm"), "--html"), default=None, metavar="HTML",
+                   help="replay page: one self-contained HTML file (docs/replay.md)")
     r.add_argument("--record-every", type=_positive_int, default=None, metavar="K",
                    help="record every K steps (default: at most ~4000 samples)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -128,6 +130,11 @@ def build_parser() -> argparse.ArgumentParser:
     from .bench.cli import add_arguments as _bench_arguments
 
     _bench_arguments(sub.add_parser("bench", help="benchmark planners on suites or scenarios"))
+
+    w = sub.add_parser("view", help="write the replay page of a run folder and print its path")
+    w.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="the --out folder of swarmsearch run")
+    w.add_argument("--out", type=_suffixed((".html", ".htm"), "--out"), default=None, metavar="HTML",
+                   help="the page (default RUN_DIR.html beside the folder)")
 
     t = sub.add_parser("tune", help="tune a chaotic planner's knobs for a scenario (chaos enforced)")
     t.add_argument("scenario", metavar="SCENARIO")
@@ -219,7 +226,7 @@ def cmd_run(args) -> int:
     every = args.record_every or max(1, steps // 4000)
     check_run(scenario, args.envs, steps // every + 2)  # before anything is built: --envs x the recording
     _folder("--out", out)
-    for flag, path in (("--plot", args.plot), ("--animate", args.animate)):
+    for flag, path in (("--plot", args.plot), ("--animate", args.animate), ("--html", args.html)):
         if path is not None:
             _folder(flag, path.parent)
     from .compiled import step_cache_is_cold
@@ -238,7 +245,10 @@ def cmd_run(args) -> int:
         np.savez_compressed(tmp, t=traj.t, positions=traj.positions, headings=traj.headings,
                             coverage=traj.coverage, found=traj.found, target_positions=traj.target_positions,
                             covered=sim.covered.reshape(sim.n_envs, g.ny, g.nx),
-                            free=g.free_mask.reshape(g.ny, g.nx), origin=g.origin, cell_size=g.cell_size)
+                            free=g.free_mask.reshape(g.ny, g.nx), origin=g.origin, cell_size=g.cell_size,
+                            # for the replay page (swarmsearch.replay): who knew what, and the scenario it drew
+                            **({} if traj.known is None else {"known": traj.known}),
+                            scenario=np.array(json.dumps(scenario.to_dict())))
     summary = run_summary(sim, seed=args.seed, record_every=every, wall_time=wall, version=__version__)
     write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     if args.plot:
@@ -255,6 +265,10 @@ def cmd_run(args) -> int:
         with replacing(args.animate) as tmp:
             write_gif(sim, traj, tmp)
         written.append(args.animate)
+    if args.html:
+        from .replay import write_page
+
+        written.append(write_page(out, args.html))
     _print_report(sim, summary, written)
     return 0
 
@@ -445,7 +459,18 @@ def cmd_tune(args) -> int:
     return 0
 
 
+def cmd_view(args) -> int:
+    from .replay import write_page
+
+    run_dir = args.run_dir if args.run_dir.name else args.run_dir.resolve()  # "." has no name
+    out = args.out or run_dir.with_name(f"{run_dir.name or 'run'}.html")
+    _folder("--out", out.parent)
+    print(printable(str(write_page(run_dir, out))))
+    return 0
+
+
 COMMANDS = {"list": cmd_list, "validate": cmd_validate, "run": cmd_run, "chaos": cmd_chaos, "bench": cmd_bench,
+            "view": cmd_view,
             "tune": cmd_tune}
 
 
