@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -94,7 +96,10 @@ def _param(text: str) -> tuple[str, float | str]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
+    from . import __version__
+
     p = _Parser(prog="swarmsearch", description="Cooperative search by chaotic mobile robots.")
+    p.add_argument("--version", action="version", version=f"swarmsearch {__version__}")
     sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
     sub.required = True
 
@@ -168,26 +173,44 @@ def cmd_list(args) -> int:
     from .team.planners import planner_names
     from .config.scenario import list_scenarios, load_scenario
 
+    width = shutil.get_terminal_size().columns
     print("scenarios:")  # names and descriptions come from files: printed through printable, as elsewhere
     for name in list_scenarios():
         try:
             desc = load_scenario(name).description.strip().splitlines()
         except SwarmsearchError as exc:  # a broken file on SWARMSEARCH_SCENARIO_PATH: said, the rest listed
             desc = [f"(invalid: {_one_line(exc)})"]
-        print(error_line(f"  {name:34s} {desc[0] if desc else ''}"))
+        print(_wrapped(f"  {name:34s} ", " ".join(" ".join(desc).split()), width))
     print("oscillators:")
     for name in osc.names():
         print(f"  {name}")
     print("planners:")
-    print("  " + ", ".join(planner_names()))
+    print(textwrap.fill(", ".join(planner_names()), width=max(width, 42), initial_indent="  ", subsequent_indent="  "))
     from .config.presets import list_presets, load_preset
 
     print("presets (tuned planners, usable as --planners):")
     for name in list_presets():
         preset = load_preset(name)
         sizes = f" [tuned for {preset.team_range}]" if preset.team_sizes else ""
-        print(error_line(f"  {name:34s} {preset.description.split(':')[0]}{sizes}"))
+        print(_wrapped(f"  {name:34s} ", f"{preset.description.split(':')[0]}{sizes}", width))
     return 0
+
+
+#: Most characters of one description ``list`` prints (wrapped; the rest is counted, not shown).
+LIST_TEXT = 2000
+
+
+def _wrapped(head: str, text: str, width: int) -> str:
+    """``head`` then ``text`` (:func:`error_line`: one line, printable, bounded) wrapped to ``width``
+    columns, the continuation lines indented under the text; on a terminal too narrow for 30 columns
+    of text beside ``head`` (or a long name), the text goes under it, indented by 4."""
+    head, line = error_line(head), error_line(text, LIST_TEXT)  # a name comes from a file name: sanitised too
+    if width - len(head) >= 30:
+        return textwrap.fill(line, width=width, initial_indent=head, subsequent_indent=" " * len(head),
+                             break_on_hyphens=False)
+    body = textwrap.fill(line, width=max(width, 34), initial_indent="    ", subsequent_indent="    ",
+                         break_on_hyphens=False)
+    return f"{head.rstrip()}\n{body}" if body else head.rstrip()
 
 
 #: Problems printed per file by ``validate`` (a file of 100,000 unknown keys gives 50 lines and a count).

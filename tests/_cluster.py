@@ -191,3 +191,25 @@ class Group:
 
 def python() -> str:
     return sys.executable
+
+
+#: What a Ray process reads to find its token or to turn tokens off: not inherited by the tests' clusters.
+RAY_AUTH_VARS = ("RAY_AUTH_TOKEN", "RAY_AUTH_TOKEN_PATH", "RAY_AUTH_MODE")
+
+
+def ray_env(home: Path, **extra: str) -> dict:
+    """:func:`env` for a Ray command run as a user on a machine whose home is ``home`` (its token, if
+    any, in ``home/.ray/auth_token``), none of this process's Ray token settings."""
+    base = {k: v for k, v in env().items() if k not in RAY_AUTH_VARS}
+    return {**base, "HOME": str(home), "RAY_USAGE_STATS_ENABLED": "0", **extra}
+
+
+def ray_token(home: Path) -> Path:
+    """A cluster token made as ``docs/cluster.md`` says (``ray get-auth-token --generate``), in ``home``."""
+    home.mkdir(parents=True, exist_ok=True)
+    made = subprocess.run([python(), "-m", "ray.scripts.scripts", "get-auth-token", "--generate"],
+                          env=ray_env(home), capture_output=True, text=True, timeout=60)
+    token = home / ".ray" / "auth_token"
+    assert made.returncode == 0 and token.is_file(), made.stderr[-2000:]
+    assert made.stdout.strip() == token.read_text().strip()
+    return token

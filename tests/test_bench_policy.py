@@ -87,7 +87,7 @@ def test_bench_runs_policies_from_the_command_line_and_from_suites(policies, tmp
     suite = tmp_path / "s.toml"  # a suite names its policy file relative to itself
     suite.write_text('name = "pol"\nscenarios = ["fig10c-lorenz-target"]\n'
                      'planners = ["policy:my_policies.py:neutral"]\nseeds = 1\nduration = 2.0\n')
-    jobs, _ = build_jobs([str(suite)])
+    jobs, _ = build_jobs([str(suite)], allow_code=True)  # a suite runs code only when opted in (bench --allow-code)
     assert jobs[0].planner == f"policy:{tmp_path / 'my_policies.py'}:neutral"
 
 

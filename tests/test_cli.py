@@ -151,6 +151,60 @@ def test_the_run_picture_states_how_many_targets_were_found():
     assert "targets" not in plot_run(plain, None).axes[0].get_title()
 
 
+def test_the_run_picture_has_a_legend_of_its_colours_and_marks(recwarn):
+    """``--plot``'s figure explains what it draws, as the GIF does: the groups' colours (and sizes), the
+    covered cells, the targets (dashed while hidden), the search circles and the influence radii; a
+    scenario without targets lists none of them; no layout warning."""
+    import matplotlib.pyplot as plt
+
+    import swarmsearch as ss
+    from swarmsearch.environment.render import plot_run
+
+    def texts(name):
+        fig = plot_run(ss.Simulator(ss.load_scenario(name), 1, seed=0), None)
+        try:
+            (legend,) = fig.legends
+            return [t.get_text() for t in legend.get_texts()]
+        finally:
+            plt.close(fig)
+
+    yard = texts("yard-team")
+    assert yard[:2] == ["hyperchaos (6): path, dot at the end", "arnold (2): path, dot at the end"]
+    for entry in ("covered cells (the team's)", "target (filled once found)", "dashed: hidden target",
+                  "search circle", "dotted: influence radius"):
+        assert entry in yard
+    plain = texts("open-square")
+    assert len([t for t in plain if "dot at the end" in t]) == 1 and "covered cells (the team's)" in plain
+    assert not [t for t in plain if "target" in t or "search" in t]
+    assert not [w for w in recwarn if "layout" in str(w.message).lower()]
+
+
+def test_version_prints_the_installed_version():
+    import swarmsearch
+
+    proc = subprocess.run([sys.executable, "-m", "swarmsearch", "--version"], capture_output=True, text=True)
+    assert proc.returncode == 0 and proc.stdout == f"swarmsearch {swarmsearch.__version__}\n", proc.stderr
+
+
+@pytest.mark.parametrize("columns", [60, 100])
+def test_list_wraps_each_description_to_the_terminal(capsys, monkeypatch, columns):
+    """``list`` fits the terminal: no line wider than it, each description's continuation lines under its
+    text, the whole description kept (the longest is a few hundred characters)."""
+    import swarmsearch as ss
+
+    monkeypatch.setenv("COLUMNS", str(columns))
+    assert main(["list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert max(map(len, lines)) <= columns
+    start = next(i for i, line in enumerate(lines) if line.split()[:1] == ["patrol-yard"])
+    end = next(i for i in range(start + 1, len(lines)) if not lines[i].startswith("   "))
+    indent = 37 if columns == 100 else 4  # beside the name; under it when 30 columns do not fit beside
+    assert end - start > 3 and all(line.startswith(" " * indent) and line[indent] != " "
+                                   for line in lines[start + 1:end])
+    text = " ".join(" ".join(lines[start:end]).split()).removeprefix("patrol-yard ")
+    assert text == " ".join(ss.load_scenario("patrol-yard").description.split())
+
+
 def test_a_cold_step_cache_is_told_from_a_warm_one(tmp_path):
     """What ``run`` reads before it builds anything to say, on a fresh cache, that it compiles first:
     an empty ``NUMBA_CACHE_DIR`` is cold, one holding a step body's index is warm, and this suite's

@@ -17,12 +17,14 @@ from pathlib import Path
 
 import pytest
 
-from _cluster import Group, Killer, env, journal_lines, python, release, rows, runs, sweep_args, wait_held
+from _cluster import Group, Killer, env, journal_lines, python, ray_token, release, rows, runs, sweep_args, wait_held
 from swarmsearch.cli import main
 
 pytest.importorskip("ray")
 
 ADDRESS = "127.0.0.1:6379"  # in the cluster's own network namespace: nothing else listens there
+#: The cluster's token (Ray 2.61 starts no head without one), for its nodes and the bench: set by ``cluster``.
+AUTH: dict[str, str] = {}
 
 
 def _ray(*args: str) -> list[str]:
@@ -43,7 +45,8 @@ def cluster(tmp_path_factory, cluster_sweep):
     try:
         prefix = ["ip", "netns", "exec", ns]
         subprocess.run(prefix + ["ip", "link", "set", "lo", "up"], check=True)
-        e = env(RAY_USAGE_STATS_ENABLED="0")
+        AUTH["RAY_AUTH_TOKEN_PATH"] = str(ray_token(folder / "home"))  # not whatever ~/.ray holds
+        e = env(RAY_USAGE_STATS_ENABLED="0", **AUTH)
         common = ["--num-cpus=1", "--object-store-memory=100000000", "--disable-usage-stats", f"--temp-dir={temp}"]
         for args in (["start", "--head", "--port=6379", "--include-dashboard=false"],
                      ["start", f"--address={ADDRESS}"]):
@@ -59,7 +62,7 @@ def cluster(tmp_path_factory, cluster_sweep):
 
 def bench(prefix, args, **kw) -> subprocess.CompletedProcess:
     cmd = prefix + [python(), "-m", "swarmsearch.cli", *args, "--executor", "ray", "--scheduler", ADDRESS]
-    return subprocess.run(cmd, env=env(), capture_output=True, text=True, timeout=180, **kw)
+    return subprocess.run(cmd, env=env(**AUTH), capture_output=True, text=True, timeout=180, **kw)
 
 
 def drain_orphans(marks, quiet: float = 1.5) -> None:
@@ -93,7 +96,7 @@ def test_a_killed_driver_resumes_and_a_killed_worker_loses_nothing(cluster, tmp_
     args = sweep_args(scenario, policy, tmp_path)
     (marks / "armed").touch()
     driver = subprocess.Popen(prefix + [python(), "-m", "swarmsearch.cli", *args, "--executor", "ray",
-                                        "--scheduler", ADDRESS], env=env(), stdout=subprocess.DEVNULL,
+                                        "--scheduler", ADDRESS], env=env(**AUTH), stdout=subprocess.DEVNULL,
                               stderr=subprocess.PIPE, text=True)
     try:
         wait_held(marks)

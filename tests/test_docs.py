@@ -44,9 +44,11 @@ def test_gallery_script_writes_one_png_per_figure(tmp_path):
     written = sorted(p.name for p in tmp_path.glob("*.png"))
     assert written == sorted(f"{name}.png" for name in make.FIGURES.values())
     for name in written:
-        # 6.4 in square at 90 dpi, two such panels side by side where the gallery compares two runs
+        # 6.4 in wide at 90 dpi, two such panels side by side where the gallery compares two runs; the
+        # arena square, with the legend (what the colours and circles mean) below it
         panels = 2 if name[:-4] in make.COMPARE else 1
-        assert _png_size(tmp_path / name) == (576 * panels, 576)
+        width, height = _png_size(tmp_path / name)
+        assert width == 576 * panels and 576 <= height <= 720, (name, width, height)
 
 
 def test_gallery_covers_the_papers_figures_with_packaged_scenarios():
@@ -120,7 +122,7 @@ def test_command_parser_of_this_test_finds_blocks_and_inline_code():
 def _check_command(cmd: str) -> None:
     words = shlex.split(cmd)
     words = words[3:] if words[0] == "python" else words[1:]
-    if not words or words[0] in ("-h", "--help"):
+    if not words or words[0] in ("-h", "--help", "--version"):
         return
     parser = build_parser()
     commands = parser._subparsers._group_actions[0].choices  # the sub-command parsers
@@ -171,6 +173,22 @@ def test_quick_start_commands_match_the_readme():
                 '--animate runs/yard-team.gif',
                 "python -m pytest"):
         assert cmd in readme and cmd in home
+
+
+def test_the_batch_example_shows_environments_that_differ(capsys):
+    """The README's and the home page's ``Simulator(..., n_envs=8, seed=1)`` example, run as written,
+    prints eight different coverages (in the range its comment gives) and the shape it says."""
+    blocks = []
+    for page in (ROOT / "README.md", DOCS / "index.md"):
+        found = [b for b in re.findall(r"```python\n(.*?)```", page.read_text(encoding="utf-8"), re.S) if "n_envs=8" in b]
+        assert len(found) == 1, page
+        blocks.append(found[0])
+    assert blocks[0] == blocks[1]
+    exec(compile(blocks[0], "README.md", "exec"), {})
+    coverage, shape = capsys.readouterr().out.strip().split("\n")
+    values = [float(v) for v in coverage.strip("[]").split()]
+    assert len(values) == 8 and len(set(values)) > 4 and 0.184 <= min(values) and max(values) <= 0.2144
+    assert shape == "(8, 4, 2)"
 
 
 # ------------------------------------------------------------------------------------------ the site

@@ -1,6 +1,7 @@
 """``swarmsearch bench``: arguments and the command.
 
-Exit status: 0 every job ok, 1 some job failed (its row says why) or some job run left no row, 2 bad input.
+Exit status: 0 every job ok, 1 some job failed (its row says why: an error, a dead worker, a time limit,
+a policy's ``sys.exit``) or some job run left no row, 2 bad input.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import time
 from pathlib import Path
 
 from ..errors import SwarmsearchError, error_line, printable, slug
-from .executors import DEFAULT_RETRIES, EXECUTORS, execute
+from .executors import DEFAULT_POLICY_TIMEOUT, DEFAULT_RETRIES, EXECUTORS, execute
 from .jobs import Job
 from .progress import Progress
 from .store import Journal, atomic_write, row_key, write_csv
@@ -81,6 +82,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"run a job whose worker died (killed, crashed) again at most N times, then record it "
                         f"as failed (default {DEFAULT_RETRIES}; on a dask cluster of your own, its scheduler's "
                         f"distributed.scheduler.allowed-failures rules)")
+    p.add_argument("--job-timeout", type=_pos(float), default=None, metavar="SECONDS",
+                   help=f"stop a job still running after SECONDS and record it as failed (default: "
+                        f"{DEFAULT_POLICY_TIMEOUT:g} s for policy: planners, no limit for the others; enforced by "
+                        f"the serial and process executors)")
+    p.add_argument("--allow-code", action="store_true",
+                   help="let a suite file name policy: planners, which run code (a policy given with --planners "
+                        "is always allowed)")
     p.add_argument("--out", type=Path, default=None, metavar="DIR", help="results directory (default runs/bench-<name>)")
     p.add_argument("--resume", action="store_true", help="run only the jobs missing from DIR")
     p.add_argument("--max-jobs", type=_pos(int), default=None, metavar="N",
@@ -96,7 +104,7 @@ def cmd_bench(args) -> int:
     return run_bench(args.targets, planners=args.planners, robots=args.robots, seeds=args.seeds,
                      duration=args.duration, executor=args.executor, scheduler=args.scheduler,
                      workers=args.workers, retries=args.retries, out=args.out, resume=args.resume,
-                     max_jobs=args.max_jobs,
+                     max_jobs=args.max_jobs, job_timeout=args.job_timeout, allow_code=args.allow_code,
                      plots=not args.no_plots, progress=not args.quiet,
                      argv=sys.argv)
 
@@ -116,13 +124,17 @@ def run_bench(targets: list[str], *, planners=None, robots=None, seeds=None, dur
               executor: str = "process", scheduler=None, workers=None, retries: int = DEFAULT_RETRIES,
               out: Path | None = None,
               resume: bool = False, max_jobs: int | None = None, plots: bool = True, progress: bool = False,
-              argv=None) -> int:
+              job_timeout: float | None = None, allow_code: bool = False, argv=None) -> int:
     """Run a benchmark and write ``results.csv``, ``results.json``, ``report.md`` and figures.
 
+    ``job_timeout``: seconds a job may run (default :data:`~swarmsearch.bench.executors.DEFAULT_POLICY_TIMEOUT`
+    for policies, none for the others); ``allow_code``: let suite files name ``policy:`` planners.
+
     Returns:
-        0 when every job is ok, 1 when some job failed.
+        0 when every job is ok, 1 when some job failed or left no row.
     """
-    jobs, suites = build_jobs(list(targets), planners, robots, seeds, duration)
+    jobs, suites = build_jobs(list(targets), planners, robots, seeds, duration, allow_code=allow_code,
+                              import_timeout=job_timeout)
     if not jobs:
         raise SuiteError("nothing to run")
     name = suites[0].name if suites else jobs[0].scenario.name
@@ -130,13 +142,14 @@ def run_bench(targets: list[str], *, planners=None, robots=None, seeds=None, dur
     journal = Journal(out, resume)
     try:
         return _run(journal, out, jobs, suites, executor=executor, scheduler=scheduler, workers=workers,
-                    retries=retries, max_jobs=max_jobs, plots=plots, progress=progress, argv=argv)
+                    retries=retries, max_jobs=max_jobs, plots=plots, progress=progress, argv=argv,
+                    job_timeout=job_timeout)
     finally:
         journal.close()
 
 
 def _run(journal: Journal, out: Path, jobs: list[Job], suites, *, executor, scheduler, workers, retries, max_jobs,
-         plots: bool, progress: bool, argv) -> int:
+         plots: bool, progress: bool, argv, job_timeout=None) -> int:
     _check_resumable(jobs, journal.rows, out)
     todo = [j for j in jobs if journal.rows.get(j.key, {}).get("status") != "ok"]
     if max_jobs is not None:
@@ -156,7 +169,8 @@ def _run(journal: Journal, out: Path, jobs: list[Job], suites, *, executor, sche
             shown.update(row)
 
     try:
-        execute(todo, finished, executor=executor, workers=workers, scheduler=scheduler, retries=retries)
+        execute(todo, finished, executor=executor, workers=workers, scheduler=scheduler, retries=retries,
+                job_timeout=job_timeout)
     finally:
         if shown is not None:
             shown.close()

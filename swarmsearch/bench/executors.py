@@ -1,6 +1,9 @@
 """Executors: where the jobs run. All give the same rows, since a job's seed is its identity's.
 
-* ``serial``: in this process, in order;
+* ``serial``: in this process, in order; jobs with a time limit (every ``policy:`` job, every job
+  with ``job_timeout``) after them, in one supervised worker process (the ``process`` executor's
+  machinery with one worker), so that a policy that hangs, exits or kills its process cannot end or
+  hang the bench;
 * ``process``: ``workers`` worker processes (default one per core), each a one-worker
   :class:`concurrent.futures.ProcessPoolExecutor` fed one job at a time, so the job of a worker that
   dies is known exactly: that worker alone is replaced and the job run again; each worker ends
@@ -10,13 +13,20 @@
   of ``workers`` processes; the scheduler itself runs again a task whose worker died, at most
   ``distributed.scheduler.allowed-failures`` times (the bench sets it to ``retries`` on the clusters
   it starts), then the job is recorded as failed (``KilledWorker``);
-* ``ray``: a Ray cluster at ``scheduler`` (``host:port`` of its head, ``ray.init(address=...)``), or
+* ``ray``: a Ray cluster at ``scheduler`` (``host:port`` of its head, ``ray.init(address=...)``; the
+  driver's token, where the cluster has token authentication, is found where Ray looks for it:
+  ``RAY_AUTH_TOKEN``, ``RAY_AUTH_TOKEN_PATH``, ``~/.ray/auth_token``; a refused one is one line), or
   a local one.
 
 A job whose worker died (killed, crashed, out of memory, its node lost) is run again, at most
 ``retries`` times; after ``retries + 1`` deaths its row is ``failed``. Each row records its
 ``attempts`` (1 when it ran once). A job that fails in the simulation itself is not run again: it
 would fail the same way (its row says why).
+
+A job past its time limit (``job_timeout`` seconds, ``bench --job-timeout``; by default
+:data:`DEFAULT_POLICY_TIMEOUT` for ``policy:`` jobs and none for the others) is stopped and its row is
+``failed`` with the reason; it is not run again. The ``process`` and ``serial`` executors enforce it
+(they kill its worker process); ``dask`` and ``ray`` do not yet (they queue every task at once).
 """
 
 from __future__ import annotations
@@ -24,6 +34,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import sys
+import time
 from collections import deque
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -31,12 +42,24 @@ from typing import Callable, Iterable
 
 from ..errors import SwarmsearchError
 from .jobs import COLUMNS, Job, run_job
+from .policy import is_policy
 
-__all__ = ["EXECUTORS", "DEFAULT_RETRIES", "ExecutorError", "execute", "failed_row", "lost_row"]
+__all__ = ["EXECUTORS", "DEFAULT_RETRIES", "DEFAULT_POLICY_TIMEOUT", "ExecutorError", "execute", "failed_row",
+           "job_limit", "lost_row", "timeout_row"]
 
 EXECUTORS = ("serial", "process", "dask", "ray")
 #: How many times a job whose worker died is run again, unless ``--retries`` says.
 DEFAULT_RETRIES = 2
+#: Seconds a ``policy:`` job may run, unless ``--job-timeout`` says.
+DEFAULT_POLICY_TIMEOUT = 600.0
+
+
+def job_limit(job: Job, job_timeout: float | None) -> float | None:
+    """The time limit of ``job`` [s]: ``job_timeout``, else :data:`DEFAULT_POLICY_TIMEOUT` for a policy,
+    else none."""
+    if job_timeout is not None:
+        return float(job_timeout)
+    return DEFAULT_POLICY_TIMEOUT if is_policy(job.planner) else None
 
 
 class ExecutorError(SwarmsearchError):
@@ -59,8 +82,14 @@ def lost_row(job: Job, attempts: int, detail: str = "") -> dict:
                       + (f": {detail}" if detail else ""), attempts)
 
 
+def timeout_row(job: Job, limit: float, attempts: int = 1) -> dict:
+    """The row of a job stopped at its time limit."""
+    return failed_row(job, f"timed out: still running after {limit:g} s (--job-timeout), stopped", attempts)
+
+
 def execute(jobs: Iterable[Job], on_result: Callable[[dict], None], executor: str = "process",
-            workers: int | None = None, scheduler: str | None = None, retries: int = DEFAULT_RETRIES) -> None:
+            workers: int | None = None, scheduler: str | None = None, retries: int = DEFAULT_RETRIES,
+            job_timeout: float | None = None) -> None:
     """Run ``jobs``, calling ``on_result(row)`` in this process as each finishes.
 
     Args:
@@ -71,6 +100,8 @@ def execute(jobs: Iterable[Job], on_result: Callable[[dict], None], executor: st
         workers: worker count (default: one per core; ignored by ``serial``).
         scheduler: address of a dask scheduler or a ray cluster (default: start a local one).
         retries: times a job whose worker died is run again (``>= 0``).
+        job_timeout: seconds each job may run (default: :data:`DEFAULT_POLICY_TIMEOUT` for policies,
+            no limit for the others); a job past it is stopped and its row failed.
 
     Raises:
         ExecutorError: unknown executor, missing package, unreachable scheduler.
@@ -80,17 +111,24 @@ def execute(jobs: Iterable[Job], on_result: Callable[[dict], None], executor: st
         raise ExecutorError(f"unknown executor {executor!r}; expected one of {', '.join(EXECUTORS)}")
     if retries < 0:
         raise ExecutorError(f"retries: must be 0 or more, got {retries}")
+    if job_timeout is not None and not 0 < job_timeout < float("inf"):
+        raise ExecutorError(f"job_timeout: must be a positive number of seconds, got {job_timeout}")
     if not jobs:
         return
+    limits = [job_limit(j, job_timeout) for j in jobs]
     if executor == "serial":
-        for j in jobs:
-            on_result({**run_job(j), "attempts": 1})
+        for j, lim in zip(jobs, limits):
+            if lim is None:  # in this process: as fast as it ever was
+                on_result({**run_job(j), "attempts": 1})
+        watched = [(j, lim) for j, lim in zip(jobs, limits) if lim is not None]
+        if watched:  # in one supervised worker process
+            _process([j for j, _ in watched], on_result, 1, retries, [lim for _, lim in watched])
     elif executor == "process":
-        _process(jobs, on_result, workers or os.cpu_count() or 1, retries)
+        _process(jobs, on_result, workers or os.cpu_count() or 1, retries, limits)
     elif executor == "dask":
-        _dask(jobs, on_result, workers, scheduler, retries)
+        _dask(jobs, on_result, workers, scheduler, retries, limits)
     else:
-        _ray(jobs, on_result, workers, scheduler, retries)
+        _ray(jobs, on_result, workers, scheduler, retries, limits)
 
 
 def _watch_parent(parent: int, period: float = 0.5) -> None:
@@ -114,41 +152,83 @@ def _pool(workers: int) -> ProcessPoolExecutor:
                                initializer=_watch_parent, initargs=(os.getpid(),))
 
 
-def _process(jobs: list[Job], on_result, workers: int, retries: int) -> None:
+def _warm() -> None:
+    """Run first by a new worker of a job with a time limit: its start-up (imports) ends with it."""
+
+
+def _kill(pool: ProcessPoolExecutor) -> None:
+    """Kill the worker processes of ``pool`` (its running job is then a ``BrokenProcessPool``)."""
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        try:
+            proc.kill()
+        except (OSError, AttributeError):
+            pass
+
+
+def _process(jobs: list[Job], on_result, workers: int, retries: int, limits: list | None = None) -> None:
     """``workers`` one-process pools, each running one job at a time: a pool that breaks lost the
-    one job it ran, which goes back to the end of the queue (or fails after ``retries + 1`` tries)."""
+    one job it ran, which goes back to the end of the queue (or fails after ``retries + 1`` tries).
+    A job running past its limit (``limits[i]`` seconds, ``None``: none) has its worker killed and
+    fails, without another try."""
     queue = deque(range(len(jobs)))
     tries = [0] * len(jobs)
+    limits = limits or [None] * len(jobs)
     pools: list[ProcessPoolExecutor | None] = [None] * min(workers, len(jobs))
     running: dict = {}  # future -> (slot, job index)
+    deadline: dict = {}  # future -> time.monotonic() past which it is stopped
+    warming: dict = {}  # a new worker's warm-up future -> the job's future after it
+    expired: set[int] = set()  # jobs whose worker was killed at their time limit
 
     def feed(slot: int) -> None:
         if not queue:
             return
         i = queue.popleft()
+        warm = None
         if pools[slot] is None:
             pools[slot] = _pool(1)
+            warm = pools[slot].submit(_warm) if limits[i] is not None else None
         tries[i] += 1
-        running[pools[slot].submit(run_job, jobs[i])] = (slot, i)
+        f = pools[slot].submit(run_job, jobs[i])
+        running[f] = (slot, i)
+        if warm is not None:  # the clock starts once the new worker is up (its imports are not the job's)
+            warming[warm] = f
+        elif limits[i] is not None:  # the worker is up: the job starts now
+            deadline[f] = time.monotonic() + limits[i]
 
     try:
         for slot in range(len(pools)):
             feed(slot)
         while running:
-            done, _ = wait(list(running), return_when=FIRST_COMPLETED)
-            for f in done:
+            soon = min((deadline[f] for f in running if f in deadline), default=None)
+            done, _ = wait(list(running) + list(warming),
+                           timeout=None if soon is None else max(0.0, soon - time.monotonic()),
+                           return_when=FIRST_COMPLETED)
+            now = time.monotonic()
+            for w in [w for w in warming if w in done]:
+                f = warming.pop(w)
+                if f in running and not f.done():
+                    deadline[f] = now + limits[running[f][1]]
+            for f, (slot, i) in running.items():
+                if f not in done and f in deadline and now >= deadline[f]:
+                    del deadline[f]
+                    expired.add(i)
+                    _kill(pools[slot])  # its future ends as a BrokenProcessPool
+            for f in [f for f in done if f in running]:
                 slot, i = running.pop(f)
+                deadline.pop(f, None)
                 try:
                     row = {**f.result(), "attempts": tries[i]}
                 except BrokenProcessPool:
                     pools[slot].shutdown(wait=True)
                     pools[slot] = None
-                    if tries[i] <= retries:
+                    if i in expired:
+                        row = timeout_row(jobs[i], limits[i], tries[i])
+                    elif tries[i] <= retries:
                         queue.append(i)
                         row = None
                     else:
                         row = lost_row(jobs[i], tries[i])
-                except Exception as exc:  # unpicklable result and the like
+                except (Exception, SystemExit) as exc:  # unpicklable result and the like
                     row = failed_row(jobs[i], f"{type(exc).__name__}: {exc}", tries[i])
                 if row is not None:
                     on_result(row)
@@ -172,7 +252,8 @@ def _allowed_failures(dask_scheduler=None) -> int:
     return int(dask_scheduler.allowed_failures)
 
 
-def _dask(jobs: list[Job], on_result, workers: int | None, scheduler: str | None, retries: int) -> None:
+def _dask(jobs: list[Job], on_result, workers: int | None, scheduler: str | None, retries: int,
+          limits: list | None = None) -> None:  # limits: not enforced on dask (every task is queued at once)
     try:
         import dask
         from distributed import Client, LocalCluster
@@ -245,7 +326,32 @@ def _ray_lost() -> tuple[type, ...]:
             rx.ObjectLostError)
 
 
-def _ray(jobs: list[Job], on_result, workers: int | None, scheduler: str | None, retries: int) -> None:
+def _ray_token_source() -> str:
+    """Where this process's Ray reads its token (Ray's order): ``RAY_AUTH_TOKEN``, else the file
+    ``RAY_AUTH_TOKEN_PATH`` names, else ``~/.ray/auth_token``."""
+    if os.environ.get("RAY_AUTH_TOKEN"):
+        return "RAY_AUTH_TOKEN"
+    if os.environ.get("RAY_AUTH_TOKEN_PATH"):
+        return f"RAY_AUTH_TOKEN_PATH={os.environ['RAY_AUTH_TOKEN_PATH']}"
+    return "~/.ray/auth_token"
+
+
+def _ray_token_error(scheduler: str | None, exc: Exception) -> str:
+    """One line for a cluster that refused this driver's token (or its lack of one)."""
+    text = str(exc)
+    if "InvalidAuthToken" in text:
+        why = "the token is not the cluster's"
+    elif "RAY_AUTH_TOKEN_PATH is set" in text:
+        why = "RAY_AUTH_TOKEN_PATH names no readable token"
+    else:
+        why = "no token, or the cluster has token authentication disabled"
+    return (f"ray executor: cluster {scheduler!r} refused this driver ({why}; token looked for in "
+            f"{_ray_token_source()}): put the head's token (`ray get-auth-token` there) in ~/.ray/auth_token "
+            f"or a file named by RAY_AUTH_TOKEN_PATH")
+
+
+def _ray(jobs: list[Job], on_result, workers: int | None, scheduler: str | None, retries: int,
+         limits: list | None = None) -> None:  # limits: not enforced on ray (every task is queued at once)
     loopback = not scheduler and "ray" not in sys.modules
     saved = os.environ.get(_RAY_LOOPBACK)
     if loopback:  # a Ray of its own is one machine's: on loopback (Ray gives a node its network address otherwise)
@@ -263,6 +369,8 @@ def _ray(jobs: list[Job], on_result, workers: int | None, scheduler: str | None,
                     ray.init(address=scheduler, log_to_driver=False)
                 else:
                     ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+            except ray.exceptions.AuthenticationError as exc:  # a ConnectionError too: caught first
+                raise ExecutorError(_ray_token_error(scheduler, exc)) from None
             except ConnectionError as exc:
                 raise ExecutorError(f"ray executor: cannot reach cluster {scheduler!r} ({exc})") from None
     finally:

@@ -47,10 +47,10 @@ def derive_seed(suite: str, scenario: str, planner: str, robots: int, seed_index
 def _check_planner(name: str) -> None:
     from ..team.planners import planner_names
     from ..config.presets import list_presets
-    from .policy import is_policy, load_policy
+    from .policy import check_policies, is_policy
 
     if is_policy(name):
-        load_policy(name)  # a bad file, module or callable fails before anything runs
+        check_policies([name])  # a bad file, module or callable fails before anything runs (in a child process)
         return
 
     names = planner_names() + list_presets()
@@ -346,9 +346,13 @@ def run_job(job: Job) -> dict:
         else:
             sim, advance = Simulator(variant, n_envs=1, seed=job.seed), None
         m = measure(sim, steps, advance)
-    except Exception as exc:  # a failing job is a result, not a crash of the benchmark
+    except BaseException as exc:  # a failing job is a result, not a crash of the benchmark
+        if not isinstance(exc, Exception) and not (is_policy(job.planner) and isinstance(exc, (SystemExit, KeyboardInterrupt))):
+            raise  # a Ctrl-C of the bench itself (a policy runs in a worker process: its own exits are rows)
         row.update({c: None for c in COLUMNS if c not in row})
         msg = " ".join(f"{type(exc).__name__}: {exc}".split())
+        if not isinstance(exc, Exception):
+            msg = f"the policy raised {msg} (sys.exit or KeyboardInterrupt inside a job)"
         tb = traceback.extract_tb(exc.__traceback__)
         where = f" [{tb[-1].filename.rsplit('/', 1)[-1]}:{tb[-1].lineno}]" if tb else ""
         row.update(status="failed", error=msg + where, wall_time=time.perf_counter() - t0)

@@ -25,7 +25,8 @@ import numpy as np
 
 from ..errors import SwarmsearchError
 
-__all__ = ["PREFIX", "SB3_ALGORITHMS", "chaotic", "is_policy", "load_policy", "policy_target", "resolve_policy"]
+__all__ = ["PREFIX", "SB3_ALGORITHMS", "IMPORT_TIMEOUT", "chaotic", "check_policies", "is_policy", "load_policy",
+           "policy_target", "resolve_policy"]
 
 #: The planner names that are policies start with this.
 PREFIX = "policy:"
@@ -91,6 +92,7 @@ def load_policy(name: str) -> Callable[[np.ndarray], np.ndarray]:
                                        f"{type(exc).__name__}: {exc}") from None
             sys.modules[mod_name] = module
     else:
+        _refuse_stdlib(name, target)  # before any import
         try:
             module = importlib.import_module(target)
         except ImportError as exc:
@@ -100,7 +102,107 @@ def load_policy(name: str) -> Callable[[np.ndarray], np.ndarray]:
     act = getattr(module, attr, None)
     if not callable(act):
         raise SwarmsearchError(f"planner {name!r}: {target} has no callable {attr!r}")
+    _check_protocol(name, target, module, attr, act)
     return act
+
+
+def _refuse_stdlib(name: str, target: str) -> None:
+    """Refuse ``policy:os:system`` and every other module of the standard library (no policy lives there)."""
+    top = target.split(".")[0]
+    if not target.endswith((".py", ".zip")) and (top in sys.stdlib_module_names or top in sys.builtin_module_names):
+        raise SwarmsearchError(f"planner {name!r}: {top} is a module of Python's standard library, not a policy; "
+                               f"a policy is a function act(obs) -> actions defined in a file or module of yours")
+
+
+def _check_protocol(name: str, target: str, module, attr: str, act) -> None:
+    """Refuse what cannot be a policy: a builtin (``os.system``), a module, a callable imported from
+    elsewhere (``from subprocess import run``), or one that does not take one argument ``obs``."""
+    import inspect
+
+    if inspect.isfunction(act) or inspect.isclass(act):
+        kind, home = ("function" if inspect.isfunction(act) else "class"), getattr(act, "__module__", None)
+    elif inspect.isfunction(getattr(type(act), "__call__", None)):  # an instance of a class with __call__
+        kind, home = "callable object", type(act).__module__
+    else:
+        what = "a module" if inspect.ismodule(act) else "a builtin" if inspect.isbuiltin(act) else type(act).__name__
+        raise SwarmsearchError(f"planner {name!r}: {target}:{attr} is {what}, not a policy; a policy is a "
+                               f"function act(obs) -> actions (or a class) defined in {target}")
+    if home != module.__name__:
+        raise SwarmsearchError(f"planner {name!r}: {target}:{attr} is a {kind} of {home}, imported into "
+                               f"{target}; a policy must be defined in the file or module it is named by")
+    try:
+        inspect.signature(act).bind(None)
+    except (TypeError, ValueError):
+        raise SwarmsearchError(f"planner {name!r}: {target}:{attr} does not take one argument; a policy is "
+                               f"act(obs) -> actions, obs (E, N, D), actions (E, N, 2)") from None
+
+
+#: Seconds a policy's file or module may take to import when the bench checks it (``check_policies``).
+IMPORT_TIMEOUT = 60.0
+
+
+def _check_child(conn, names: list[str], parent: int) -> None:
+    """In a child process: load each policy, reporting ``("ready"|"ok"|"error", value)``."""
+    from .executors import _watch_parent
+
+    _watch_parent(parent)
+    conn.send(("ready", None))
+    for name in names:
+        try:
+            load_policy(name)
+        except SwarmsearchError as exc:
+            conn.send(("error", str(exc)))
+            return
+        except BaseException as exc:  # KeyboardInterrupt raised by the module, and the like
+            conn.send(("error", f"planner {name!r}: loading it failed: {type(exc).__name__}: {exc}"))
+            return
+        conn.send(("ok", name))
+
+
+def check_policies(names: list[str], timeout: float = IMPORT_TIMEOUT) -> None:
+    """Load each policy of ``names`` in a child process, so that a bad one is a one-line error before
+    anything runs, and a module that calls ``os._exit`` or sleeps at import cannot end or hang this
+    process. A child that dies without a word (``os._exit``) is no verdict: the jobs' workers die the
+    same way and are reported as dead workers.
+
+    Raises:
+        SwarmsearchError: a policy that cannot be loaded, or whose import took over ``timeout`` s.
+    """
+    import multiprocessing
+
+    pending = list(dict.fromkeys(names))
+    if not pending:
+        return
+    for name in pending:  # what the name alone refuses needs no child
+        _refuse_stdlib(name, policy_target(name)[0])
+    ctx = multiprocessing.get_context("spawn")
+    recv, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=_check_child, args=(send, pending, os.getpid()), daemon=True,
+                        name="swarmsearch-policy-check")
+    child.start()
+    send.close()
+    try:
+        ready = False
+        while pending:
+            if not recv.poll(timeout if ready else max(timeout, IMPORT_TIMEOUT)):
+                if not ready:
+                    return  # the child did not even start: left to the jobs' supervision
+                raise SwarmsearchError(f"planner {pending[0]!r}: loading it did not finish within {timeout:g} s")
+            try:
+                kind, value = recv.recv()
+            except (EOFError, OSError):
+                return  # the child died (os._exit): no verdict
+            if kind == "ready":
+                ready = True
+            elif kind == "error":
+                raise SwarmsearchError(value)
+            else:
+                pending.remove(value)
+    finally:
+        if child.is_alive():
+            child.kill()
+        child.join(5)
+        recv.close()
 
 
 #: The Stable-Baselines3 algorithms a saved model may be loaded with (``policy:MODEL.zip:PPO``).

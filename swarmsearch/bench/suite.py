@@ -28,7 +28,7 @@ from pathlib import Path
 from ..errors import ScenarioError, SwarmsearchError, did_you_mean
 from ..schema.suite import Suite
 from .jobs import Job
-from .policy import resolve_policy
+from .policy import IMPORT_TIMEOUT, check_policies, is_policy, resolve_policy
 
 __all__ = ["SUITE_DIR", "Suite", "SuiteError", "list_suites", "load_suite", "build_jobs", "DEFAULT_SEEDS"]
 
@@ -157,12 +157,17 @@ def load_suite(name_or_path: str, _found: tuple[Path, dict] | None = None) -> Su
 
 
 def build_jobs(targets: list[str], planners: list[str] | None = None, robots: list[int] | None = None,
-               seeds: int | None = None, duration: float | None = None) -> tuple[list[Job], list[Suite]]:
+               seeds: int | None = None, duration: float | None = None, *, allow_code: bool = False,
+               import_timeout: float | None = None) -> tuple[list[Job], list[Suite]]:
     """The jobs of a bench command; flags override the suites' settings.
 
     Args:
         targets: suite names/paths and scenario names/paths.
         planners, robots, seeds, duration: overrides (``None``: the suite's, else the scenario's own).
+        allow_code: whether a suite file (other than a packaged one) may name ``policy:`` planners,
+            which run code (``bench --allow-code``); policies given in ``planners`` are always allowed.
+        import_timeout: seconds each policy may take to load when checked (default
+            :data:`~swarmsearch.bench.policy.IMPORT_TIMEOUT`).
 
     Returns:
         ``(jobs, suites)``: jobs in a stable order without duplicate keys, and the suites read.
@@ -187,6 +192,12 @@ def build_jobs(targets: list[str], planners: list[str] | None = None, robots: li
     if loose:
         groups.append(("", list(dict.fromkeys(loose)), None))
     planners = None if planners is None else list(dict.fromkeys(planners))
+    for suite in suites:  # code named by a shared data file runs only when the command line says so
+        code = [p for p in (suite.planners or ()) if is_policy(p)]
+        packaged = Path(suite.source).resolve().parent == SUITE_DIR
+        if code and planners is None and not allow_code and not packaged:
+            raise SuiteError(f"{suite.source}: planners: {code[0]!r} runs code (a policy); a suite file runs code "
+                             f"only with bench --allow-code (or give the policy with --planners)")
     robots = None if robots is None else list(dict.fromkeys(robots))
     total = 0
     for _, names, suite in groups:  # the job count, before any scenario is loaded
@@ -202,9 +213,14 @@ def build_jobs(targets: list[str], planners: list[str] | None = None, robots: li
             over = "" if n > MAX_JOBS else f" (with the {total - n} jobs of the targets before it)"
             raise SuiteError(f"{where}: {len(names)} scenarios x {len(p_list)} planners x {len(r_list)} team sizes"
                              f"{bodies} x {n_seeds} seeds{over} is over the limit of {MAX_JOBS} jobs per bench")
-    for p in dict.fromkeys(p for _, _, suite in groups
-                           for p in (planners or (list(suite.planners) if suite and suite.planners else []))):
-        _check_planner(p)  # unknown names fail before anything runs
+    used = list(dict.fromkeys(p for _, _, suite in groups
+                              for p in (planners or (list(suite.planners) if suite and suite.planners else []))))
+    for p in used:
+        if not is_policy(p):
+            _check_planner(p)  # unknown names fail before anything runs
+    # policies are loaded in a child process: one whose import exits or hangs cannot end or hang this one
+    check_policies([p for p in used if is_policy(p)],
+                   **({"timeout": min(import_timeout, IMPORT_TIMEOUT)} if import_timeout else {}))
     loaded: list[tuple[str, list, Suite | None]] = []
     for suite_name, names, suite in groups:
         scs = [load_scenario(name, **({"sim__dt": suite.dt} if suite and suite.dt else {})) for name in names]

@@ -135,6 +135,62 @@ def frame_path(ax, sim: "Simulator", traj: "Trajectory", env: int = 0) -> None:
     ax.set_ylim(min(y0, lo[1] - pad), max(y1, hi[1] + pad))
 
 
+def robot_colours(sim: "Simulator") -> list:
+    """Each robot's colour: its group's (oscillator), tab10 in the order the groups come, as the GIF's."""
+    from .animation import robot_labels
+
+    plt = _plt()
+    labels = robot_labels(sim)
+    kinds = list(dict.fromkeys(labels))
+    return [plt.cm.tab10(kinds.index(lab) % 10) for lab in labels]
+
+
+def legend_handles(sim: "Simulator", traj: "Trajectory | None" = None, links: bool = False) -> list:
+    """The legend of :func:`plot_run`: the groups' colours, the covered cells, and each kind of mark the
+    picture holds (targets, hidden ones dashed, influence radii, search circles, VDP fields, moving
+    targets' tracks, radio links)."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    from .animation import robot_labels
+
+    plt = _plt()
+    labels = robot_labels(sim)
+    kinds = list(dict.fromkeys(labels))
+    handles = [Line2D([], [], color=plt.cm.tab10(i % 10), lw=1.5, marker="o", ms=4, mec="black",
+                      label=f"{k} ({labels.count(k)}): path, dot at the end") for i, k in enumerate(kinds)]
+    handles.append(Patch(facecolor=plt.cm.Greens(1 / 3), alpha=0.6, label="covered cells (the team's)"))
+    d = sim.discovery
+    K = d.n_targets
+    if K:
+        handles.append(Line2D([], [], ls="", marker="o", ms=8, mfc="none", mec="tab:red", mew=1.5,
+                              label="target (filled once found)"))
+        if d.hidden[:K].any():
+            handles.append(Line2D([], [], color="tab:red", lw=1.5, ls="--", label="dashed: hidden target"))
+        if sim.scenario.search.on_found != "release":
+            handles.append(Line2D([], [], color="tab:orange", lw=0.8, ls="-.", label="search circle"))
+        if traj is not None and sim.motion is not None and traj.target_positions is not None \
+                and (sim.motion.table.code != 0).any():
+            handles.append(Line2D([], [], color="tab:red", lw=0.8, ls="--", marker="x", ms=5,
+                                  label="moving target's track (x: start)"))
+    if d.n_obstacles:
+        handles.append(Patch(facecolor="tab:blue", edgecolor="tab:blue", alpha=0.9, label="VDP obstacle"))
+    if K or d.n_obstacles:
+        handles.append(Line2D([], [], color="0.3", lw=0.6, ls=":", label="dotted: influence radius"))
+    patrol = sim.patrol
+    if patrol is not None and sim.scenario.patrol is not None and patrol.table.n_points:
+        cells = bool(patrol.table.cells)
+        handles.append(Line2D([], [], ls="", marker="s" if cells else "D", ms=4 if cells else 6,
+                              mfc=plt.cm.magma_r(0.5), mec="none" if cells else "black",
+                              label="point of interest (colour: mean idleness)"))
+        if not cells:
+            handles.append(Line2D([], [], color="0.4", lw=0.5, ls="--", label="dashed: visit radius"))
+    if links and getattr(sim.comms, "last_pairs", None) is not None:
+        comm_range = float(getattr(sim.scenario.comms, "range", 0.0) or 0.0)
+        handles.append(Line2D([], [], color="tab:purple", lw=0.7, label=f"in radio range ({comm_range:g} m)"))
+    return handles
+
+
 def plot_run(sim: "Simulator", traj: "Trajectory | None", path=None, env: int = 0, title: str | None = None,
              links: bool = False):
     """The paper-style figure of a run: arena, coverage, trajectories, targets, robots.
@@ -149,13 +205,16 @@ def plot_run(sim: "Simulator", traj: "Trajectory | None", path=None, env: int = 
         links: draw the communication links of the last step.
     """
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.4, 6.4), dpi=110)
+    handles = legend_handles(sim, traj, links=links)
+    rows = -(-len(handles) // 3)
+    below = 0.2 * rows + 0.15  # inches under the axes for the legend
+    fig, ax = plt.subplots(figsize=(6.4, 6.4 + below), dpi=110)
     draw_arena(ax, sim, coverage=True, env=env)
     draw_targets(ax, sim, env)
     if traj is not None:
         draw_target_tracks(ax, sim, traj, env)
     draw_patrol(ax, sim, env)
-    colours = plt.cm.tab10(np.arange(sim.n_robots) % 10)
+    colours = robot_colours(sim)
     if traj is not None:
         for n in range(sim.n_robots):
             ax.plot(traj.positions[:, env, n, 0], traj.positions[:, env, n, 1], lw=0.6, color=colours[n], zorder=2)
@@ -172,7 +231,8 @@ def plot_run(sim: "Simulator", traj: "Trajectory | None", path=None, env: int = 
             mean = sim.patrol.metrics(env)["idleness_mean"]
             title += "" if mean is None else f"  mean idleness {mean:.1f} s"
     ax.set_title(title, fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, below / (6.4 + below), 1, 1))
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=7, frameon=False)
     if path is None:
         return fig
     fig.savefig(path)
@@ -180,8 +240,13 @@ def plot_run(sim: "Simulator", traj: "Trajectory | None", path=None, env: int = 
     return None
 
 
+#: Smallest ``frame_rgb`` size (pixels) drawn with axes, labels and title; a smaller frame is the arena alone.
+FRAME_DECORATED = 160
+
+
 def frame_rgb(sim: "Simulator", env: int = 0, size: int = 480, tail: np.ndarray | None = None) -> np.ndarray:
-    """One frame of the current state as an ``(H, W, 3)`` uint8 array (for ``render_mode="rgb_array"``).
+    """One frame of the current state as an ``(H, W, 3)`` uint8 array (for ``render_mode="rgb_array"``);
+    below :data:`FRAME_DECORATED` pixels, the arena alone (no ticks, labels or title).
 
     Args:
         sim: the simulator.
@@ -198,8 +263,12 @@ def frame_rgb(sim: "Simulator", env: int = 0, size: int = 480, tail: np.ndarray 
         for n in range(sim.n_robots):
             ax.plot(tail[:, n, 0], tail[:, n, 1], lw=0.6, color="tab:gray", zorder=2)
     ax.scatter(sim.positions[env, :, 0], sim.positions[env, :, 1], s=14, c="tab:red", edgecolors="black", zorder=6)
-    ax.set_title(f"t = {sim.time:.1f} s  coverage {sim.coverage[env]:.1%}", fontsize=8)
-    fig.tight_layout()
+    if size >= FRAME_DECORATED:
+        ax.set_title(f"t = {sim.time:.1f} s  coverage {sim.coverage[env]:.1%}", fontsize=8)
+        fig.tight_layout()
+    else:  # no room for ticks, labels and title (tight_layout could not fit them): the arena alone
+        ax.set_axis_off()
+        fig.subplots_adjust(left=0, right=1, bottom=0, top=1)
     fig.canvas.draw()
     img = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
     plt.close(fig)
