@@ -18,14 +18,16 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from ..errors import SwarmsearchError
+from .sb3_vec import SB3VecEnv
 
 __all__ = ["SB3IntruderVecEnv"]
 
 
-class SB3IntruderVecEnv(VecEnv):
+class SB3IntruderVecEnv(SB3VecEnv):
     """A Stable-Baselines3 ``VecEnv`` of the intruder agents of a
     :class:`~swarmsearch.environment.vector.SwarmSearchVectorEnv` (robots on their chaotic planner).
 
@@ -46,8 +48,9 @@ class SB3IntruderVecEnv(VecEnv):
         self.venv = venv
         self.n_sub_envs, self.n_intruders = int(venv.num_envs), int(venv.n_intruders)
         self.render_mode = None
-        super().__init__(self.n_sub_envs * self.n_intruders, venv.intruder_observation_space,
-                         venv.intruder_action_space)
+        # the VecEnv's own set-up (SB3VecEnv's is the robots'); close, attributes and methods are SB3VecEnv's
+        VecEnv.__init__(self, self.n_sub_envs * self.n_intruders, venv.intruder_observation_space,
+                        venv.intruder_action_space)
         self._actions: np.ndarray | None = None
         self._dim = int(venv.intruder_observation_space.shape[0])
         self._robots = np.tile(np.array([1.0, 0.0], np.float32), (self.n_sub_envs, int(venv.n_agents), 1))
@@ -86,24 +89,3 @@ class SB3IntruderVecEnv(VecEnv):
                                         "TimeLimit.truncated": bool(trunc[e, j] and not term[e, j])}
         return (obs.reshape(E * K, self._dim), venv.intruder_rewards.reshape(E * K).astype(np.float32),
                 ended.reshape(E * K), out_infos)
-
-    def close(self) -> None:
-        self.venv.close()
-
-    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
-        """The vector env's attribute, once per agent asked for (every agent sees the same env)."""
-        return [getattr(self.venv, attr_name) for _ in self._get_indices(indices)]
-
-    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
-        setattr(self.venv, attr_name, value)
-
-    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
-        """Call a method of the vector env once, the result repeated per agent asked for."""
-        result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
-        return [result for _ in self._get_indices(indices)]
-
-    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
-        return [False for _ in self._get_indices(indices)]
-
-    def get_images(self):
-        return [None for _ in range(self.num_envs)]
