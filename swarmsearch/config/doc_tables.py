@@ -32,12 +32,13 @@ _MARK = re.compile(r"(<!-- schema:(\w+) -->\n)(.*?)(<!-- /schema:\2 -->)", re.S)
 
 
 def _tables() -> dict[str, type]:
-    from ..schema import preset, spec, suite
+    from ..schema import patrol, preset, spec, suite
 
     return {"Scenario": spec.Scenario, "ArenaSpec": spec.ArenaSpec, "SimSpec": spec.SimSpec,
             "RobotGroupSpec": spec.RobotGroupSpec, "HeadingSpec": spec.HeadingSpec, "DriveSpec": spec.DriveSpec,
             "StrategySpec": spec.StrategySpec,
-            "TargetSpec": spec.TargetSpec, "VdpObstacleSpec": spec.VdpObstacleSpec,
+            "TargetSpec": spec.TargetSpec, "MotionSpec": patrol.MotionSpec, "VdpObstacleSpec": spec.VdpObstacleSpec,
+            "PatrolSpec": patrol.PatrolSpec, "IntruderSpec": patrol.IntruderSpec,
             "SearchSpec": spec.SearchSpec, "CommsSpec": spec.CommsSpec, "CouplingSpec": spec.CouplingSpec,
             "Preset": preset.Preset, "PlannerSpec": preset.PlannerSpec, "PresetComms": preset.PresetComms,
             "Suite": suite.Suite, "BodyVariant": suite.BodyVariant}
@@ -45,8 +46,8 @@ def _tables() -> dict[str, type]:
 
 #: Names of the schema tables a marker may name.
 TABLES = ("Scenario", "ArenaSpec", "SimSpec", "RobotGroupSpec", "HeadingSpec", "DriveSpec", "StrategySpec", "TargetSpec",
-          "VdpObstacleSpec", "SearchSpec", "CommsSpec", "CouplingSpec", "Preset", "PlannerSpec", "PresetComms", "Suite",
-          "BodyVariant")
+          "MotionSpec", "VdpObstacleSpec", "SearchSpec", "CommsSpec", "CouplingSpec", "PatrolSpec", "IntruderSpec",
+          "Preset", "PlannerSpec", "PresetComms", "Suite", "BodyVariant")
 
 
 def _meta(tp: Any) -> list[Any]:

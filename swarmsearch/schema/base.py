@@ -14,7 +14,7 @@ from pydantic import AfterValidator, ConfigDict, Discriminator, Field, Tag
 from pydantic.dataclasses import dataclass
 
 __all__ = ["CONFIG", "spec", "Number", "Integer", "Bool", "Text", "Point", "Polygon", "Numbers",
-           "one_of", "TAG"]
+           "one_of", "TAG", "at_least", "unit"]
 
 #: The configuration shared by every table.
 CONFIG = ConfigDict(extra="forbid")
@@ -87,3 +87,22 @@ def is_text(value: Any) -> bool:
 def choices(*names: str) -> Any:
     """``Literal[names]`` (an enumeration of strings)."""
     return Literal[names]  # type: ignore[valid-type]
+
+
+def at_least(n: int, what: str):
+    """A validator: a sequence of at least ``n`` items (``what``: the message)."""
+    from pydantic import AfterValidator
+    from pydantic_core import PydanticCustomError
+
+    def check(items: tuple) -> tuple:
+        if len(items) < n:
+            raise PydanticCustomError("too_few", what + ", got {count}", {"count": len(items)})
+        return items
+
+    return AfterValidator(check)
+
+
+def unit(name: str) -> dict[str, str]:
+    """The ``json_schema_extra`` of a field measured in ``name`` (the docs' unit column)."""
+    return {"unit": name}
+

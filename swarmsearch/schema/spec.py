@@ -21,7 +21,8 @@ from typing import Annotated, Any, Literal, Mapping, Optional
 from pydantic import AfterValidator, Field
 from pydantic_core import PydanticCustomError
 
-from .base import Bool, Integer, Number, Numbers, Point, Polygon, Text, is_array, is_text, one_of, spec
+from .base import Bool, Integer, Number, Numbers, Point, Polygon, Text, at_least, is_array, is_text, one_of, spec, unit
+from .patrol import INTRUDER_STRATEGIES, MOTION_KINDS, IntruderSpec, MotionSpec, PatrolSpec
 
 #: Non-chaotic baseline controllers a robot group may name instead of an oscillator.
 BASELINE_PLANNERS: tuple[str, ...] = ("random_walk", "levy", "billiard", "lawnmower", "cyclic", "chaotic_tour")
@@ -39,10 +40,6 @@ ON_FOUND: tuple[str, ...] = ("stay", "dwell", "release")
 GRAPHS: tuple[str, ...] = ("path", "ring", "complete", "comms")
 #: ``coupling.component`` values.
 COMPONENTS: tuple[str, ...] = ("x", "y")
-#: ``targets.motion.kind`` values.
-MOTION_KINDS: tuple[str, ...] = ("static", "random_walk", "levy", "transit", "evasive")
-#: ``intruders.strategy`` values, from least to most informed (``agent``: a learning agent of the env).
-INTRUDER_STRATEGIES: tuple[str, ...] = ("random", "watching", "predicting", "agent")
 #: Planners that patrol the points of interest of ``[patrol]`` (they need it).
 PATROL_PLANNERS: tuple[str, ...] = ("cyclic", "chaotic_tour")
 
@@ -78,17 +75,7 @@ def _distinct(message: str):
     return AfterValidator(check)
 
 
-def _at_least(n: int, what: str):
-    def check(items: tuple) -> tuple:
-        if len(items) < n:
-            raise PydanticCustomError("too_few", what + ", got {count}", {"count": len(items)})
-        return items
-
-    return AfterValidator(check)
-
-
-def _unit(unit: str) -> dict[str, str]:
-    return {"unit": unit}
+_at_least, _unit = at_least, unit
 
 
 #: A component index of an oscillator state.
@@ -410,41 +397,6 @@ Influence = Annotated[Number, Field(gt=0.0, description="radius of the field; `>
 
 
 @spec
-class MotionSpec:
-    """How a target moves (``kind = "static"``: it does not, the paper's target).
-
-    A moving target is a point in the robots' free space: it is mirror-mapped off walls and obstacles
-    by the robots' law, so it never leaves the arena nor enters an obstacle. Its random draws come
-    from a stream of its own (:mod:`swarmsearch.targets.motion`).
-
-    Attributes:
-        kind: ``static``, ``random_walk`` (heading diffusion ``turn_noise``), ``levy`` (straight
-            flights of Lévy-distributed length, exponent ``mu``, at least ``flight_min``), ``transit``
-            (the loop start, ``waypoints``..., back to the start, at ``speed``), ``evasive`` (straight
-            away from the nearest robot within ``flee_radius``, a random walk otherwise).
-        speed: [m/s]; turn_noise: [rad/√s]; mu: Lévy exponent of the flight lengths, in (1, 3];
-        flight_min: shortest flight [m]; waypoints: ``[[x, y], ...]`` [m]; flee_radius: [m].
-    """
-
-    kind: Literal["static", "random_walk", "levy", "transit", "evasive"] = Field(
-        "static", description="`static`, `random_walk`, `levy`, `transit` or `evasive`")
-    speed: Number = Field(0.0, ge=0.0, le=1e3, description="speed of a moving target; > 0 unless static",
-                          json_schema_extra=_unit("m/s"))
-    turn_noise: Number = Field(1.0, ge=0.0, le=1e3, description="random_walk and evasive: heading diffusion "
-                                                               "(the heading's std after 1 s)",
-                               json_schema_extra=_unit("rad/sqrt(s)"))
-    mu: Number = Field(2.0, gt=1.0, le=3.0, description="levy: exponent of the flight-length density "
-                                                      "`p(l) ~ l^-mu`, `l >= flight_min`")
-    flight_min: Number = Field(1.0, gt=0.0, le=1e6, description="levy: shortest flight",
-                               json_schema_extra=_unit("m"))
-    waypoints: tuple[Point, ...] = Field((), description="transit: the points visited after `position`, in "
-                                                         "order, then back to `position`; each leg in free space",
-                                         json_schema_extra=_unit("m"))
-    flee_radius: Number = Field(3.0, gt=0.0, le=1e6, description="evasive: flees the nearest robot within it",
-                                json_schema_extra=_unit("m"))
-
-
-@spec
 class TargetSpec:
     """A target: found when a robot comes within ``radius``; a VDP field inside ``influence``.
 
@@ -533,58 +485,6 @@ class CouplingSpec:
 
 
 Groups = Annotated[tuple[RobotGroupSpec, ...], _at_least(1, "needs at least one [[robots]] group")]
-
-PatrolPoints = one_of({"cells": (Literal["cells"], is_text),
-                       "points": (Annotated[tuple[Point, ...], _at_least(1, "needs at least one point")], is_array)},
-                      "expected \"cells\" or a list of [x, y] points", "`\"cells\"` or array of `[x, y]`")
-
-
-@spec
-class PatrolSpec:
-    """Points of interest a team patrols, and how idleness is measured (:mod:`swarmsearch.world.idleness`).
-
-    Attributes:
-        points: ``[[x, y], ...]`` in the free space, or ``"cells"``: the centre of every free coverage cell.
-        radius: a point is visited when a robot's centre is within it [m] (``None``: each robot's
-            sensor radius).
-        warmup: the first seconds, left out of the idleness metrics [s].
-    """
-
-    points: PatrolPoints = Field(description="`[[x, y], ...]` in the free space, or `\"cells\"` (every free "
-                                             "coverage cell's centre)", json_schema_extra=_unit("m"))
-    radius: Optional[Number] = Field(None, gt=0.0, le=1e6, description="visit radius around a point",
-                                     json_schema_extra={"unit": "m", "doc_default": "the sensor radius"})
-    warmup: Number = Field(0.0, ge=0.0, description="seconds left out of the metrics",
-                           json_schema_extra=_unit("s"))
-
-
-@spec
-class IntruderSpec:
-    """Intruders who strike at the patrol points and need ``dwell`` seconds there undetected
-    (:mod:`swarmsearch.sim.intruders`).
-
-    Attributes:
-        strategy: ``random`` (a random point and time), ``watching`` (watches for ``watch`` seconds,
-            strikes where its record says is safest), ``predicting`` (forecasts the team from its state
-            known up to ``precision``), ``agent`` (``count`` learning agents of the PettingZoo env).
-        dwell: penetration time [s]; attempts: attempts evaluated per run; watch: [s]; precision:
-            absolute error of each known state component.
-    """
-
-    strategy: Literal["random", "watching", "predicting", "agent"] = Field(
-        description="`random`, `watching`, `predicting` or `agent`")
-    dwell: Number = Field(15.0, gt=0.0, description="penetration time: undetected this long, the intruder wins",
-                          json_schema_extra=_unit("s"))
-    attempts: Integer = Field(100, ge=1, le=100_000, description="attempts evaluated per run")
-    watch: Number = Field(100.0, gt=0.0, description="watching: how long it watches before it strikes",
-                          json_schema_extra=_unit("s"))
-    precision: Number = Field(1e-3, gt=0.0, le=1e3, description="predicting: error of every state component "
-                                                               "it knows")
-    count: Integer = Field(1, ge=1, le=64, description="agent: intruder agents in the env")
-    view_radius: Number = Field(5.0, gt=0.0, le=1e6, description="agent: how far it sees robots",
-                                json_schema_extra=_unit("m"))
-    speed: Number = Field(1.0, gt=0.0, le=1e3, description="agent: its top speed", json_schema_extra=_unit("m/s"))
-
 
 @spec
 class Scenario:
