@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import SwarmsearchError
 
 __all__ = ["whole", "bounded_whole", "number", "seed_value", "real_array", "fits_in_memory", "reset_options", "agent_name",
-           "generator_hint", "MAX_SEED"]
+           "generator_hint", "checked_already", "MAX_SEED"]
 
 #: Seeds are whole numbers in ``[0, MAX_SEED)`` (the entropy a SeedSequence keeps without loss).
 MAX_SEED = 2**128
@@ -164,3 +164,11 @@ def fits_in_memory(name: str, value: Any, nbytes: float) -> None:
     if nbytes > total:
         raise SwarmsearchError(f"{name}={value}: the arrays would need about {nbytes / 2**30:.3g} GiB, more than "
                                f"this machine's {total / 2**30:.3g} GiB of memory")
+
+
+def checked_already(a, n_envs: int, n_robots: int) -> bool:
+    """Whether ``a`` has the form :meth:`~swarmsearch.sim.simulator.Simulator.advance` takes: a C-contiguous
+    float64 ``(E, N)`` array (its values are the caller's to keep finite and in range; a type check of
+    well under a microsecond, no pass over the values)."""
+    return type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (n_envs, n_robots) \
+        and a.flags.c_contiguous

@@ -43,7 +43,7 @@ from ..team.streams import EnvStreams
 from ..world.arena import Arena
 from ..world.coverage import CoverageGrid
 from ..world.idleness import Patrol, patrol_table
-from .arguments import fits_in_memory, real_array, whole
+from .arguments import checked_already, fits_in_memory, real_array, whole
 from .backend import BACKENDS, resolve_backend
 from .contacts import CONTACT_PASSES, START_PASSES, ContactSolver
 from .coupling import LiveCoupling, advance_network, compiled_network, coupled_system, coupling_term
@@ -559,17 +559,27 @@ class Simulator:
         """:meth:`step` without its argument checks, for adapters whose arrays are already checked:
         ``n`` an int >= 0, ``speed_scale`` and ``turn`` C-contiguous float64 ``(E, N)`` arrays (or
         ``None``), finite, ``speed_scale`` in [0, 1] (the envs clip their actions to the action box).
-        Arrays that are not so go through :meth:`step`'s checks (an error names the argument)."""
-        if speed_scale is not None and not _fast_ok(speed_scale, self.n_envs, self.n_robots, 0.0, 1.0):
-            speed_scale = real_array("speed_scale", speed_scale, (self.n_envs, self.n_robots), 0.0, 1.0)
-        if turn is not None and not _fast_ok(turn, self.n_envs, self.n_robots, -np.inf, np.inf):
-            turn = real_array("turn", turn, (self.n_envs, self.n_robots))
-        for _ in range(n):
-            self._step_once(speed_scale, turn)
-            if self._collide:
-                self._contact.resolve(self.state)
-            if self.reports.on:
-                self._reported = self.reports.report(self.state.positions)
+        Arguments of another form go through :meth:`step`'s checks; a step that the values make
+        non-finite (an infinite factor, a NaN turn) is refused with the error of those checks, which names
+        the argument (the hot path reads no value)."""
+        shape = (self.n_envs, self.n_robots)
+        if speed_scale is not None and not checked_already(speed_scale, *shape):
+            speed_scale = real_array("speed_scale", speed_scale, shape, 0.0, 1.0)
+        if turn is not None and not checked_already(turn, *shape):
+            turn = real_array("turn", turn, shape)
+        try:
+            for _ in range(n):
+                self._step_once(speed_scale, turn)
+                if self._collide:
+                    self._contact.resolve(self.state)
+                if self.reports.on:
+                    self._reported = self.reports.report(self.state.positions)
+        except SwarmsearchError:
+            if speed_scale is not None:
+                real_array("speed_scale", speed_scale, shape, 0.0, 1.0)  # raises naming it where it is the cause
+            if turn is not None:
+                real_array("turn", turn, shape)
+            raise
 
     def _step_once(self, speed_scale, turn) -> None:
         dt = self.dt
@@ -675,17 +685,6 @@ class Simulator:
         """
         return record(self, whole("n_steps", n_steps, 0), whole("record_every", record_every, 1), progress)
 
-
-def _fast_ok(a, n_envs: int, n_robots: int, low: float, high: float) -> bool:
-    """Whether ``a`` is already what :meth:`Simulator.advance` takes: a C-contiguous float64
-    ``(E, N)`` array, finite, within ``[low, high]`` (a few microseconds; else the full checks run)."""
-    if type(a) is not np.ndarray or a.dtype != np.float64 or a.shape != (n_envs, n_robots) \
-            or not a.flags.c_contiguous:
-        return False
-    if not a.size:
-        return True
-    lo, hi = float(a.min()), float(a.max())
-    return low <= lo and hi <= high and -np.inf < lo and hi < np.inf
 
 
 def _as_en(values, n_envs: int, n_robots: int) -> np.ndarray:
