@@ -10,7 +10,7 @@ One step of robot time ``dt``, for all robots of all envs at once:
 4. the oscillators advance by ``time_scale * dt`` (coupled across robots where the scenario says);
 5. coverage is marked, targets are detected, knowledge spreads over the communication graph.
 
-Steps 1–4 and the coverage marks run in one compiled call (:func:`swarmsearch.sim.step.step` over the
+Steps 1–4 and the coverage marks run in one compiled call (:func:`swarmsearch.sim.move.move` over the
 :class:`~swarmsearch.sim.model.Model` and the :class:`~swarmsearch.sim.state.State`); a heading source
 the kernel does not know (a baseline planner, a coupled network, a user's own oscillator) steps through
 its controller's ``advance``/``raw_heading`` (:class:`swarmsearch.team.planners.Controller`, the one
@@ -53,8 +53,7 @@ from .pack import StepPack, step_pack
 from .recording import Trajectory, record
 from .seeds import check_seed, env_children, generator, motion_keys, odometry_streams, report_streams, sense_streams
 from .state import State
-from .step import BoundKernel, new_scratch
-from .step import step as compiled_step
+from .move import BoundKernel, move, new_scratch
 
 __all__ = ["BACKENDS", "CONTACT_PASSES", "START_PASSES", "Simulator", "Trajectory", "resolve_backend"]
 
@@ -624,7 +623,7 @@ class Simulator:
         scratch = self._scratch
         if self._pack is None:
             self._pack = step_pack(model, scratch)
-        out = compiled_step(model, state, actions, scratch, self.arena.contains_fast, self._kernel, self._pack)
+        out = move(model, state, actions, scratch, self.arena.contains_fast, self._kernel, self._pack)
         self.odometry.update(state.path_length)
         self.time = (self.steps_done + 1) * dt
         self.steps_done += 1

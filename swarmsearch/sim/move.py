@@ -1,4 +1,4 @@
-"""One step: ``step(model, state, actions)`` runs the compiled kernel and the safety rule.
+"""The robots' move: ``move(model, state, actions, ...)`` runs the compiled kernel and the safety rule.
 
 The kernel (:mod:`swarmsearch.sim.kernels`) moves, mirror-maps and marks every robot and advances the
 compiled oscillator groups; the robots that bounced have their end points checked against the free
@@ -20,7 +20,7 @@ from .model import Model
 from .pack import StepPack, step_pack
 from .state import State
 
-__all__ = ["BoundKernel", "Scratch", "StepActions", "StepOut", "new_out", "new_scratch", "step"]
+__all__ = ["BoundKernel", "Scratch", "StepActions", "StepOut", "new_out", "move", "new_scratch"]
 
 
 def new_out(state: State) -> StepOut:
@@ -45,7 +45,7 @@ def new_scratch(model: Model, n_envs: int) -> Scratch:
                    box=np.tile([np.inf, -np.inf, np.inf, -np.inf], (E, N, 1)))
 
 
-def step(model: Model, state: State, actions: StepActions, scratch: Scratch,
+def move(model: Model, state: State, actions: StepActions, scratch: Scratch,
          inside: Callable[[np.ndarray], np.ndarray], kernel: BoundKernel | None = None,
          pack: StepPack | None = None) -> StepOut:
     """Advance ``state`` by one step of ``model.dt`` in place.
