@@ -71,10 +71,10 @@ def wilson(k: int, n: int, z: float = _Z95) -> tuple[float, float] | None:
 
 def intruder_rng(sim, index: int, env: int) -> np.random.Generator:
     """The generator of intruder entry ``index`` in env ``env`` (see the module's notes on streams)."""
-    children = sim._children
+    children = sim.state.seeds.children
     if isinstance(children, list):
         return generator(np.random.SeedSequence(children[env][0].seed, spawn_key=(INTRUDER_STREAM, index, 0)))
-    seq = sim._seed_seq
+    seq = sim.state.seeds.seq
     return generator(np.random.SeedSequence(seq.entropy,
                                             spawn_key=tuple(seq.spawn_key) + (INTRUDER_STREAM, index, env)))
 
@@ -253,11 +253,8 @@ def _fresh_streams(rng: np.random.Generator, like):
 
 
 def _copy(sim):
-    """A deep copy of a simulator that shares its static parts (model, arena, controllers: what
-    :meth:`~swarmsearch.sim.simulator.Simulator.reset` leaves as it is, as its fresh batches do)."""
-    memo = {id(sim.__dict__[k]): sim.__dict__[k] for k in sim._static_keys}
-    memo[id(sim._fresh_sims)] = {}
-    return copy.deepcopy(sim, memo)
+    """A deep copy of a simulator that shares its static parts (its :class:`~swarmsearch.sim.setup.Setup`)."""
+    return copy.deepcopy(sim, {id(sim.setup): sim.setup})
 
 
 def perturb(snap, env: int, rng: np.random.Generator, precision: float) -> None:

@@ -9,13 +9,15 @@ drawing more from one shifts none of the others. Seeded per env (a sequence of E
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..errors import SwarmsearchError
 from ..team.streams import Child, EnvStreams
 from .arguments import seed_value
 
-__all__ = ["check_seed", "env_children", "generator", "motion_keys", "odometry_streams", "report_streams",
+__all__ = ["Seeds", "check_seed", "make_seeds", "env_children", "generator", "motion_keys", "odometry_streams", "report_streams",
            "sense_streams"]
 
 
@@ -83,3 +85,46 @@ def motion_keys(children, seed_seq: np.random.SeedSequence | None, n_envs: int) 
                          for c in children], dtype=np.uint64)
     seq = np.random.SeedSequence(seed_seq.entropy, spawn_key=tuple(seed_seq.spawn_key) + (5,))
     return seq.generate_state(n_envs, np.uint64)
+
+
+@dataclass(eq=False)
+class Seeds:
+    """The roots of a batch's random streams.
+
+    Attributes:
+        seed: the batch's seed (its entropy when none was given), or the list of E per-env seeds.
+        seq: the batch's ``SeedSequence``, or (seeded per env) the list of each env's :func:`env_children`.
+        children: the batch's three children ``seq.spawn(3)``, or the same list as ``seq``.
+    """
+
+    seed: object
+    seq: object
+    children: object
+
+    @property
+    def per_env(self) -> bool:
+        """Seeded per env (a list of E seeds): envs can be reset apart."""
+        return isinstance(self.children, list)
+
+    def take_rows(self, idx: np.ndarray, other: "Seeds") -> None:
+        """Make envs ``idx`` ``(k,)`` the k envs of ``other`` (both seeded per env)."""
+        for j, e in enumerate(idx):
+            self.seed[e] = other.seed[j]
+            self.children[e] = other.children[j]
+
+
+def make_seeds(seed, n_envs: int) -> Seeds:
+    """The :class:`Seeds` of a checked ``seed`` (:func:`check_seed`): ``None`` (fresh entropy), one seed,
+    or ``n_envs`` seeds, env ``e``'s streams then the children of ``SeedSequence(seed[e])``.
+
+    Raises:
+        SwarmsearchError: a list of another length than ``n_envs``.
+    """
+    if seed is not None and not isinstance(seed, (int, np.integer)):
+        seeds = [int(s) for s in seed]
+        if len(seeds) != n_envs:
+            raise SwarmsearchError(f"seed: {len(seeds)} seeds given for {n_envs} envs")
+        children = [env_children(s) for s in seeds]
+        return Seeds(seed=seeds, seq=children, children=children)
+    seq = np.random.SeedSequence(seed)
+    return Seeds(seed=seq.entropy if seed is None else seed, seq=seq, children=tuple(seq.spawn(3)))

@@ -1,15 +1,53 @@
-"""The state: every array a step changes, with the batch axes (E envs, N robots) first."""
+"""The run-state: every array a step changes, batch axes (E envs, N robots) first, with its owners.
+
+One :class:`State` holds a run: the robots' arrays that the compiled move updates, the oscillator
+states of every group, and the per-run state of each owner that a step's phases advance (discovery,
+radio, strategies, reports, odometry, patrol, the targets' motion), the random streams and the
+clock. :meth:`State.take_rows` makes some envs those of another state (autoreset, selecting envs).
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..targets.discovery import Discovery
 from ..targets.motion import MotionState
+from ..team.comms import CommsState
 from ..team.drive import DriveState
+from ..team.odometry import Odometry
+from ..team.reports import PositionReports
+from ..team.strategies import StrategyState
+from ..world.idleness import Patrol
+from .seeds import Seeds
 
-__all__ = ["State"]
+__all__ = ["Clock", "State"]
+
+
+@dataclass(eq=False)
+class Clock:
+    """A batch's clock: ``steps_done`` steps of ``dt`` since the batch's reset; env ``e`` was last reset
+    at step ``reset_at[e]`` ``(E,)`` int."""
+
+    dt: float
+    steps_done: int
+    reset_at: np.ndarray
+
+    @property
+    def time(self) -> float:
+        """[s] since the batch's reset."""
+        return self.steps_done * self.dt
+
+    @property
+    def env_steps(self) -> np.ndarray:
+        """``(E,)`` int, steps of each env since it was last reset."""
+        return self.steps_done - self.reset_at
+
+    @property
+    def env_time(self) -> np.ndarray:
+        """``(E,)`` each env's own time [s], ``env_steps * dt``."""
+        return self.env_steps * self.dt
 
 
 @dataclass(eq=False)
@@ -36,6 +74,16 @@ class State:
             robot_contacts: ``(E, N)`` int, the contacts each robot was in (each contact counts for both).
         targets: where the moving targets are (:class:`~swarmsearch.targets.motion.MotionState`), ``None``
             when every target is static.
+        oscillators: per robot group, ``(E, Ng, d)`` its controller's states (those of the groups the
+            compiled move advances are views of ``x``, see :meth:`pack_oscillators`);
+        packed: ``(group, robots)`` of those groups.
+        discovery: targets found, known, searched (:class:`~swarmsearch.targets.discovery.Discovery`);
+        comms: the radio (:class:`~swarmsearch.team.comms.CommsState`); strategy: the team strategies'
+            state (``None`` without strategies); reports, reported: the position reports and the last
+            ones ``(E, N, 2)``; odometry: the planners' position estimates; patrol: visits and idleness
+            (``None`` without points of interest).
+        noise_rng, sense_rng: the controllers' noise and the sensing streams; seeds: their roots
+            (:class:`~swarmsearch.sim.seeds.Seeds`); clock: :class:`Clock`.
     """
 
     positions: np.ndarray
@@ -57,6 +105,19 @@ class State:
     contact_steps: np.ndarray
     robot_contacts: np.ndarray
     targets: MotionState | None = None
+    oscillators: list = field(default_factory=list)
+    packed: tuple = ()
+    discovery: Discovery | None = None
+    comms: CommsState | None = None
+    strategy: StrategyState | None = None
+    reports: PositionReports | None = None
+    reported: np.ndarray | None = None
+    odometry: Odometry | None = None
+    patrol: Patrol | None = None
+    noise_rng: object = None
+    sense_rng: object = None
+    seeds: Seeds | None = None
+    clock: Clock | None = None
 
     #: the arrays with the env axis first that :meth:`take_rows` copies (``robot_maps`` and ``drive`` aside)
     ROWS = ("positions", "theta", "sigma", "phi", "x", "path_length", "bounces", "covered", "visits", "footprint",
@@ -73,6 +134,54 @@ class State:
                 a[idx] = b
         if self.targets is not None:
             self.targets.take_rows(idx, other.targets)
+        self.pack_oscillators()
+        for mine, theirs in zip(self.oscillators, other.oscillators):
+            mine[idx] = theirs
+        self.discovery.take_rows(idx, other.discovery)
+        self.odometry.take_rows(idx, other.odometry)
+        self.comms.take_rows(idx, other.comms)
+        if self.patrol is not None:
+            self.patrol.take_rows(idx, other.patrol)
+        if self.strategy is not None:
+            self.strategy.take_rows(idx, other.strategy)
+        streams = [(self.noise_rng, other.noise_rng), (self.sense_rng, other.sense_rng)]
+        if self.reports.on:
+            streams.append((self.reports.rng, other.reports.rng))
+            self.reported[idx] = other.reported
+        for mine, theirs in streams:
+            for j, e in enumerate(idx):
+                mine.items[e] = theirs.items[j]
+        self.seeds.take_rows(idx, other.seeds)
+        self.clock.reset_at[idx] = self.clock.steps_done
+
+    @property
+    def env_time(self) -> np.ndarray:
+        """``(E,)`` each env's own time [s] (:attr:`Clock.env_time`)."""
+        return self.clock.env_time
+
+    # ------------------------------------------------------------------ the packed oscillator states
+    def pack_oscillators(self) -> None:
+        """Make the packed groups' :attr:`oscillators` views of ``x`` (states set from outside since the
+        last step are taken over first)."""
+        for gi, sl in self.packed:
+            osc = self.oscillators[gi]
+            d = osc.shape[-1]
+            if osc.base is not self.x:
+                self.x[:, sl, :d] = osc
+                self.oscillators[gi] = self.x[:, sl, :d]
+
+    def adopt(self, x: np.ndarray) -> None:
+        """Make ``x`` ``(E, N, 4)`` the packed state and the packed groups' states views of it."""
+        self.x = x
+        for gi, sl in self.packed:
+            self.oscillators[gi] = x[:, sl, : self.oscillators[gi].shape[-1]]
+
+    def __setstate__(self, values: dict) -> None:
+        """A copy's (or an unpickled) packed groups' states are arrays of their own (copies keep no
+        numpy views): make them views of its ``x`` again, or changes made to them before the copy's
+        first step (a forecast's perturbation) would be lost."""
+        self.__dict__.update(values)
+        self.pack_oscillators()
 
     def kernel_view(self) -> tuple:
         """The tuple the step kernel reads (and updates in place where it says so)."""
