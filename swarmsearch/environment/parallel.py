@@ -35,13 +35,13 @@ from pettingzoo import AECEnv, ParallelEnv
 from ..compiled import BoundKernel
 from ..errors import SwarmsearchError, did_you_mean
 from .action_kernel import clip_actions, take_actions
-from .intruder_agents import IntruderAgents, IntruderRewardSpec, agent_entry, intruder_names
-from .observation import ObservationBuilder
-from .rewards import RewardSpec, Rewards, combine, team_terms
+from .intruder_agents import IntruderAgents, IntruderRewardSpec, intruder_names
+from .core import TeamCore
+from .rewards import combine, team_terms
+from .scenarios import resolve_scenario
 from .seeding import EpisodeSeeds, fresh_root
-from ..sim.arguments import agent_name, bounded_whole, generator_hint, number, reset_options, whole
-from ..sim.simulator import Simulator
-from ..sim.summary import AGENT_KEYS, agent_counts, counts_bodies
+from ..sim.arguments import agent_name, bounded_whole, generator_hint, reset_options
+from ..sim.summary import AGENT_KEYS, agent_counts
 from ..schema.spec import Scenario
 
 __all__ = ["INFOS", "SwarmSearchParallelEnv", "parallel_env", "env", "resolve_scenario"]
@@ -61,31 +61,6 @@ def require_matplotlib(render_mode: str) -> None:
     except ImportError:
         raise SwarmsearchError(f"render_mode={render_mode!r} needs matplotlib, which is not installed: "
                                f'pip install "swarmsearch[plot]"') from None
-
-
-def resolve_scenario(scenario: Scenario | str | os.PathLike, **overrides: Any) -> Scenario:
-    """A :class:`~swarmsearch.schema.spec.Scenario` from an object, a packaged name or a path.
-
-    Args:
-        scenario: the scenario, or what :func:`swarmsearch.load_scenario` accepts.
-        **overrides: double-underscore overrides (``sim__dt=0.05``); with a Scenario object they are
-            applied to the file it came from.
-
-    Raises:
-        ScenarioError: the file or an override is invalid.
-        SwarmsearchError: overrides given with a Scenario built in code.
-    """
-    from ..config.scenario import load_scenario
-
-    if isinstance(scenario, Scenario):
-        if not overrides:
-            return scenario
-        if scenario.source is None:
-            raise SwarmsearchError("overrides need a scenario name or file; this Scenario was built in code")
-        return load_scenario(scenario.source, **overrides)
-    if not isinstance(scenario, (str, os.PathLike)):
-        raise SwarmsearchError(f"scenario must be a Scenario, a packaged name or a path, got {type(scenario).__name__}")
-    return load_scenario(scenario, **overrides)
 
 
 class SwarmSearchParallelEnv(ParallelEnv):
@@ -144,33 +119,28 @@ class SwarmSearchParallelEnv(ParallelEnv):
         if infos not in INFOS:
             raise SwarmsearchError(f"infos {infos!r} is not one of {', '.join(map(repr, INFOS))}"
                                    f"{did_you_mean(str(infos), INFOS)}")
-        bounded_whole("substeps", substeps, 1, "steps")
-        number("max_turn_rate", max_turn_rate, 0.0)
-        self.reward_spec = RewardSpec(credit=reward_credit, area_reward=area_reward, find_reward=find_reward,
-                                      time_cost=time_cost)
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
             raise SwarmsearchError(f"seed must be a whole number >= 0 or None, got {seed!r}{generator_hint(seed)}")
         bounded_whole("tail", tail, 0, "steps")
         render_size = bounded_whole("render_size", render_size, 1, "render_size")
-        self.scenario = resolve_scenario(scenario, **overrides)
-        self.substeps = int(substeps)
-        if max_cycles is None:
-            max_cycles = max(1, self.scenario.sim.steps // self.substeps)
-        max_cycles = whole("max_cycles", max_cycles, 1)
-        self.max_cycles = int(max_cycles)
-        self.render_mode = render_mode
-        self.max_turn_rate = float(max_turn_rate)
-        self.find_reward = self.reward_spec.find_reward
-        self.infos_mode = infos
-        self.render_size = int(render_size)
         self.seeds = EpisodeSeeds(seed)
         #: whether a seed was ever given (construction or reset); copies of an env never seeded draw
         #: their own root, so that copies do not run the same episodes
         self._seeded = seed is not None
-        self.sim = Simulator(self.scenario, n_envs=1, seed=self.seeds.root, backend=backend)
+        self.core = core = TeamCore(scenario, 1, [self.seeds.root], self.seeds.root, max_cycles=max_cycles,
+                                    substeps=substeps, max_turn_rate=max_turn_rate, reward_credit=reward_credit,
+                                    area_reward=area_reward, find_reward=find_reward, time_cost=time_cost,
+                                    state_scale=state_scale, patch=patch, backend=backend,
+                                    intruder_reward=intruder_reward, **overrides)
+        self.scenario, self.sim, self.reward_spec = core.scenario, core.sim, core.reward_spec
+        self.substeps, self.max_cycles, self.max_turn_rate = core.substeps, core.max_cycles, core.max_turn_rate
+        self.render_mode = render_mode
+        self.find_reward = self.reward_spec.find_reward
+        self.infos_mode = infos
+        self.render_size = int(render_size)
         #: own credit: the batch rewards of the simulator (one env); team credit: the same formulas on ints
-        self._rewards = None if self.reward_spec.credit == "team" else Rewards(self.sim, self.reward_spec)
-        self._obs = ObservationBuilder(self.sim, state_scale=state_scale, patch=patch)
+        self._rewards = core.rewards if self.reward_spec.per_substep else None
+        self._obs = core.obs
         n = self.sim.n_robots
         self.possible_agents = [f"robot_{i}" for i in range(n)]
         self._robots = self.possible_agents  # the robots' names (the same list without intruder agents)
@@ -184,21 +154,19 @@ class SwarmSearchParallelEnv(ParallelEnv):
         self.action_spaces = self._action_spaces
         self.state_space = spaces.Box(np.tile(self._obs.low, n), np.tile(self._obs.high, n), dtype=np.float32)
         #: the intruder agents (``None`` without an ``agent`` entry in ``[[intruders]]``)
-        self.intruders: IntruderAgents | None = None
+        self.intruders: IntruderAgents | None = core.intruders
         self._intruder_index: dict[str, int] = {}
-        if agent_entry(self.scenario) is not None:
-            self._setup_intruders(IntruderRewardSpec.of(intruder_reward))
-        elif intruder_reward is not None:
-            IntruderRewardSpec.of(intruder_reward)  # checked all the same
+        if self.intruders is not None:
+            self._add_intruders()
         step_time = self.sim.dt * self.substeps
         self.metadata = {**type(self).metadata, "render_fps": max(1, int(round(1.0 / step_time)))}
-        self._cell_area = self.sim.grid.cell_size**2
+        self._cell_area = core.cell_area
         self._free_mask = self.sim.grid.free_mask
         self._actions = np.empty((n, 2))
         self._speed_view = np.empty((1, n))
         self._turn_buf = np.empty((1, n))
         self._neutral = np.array([1.0, 0.0])
-        self._act_low, self._act_high = np.array([0.0, -1.0]), np.array([1.0, 1.0])
+        self._act_low, self._act_high = core.act_low, core.act_high
         self._take32 = BoundKernel(take_actions)  # float32 (N, 2) actions only: bound to those types
         self._tail: collections.deque = collections.deque(maxlen=max(int(tail), 1))
         self._figure = None
@@ -207,7 +175,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
         self._n_covered = self._covered_cells()
         self._n_found = int(self.sim.discovery.found[0].sum())
         #: whether the infos carry each robot's contacts, turn-limit time and missed detections
-        self._body_infos = counts_bodies(self.scenario)
+        self._body_infos = core.body_infos
 
     # ------------------------------------------------------------------ copies
     def __getstate__(self) -> dict:
@@ -231,10 +199,9 @@ class SwarmSearchParallelEnv(ParallelEnv):
         """The (cached) action Box of an agent: ``(speed scale in [0, 1], turn in [-1, 1])``."""
         return self._action_spaces[self._check_agent(agent)]
 
-    def _setup_intruders(self, rewards: IntruderRewardSpec) -> None:
-        """Add the intruder agents: their state, names and spaces (scenarios with an ``agent`` entry)."""
-        it = IntruderAgents(self.sim, [self.seeds.root], rewards)
-        self.intruders = it
+    def _add_intruders(self) -> None:
+        """Add the intruder agents' names and spaces (scenarios with an ``agent`` entry)."""
+        it = self.intruders
         names = intruder_names(it.count)
         self._intruder_index = {a: k for k, a in enumerate(names)}
         self.possible_agents = self._robots + names
@@ -338,18 +305,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
             it.begin_step()
         speed, turn = self._action_arrays(actions)
         own, sim = self._rewards, self.sim
-        if it is not None:  # the intruders move and meet the robots after every simulator step
-            for _ in range(self.substeps):
-                sim.advance(1, speed_scale=speed, turn=turn)
-                if own is not None:
-                    own.substep(sim)
-                it.substep(sim, velocity)
-        elif own is None:
-            sim.advance(self.substeps, speed_scale=speed, turn=turn)
-        else:  # own credit reads the sensors' cells after every simulator step
-            for _ in range(self.substeps):
-                sim.advance(1, speed_scale=speed, turn=turn)
-                own.substep(sim)
+        self.core.advance(speed, turn, velocity if it is not None else None)
         self._cycles += 1
         n_targets = sim.discovery.n_targets
         covered, found = int(sim.state.n_covered[0]), self._found_targets() if n_targets else 0

@@ -46,17 +46,13 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from ..config.budget import check_run
 from ..errors import SwarmsearchError
 from ..schema.spec import Scenario
-from ..sim.arguments import bounded_whole, number, whole
-from ..sim.simulator import Simulator
-from ..sim.summary import agent_counts, counts_bodies
+from ..sim.arguments import whole
+from ..sim.summary import agent_counts
 from .action_kernel import clip_actions
-from .intruder_agents import IntruderAgents, IntruderRewardSpec, agent_entry, intruder_names
-from .observation import ObservationBuilder
-from .parallel import resolve_scenario
-from .rewards import RewardSpec, Rewards
+from .core import TeamCore
+from .intruder_agents import IntruderRewardSpec, intruder_names
 from .seeding import EpisodeSeeds, fresh_root, sub_env_roots
 
 __all__ = ["SwarmSearchVectorEnv", "vector_env"]
@@ -115,34 +111,25 @@ class SwarmSearchVectorEnv(VectorEnv):
                  backend: str | None = None, intruder_reward: IntruderRewardSpec | dict | None = None,
                  **overrides: Any):
         whole("n_envs", n_envs, 1)
-        bounded_whole("substeps", substeps, 1, "steps")
-        number("max_turn_rate", max_turn_rate, 0.0)
-        self.reward_spec = RewardSpec(credit=reward_credit, area_reward=area_reward, find_reward=find_reward,
-                                      time_cost=time_cost)
-        self.scenario = resolve_scenario(scenario, **overrides)
-        check_run(self.scenario, int(n_envs), flag="n_envs")  # before E envs of arrays are built
         self.num_envs = E = int(n_envs)
-        self.substeps = int(substeps)
-        if max_cycles is None:
-            max_cycles = max(1, self.scenario.sim.steps // self.substeps)
-        max_cycles = whole("max_cycles", max_cycles, 1)
-        self.max_cycles = int(max_cycles)
-        self.max_turn_rate = float(max_turn_rate)
-        self.find_reward = self.reward_spec.find_reward
         self.seeds = [EpisodeSeeds(r) for r in _roots(seed, E)]
         #: whether roots were ever given (construction or reset): copies of an env never seeded draw
         #: their own roots, so that copies do not run the same episodes
         self._seeded = seed is not None
-        self.sim = Simulator(self.scenario, n_envs=E, seed=[s.root for s in self.seeds], backend=backend)
-        self._obs = ObservationBuilder(self.sim, state_scale=state_scale, patch=patch)
-        self._rewards = Rewards(self.sim, self.reward_spec)
-        N, D = self.sim.n_robots, self._obs.size
+        roots = [s.root for s in self.seeds]
+        self.core = core = TeamCore(scenario, E, roots, roots, max_cycles=max_cycles, substeps=substeps,
+                                    max_turn_rate=max_turn_rate, reward_credit=reward_credit, area_reward=area_reward,
+                                    find_reward=find_reward, time_cost=time_cost, state_scale=state_scale, patch=patch,
+                                    backend=backend, intruder_reward=intruder_reward, **overrides)
+        self.scenario, self.sim, self.reward_spec = core.scenario, core.sim, core.reward_spec
+        self.substeps, self.max_cycles, self.max_turn_rate = core.substeps, core.max_cycles, core.max_turn_rate
+        self.find_reward = self.reward_spec.find_reward
+        self._obs, self._rewards = core.obs, core.rewards
+        N = self.sim.n_robots
         self.n_agents = N
         self.possible_agents = [f"robot_{i}" for i in range(N)]
+        self.agent_observation_space, self.agent_action_space = core.agent_observation_space, core.agent_action_space
         low, high = self._obs.low, self._obs.high
-        self.agent_observation_space = spaces.Box(low, high, dtype=np.float32)
-        self.agent_action_space = spaces.Box(np.array([0.0, -1.0], np.float32), np.array([1.0, 1.0], np.float32),
-                                             dtype=np.float32)
         self.single_observation_space = spaces.Box(np.tile(low, (N, 1)), np.tile(high, (N, 1)), dtype=np.float32)
         self.single_action_space = spaces.Box(np.tile(self.agent_action_space.low, (N, 1)),
                                               np.tile(self.agent_action_space.high, (N, 1)), dtype=np.float32)
@@ -153,21 +140,18 @@ class SwarmSearchVectorEnv(VectorEnv):
         self.autoreset = bool(autoreset)
         if not self.autoreset:
             self.metadata = {**type(self).metadata, "autoreset_mode": AutoresetMode.DISABLED}
-        self._cell_area = self.sim.grid.cell_size ** 2
-        self._n_free = max(self.sim.grid.n_free, 1)
+        self._cell_area, self._n_free = core.cell_area, core.n_free
         self._n_targets = self.sim.discovery.n_targets
         self._actions = np.empty((E * N, 2))
         self._speed = np.empty((E, N))
         self._turn = np.empty((E, N))
-        self._act_low, self._act_high = np.array([0.0, -1.0]), np.array([1.0, 1.0])
+        self._act_low, self._act_high = core.act_low, core.act_high
         self.cycles = np.zeros(E, dtype=np.int64)
         #: whether the infos carry each robot's contacts, turn-limit time and missed detections ``(E, N)``
-        self._body_infos = counts_bodies(self.scenario)
+        self._body_infos = core.body_infos
         self._started = False
         self._count()
-        ispec = IntruderRewardSpec.of(intruder_reward)
-        self.intruders = None if agent_entry(self.scenario) is None else \
-            IntruderAgents(self.sim, [s.root for s in self.seeds], ispec)
+        self.intruders = core.intruders
         K = 0 if self.intruders is None else self.intruders.count
         self.n_intruders = K
         self.intruder_agents = intruder_names(K)
@@ -247,18 +231,7 @@ class SwarmSearchVectorEnv(VectorEnv):
                                    "([[intruders]] with strategy = 'agent')")
         speed, turn = self._action_arrays(actions)
         sim = self.sim
-        if it is not None:  # the intruders move and meet the robots after every simulator step
-            for _ in range(self.substeps):
-                sim.advance(1, speed_scale=speed, turn=turn)
-                if self.reward_spec.per_substep:
-                    self._rewards.substep(sim)
-                it.substep(sim, velocity)
-        elif self.reward_spec.per_substep:  # own credit reads the sensors' cells after every simulator step
-            for _ in range(self.substeps):
-                sim.advance(1, speed_scale=speed, turn=turn)
-                self._rewards.substep(sim)
-        else:
-            sim.advance(self.substeps, speed_scale=speed, turn=turn)
+        self.core.advance(speed, turn, velocity if it is not None else None)
         self.cycles += 1
         rewards = self._rewards.step(sim)
         found = self._found()
@@ -320,8 +293,7 @@ class SwarmSearchVectorEnv(VectorEnv):
         return self._speed, self._turn
 
     def _found(self) -> np.ndarray:
-        found = self.sim.discovery.found
-        return np.count_nonzero(found, axis=1) if found.shape[1] else np.zeros(self.num_envs, dtype=np.int64)
+        return self.core.found()
 
     def _count(self) -> None:
         self._n_covered = self.sim.n_covered.copy()
