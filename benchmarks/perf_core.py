@@ -6,7 +6,13 @@ robot-steps per second of ``Simulator.step`` and of the loops of ``benchmarks/ya
 under each robot, the least a coverage step can do), and the ratios ``ratio_yardstick``,
 ``ratio_cell_loop``.
 
-Usage: ``python benchmarks/perf_core.py [--envs 64] [--robots 64] [--steps 50]``
+``thread_scaling`` is the step's rate on 1, 2, ..., ``--max-threads`` threads (env chunks,
+:mod:`swarmsearch.sim.threads`; default every core), measured in interleaved rounds (one block of each
+count per round, best block kept), with ``speedup`` over one thread; ``spin_speedup`` is the same for a
+compiled loop that shares nothing (what the machine gives T threads at that moment: on a shared machine,
+less than T).
+
+Usage: ``python benchmarks/perf_core.py [--envs 64] [--robots 64] [--steps 50] [--max-threads T]``
 """
 
 from __future__ import annotations
@@ -18,9 +24,13 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
 import perf_common as pc  # noqa: E402
 
 import swarmsearch as ss  # noqa: E402
+from swarmsearch.sim import threads  # noqa: E402
 
 
 def core_rate(n_envs: int, n_robots: int, steps: int) -> float:
@@ -30,15 +40,69 @@ def core_rate(n_envs: int, n_robots: int, steps: int) -> float:
     return pc.best_rate(lambda: sim.step(steps), steps * n_envs * n_robots)
 
 
+def thread_scaling(step, work: float, counts: list[int], rounds: int = 5, min_time: float = 0.3) -> dict:
+    """Rates of ``step()`` (``work`` per call) on each thread count, in interleaved rounds (best block).
+
+    Returns:
+        ``{"rates": {T: rate}, "speedup": {T: rate / rate at 1}}``.
+    """
+    rates = {t: 0.0 for t in counts}
+    for _ in range(rounds):
+        for t in counts:
+            with threads.threads(t):
+                step()  # the chunks' packs are made outside the timed block
+                rates[t] = max(rates[t], pc.best_rate(step, work, repeats=1, min_time=min_time))
+    return {"rates": {t: round(r) for t, r in rates.items()},
+            "speedup": {t: round(rates[t] / rates[counts[0]], 3) for t in counts}}
+
+
+def spin_scaling(counts: list[int], rounds: int = 5) -> dict:
+    """Speedup of T threads each running a compiled loop of its own (no shared data): the ceiling the
+    machine offers now."""
+    from numba import njit
+
+    @njit(nogil=True, cache=False)
+    def spin(a, n):
+        s = 0.0
+        for i in range(n):
+            s += np.sin(i * 1e-3)
+        a[0] = s
+
+    bufs = [np.zeros(1) for _ in range(max(counts))]
+    spin(bufs[0], 10)
+    n = 200_000
+    best = {t: 0.0 for t in counts}
+    for _ in range(rounds):
+        for t in counts:
+            t0 = time.perf_counter()
+            for _ in range(5):
+                threads.run(spin, [(bufs[i], n) for i in range(t)])
+            best[t] = max(best[t], 5 * t / (time.perf_counter() - t0))
+    return {t: round(best[t] / best[counts[0]], 3) for t in counts}
+
+
+def thread_counts(limit: int | None) -> list[int]:
+    """1, 2, ..., ``limit`` (default: numba's thread count, ``NUMBA_NUM_THREADS``)."""
+    import numba
+
+    return list(range(1, (limit or numba.config.NUMBA_NUM_THREADS) + 1))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--envs", type=int, default=64)
     ap.add_argument("--robots", type=int, default=64)
     ap.add_argument("--steps", type=int, default=50)
     ap.add_argument("--no-yardstick", action="store_true", help="skip the numba loops")
+    ap.add_argument("--max-threads", type=int, default=None, help="thread counts 1..T (default: every core)")
     a = ap.parse_args()
     out = {"machine": pc.machine(), "envs": a.envs, "robots": a.robots}
     ours = out["simulator_robot_steps_per_s"] = core_rate(a.envs, a.robots, a.steps)
+    counts = thread_counts(a.max_threads)
+    sim = ss.Simulator(pc.square_scenario(a.robots), a.envs, seed=0)
+    sim.step(5)
+    out["thread_scaling"] = thread_scaling(lambda: sim.step(a.steps), a.steps * a.envs * a.robots, counts)
+    out["spin_speedup"] = spin_scaling(counts)
     if not a.no_yardstick:
         import yardstick_numba
 

@@ -1,7 +1,7 @@
 """The batched vector env against VMAS ``discovery`` and against the simulator's own step, same run.
 
 Measured at one size, ``--envs`` sub-envs × 8 robots (default 512 × 8), one CPU thread for everyone
-(``torch.set_num_threads(1)``; numba runs single-threaded here):
+(``torch.set_num_threads(1)``; the env chunks of :mod:`swarmsearch.sim.threads` on one thread too):
 
 - ``vector_radio``: :func:`swarmsearch.vector_env` of 8 Lorenz robots in the 20 m square with a 5 m
   radio merging coverage maps (the env of ``perf_env.py``'s ``swarmsearch_radio``), one substep per env
@@ -23,8 +23,13 @@ meet the same spells of load. Ratios:
 ``vector_vs_vmas`` (radio env over VMAS, target >= 10), ``vector_vs_sim`` (radio env over the
 simulator's step with actions, target >= 0.5), and the same for the env without radio.
 
+``thread_scaling`` then gives the two vector envs' batch steps per second on 1, 2, ..., ``--max-threads``
+threads (default every core; interleaved rounds, best block) and the speedup over one thread
+(``benchmarks/perf_core.py``'s :func:`thread_scaling`), with ``spin_speedup``, what the machine gave
+as many independent compiled loops at the time.
+
 Usage: ``python benchmarks/perf_vector.py [--envs 512] [--steps 250] [--repeats 5] [--max-cycles 250]
-[--vmas-steps 40]``; ``--profile``
+[--vmas-steps 40] [--max-threads T] [--no-threads]``; ``--profile``
 prints where one env step of the radio env spends its time (cProfile, top functions by own time).
 """
 
@@ -40,8 +45,10 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import numpy as np  # noqa: E402
 import perf_common as pc  # noqa: E402
+import perf_core  # noqa: E402
 
 import swarmsearch as ss  # noqa: E402
+from swarmsearch.sim import threads  # noqa: E402
 
 ROBOTS = 8
 RADIO_RANGE = 5.0
@@ -87,6 +94,17 @@ def sim_stepper(radio: bool, n_envs: int, actions: bool = True):
     return lambda k: sim.step(1, speed_scale=speed[k % len(table)], turn=turn[k % len(table)])
 
 
+def _counter(step):
+    """``step(k)`` as a call without arguments, ``k`` counting up (the action table cycles)."""
+    k = [0]
+
+    def call() -> None:
+        step(k[0])
+        k[0] += 1
+
+    return call
+
+
 def vmas_stepper(n_envs: int):
     """VMAS ``discovery`` with ``n_envs`` envs (its episodes never end here)."""
     import torch
@@ -125,7 +143,10 @@ def main() -> None:
     p.add_argument("--max-cycles", type=int, default=250)
     p.add_argument("--vmas-steps", type=int, default=40, help="steps per VMAS block (it is slow at this size)")
     p.add_argument("--profile", action="store_true")
+    p.add_argument("--max-threads", type=int, default=None, help="thread counts 1..T (default: every core)")
+    p.add_argument("--no-threads", action="store_true", help="skip the thread-scaling table")
     a = p.parse_args()
+    threads.set_threads(1)
     try:
         import torch
 
@@ -176,6 +197,12 @@ def main() -> None:
         "vector_vs_sim_plain": ratio("vector_radio", "sim_radio_plain"),
         "missing": missing,
     }
+    if not a.no_threads:
+        counts = perf_core.thread_counts(a.max_threads)
+        out["thread_scaling"] = {name: perf_core.thread_scaling(_counter(steppers[name][0]), 1.0, counts)
+                                 for name in ("vector_radio", "vector_no_radio")}
+        out["spin_speedup"] = perf_core.spin_scaling(counts)
+    threads.set_threads(None)
     print(json.dumps(out, indent=2))
 
 

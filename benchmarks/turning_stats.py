@@ -22,7 +22,7 @@ import numpy as np
 
 from swarmsearch.dynamics import oscillators as osc
 from swarmsearch.dynamics.integrate import RK4, integrate
-from swarmsearch.team.heading import HeadingMap
+from swarmsearch.dynamics.heading import HeadingMap
 
 
 def run_lengths(theta: np.ndarray, step: float) -> float:

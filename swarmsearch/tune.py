@@ -35,7 +35,7 @@ from .bench.jobs import Job, with_robots
 from .bench.suite import MAX_JOBS
 from .errors import ScenarioError, SwarmsearchError
 from .files import write_text
-from .team.heading import HEADING_MODES
+from .dynamics.heading import HEADING_MODES
 from .config.presets import PlannerSpec, Preset, apply_preset, preset_toml
 from .schema.spec import HeadingSpec, Scenario
 

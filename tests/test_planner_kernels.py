@@ -14,7 +14,7 @@ from shapely.geometry import Point, box
 from swarmsearch import Simulator
 from swarmsearch.config.scenario import load_scenario_dict
 from swarmsearch.team import planner_kernels as pk
-from swarmsearch.team.heading import MODE_CODES, HeadingMap, embed, raw_angle
+from swarmsearch.dynamics.heading import MODE_CODES, HeadingMap, embed, raw_angle
 from swarmsearch.team.planners import Billiard, Levy, RandomWalk
 from swarmsearch.team.steering import coverage_bias_turn
 from swarmsearch.team.steering_kernels import coverage_bias_one
@@ -24,7 +24,7 @@ TOL = 1e-12
 
 
 def test_importing_the_team_compiles_nothing():
-    code = ("import swarmsearch.team.planners as p, swarmsearch.team.steering as s, swarmsearch.team.heading as h\n"
+    code = ("import swarmsearch.team.planners as p, swarmsearch.team.steering as s, swarmsearch.dynamics.heading as h\n"
             "import swarmsearch.team.planner_kernels as pk, swarmsearch.team.steering_kernels as sk\n"
             "fs = [getattr(m, n) for m in (pk, sk, h) for n in m.__all__ if hasattr(getattr(m, n), 'signatures')]\n"
             "assert len(fs) >= 10 and not any(f.signatures for f in fs), [f for f in fs if f.signatures]\n")

@@ -17,6 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .fields import table_key
 from .integrate import BOUND
 from .jacobians import family_tangent
 from .network import network_tangent
@@ -31,8 +32,10 @@ def _make_spectrum(family: bool, name: str):
 
     The closure holds a constant flag, not the tangent map: numba keys its disk cache by the closure's
     contents, and a function object pickles differently in every process (the cache would never hit).
-    The branch on the flag is pruned before typing.
+    The branch on the flag is pruned before typing. The family loop also holds the family table's
+    fingerprint (:func:`~swarmsearch.dynamics.fields.table_key`), so that a changed table compiles anew.
     """
+    key = table_key() if family else ""
 
     def spectrum(args, A, b, h, x, k, n_transient, n_blocks, renorm, sums):
         """Lyapunov sums of every row of ``x``.
@@ -51,6 +54,7 @@ def _make_spectrum(family: bool, name: str):
             whose check the state, a tangent vector or a sum left ``|v| < BOUND``. The checks come where
             the numpy loop makes them: after the transient, after every 64th block and after the last.
         """
+        key  # a closure variable: numba's cache entry is keyed by it
         R, n = x.shape[0], x.shape[1]
         s = b.shape[0]
         # the state and its tangent vectors in one flat array, [y (n), V (n, k) by rows], the stages alike

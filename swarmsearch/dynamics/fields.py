@@ -1,24 +1,28 @@
-"""The compiled vector fields of the oscillator families: the one place of their equations.
+"""The compiled vector fields of the oscillator families, generated from their table.
 
-Every family is a scalar function of a flat parameter row ``p`` (layouts in
-:data:`swarmsearch.dynamics.kinds.ROWS`) and a state of up to four components, returning four
-derivative components (zeros past the family's dimension). :func:`field` dispatches on the integer
-family code of :data:`~swarmsearch.dynamics.kinds.KINDS`; called with a constant code inside another
-compiled function it is chosen when that function compiles and reduces to the family's formula. The numpy ``deriv`` of each built-in system
-evaluates these same functions through :func:`deriv_rows`.
+Every family of :data:`~swarmsearch.dynamics.oscillators.families.FAMILIES` has its field here,
+compiled from its own law under the family's law name (``fields.lorenz(p, y0, y1, y2, y3)``): a scalar
+function of a flat parameter row ``p`` (layouts in :data:`swarmsearch.dynamics.kinds.ROWS`) and a
+state of up to four components, returning four derivative components (zeros past the family's
+dimension). :func:`field` dispatches on the integer family code; called with a constant code inside
+another compiled function it is chosen when that function compiles and reduces to the family's
+formula. The numpy ``deriv`` of each built-in system evaluates these same functions through
+:func:`deriv_rows` (one compiled loop per family, ``_rows_<name>``).
 
 Nothing here is compiled at import; each function compiles on its first call and is cached on disk.
 """
 
 from __future__ import annotations
 
-import math
+import hashlib
 
 import numpy as np
 from numba import njit, types
-from numba.extending import overload
+from numba.extending import overload, register_jitable
 
-from .kinds import ARNOLD, HAMILTON, KINDS, LORENZ, NSCROLL, ROSSLER, VANDERPOL
+from .kinds import KINDS
+from .oscillators import scroll
+from .oscillators.families import FAMILIES, Family
 
 __all__ = [
     "KINDS",
@@ -36,6 +40,10 @@ __all__ = [
     "vanderpol",
     "field",
     "field_any",
+    "FIELDS",
+    "law_key",
+    "table_key",
+    "branch",
     "deriv_rows",
     "ROWS_BY_KIND",
     "scroll_h_rows",
@@ -85,96 +93,106 @@ def store_row4(out, r, z0, z1, z2, z3):
         out[r, 3] = z3
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def lorenz(p, y0, y1, y2, y3):
-    """Lorenz: ``p = (sigma, rho, beta)``; ``(sigma (y - x), x (rho - z) - y, x y - beta z, 0)``."""
-    return p[0] * (y1 - y0), y0 * (p[1] - y2) - y1, y0 * y1 - p[2] * y2, 0.0
+#: How each family's laws compile: inlined into their callers.
+LAW_OPTIONS = {"cache": True, "error_model": "numpy", "inline": "always"}
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def arnold(p, y0, y1, y2, y3):
-    """Arnold (ABC) flow: ``p = (A, B, C)``."""
-    return (p[0] * math.sin(y2) + p[2] * math.cos(y1), p[1] * math.sin(y0) + p[0] * math.cos(y2),
-            p[2] * math.sin(y1) + p[1] * math.cos(y0), 0.0)
+def law_key(family: Family) -> str:
+    """A fingerprint of a family's entry and laws (their compiled bytecode and constants).
+
+    The functions generated for a family hold it as a closure variable, which numba's disk cache
+    hashes into each entry's key: a changed law compiles anew instead of loading the old one."""
+    parts = [repr((family.code, family.name, family.dim))]
+    for fn in (family.field, family.jacobian, *family.helpers):
+        code = fn.__code__
+        parts += [fn.__qualname__, code.co_code.hex(), repr(code.co_consts), repr(code.co_names)]
+    return hashlib.sha1("|".join(parts).encode()).hexdigest()
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def rossler(p, y0, y1, y2, y3):
-    """Rössler: ``p = (a, b, c)``; ``(-y - z, x + a y, b + z (x - c), 0)``."""
-    return -y1 - y2, y0 + p[0] * y1, p[1] + y2 * (y0 - p[2]), 0.0
+def table_key() -> str:
+    """The fingerprint of the whole table (:func:`law_key` of every family), for what dispatches on a
+    family code known only at run time."""
+    return hashlib.sha1("|".join(law_key(f) for f in FAMILIES).encode()).hexdigest()
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def scroll_segment(p, a):
-    """The segment ``k`` of the n-double scroll row ``p`` that holds ``a = |x|``: ``c_k <= a < c_{k+1}``
-    (``c_0 = 0``; at a breakpoint, the outer segment). Its slope is ``p[3 + k]``."""
-    n_seg = int(p[2])
-    k = 0
-    while k < n_seg - 1 and p[3 + n_seg + k] <= a:
-        k += 1
-    return k
+def _compile_laws(family: Family):
+    """The family's field, compiled (its helpers made callable from compiled code first)."""
+    for helper in family.helpers:
+        register_jitable(error_model="numpy")(helper)
+    return njit(**LAW_OPTIONS)(family.field)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def scroll_h1(p, x):
-    """The piecewise-linear characteristic ``h(x)`` of the n-double scroll row ``p``.
+#: The compiled field of every family, by code.
+FIELDS = {f.code: _compile_laws(f) for f in FAMILIES}
 
-    ``h`` is odd with slope ``m_k`` on ``c_k <= |x| < c_{k+1}`` (``c_0 = 0``):
-    ``h(x) = sign(x) (h(C_k) + m_k (|x| - C_k))`` with ``C_k`` the start of the segment of ``|x|``
-    (equal to Suykens' sum ``m_{2n-1} x + 1/2 sum_i (m_{i-1} - m_i)(|x + c_i| - |x - c_i|)``).
+lorenz, arnold, rossler, nscroll, henon_heiles, vanderpol = (FIELDS[KINDS[n]] for n in (
+    "lorenz", "arnold", "rossler", "nscroll", "hamilton", "vanderpol"))
+scroll_segment = njit(**LAW_OPTIONS)(scroll.scroll_segment)
+scroll_h1 = njit(**LAW_OPTIONS)(scroll.scroll_h1)
+
+
+def branch(laws: dict, miss, arity: int):
+    """One compiled function that calls the law of a family code known only at run time.
 
     Args:
-        p: the row ``alpha, beta, S, m (S), c (S - 1), starts (S), h(starts) (S)``.
-        x: the argument.
+        laws: the compiled law of each family code, all of one signature ``law(a0, ..., a{arity-1})``.
+        miss: ``miss(kind, a0, ...)``, compiled, for a code of no family.
+        arity: the number of the laws' arguments, 5 (fields) or 6 (Jacobians).
 
     Returns:
-        ``h(x)``.
+        ``chosen(kind, a0, ...)`` (inlined into its callers): a test of ``kind`` per family, in code order.
     """
-    n_seg = int(p[2])
-    a = abs(x)
-    k = scroll_segment(p, a)
-    sgn = 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
-    return sgn * (p[3 + 3 * n_seg - 1 + k] + p[3 + k] * (a - p[3 + 2 * n_seg - 1 + k]))
+    chosen = miss
+    for code in sorted(laws, reverse=True):
+        chosen = _LINKS[arity](code, laws[code], chosen)
+    return chosen
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def nscroll(p, y0, y1, y2, y3):
-    """n-double scroll (Chua for n = 1): ``(alpha (y - h(x)), x - y + z, -beta y, 0)``."""
-    return p[0] * (y1 - scroll_h1(p, y0)), y0 - y1 + y2, -p[1] * y1, 0.0
+def _link5(code: int, law, rest):
+    """``law`` where ``kind == code``, ``rest`` otherwise (laws of five arguments)."""
+
+    @njit(error_model="numpy", inline="always")
+    def link(kind, a0, a1, a2, a3, a4):
+        if kind == code:
+            return law(a0, a1, a2, a3, a4)
+        return rest(kind, a0, a1, a2, a3, a4)
+
+    return link
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def henon_heiles(p, y0, y1, y2, y3):
-    """Hénon-Heiles, state ``(x, y, px, py)``, ``p = (lam,)``."""
-    return y2, y3, -y0 - 2.0 * p[0] * y0 * y1, -y1 - p[0] * (y0 * y0 - y1 * y1)
+def _link6(code: int, law, rest):
+    """``law`` where ``kind == code``, ``rest`` otherwise (laws of six arguments)."""
+
+    @njit(error_model="numpy", inline="always")
+    def link(kind, a0, a1, a2, a3, a4, a5):
+        if kind == code:
+            return law(a0, a1, a2, a3, a4, a5)
+        return rest(kind, a0, a1, a2, a3, a4, a5)
+
+    return link
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def vanderpol(p, y0, y1, y2, y3):
-    """Van der Pol, ``p = (mu,)``; ``(y, mu (1 - x^2) y - x, 0, 0)``."""
-    return y1, p[0] * (1.0 - y0 * y0) * y1 - y0, 0.0, 0.0
+_LINKS = {5: _link5, 6: _link6}
 
 
-_FAMILIES = {LORENZ: lorenz, ARNOLD: arnold, ROSSLER: rossler, NSCROLL: nscroll, HAMILTON: henon_heiles,
-             VANDERPOL: vanderpol}
-
-
-@njit(cache=True, error_model="numpy")
-def field_any(kind, p, y0, y1, y2, y3):
-    """:func:`field` for a family code known only at run time (a branch per call)."""
-    if kind == LORENZ:
-        return lorenz(p, y0, y1, y2, y3)
-    if kind == ARNOLD:
-        return arnold(p, y0, y1, y2, y3)
-    if kind == ROSSLER:
-        return rossler(p, y0, y1, y2, y3)
-    if kind == NSCROLL:
-        return nscroll(p, y0, y1, y2, y3)
-    if kind == HAMILTON:
-        return henon_heiles(p, y0, y1, y2, y3)
-    if kind == VANDERPOL:
-        return vanderpol(p, y0, y1, y2, y3)
+@njit(error_model="numpy", inline="always")
+def _no_field(kind, p, y0, y1, y2, y3):
     return np.nan, np.nan, np.nan, np.nan
+
+
+_field_branch = branch(FIELDS, _no_field, 5)
+
+
+def _make_field_any(key: str):
+    def field_any(kind, p, y0, y1, y2, y3):
+        """:func:`field` for a family code known only at run time (a branch per call)."""
+        key  # the table's fingerprint, a closure variable: numba's cache entry is keyed by it
+        return _field_branch(kind, p, y0, y1, y2, y3)
+
+    return njit(cache=True, error_model="numpy")(field_any)
+
+
+field_any = _make_field_any(table_key())
 
 
 def field(kind, p, y0, y1, y2, y3):
@@ -199,8 +217,8 @@ def field(kind, p, y0, y1, y2, y3):
 @overload(field, prefer_literal=True)
 def _field_overload(kind, p, y0, y1, y2, y3):
     """Compile-time choice of the family for a literal ``kind``, the run-time branch otherwise."""
-    if isinstance(kind, types.IntegerLiteral) and kind.literal_value in _FAMILIES:
-        family = _FAMILIES[kind.literal_value]
+    if isinstance(kind, types.IntegerLiteral) and kind.literal_value in FIELDS:
+        family = FIELDS[kind.literal_value]
 
         def literal_impl(kind, p, y0, y1, y2, y3):
             return family(p, y0, y1, y2, y3)
@@ -222,39 +240,20 @@ def _rows(kind, p, x, out):
         store_row4(out, r, f0, f1, f2, f3)
 
 
-@njit(cache=True, error_model="numpy")
-def _rows_lorenz(p, x, out):
-    _rows(LORENZ, p, x, out)
+def _make_rows(family: Family):
+    """The compiled loop of :func:`deriv_rows` for one family, named ``_rows_<name>`` (its own cache file)."""
+    klit, key = family.code, law_key(family)
 
+    def rows(p, x, out):
+        key  # the laws' fingerprint, a closure variable: numba's cache entry is keyed by it
+        _rows(klit, p, x, out)
 
-@njit(cache=True, error_model="numpy")
-def _rows_arnold(p, x, out):
-    _rows(ARNOLD, p, x, out)
-
-
-@njit(cache=True, error_model="numpy")
-def _rows_rossler(p, x, out):
-    _rows(ROSSLER, p, x, out)
-
-
-@njit(cache=True, error_model="numpy")
-def _rows_nscroll(p, x, out):
-    _rows(NSCROLL, p, x, out)
-
-
-@njit(cache=True, error_model="numpy")
-def _rows_hamilton(p, x, out):
-    _rows(HAMILTON, p, x, out)
-
-
-@njit(cache=True, error_model="numpy")
-def _rows_vanderpol(p, x, out):
-    _rows(VANDERPOL, p, x, out)
+    rows.__name__ = rows.__qualname__ = f"_rows_{family.name}"
+    return njit(cache=True, error_model="numpy")(rows)
 
 
 #: ``ROWS_BY_KIND[kind](p, x (R, d), out (R, d))``: one compiled loop per family (each compiles on its own).
-ROWS_BY_KIND = {LORENZ: _rows_lorenz, ARNOLD: _rows_arnold, ROSSLER: _rows_rossler, NSCROLL: _rows_nscroll,
-                HAMILTON: _rows_hamilton, VANDERPOL: _rows_vanderpol}
+ROWS_BY_KIND = {f.code: _make_rows(f) for f in FAMILIES}
 
 
 def deriv_rows(kind: int, p: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:

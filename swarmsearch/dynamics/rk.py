@@ -12,10 +12,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .fields import field, load4, load_row4, store4, store_row4
-from .kinds import ARNOLD, HAMILTON, LORENZ, NSCROLL, ROSSLER, VANDERPOL
+from .fields import field, law_key, load4, load_row4, store4, store_row4
+from .oscillators.families import FAMILIES, Family
 
-__all__ = ["combine", "is_classical_rk4", "rk_step4", "rk4_step4", "rk4_step4w", "rk4_weights", "rk_general4", "rk_step", "rk_rows"]
+__all__ = ["combine", "is_classical_rk4", "rk_step4", "rk4_step4", "rk4_step4w", "rk4_weights", "rk_general4", "rk_step", "rk_rows", "RK_ROWS"]
 
 
 def is_classical_rk4(a: np.ndarray, b: np.ndarray) -> bool:
@@ -222,38 +222,20 @@ def _rk_rows(kind, p, h, A, b, rk4, x, n_steps, every, out):
         store_row4(x, r, y0, y1, y2, y3)
 
 
-@njit(cache=True, error_model="numpy")
-def _rk_rows_lorenz(p, h, A, b, rk4, x, n_steps, every, out):
-    _rk_rows(LORENZ, p, h, A, b, rk4, x, n_steps, every, out)
+def _make_rk_rows(family: Family):
+    """The compiled loop of :func:`rk_rows` for one family, named ``_rk_rows_<name>`` (its own cache file)."""
+    klit, key = family.code, law_key(family)
+
+    def rk_rows(p, h, A, b, rk4, x, n_steps, every, out):
+        key  # the laws' fingerprint, a closure variable: numba's cache entry is keyed by it
+        _rk_rows(klit, p, h, A, b, rk4, x, n_steps, every, out)
+
+    rk_rows.__name__ = rk_rows.__qualname__ = f"_rk_rows_{family.name}"
+    return njit(cache=True, error_model="numpy")(rk_rows)
 
 
-@njit(cache=True, error_model="numpy")
-def _rk_rows_arnold(p, h, A, b, rk4, x, n_steps, every, out):
-    _rk_rows(ARNOLD, p, h, A, b, rk4, x, n_steps, every, out)
-
-
-@njit(cache=True, error_model="numpy")
-def _rk_rows_rossler(p, h, A, b, rk4, x, n_steps, every, out):
-    _rk_rows(ROSSLER, p, h, A, b, rk4, x, n_steps, every, out)
-
-
-@njit(cache=True, error_model="numpy")
-def _rk_rows_nscroll(p, h, A, b, rk4, x, n_steps, every, out):
-    _rk_rows(NSCROLL, p, h, A, b, rk4, x, n_steps, every, out)
-
-
-@njit(cache=True, error_model="numpy")
-def _rk_rows_hamilton(p, h, A, b, rk4, x, n_steps, every, out):
-    _rk_rows(HAMILTON, p, h, A, b, rk4, x, n_steps, every, out)
-
-
-@njit(cache=True, error_model="numpy")
-def _rk_rows_vanderpol(p, h, A, b, rk4, x, n_steps, every, out):
-    _rk_rows(VANDERPOL, p, h, A, b, rk4, x, n_steps, every, out)
-
-
-_RK_ROWS = {LORENZ: _rk_rows_lorenz, ARNOLD: _rk_rows_arnold, ROSSLER: _rk_rows_rossler, NSCROLL: _rk_rows_nscroll,
-            HAMILTON: _rk_rows_hamilton, VANDERPOL: _rk_rows_vanderpol}
+#: ``RK_ROWS[kind](p, h, A, b, rk4, x, n_steps, every, out)``: one compiled loop per family.
+RK_ROWS = {f.code: _make_rk_rows(f) for f in FAMILIES}
 
 
 def rk_rows(kind: int, p: np.ndarray, h: float, A: np.ndarray, b: np.ndarray, rk4: bool, x: np.ndarray,
@@ -266,4 +248,4 @@ def rk_rows(kind: int, p: np.ndarray, h: float, A: np.ndarray, b: np.ndarray, rk
         n_steps: number of steps; every: record stride.
         out: ``(n_steps // every + 1, R, d)`` float64; row 0 is the start.
     """
-    _RK_ROWS[kind](p, float(h), A, b, bool(rk4), x, int(n_steps), int(every), out)
+    RK_ROWS[kind](p, float(h), A, b, bool(rk4), x, int(n_steps), int(every), out)

@@ -153,8 +153,9 @@ class ObservationBuilder:
     def _make_pack(self):
         from .observation_kernel import obs_pack
 
-        self._pack = obs_pack(self._lo, self._span, self._grid, self._padded, self._stencil_flat, self._clip_lo,
-                              self._clip, self._widths, self._tanh_buf, self._ints, self._others, self.state_scale)
+        self._pack_args = (self._lo, self._span, self._grid, self._padded, self._stencil_flat, self._clip_lo,
+                           self._clip, self._widths, self._tanh_buf, self._ints, self._others, self.state_scale)
+        self._pack = obs_pack(*self._pack_args)
         return self._pack
 
     def build(self, sim: "Simulator") -> np.ndarray:
@@ -166,14 +167,16 @@ class ObservationBuilder:
         Returns:
             ``(E, N, D)`` float32, a new array.
         """
+        from .observation_kernel import observe
+
         pack = self._pack or self._make_pack()
         state = sim.state
         out = np.empty(self._shape, dtype=np.float32)  # the kernel zeroes it; float64 values are rounded on assignment
         if self._tanh_packed and not self._own_tanh:
             self._numpy_tanh(state.x)
-        if not self._kernel.call(pack, state.positions, state.theta, state.covered,
-                                 sim.comms.counts_for(state.positions) if self._others else self._no_counts,
-                                 sim.discovery.searching, state.x, out):
+        if not observe(self._kernel.call, pack, self._pack_args, state.positions, state.theta, state.covered,
+                       sim.comms.counts_for(state.positions) if self._others else self._no_counts,
+                       sim.discovery.searching, state.x, out):
             # a value of libm's tanh that numpy's might round to another float32: the field from numpy
             w, o0 = self._tanh_packed, self._osc0
             out[:, :, o0:o0 + w] = self._numpy_tanh(state.x)[..., :w]

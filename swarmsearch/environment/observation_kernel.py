@@ -12,18 +12,25 @@ For a small team the kernel takes libm's value where every float64 within 64 ulp
 same float32 — then numpy's does too — and reports the rare value where this does not hold, which the
 caller then takes from numpy; for larger batches numpy's vectorised ``tanh`` (into ``pack.tanh``) is
 the cheaper one and the kernel copies it. Either way the observations are numpy's values, bit for bit.
+
+A large batch is written in env chunks on several threads (:func:`observe`, :mod:`swarmsearch.sim.threads`;
+the kernel releases the interpreter lock): each env's rows depend on that env's arrays only, so the
+observations are the same bits for any count of threads.
 """
 
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 from numba import njit, types
 from numba.core.extending import overload
 from numba.experimental import structref
 
-__all__ = ["ObsPack", "obs_pack", "observation_kernel", "rounds_alike"]
+from ..sim import threads
+
+__all__ = ["ObsPack", "obs_pack", "observation_kernel", "observe", "rounds_alike"]
 
 
 @structref.register
@@ -92,7 +99,7 @@ def rounds_alike(v):
     return np.float32(v - d) == np.float32(v + d)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def observation_kernel(pack, pos, theta, covered, counts, searching, x, out):
     """Position, heading, oscillator, search, coverage-patch and neighbour fields of the observations
     (see :mod:`swarmsearch.environment.observation`); every other entry is set to 0.
@@ -151,3 +158,39 @@ def observation_kernel(pack, pos, theta, covered, counts, searching, x, out):
                 out[e, n, nb] = counts[e, n] / others
             out[e, n, s0] = 1.0 if searching[e, n] else 0.0
     return certain
+
+
+#: The argument of :func:`obs_pack` that has the env axis first (``tanh``, ``(E, N, W)``).
+_PER_ENV = 8
+
+_chunk_packs: "weakref.WeakKeyDictionary[ObsPack, tuple]" = weakref.WeakKeyDictionary()
+
+
+def observe(call, pack: ObsPack, pack_args: tuple, pos, theta, covered, counts, searching, x, out) -> bool:
+    """:func:`observation_kernel` (``call``: it, or its bound entry point) over the envs in chunks, one a
+    thread (:func:`swarmsearch.sim.threads.bounds`; a small batch in one call on this thread).
+
+    Args:
+        call: the kernel to call.
+        pack: the :class:`ObsPack` of ``pack_args`` (used as it is for a single call).
+        pack_args: the arguments :func:`obs_pack` made ``pack`` of (each chunk's pack holds its rows of
+            ``tanh``).
+        pos, theta, covered, counts, searching, x, out: as for :func:`observation_kernel`, ``(E, ...)``.
+
+    Returns:
+        The kernel's flag over every env: False where some chunk's oscillator entry is not certain.
+    """
+    E, N = pos.shape[0], pos.shape[1]
+    bounds = threads.bounds(E, N) if E * N >= 2 * threads.MIN_ROBOTS else None
+    if bounds is None or len(bounds) < 2:
+        return call(pack, pos, theta, covered, counts, searching, x, out)
+    got = _chunk_packs.get(pack)
+    if got is None or got[0] != bounds:
+        tanh = pack_args[_PER_ENV]
+        packs = [obs_pack(*pack_args[:_PER_ENV], tanh[lo:hi], *pack_args[_PER_ENV + 1:]) for lo, hi in bounds]
+        got = _chunk_packs[pack] = (bounds, packs)
+    calls = [(p, pos[lo:hi], theta[lo:hi], covered[lo:hi], counts[lo:hi], searching[lo:hi], x[lo:hi], out[lo:hi])
+             for p, (lo, hi) in zip(got[1], bounds)]
+    if hasattr(call, "__func__"):  # a kernel not bound yet (its first call compiles or loads it): in turn, here
+        return all([call(*c) for c in calls])
+    return all(threads.run(call, calls))

@@ -16,26 +16,28 @@ For each robot, one call of ``KERNELS[kind](pack, dt, max_bounces, state, action
 A robot that bounced has its end point checked by the compiled free-space test
 (:mod:`swarmsearch.world.inside`); the rare one that is outside or undecided (within the rounding
 margin of a wall) is left to the caller, who settles it exactly with shapely, applies the safety rule
-and marks it with :func:`cover_bounced`. The kernel is specialised (compiled once, cached on disk) per oscillator kind;
-``-1`` reads the kind per group. Its body (``_<kind>_core``) compiles without numba's reference
-counting: it allocates nothing (its work arrays are the reused :class:`Scratch`) and every array it
-reads outlives the call, while counting the references to the twenty-odd arrays a robot's laws take
-from the model's tuples cost more than the laws.
+and marks it with :func:`cover_bounced`. The kernel is specialised (compiled once, cached on disk) per oscillator
+family of :data:`~swarmsearch.dynamics.oscillators.families.FAMILIES` (``_step_<name>``, generated
+from the table); ``-1`` (``_step_mixed``) reads the family per group. Its body (``_core_<name>``)
+compiles without numba's reference counting: it allocates nothing (its work arrays are the reused
+:class:`Scratch`) and every array it reads outlives the call, while counting the references to the
+twenty-odd arrays a robot's laws take from the model's tuples cost more than the laws.
 """
 
 from __future__ import annotations
 
 import math
+import types
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from ..dynamics.fields import field
-from ..dynamics.kinds import ARNOLD, HAMILTON, LORENZ, NSCROLL, ROSSLER, VANDERPOL
+from ..dynamics.fields import field, law_key, table_key
+from ..dynamics.heading import embed, raw_angle
+from ..dynamics.oscillators.families import FAMILIES
 from ..dynamics.rk import rk4_step4w, rk4_weights, rk_general4
 from ..team.drive import follow
-from ..team.heading import embed, raw_angle
 from ..world.cover import cover_robot, refresh, unchanged
 from ..world.inside import inside_at
 from ..world.mirror import bounce_walls, clear_step, free_length, in_box, take_box
@@ -52,7 +54,7 @@ LANES_MIN = 8
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _raw(kind, p, mode, index, pi, pj, x0, x1, x2, x3):
-    """Raw heading of one oscillator state (the embedding of :mod:`swarmsearch.team.heading`)."""
+    """Raw heading of one oscillator state (the embedding of :mod:`swarmsearch.dynamics.heading`)."""
     if mode == 2:
         d0, d1, d2, d3 = field(kind, p, x0, x1, x2, x3)
         dx = (d0, d1, d2, d3)
@@ -172,21 +174,23 @@ class Scratch(NamedTuple):
     box: np.ndarray
 
 
-def _make_core(klit: int):
+def _make_core(klit: int, name: str = "", key: str = ""):
     """The body of the step for family ``klit`` (``-1``: the family read per group), compiled without
     reference counting.
 
     ``klit`` is a constant of the closure, so that the family's field folds into the unrolled RK4 and
     the run-time branch is pruned before typing. One function per family, not one body inlined into
     each family's function: numba's splicing of the inlined body cost about 10 s of each family's
-    first compile, half of it. Each family's function has a name of its own (``_core_<klit>``), so that
+    first compile, half of it. Each family's function has a name of its own (``_core_<name>``), so that
     it has its own file in numba's disk cache: processes that compile different families at once do
-    not overwrite one another's index.
+    not overwrite one another's index. ``key`` (the fingerprint of the family's laws, or of the whole
+    table for ``-1``) is a closure variable too, which numba hashes into the cache entry's key.
     """
     fixed = klit >= 0
 
     def core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
         """One step of every robot (see the module docstring)."""
+        key  # a closure variable: numba's cache entry is keyed by it
         pw, pg, rb, gr = walls, grid, robots, groups
         pos, theta, sigma, phi, x_in, covered, visits, footprint, anchor, bounces, path_length, counts, maps, hits = state
         use_maps = maps.shape[2] > 0
@@ -300,81 +304,47 @@ def _make_core(klit: int):
                     flags_out[2] += 1
         flags_out[1] = n_bounced
 
-    core.__name__ = core.__qualname__ = f"_core_{klit if klit >= 0 else 'mixed'}"
+    core.__name__ = core.__qualname__ = f"_core_{name or (klit if fixed else 'mixed')}"
     return njit(cache=True, error_model="numpy", _nrt=False)(core)
 
 
-# Each kind's step is its body (``_<kind>_core``, :func:`_make_core`) and a wrapper that takes the arrays
-# out of the pack (a struct needs the reference counting).
-_mixed_core = _make_core(-1)
+def _make_step(name: str, key: str):
+    """The step kernel of family ``name``: its body ``_core_<name>`` (:func:`_make_core`), called with the
+    arrays taken out of the pack (a struct needs the reference counting the body goes without).
+
+    The body is a global of this module, looked up by its own name: the function is this one's code
+    with the global it calls renamed. A closure holding the body would not do: numba keys a closure's
+    disk cache by its contents, and a compiled function pickles differently in every process (the
+    cache would never hit)."""
+
+    def step(pk, dt, max_bounces, state, act, out, dst):
+        key  # a closure variable: numba's cache entry is keyed by it
+        _CORE(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
+              pk.drive, dst)
+
+    names = tuple(f"_core_{name}" if n == "_CORE" else n for n in step.__code__.co_names)
+    step = types.FunctionType(step.__code__.replace(co_names=names), globals(), f"_step_{name}", None,
+                              step.__closure__)
+    step.__qualname__ = f"_step_{name}"
+    return njit(cache=True, error_model="numpy", nogil=True)(step)
 
 
-@njit(cache=True, error_model="numpy")
-def _step_mixed(pk, dt, max_bounces, state, act, out, dst):
-    _mixed_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
-                 pk.drive, dst)
+def _generate(klit: int, name: str, key: str) -> None:
+    """The body and the step of one family, kept under their names in this module (``_core_<name>``,
+    ``_step_<name>``: a kernel pickles by its import path, :class:`swarmsearch.compiled.BoundKernel`)."""
+    globals()[f"_core_{name}"] = _make_core(klit, name, key)
+    KERNELS[klit] = globals()[f"_step_{name}"] = _make_step(name, key)
 
 
-_lorenz_core = _make_core(LORENZ)
-
-
-@njit(cache=True, error_model="numpy")
-def _step_lorenz(pk, dt, max_bounces, state, act, out, dst):
-    _lorenz_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
-                 pk.drive, dst)
-
-
-_arnold_core = _make_core(ARNOLD)
-
-
-@njit(cache=True, error_model="numpy")
-def _step_arnold(pk, dt, max_bounces, state, act, out, dst):
-    _arnold_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
-                 pk.drive, dst)
-
-
-_rossler_core = _make_core(ROSSLER)
-
-
-@njit(cache=True, error_model="numpy")
-def _step_rossler(pk, dt, max_bounces, state, act, out, dst):
-    _rossler_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
-                 pk.drive, dst)
-
-
-_nscroll_core = _make_core(NSCROLL)
-
-
-@njit(cache=True, error_model="numpy")
-def _step_nscroll(pk, dt, max_bounces, state, act, out, dst):
-    _nscroll_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
-                 pk.drive, dst)
-
-
-_hamilton_core = _make_core(HAMILTON)
-
-
-@njit(cache=True, error_model="numpy")
-def _step_hamilton(pk, dt, max_bounces, state, act, out, dst):
-    _hamilton_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
-                 pk.drive, dst)
-
-
-_vanderpol_core = _make_core(VANDERPOL)
-
-
-@njit(cache=True, error_model="numpy")
-def _step_vanderpol(pk, dt, max_bounces, state, act, out, dst):
-    _vanderpol_core(pk.walls, pk.free, pk.grid, pk.robots, pk.groups, dt, max_bounces, state, act, out, pk.scratch,
-                 pk.drive, dst)
-
-
-#: The step kernel compiled for each oscillator kind (``-1``: any mix, read per group), called as
+#: The step kernel compiled for each oscillator family (``-1``: any mix, read per group), called as
 #: ``KERNELS[model.kind](pack, dt, max_bounces, state, actions, out, drive_state)``, ``pack`` the
 #: :class:`~swarmsearch.sim.pack.StepPack` of the model's walls, free space, grid, robot and group
-#: tables, drive limits and the scratch arrays.
-KERNELS = {-1: _step_mixed, LORENZ: _step_lorenz, ARNOLD: _step_arnold, ROSSLER: _step_rossler,
-           NSCROLL: _step_nscroll, HAMILTON: _step_hamilton, VANDERPOL: _step_vanderpol}
+#: tables, drive limits and the scratch arrays. Generated from the family table.
+KERNELS: dict = {}
+_generate(-1, "mixed", table_key())
+for _fam in FAMILIES:
+    _generate(_fam.code, _fam.name, law_key(_fam))
+del _fam
 
 
 @njit(cache=True, error_model="numpy")

@@ -24,7 +24,7 @@ from ..world.mirror import PackedWalls
 from ..dynamics.oscillators.base import pack
 from ..dynamics.rk import is_classical_rk4
 from ..errors import OscillatorError
-from ..team.heading import MODE_CODES
+from ..dynamics.heading import MODE_CODES
 from .kernels import STATE_DIM
 
 __all__ = ["GroupTable", "Model", "RobotTable", "build_model", "compiled_kind"]

@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import IntegrationError
 from ..team.comms import spread
-from ..team.heading import embed
+from ..dynamics.heading import embed
 from ..team.steering import coverage_bias_turn
 from .contacts import ContactSolver
 from .coupling import advance_network, coupling_term

@@ -32,7 +32,7 @@ from ..dynamics import oscillators as osc
 from ..errors import ScenarioError
 from ..schema.spec import RobotGroupSpec
 from . import planner_kernels as pk
-from .heading import HeadingMap
+from ..dynamics.heading import HeadingMap
 
 __all__ = ["Controller", "OscillatorController", "RandomWalk", "Billiard", "Levy", "Lawnmower",
            "lawnmower_rows", "make_controller", "planner_names"]

@@ -3,7 +3,7 @@ maps (for tests only).
 
 Array by array, in the order of the original vectorised code; the compiled per-robot laws of
 :mod:`swarmsearch.team.planner_kernels`, :mod:`swarmsearch.team.steering_kernels` and
-:mod:`swarmsearch.team.heading` are tested against these with the same seeds.
+:mod:`swarmsearch.dynamics.heading` are tested against these with the same seeds.
 """
 
 from __future__ import annotations

@@ -2,19 +2,32 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
-from ..kinds import KINDS
-from .base import System, compiled_deriv, compiled_jacobian
+from .base import CompiledSystem
 
-__all__ = ["Arnold"]
+__all__ = ["Arnold", "field", "jacobian"]
+
+
+def field(p, y0, y1, y2, y3):
+    """The ABC flow at one state, ``p = (A, B, C)``."""
+    return (p[0] * math.sin(y2) + p[2] * math.cos(y1), p[1] * math.sin(y0) + p[0] * math.cos(y2),
+            p[2] * math.sin(y1) + p[1] * math.cos(y0), 0.0)
+
+
+def jacobian(p, y0, y1, y2, y3, J):
+    """The ABC flow's Jacobian at one state into ``J[:3, :3]`` (zero diagonal: divergence-free)."""
+    J[0, 0], J[0, 1], J[0, 2] = 0.0, -p[2] * math.sin(y1), p[0] * math.cos(y2)
+    J[1, 0], J[1, 1], J[1, 2] = p[1] * math.cos(y0), 0.0, -p[0] * math.sin(y2)
+    J[2, 0], J[2, 1], J[2, 2] = -p[1] * math.sin(y0), p[2] * math.cos(y1), 0.0
 
 
 @dataclass(frozen=True)
-class Arnold(System):
+class Arnold(CompiledSystem):
     """Arnold-Beltrami-Childress flow, a divergence-free (volume-preserving) field.
 
     .. math::
@@ -42,23 +55,6 @@ class Arnold(System):
     C: float = 0.25
 
     @property
-    def dim(self) -> int:
-        """3."""
-        return 3
-
-    @property
     def initial(self) -> np.ndarray:
         """Nakamura's start (4, 3.5, 0)."""
         return np.array([4.0, 3.5, 0.0])
-
-    def deriv(self, x: np.ndarray) -> np.ndarray:
-        """Vector field, ``(..., 3) -> (..., 3)`` (the compiled field of :func:`swarmsearch.dynamics.fields.arnold`)."""
-        return compiled_deriv(self, x)
-
-    def pack(self) -> tuple[int, np.ndarray]:
-        """``(KINDS["arnold"], (A, B, C))``, see :meth:`System.pack`."""
-        return KINDS["arnold"], np.array([self.A, self.B, self.C], dtype=float)
-
-    def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian, ``(..., 3) -> (..., 3, 3)`` (zero diagonal: divergence-free; compiled, :mod:`swarmsearch.dynamics.jacobians`)."""
-        return compiled_jacobian(self, x)

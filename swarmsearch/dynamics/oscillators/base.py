@@ -18,7 +18,8 @@ import numpy as np
 
 from ...errors import OscillatorError
 
-__all__ = ["System", "as_float", "as_int", "as_float_tuple", "pack", "compiled_deriv", "compiled_jacobian"]
+__all__ = ["System", "CompiledSystem", "as_float", "as_int", "as_float_tuple", "pack", "compiled_deriv",
+           "compiled_jacobian"]
 
 
 def as_float(system: str, key: str, value: Any) -> float:
@@ -203,6 +204,47 @@ class System:
         return x
 
 
+class CompiledSystem(System):
+    """A system of a compiled family (:data:`swarmsearch.dynamics.oscillators.families.FAMILIES`): its
+    field and Jacobian are the family's compiled laws, its dimension the family's.
+
+    A subclass is a frozen dataclass whose fields are its parameters; its parameter row is the
+    parameters in declaration order (override :meth:`row` for another layout).
+    """
+
+    @property
+    def dim(self) -> int:
+        """The family's state dimension."""
+        return _family(self).dim
+
+    def row(self) -> np.ndarray:
+        """The flat parameter row of the compiled laws ``(P,)`` float64 (a fresh array): the parameters
+        in declaration order."""
+        return np.array([getattr(self, f.name) for f in dataclasses.fields(self)], dtype=float)
+
+    def deriv(self, x: np.ndarray) -> np.ndarray:
+        """Vector field, ``(..., dim) -> (..., dim)`` (the family's compiled field, :func:`compiled_deriv`)."""
+        return compiled_deriv(self, x)
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        """Jacobian, ``(..., dim) -> (..., dim, dim)`` (the family's compiled Jacobian, :func:`compiled_jacobian`)."""
+        return compiled_jacobian(self, x)
+
+    def pack(self) -> tuple[int, np.ndarray]:
+        """``(family code, row())``, see :meth:`System.pack`."""
+        return _family(self).code, self.row()
+
+
+def _family(system: System):
+    """The family entry of a system (its class's, looked up in the table)."""
+    from .families import family_of
+
+    fam = family_of(type(system))
+    if fam is None:
+        raise OscillatorError(f"{system.name}: {type(system).__name__} is in no compiled family")
+    return fam
+
+
 def pack(system: System) -> tuple[int, np.ndarray]:
     """The compiled form ``(kind, params (P,))`` of a system's vector field.
 
@@ -216,8 +258,12 @@ def pack(system: System) -> tuple[int, np.ndarray]:
         OscillatorError: no compiled field, or a subclass that replaces the ``deriv`` of the class
             that defines the packing (its own equations are then not the packed ones).
     """
+    from .families import family_of
+
     cls = type(system)
-    owner = next((c for c in cls.__mro__ if "pack" in vars(c)), System)
+    fam = family_of(cls)
+    owner = next((c for c in cls.__mro__ if "pack" in vars(c) and c is not CompiledSystem
+                  or fam is not None and c in fam.systems), System)
     if owner is not System and cls.deriv is not owner.deriv:
         raise OscillatorError(f"{system.name}: {cls.__name__} replaces the deriv of {owner.__name__}; "
                               f"it has no compiled vector field")

@@ -7,14 +7,26 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..kinds import KINDS
-from .base import System, compiled_deriv, compiled_jacobian
+from .base import CompiledSystem
 
-__all__ = ["HenonHeiles"]
+__all__ = ["HenonHeiles", "field", "jacobian"]
+
+
+def field(p, y0, y1, y2, y3):
+    """Hénon-Heiles at one state ``(x, y, px, py)``, ``p = (lam,)``."""
+    return y2, y3, -y0 - 2.0 * p[0] * y0 * y1, -y1 - p[0] * (y0 * y0 - y1 * y1)
+
+
+def jacobian(p, y0, y1, y2, y3, J):
+    """Hénon-Heiles' Jacobian at one state into ``J[:4, :4]``."""
+    J[0, 0], J[0, 1], J[0, 2], J[0, 3] = 0.0, 0.0, 1.0, 0.0
+    J[1, 0], J[1, 1], J[1, 2], J[1, 3] = 0.0, 0.0, 0.0, 1.0
+    J[2, 0], J[2, 1], J[2, 2], J[2, 3] = -1.0 - 2.0 * p[0] * y1, -2.0 * p[0] * y0, 0.0, 0.0
+    J[3, 0], J[3, 1], J[3, 2], J[3, 3] = -2.0 * p[0] * y0, -1.0 + 2.0 * p[0] * y1, 0.0, 0.0
 
 
 @dataclass(frozen=True)
-class HenonHeiles(System):
+class HenonHeiles(CompiledSystem):
     """Hénon-Heiles Hamiltonian, state ordered ``(x, y, px, py)``.
 
     .. math::
@@ -50,11 +62,6 @@ class HenonHeiles(System):
     lam: float = 1.0
 
     @property
-    def dim(self) -> int:
-        """4."""
-        return 4
-
-    @property
     def initial(self) -> np.ndarray:
         """``(0, -0.1, px, 0)`` with ``px > 0`` set so that the energy is 0.14 (``lam = 1``).
 
@@ -77,15 +84,3 @@ class HenonHeiles(System):
         x = np.asarray(x, dtype=float)
         q1, q2, p1, p2 = x[..., 0], x[..., 1], x[..., 2], x[..., 3]
         return 0.5 * (p1 * p1 + p2 * p2) + 0.5 * (q1 * q1 + q2 * q2) + self.lam * (q1 * q1 * q2 - q2**3 / 3.0)
-
-    def deriv(self, x: np.ndarray) -> np.ndarray:
-        """Vector field, ``(..., 4) -> (..., 4)`` (the compiled field of :func:`swarmsearch.dynamics.fields.henon_heiles`)."""
-        return compiled_deriv(self, x)
-
-    def pack(self) -> tuple[int, np.ndarray]:
-        """``(KINDS["hamilton"], (lam,))``, see :meth:`System.pack`."""
-        return KINDS["hamilton"], np.array([self.lam], dtype=float)
-
-    def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian, ``(..., 4) -> (..., 4, 4)`` (compiled, :mod:`swarmsearch.dynamics.jacobians`)."""
-        return compiled_jacobian(self, x)

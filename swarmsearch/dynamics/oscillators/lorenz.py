@@ -7,14 +7,25 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..kinds import KINDS
-from .base import System, compiled_deriv, compiled_jacobian
+from .base import CompiledSystem
 
-__all__ = ["Lorenz"]
+__all__ = ["Lorenz", "field", "jacobian"]
+
+
+def field(p, y0, y1, y2, y3):
+    """Lorenz's field at one state, ``p = (sigma, rho, beta)``: ``(sigma (y - x), x (rho - z) - y, x y - beta z, 0)``."""
+    return p[0] * (y1 - y0), y0 * (p[1] - y2) - y1, y0 * y1 - p[2] * y2, 0.0
+
+
+def jacobian(p, y0, y1, y2, y3, J):
+    """Lorenz's Jacobian at one state into ``J[:3, :3]``."""
+    J[0, 0], J[0, 1], J[0, 2] = -p[0], p[0], 0.0
+    J[1, 0], J[1, 1], J[1, 2] = p[1] - y2, -1.0, -y0
+    J[2, 0], J[2, 1], J[2, 2] = y1, y0, -p[2]
 
 
 @dataclass(frozen=True)
-class Lorenz(System):
+class Lorenz(CompiledSystem):
     """Lorenz convection model.
 
     .. math::
@@ -37,23 +48,6 @@ class Lorenz(System):
     beta: float = 8.0 / 3.0
 
     @property
-    def dim(self) -> int:
-        """3."""
-        return 3
-
-    @property
     def initial(self) -> np.ndarray:
         """The paper's start (0.10, 0.265, 0.27)."""
         return np.array([0.10, 0.265, 0.27])
-
-    def deriv(self, x: np.ndarray) -> np.ndarray:
-        """Vector field, ``(..., 3) -> (..., 3)`` (the compiled field of :func:`swarmsearch.dynamics.fields.lorenz`)."""
-        return compiled_deriv(self, x)
-
-    def pack(self) -> tuple[int, np.ndarray]:
-        """``(KINDS["lorenz"], (sigma, rho, beta))``, see :meth:`System.pack`."""
-        return KINDS["lorenz"], np.array([self.sigma, self.rho, self.beta], dtype=float)
-
-    def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian, ``(..., 3) -> (..., 3, 3)`` (compiled, :mod:`swarmsearch.dynamics.jacobians`)."""
-        return compiled_jacobian(self, x)

@@ -6,18 +6,14 @@ import dataclasses
 from typing import Any
 
 from ...errors import OscillatorError, did_you_mean
-from .arnold import Arnold
 from .base import System
 from .coupled import Hyperchaos
-from .hamilton import HenonHeiles
-from .lorenz import Lorenz
-from .rossler import Rossler
-from .scroll import Chua, NScroll
-from .vanderpol import VanDerPol
+from .families import FAMILIES
 
 __all__ = ["names", "make", "register", "unregister", "get_class"]
 
-_BUILTIN: tuple[type[System], ...] = (Lorenz, Arnold, Chua, NScroll, HenonHeiles, Rossler, VanDerPol, Hyperchaos)
+#: The systems of the compiled families, then the coupled network.
+_BUILTIN: tuple[type[System], ...] = (*(cls for fam in FAMILIES for cls in fam.systems), Hyperchaos)
 _REGISTRY: dict[str, type[System]] = {cls.name: cls for cls in _BUILTIN}
 
 

@@ -7,14 +7,25 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..kinds import KINDS
-from .base import System, compiled_deriv, compiled_jacobian
+from .base import CompiledSystem
 
-__all__ = ["Rossler"]
+__all__ = ["Rossler", "field", "jacobian"]
+
+
+def field(p, y0, y1, y2, y3):
+    """Rössler's field at one state, ``p = (a, b, c)``: ``(-y - z, x + a y, b + z (x - c), 0)``."""
+    return -y1 - y2, y0 + p[0] * y1, p[1] + y2 * (y0 - p[2]), 0.0
+
+
+def jacobian(p, y0, y1, y2, y3, J):
+    """Rössler's Jacobian at one state into ``J[:3, :3]``."""
+    J[0, 0], J[0, 1], J[0, 2] = 0.0, -1.0, -1.0
+    J[1, 0], J[1, 1], J[1, 2] = 1.0, p[0], 0.0
+    J[2, 0], J[2, 1], J[2, 2] = y2, 0.0, y0 - p[2]
 
 
 @dataclass(frozen=True)
-class Rossler(System):
+class Rossler(CompiledSystem):
     """Rössler's single-scroll attractor.
 
     .. math::
@@ -34,23 +45,6 @@ class Rossler(System):
     c: float = 5.7
 
     @property
-    def dim(self) -> int:
-        """3."""
-        return 3
-
-    @property
     def initial(self) -> np.ndarray:
         """(1, 1, 0), which reaches the attractor after a short transient."""
         return np.array([1.0, 1.0, 0.0])
-
-    def deriv(self, x: np.ndarray) -> np.ndarray:
-        """Vector field, ``(..., 3) -> (..., 3)`` (the compiled field of :func:`swarmsearch.dynamics.fields.rossler`)."""
-        return compiled_deriv(self, x)
-
-    def pack(self) -> tuple[int, np.ndarray]:
-        """``(KINDS["rossler"], (a, b, c))``, see :meth:`System.pack`."""
-        return KINDS["rossler"], np.array([self.a, self.b, self.c], dtype=float)
-
-    def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian, ``(..., 3) -> (..., 3, 3)`` (compiled, :mod:`swarmsearch.dynamics.jacobians`)."""
-        return compiled_jacobian(self, x)

@@ -8,10 +8,10 @@ from typing import ClassVar
 import numpy as np
 
 from ...errors import OscillatorError
-from ..kinds import KINDS
-from .base import System, as_float_tuple, as_int, compiled_deriv, compiled_jacobian
+from .base import CompiledSystem, as_float_tuple, as_int
 
-__all__ = ["NScroll", "Chua", "scroll_h", "scroll_h_sum", "scroll_dh", "scroll_row", "default_breakpoints"]
+__all__ = ["NScroll", "Chua", "scroll_h", "scroll_h_sum", "scroll_dh", "scroll_row", "default_breakpoints",
+           "scroll_segment", "scroll_h1", "field", "jacobian"]
 
 #: Suykens & Vandewalle's slopes ``m_0..m_{2n-1}`` and breakpoints ``c_1..c_{2n-1}``.
 _DEFAULTS: dict[int, tuple[tuple[float, ...], tuple[float, ...]]] = {
@@ -19,6 +19,50 @@ _DEFAULTS: dict[int, tuple[tuple[float, ...], tuple[float, ...]]] = {
     2: ((-1 / 7, 2 / 7, -4 / 7, 2 / 7), (1.0, 2.15, 4.0)),
     3: ((-1 / 7, 2 / 7, -4 / 7, 2 / 7, -4 / 7, 2 / 7), (1.0, 2.15, 3.6, 6.2, 9.0)),
 }
+
+
+def scroll_segment(p, a):
+    """The segment ``k`` of the n-double scroll row ``p`` that holds ``a = |x|``: ``c_k <= a < c_{k+1}``
+    (``c_0 = 0``; at a breakpoint, the outer segment). Its slope is ``p[3 + k]``."""
+    n_seg = int(p[2])
+    k = 0
+    while k < n_seg - 1 and p[3 + n_seg + k] <= a:
+        k += 1
+    return k
+
+
+def scroll_h1(p, x):
+    """The piecewise-linear characteristic ``h(x)`` of the n-double scroll row ``p`` at one point.
+
+    ``h`` is odd with slope ``m_k`` on ``c_k <= |x| < c_{k+1}`` (``c_0 = 0``):
+    ``h(x) = sign(x) (h(C_k) + m_k (|x| - C_k))`` with ``C_k`` the start of the segment of ``|x|``
+    (equal to Suykens' sum ``m_{2n-1} x + 1/2 sum_i (m_{i-1} - m_i)(|x + c_i| - |x - c_i|)``).
+
+    Args:
+        p: the row ``alpha, beta, S, m (S), c (S - 1), starts (S), h(starts) (S)``.
+        x: the argument.
+
+    Returns:
+        ``h(x)``.
+    """
+    n_seg = int(p[2])
+    a = abs(x)
+    k = scroll_segment(p, a)
+    sgn = 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
+    return sgn * (p[3 + 3 * n_seg - 1 + k] + p[3 + k] * (a - p[3 + 2 * n_seg - 1 + k]))
+
+
+def field(p, y0, y1, y2, y3):
+    """The n-double scroll (Chua for n = 1) at one state: ``(alpha (y - h(x)), x - y + z, -beta y, 0)``."""
+    return p[0] * (y1 - scroll_h1(p, y0)), y0 - y1 + y2, -p[1] * y1, 0.0
+
+
+def jacobian(p, y0, y1, y2, y3, J):
+    """The n-double scroll's Jacobian at one state into ``J[:3, :3]``; ``h'`` is the slope of the segment
+    of ``|x|``, the outer one at a breakpoint."""
+    J[0, 0], J[0, 1], J[0, 2] = -p[0] * p[3 + scroll_segment(p, abs(y0))], p[0], 0.0
+    J[1, 0], J[1, 1], J[1, 2] = 1.0, -1.0, 1.0
+    J[2, 0], J[2, 1], J[2, 2] = 0.0, -p[1], 0.0
 
 
 def default_breakpoints(n: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -70,7 +114,7 @@ def scroll_h(x: np.ndarray, m: np.ndarray, c: np.ndarray, knots: tuple | None = 
 
     ``h(x) = m_{2n-1} x + 1/2 sum_{i=1}^{2n-1} (m_{i-1} - m_i)(|x + c_i| - |x - c_i|)``:
     odd, with slope ``m_k`` on ``c_k <= |x| < c_{k+1}`` (``c_0 = 0``). Evaluated segment
-    by segment by the compiled :func:`swarmsearch.dynamics.fields.scroll_h1`, which equals the sum form.
+    by segment by the compiled :func:`scroll_h1`, which equals the sum form.
 
     Args:
         x: shape ``(...)``.
@@ -110,7 +154,7 @@ def scroll_dh(x: np.ndarray, m: np.ndarray, c: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class NScroll(System):
+class NScroll(CompiledSystem):
     """Suykens' n-double scroll (a generalised Chua circuit).
 
     .. math::
@@ -158,11 +202,6 @@ class NScroll(System):
         object.__setattr__(self, "_h_knots", _knots(self._m, self._c))
 
     @property
-    def dim(self) -> int:
-        """3."""
-        return 3
-
-    @property
     def initial(self) -> np.ndarray:
         """The paper's start (0.1, -0.1, 0.1)."""
         return np.array([0.1, -0.1, 0.1])
@@ -171,17 +210,9 @@ class NScroll(System):
         """The characteristic ``h(x)``, elementwise."""
         return scroll_h(x, self._m, self._c, self._h_knots)
 
-    def deriv(self, x: np.ndarray) -> np.ndarray:
-        """Vector field, ``(..., 3) -> (..., 3)`` (the compiled field of :func:`swarmsearch.dynamics.fields.nscroll`)."""
-        return compiled_deriv(self, x)
-
-    def pack(self) -> tuple[int, np.ndarray]:
-        """``(KINDS["nscroll"], row)`` with the row of :func:`scroll_row`, see :meth:`System.pack`."""
-        return KINDS["nscroll"], scroll_row(self.alpha, self.beta, self._m, self._c, self._h_knots)
-
-    def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian, ``(..., 3) -> (..., 3, 3)`` (``h'`` is the outer slope at a breakpoint; compiled, :mod:`swarmsearch.dynamics.jacobians`)."""
-        return compiled_jacobian(self, x)
+    def row(self) -> np.ndarray:
+        """The row of :func:`scroll_row` (see :data:`~swarmsearch.dynamics.oscillators.families.FAMILIES`)."""
+        return scroll_row(self.alpha, self.beta, self._m, self._c, self._h_knots)
 
 
 @dataclass(frozen=True)

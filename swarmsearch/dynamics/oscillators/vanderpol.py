@@ -7,14 +7,24 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..kinds import KINDS
-from .base import System, compiled_deriv, compiled_jacobian
+from .base import CompiledSystem
 
-__all__ = ["VanDerPol"]
+__all__ = ["VanDerPol", "field", "jacobian"]
+
+
+def field(p, y0, y1, y2, y3):
+    """Van der Pol at one state, ``p = (mu,)``: ``(y, mu (1 - x^2) y - x, 0, 0)``."""
+    return y1, p[0] * (1.0 - y0 * y0) * y1 - y0, 0.0, 0.0
+
+
+def jacobian(p, y0, y1, y2, y3, J):
+    """Van der Pol's Jacobian at one state into ``J[:2, :2]``."""
+    J[0, 0], J[0, 1] = 0.0, 1.0
+    J[1, 0], J[1, 1] = -2.0 * p[0] * y0 * y1 - 1.0, p[0] * (1.0 - y0 * y0)
 
 
 @dataclass(frozen=True)
-class VanDerPol(System):
+class VanDerPol(CompiledSystem):
     """Van der Pol oscillator in its standard (Liénard-free) form.
 
     .. math::
@@ -36,23 +46,6 @@ class VanDerPol(System):
     mu: float = 1.0
 
     @property
-    def dim(self) -> int:
-        """2."""
-        return 2
-
-    @property
     def initial(self) -> np.ndarray:
         """(0.1, 0)."""
         return np.array([0.1, 0.0])
-
-    def deriv(self, x: np.ndarray) -> np.ndarray:
-        """Vector field, ``(..., 2) -> (..., 2)`` (the compiled field of :func:`swarmsearch.dynamics.fields.vanderpol`)."""
-        return compiled_deriv(self, x)
-
-    def pack(self) -> tuple[int, np.ndarray]:
-        """``(KINDS["vanderpol"], (mu,))``, see :meth:`System.pack`."""
-        return KINDS["vanderpol"], np.array([self.mu], dtype=float)
-
-    def jacobian(self, x: np.ndarray) -> np.ndarray:
-        """Jacobian, ``(..., 2) -> (..., 2, 2)`` (compiled, :mod:`swarmsearch.dynamics.jacobians`)."""
-        return compiled_jacobian(self, x)

@@ -9,9 +9,10 @@ state and ``(sigma, phi)`` is the robot's mirror parity, changed only by walls (
 * ``velocity``: ``raw = atan2(dx[j], dx[i])``, the direction of motion of the oscillator in that
   plane (the paper's "chaotic trajectory in any plane").
 
-Both laws are compiled per robot — :func:`raw_angle` (mode by code, :data:`MODE_CODES`) and
-:func:`embed` — for other compiled code to call; :meth:`HeadingMap.raw` runs :func:`raw_angle` over
-a batch (in state mode it returns the component itself, a view).
+Both laws are compiled per robot for other compiled code to call: :func:`raw_angle` (mode by code,
+:data:`MODE_CODES`) and :func:`embed`, which is also plain numpy over arrays of any broadcastable
+shapes (the same operations, so the same bits, with nothing to compile); :meth:`HeadingMap.raw` runs
+:func:`raw_angle` over a batch (in state mode it returns the component itself, a view).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
+from numba.extending import register_jitable
 
 from ..errors import ScenarioError
 
@@ -51,9 +53,10 @@ def raw_angle(mode: int, xk: float, xi: float, xj: float, dxi: float, dxj: float
     return math.atan2(dxj, dxi)
 
 
-@njit(cache=True, error_model="numpy")
-def embed(sigma: float, gain: float, raw: float, phi: float) -> float:
-    """The heading ``theta = sigma * gain * raw + phi`` [rad] of a robot with mirror parity ``(sigma, phi)``."""
+@register_jitable(error_model="numpy")
+def embed(sigma, gain, raw, phi):
+    """The heading ``theta = sigma * gain * raw + phi`` [rad] of a robot with mirror parity ``(sigma, phi)``:
+    floats in compiled code, floats or broadcastable arrays (e.g. ``(E, N)``, ``(N,)``) from Python."""
     return sigma * gain * raw + phi
 
 
