@@ -45,6 +45,7 @@ nav:
       - "Learning: RL clients": learning.md
       - A learned baseline: learned-baseline.md
       - Benchmarks: benchmarks.md
+      - Bench report page: bench-report.md
       - Running on a cluster: cluster.md
       - Chaotic search tuning: search-tuning.md
       - Performance: performance.md

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import SwarmsearchError, error_line, printable, slug
-from .files import replacing, write_text
+from .files import replacing
 
 __all__ = ["build_parser", "main"]
 
@@ -119,6 +119,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--animate", type=_suffixed((".gif",), "--animate"), default=None, metavar="GIF")
     r.add_argument("--html", type=_suffixed((".html", ".htm"), "--html"), default=None, metavar="HTML",
                    help="replay page: one self-contained HTML file (docs/replay.md)")
+    r.add_argument("--rerun", type=_suffixed((".rrd",), "--rerun"), default=None, metavar="RRD",
+                   help="Rerun recording of the run (env 0), for the Rerun viewer; needs the rerun extra "
+                        "(docs/replay.md)")
     r.add_argument("--record-every", type=_positive_int, default=None, metavar="K",
                    help="record every K steps (default: at most ~4000 samples)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -238,8 +241,8 @@ def cmd_run(args) -> int:
     from . import __version__
     from .config.budget import check_run
     from .config.scenario import load_scenario
+    from .sim.run_folder import write_run_folder
     from .sim.simulator import Simulator
-    from .sim.summary import run_summary
 
     _need_extras(args)  # before anything runs: not a traceback after the whole simulation
     overrides = {} if args.duration is None else {"sim__duration": args.duration}
@@ -249,7 +252,8 @@ def cmd_run(args) -> int:
     every = args.record_every or max(1, steps // 4000)
     check_run(scenario, args.envs, steps // every + 2)  # before anything is built: --envs x the recording
     _folder("--out", out)
-    for flag, path in (("--plot", args.plot), ("--animate", args.animate), ("--html", args.html)):
+    for flag, path in (("--plot", args.plot), ("--animate", args.animate), ("--html", args.html),
+                       ("--rerun", args.rerun)):
         if path is not None:
             _folder(flag, path.parent)
     from .compiled import step_cache_is_cold
@@ -262,18 +266,9 @@ def cmd_run(args) -> int:
     t0 = time.perf_counter()
     traj = sim.run(steps, record_every=every, progress=not args.quiet and sys.stderr.isatty())
     wall = time.perf_counter() - t0
-    g = sim.grid
     # every file through a temporary file and os.replace: a full disk leaves no truncated file
-    with replacing(out / "trajectory.npz") as tmp:
-        np.savez_compressed(tmp, t=traj.t, positions=traj.positions, headings=traj.headings,
-                            coverage=traj.coverage, found=traj.found, target_positions=traj.target_positions,
-                            covered=sim.covered.reshape(sim.n_envs, g.ny, g.nx),
-                            free=g.free_mask.reshape(g.ny, g.nx), origin=g.origin, cell_size=g.cell_size,
-                            # for the replay page (swarmsearch.replay): who knew what, and the scenario it drew
-                            **({} if traj.known is None else {"known": traj.known}),
-                            scenario=np.array(json.dumps(scenario.to_dict())))
-    summary = run_summary(sim, seed=args.seed, record_every=every, wall_time=wall, version=__version__)
-    write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    summary = write_run_folder(out, sim, traj, seed=args.seed, record_every=every, wall_time=wall,
+                               version=__version__)
     if args.plot:
         from .environment.render import plot_run
 
@@ -292,14 +287,27 @@ def cmd_run(args) -> int:
         from .replay import write_page
 
         written.append(write_page(out, args.html))
+    if args.rerun:
+        from .rerun_log import write_recording
+
+        written.append(write_recording(out, args.rerun))
     _print_report(sim, summary, written)
     return 0
 
 
 def _need_extras(args) -> None:
     """Fail naming the flag when ``--plot`` or ``--animate`` is given and the ``plot`` extra
-    (matplotlib, and pillow for a GIF) cannot be imported."""
+    (matplotlib, and pillow for a GIF) cannot be imported, or ``--rerun`` and the ``rerun`` extra
+    (rerun-sdk)."""
     import importlib
+
+    if getattr(args, "rerun", None) is not None:
+        from .rerun_log import rerun_missing
+
+        why = rerun_missing()
+        if why is not None:
+            raise UsageError(f"--rerun: needs rerun-sdk, which cannot be imported ({why}); "
+                             f"pip install \"swarmsearch[rerun]\"")
 
     for flag, given, modules in (("--plot", args.plot, ("matplotlib",)),
                                  ("--animate", args.animate, ("matplotlib", "PIL"))):

@@ -39,7 +39,8 @@ import numpy as np
 
 from .errors import SwarmsearchError
 
-__all__ = ["MAX_ENVS", "MAX_VALUES", "page_data", "render_page", "write_page"]
+__all__ = ["MAX_ENVS", "MAX_VALUES", "load_run", "page_data", "render_page", "run_events", "run_scenario",
+           "write_page"]
 
 #: Numbers of per-sample data (positions, headings, moving targets, coverage) a page holds at most:
 #: about 7 bytes each as JSON, so a page stays under ~10 MB whatever the run's length.
@@ -52,7 +53,8 @@ class ReplayError(SwarmsearchError):
     """A run folder that cannot be replayed."""
 
 
-def _load_run(run_dir: Path):
+def load_run(run_dir: Path) -> tuple[dict, dict]:
+    """``(summary, trajectory arrays)`` of a run folder, checked: a :class:`ReplayError` names the file."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise ReplayError(f"{run_dir}: not a run folder (expected the --out folder of swarmsearch run)")
@@ -81,7 +83,7 @@ def _load_run(run_dir: Path):
     return summary, traj
 
 
-def _scenario(summary: dict, traj: dict):
+def run_scenario(summary: dict, traj: dict):
     """The run's scenario: the copy in the trajectory, else reloaded from where summary.json says."""
     from .config.scenario import load_scenario, load_scenario_dict
 
@@ -135,7 +137,7 @@ def _cover_times(traj: dict, env: int, idx: np.ndarray, radius: np.ndarray) -> l
     return np.stack([cells, first[cells]], axis=1).tolist() if len(cells) else []
 
 
-def _events(summary: dict, traj: dict, env: int, t: np.ndarray) -> list[dict]:
+def run_events(summary: dict, traj: dict, env: int, t: np.ndarray) -> list[dict]:
     """The env's timeline: ``{"t", "kind", "robot", "target", "text"}`` sorted by time."""
     envs = summary.get("envs") or []
     es = envs[env] if env < len(envs) and isinstance(envs[env], dict) else {}
@@ -181,8 +183,8 @@ def _r(a, digits: int = 2) -> list:
 
 def page_data(run_dir) -> dict:
     """The data the page draws (what :func:`render_page` embeds as JSON)."""
-    summary, traj = _load_run(Path(run_dir))
-    scenario = _scenario(summary, traj)
+    summary, traj = load_run(Path(run_dir))
+    scenario = run_scenario(summary, traj)
     t = np.asarray(traj["t"], dtype=float)
     pos_all = traj["positions"]
     T, E_all, N = pos_all.shape[:3]
@@ -254,7 +256,7 @@ def page_data(run_dir) -> dict:
             "cover": _cover_times(traj, e, idx, radius_arr),
             "found_time": found_time, "known_time": known_time,
             "found_at": {},
-            "events": _events(summary, traj, e, t),
+            "events": run_events(summary, traj, e, t),
             "bounces": es.get("bounces"),
             "patrol": es.get("patrol"), "intruders": es.get("intruders"),
         }

@@ -94,6 +94,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-jobs", type=_pos(int), default=None, metavar="N",
                    help="run at most N of the missing jobs now (finish later with --resume)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--replays", action="store_true",
+                   help="also run the first seed of each scenario, planner and team size again, recorded, and write "
+                        "its replay page under DIR/replays (linked from report.html; not for policy: planners)")
     p.add_argument("--quiet", action="store_true", help="no progress display (a bar on a terminal, else a line every 30 s)")
 
 
@@ -105,7 +108,7 @@ def cmd_bench(args) -> int:
                      duration=args.duration, executor=args.executor, scheduler=args.scheduler,
                      workers=args.workers, retries=args.retries, out=args.out, resume=args.resume,
                      max_jobs=args.max_jobs, job_timeout=args.job_timeout, allow_code=args.allow_code,
-                     plots=not args.no_plots, progress=not args.quiet,
+                     plots=not args.no_plots, progress=not args.quiet, replays=args.replays,
                      argv=sys.argv)
 
 
@@ -124,11 +127,12 @@ def run_bench(targets: list[str], *, planners=None, robots=None, seeds=None, dur
               executor: str = "process", scheduler=None, workers=None, retries: int = DEFAULT_RETRIES,
               out: Path | None = None,
               resume: bool = False, max_jobs: int | None = None, plots: bool = True, progress: bool = False,
-              job_timeout: float | None = None, allow_code: bool = False, argv=None) -> int:
-    """Run a benchmark and write ``results.csv``, ``results.json``, ``report.md`` and figures.
+              job_timeout: float | None = None, allow_code: bool = False, replays: bool = False, argv=None) -> int:
+    """Run a benchmark and write ``results.csv``, ``results.json``, ``report.md``, ``report.html`` and figures.
 
     ``job_timeout``: seconds a job may run (default :data:`~swarmsearch.bench.executors.DEFAULT_POLICY_TIMEOUT`
-    for policies, none for the others); ``allow_code``: let suite files name ``policy:`` planners.
+    for policies, none for the others); ``allow_code``: let suite files name ``policy:`` planners;
+    ``replays``: write a replay page of each configuration's first seed (:mod:`.replays`).
 
     Returns:
         0 when every job is ok, 1 when some job failed or left no row.
@@ -143,13 +147,13 @@ def run_bench(targets: list[str], *, planners=None, robots=None, seeds=None, dur
     try:
         return _run(journal, out, jobs, suites, executor=executor, scheduler=scheduler, workers=workers,
                     retries=retries, max_jobs=max_jobs, plots=plots, progress=progress, argv=argv,
-                    job_timeout=job_timeout)
+                    job_timeout=job_timeout, replays=replays)
     finally:
         journal.close()
 
 
 def _run(journal: Journal, out: Path, jobs: list[Job], suites, *, executor, scheduler, workers, retries, max_jobs,
-         plots: bool, progress: bool, argv, job_timeout=None) -> int:
+         plots: bool, progress: bool, argv, job_timeout=None, replays: bool = False) -> int:
     _check_resumable(jobs, journal.rows, out)
     todo = [j for j in jobs if journal.rows.get(j.key, {}).get("status") != "ok"]
     if max_jobs is not None:
@@ -177,6 +181,10 @@ def _run(journal: Journal, out: Path, jobs: list[Job], suites, *, executor, sche
     rows = [journal.rows[k] for k in wanted if k in journal.rows]
     write_csv(out / "results.csv", rows)
     _write_json(out / "results.json", rows, jobs, suites, executor, retries, argv)
+    if replays:
+        from .replays import write_replays
+
+        write_replays(out, jobs, rows)
     from .report import write_report
 
     write_report(out, rows, jobs, suites, figures=plots)

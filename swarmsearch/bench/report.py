@@ -10,6 +10,9 @@ idleness, the intervals' coefficient of variation and each intruder strategy's d
 
 A suite with body variants (``[[bodies]]``) also gets, per scenario, the planners' coverage, time to
 90 % coverage and find times under every variant side by side (:func:`body_table`).
+
+Beside it, ``report.html`` holds the same cells as one self-contained page with sortable, filterable
+tables and the figures inline (:mod:`.report_html`).
 """
 
 from __future__ import annotations
@@ -22,8 +25,8 @@ import numpy as np
 
 from .store import atomic_write
 
-__all__ = ["summarise", "mean_ci", "write_report", "body_table", "patrol_columns", "TABLE_METRICS", "BODY_METRICS",
-           "PATROL_METRICS"]
+__all__ = ["summarise", "mean_ci", "write_report", "body_table", "patrol_columns", "format_cell", "describe_body",
+           "TABLE_METRICS", "BODY_METRICS", "PATROL_METRICS"]
 
 #: (column, header, format) of the report tables.
 TABLE_METRICS: tuple[tuple[str, str, str], ...] = (
@@ -89,7 +92,8 @@ def summarise(rows: list[dict]) -> dict:
     return out
 
 
-def _cell(stat, fmt: str, always_count: bool = False) -> str:
+def format_cell(stat, fmt: str, always_count: bool = False) -> str:
+    """A table cell: ``mean ± half`` in ``fmt``, ``(k/n)`` where only k of the n runs have a value, ``–`` for none."""
     mean, half, n, total = stat
     if n == 0:
         return "–"
@@ -125,12 +129,12 @@ def body_table(rows: list[dict], scenario: str, bodies: list[str]) -> list[str]:
         for b in bodies:
             rs = groups.get((base, robots, b), [])
             for m, _, f in metrics:
-                cells.append(_cell((*mean_ci([r.get(m) for r in rs]), len(rs)), f) if rs else "–")
+                cells.append(format_cell((*mean_ci([r.get(m) for r in rs]), len(rs)), f) if rs else "–")
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
 
-def _describe(body) -> str:
+def describe_body(body) -> str:
     """A body variant in words: the fields it sets."""
     parts = []
     if body.radius is not None:
@@ -154,7 +158,10 @@ def _describe(body) -> str:
 
 
 def write_report(out: Path, rows: list[dict], jobs, suites, figures: bool = True) -> Path:
-    """Write ``out/report.md`` (and the figures, when matplotlib is there) and return its path."""
+    """Write ``out/report.md``, the figures (when matplotlib is there) and ``out/report.html`` (the same
+    numbers, sortable and filterable, the figures inline and links to the replay pages that
+    :func:`~swarmsearch.bench.replays.find_replays` finds in ``out``: :mod:`.report_html`); return the
+    path of ``report.md``."""
     summary = summarise(rows)
     figs: dict = {}
     if figures:
@@ -184,7 +191,7 @@ def write_report(out: Path, rows: list[dict], jobs, suites, figures: bool = True
         head = ["planner", "robots"] + [h for _, h, _ in TABLE_METRICS] + ["Koopman t90 [s]", "sweep t90 [s]"]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for (planner, robots), st in sorted(by.items(), key=lambda kv: (kv[0][1], kv[0][0])):
-            cells = [planner, str(robots)] + [_cell(st[m], f) for m, _, f in TABLE_METRICS]
+            cells = [planner, str(robots)] + [format_cell(st[m], f) for m, _, f in TABLE_METRICS]
             cells += [f"{st['koopman_t90'][0]:.1f}", f"{st['sweep_t90'][0]:.1f}"]
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
@@ -193,7 +200,7 @@ def write_report(out: Path, rows: list[dict], jobs, suites, figures: bool = True
             head = ["planner", "robots"] + [h for _, h, _ in patrol]
             lines += [f"### {scen}: patrol", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
             for (planner, robots), st in sorted(by.items(), key=lambda kv: (kv[0][1], kv[0][0])):
-                lines.append("| " + " | ".join([planner, str(robots)] + [_cell(st[m], f) if m in st else "–"
+                lines.append("| " + " | ".join([planner, str(robots)] + [format_cell(st[m], f) if m in st else "–"
                                                                          for m, _, f in patrol]) + " |")
             lines.append("")
         if bodies:
@@ -201,7 +208,7 @@ def write_report(out: Path, rows: list[dict], jobs, suites, figures: bool = True
             if table:
                 lines += [f"### {scen}: body variants side by side", "",
                           "Each planner with every body variant of the suite (" +
-                          "; ".join(f"`{b.name}`: {_describe(b)}" for b in variants) + ").", ""] + table + [""]
+                          "; ".join(f"`{b.name}`: {describe_body(b)}" for b in variants) + ").", ""] + table + [""]
         for title, path in figs.get(scen, []):
             lines += [f"![{title}]({path})", ""]
     failed = [r for r in rows if r.get("status") != "ok"]
@@ -223,4 +230,8 @@ def write_report(out: Path, rows: list[dict], jobs, suites, figures: bool = True
         lines.append("")
     path = Path(out) / "report.md"
     atomic_write(path, "\n".join(lines))
+    from .replays import find_replays
+    from .report_html import write_report_html
+
+    write_report_html(out, rows, jobs, suites, summary, figs, find_replays(out, rows))
     return path
