@@ -21,6 +21,18 @@ def _save(fig, path: Path) -> None:
         fig.savefig(tmp, dpi=80)
 
 
+def _finish(fig, title: str, fontsize: int, path: Path) -> str:
+    """Give ``fig`` its title, lay it out, save it to ``path`` and close it; returns the path the report
+    links, ``figures/<name>``."""
+    import matplotlib.pyplot as plt
+
+    fig.suptitle(title, fontsize=fontsize)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+    return f"figures/{path.name}"
+
+
 def _slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
 
@@ -66,12 +78,7 @@ def make_figures(out: Path, rows: list[dict]) -> dict[str, list[tuple[str, str]]
             ax.set_ylim(0, 1.02)
         axes[0][0].set_ylabel("coverage C(t)")
         axes[0][-1].legend(fontsize=7, loc="lower right")
-        fig.suptitle(scen, fontsize=10)
-        fig.tight_layout()
-        path = fig_dir / f"{slug}-coverage.png"
-        _save(fig, path)
-        plt.close(fig)
-        made[scen].append(("coverage curves", f"figures/{path.name}"))
+        made[scen].append(("coverage curves", _finish(fig, scen, 10, fig_dir / f"{slug}-coverage.png")))
 
         metrics = [("t90", "time to 90 % coverage [s]")]
         if any(r.get("n_targets") for r in rs):
@@ -95,12 +102,9 @@ def make_figures(out: Path, rows: list[dict]) -> dict[str, list[tuple[str, str]]
             ax.set_xlabel("robots")
             ax.set_ylabel(label)
         axes[0][0].legend(fontsize=7)
-        fig.suptitle(f"{scen} (missing bar: not reached; dashed Koopman, dotted sweep)", fontsize=9)
-        fig.tight_layout()
-        path = fig_dir / f"{slug}-by-team.png"
-        _save(fig, path)
-        plt.close(fig)
-        made[scen].append(("time to 90 % and targets by planner and team size", f"figures/{path.name}"))
+        made[scen].append(("time to 90 % and targets by planner and team size",
+                           _finish(fig, f"{scen} (missing bar: not reached; dashed Koopman, dotted sweep)", 9,
+                                   fig_dir / f"{slug}-by-team.png")))
 
         heat = [r for r in rs if r.get("visits") is not None and r["robots"] == teams[-1]]
         heat = list({r["planner"]: r for r in sorted(heat, key=lambda r: -r["seed"])}.values())
@@ -117,10 +121,6 @@ def make_figures(out: Path, rows: list[dict]) -> dict[str, list[tuple[str, str]]
                 x0, y0, x1, y1 = r["bounds"]
                 ax.imshow(img, origin="lower", extent=(x0, x1, y0, y1), cmap="viridis")
                 ax.set_title(f"{r['planner']} (seed {r['seed']})", fontsize=8)
-            fig.suptitle(f"{scen}: log10(1 + visits), {teams[-1]} robot(s)", fontsize=9)
-            fig.tight_layout()
-            path = fig_dir / f"{slug}-visits.png"
-            _save(fig, path)
-            plt.close(fig)
-            made[scen].append(("visit heatmaps", f"figures/{path.name}"))
+            made[scen].append(("visit heatmaps", _finish(fig, f"{scen}: log10(1 + visits), {teams[-1]} robot(s)", 9,
+                                                         fig_dir / f"{slug}-visits.png")))
     return made

@@ -19,10 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv
-
 from ..errors import SwarmsearchError
-from .sb3_vec import SB3VecEnv
+from .sb3_vec import SB3VecEnv, need_autoreset
 
 __all__ = ["SB3IntruderVecEnv"]
 
@@ -39,43 +37,27 @@ class SB3IntruderVecEnv(SB3VecEnv):
     """
 
     def __init__(self, venv):
-        if not getattr(venv, "autoreset", False):
-            raise SwarmsearchError("to_sb3 needs a vector env that resets finished sub-envs itself "
-                                   "(vector_env(..., autoreset=True), the default)")
+        need_autoreset(venv)
         if getattr(venv, "intruders", None) is None:
             raise SwarmsearchError("to_sb3(group='intruders') needs a scenario with intruder agents "
                                    "([[intruders]] with strategy = 'agent')")
-        self.venv = venv
-        self.n_sub_envs, self.n_intruders = int(venv.num_envs), int(venv.n_intruders)
-        self.render_mode = None
-        # the VecEnv's own set-up (SB3VecEnv's is the robots'); close, attributes and methods are SB3VecEnv's
-        VecEnv.__init__(self, self.n_sub_envs * self.n_intruders, venv.intruder_observation_space,
-                        venv.intruder_action_space)
-        self._actions: np.ndarray | None = None
-        self._dim = int(venv.intruder_observation_space.shape[0])
+        self.n_intruders = int(venv.n_intruders)
+        # the robots' set-up (SB3VecEnv's), over the intruders; close, attributes and methods are SB3VecEnv's
+        self._open(venv, self.n_intruders, venv.intruder_observation_space, venv.intruder_action_space)
         self._robots = np.tile(np.array([1.0, 0.0], np.float32), (self.n_sub_envs, int(venv.n_agents), 1))
 
     # ------------------------------------------------------------------ the VecEnv protocol
     def reset(self) -> np.ndarray:
         """Reset every sub-env: ``(E·K, D_i)`` observations."""
-        self.venv.reset(seed=self._seeds[0], options=self._options[0] or None)
-        self._reset_seeds()
-        self._reset_options()
-        self.reset_infos = [{} for _ in range(self.num_envs)]
+        self._reset_venv()
         return self.venv.intruder_obs.reshape(self.num_envs, self._dim)
-
-    def step_async(self, actions: np.ndarray) -> None:
-        self._actions = actions
 
     def step_wait(self):
         """``(obs (E·K, D_i), rewards (E·K,) float32, dones (E·K,) bool, infos)``."""
         E, K = self.n_sub_envs, self.n_intruders
-        actions = np.asarray(self._actions)
-        if actions.size != E * K * 2:
-            raise SwarmsearchError(f"actions must hold {E * K} x 2 numbers (sub-envs x intruders, then vx and vy), "
-                                   f"got shape {actions.shape}")
+        actions = self._taken(K, "sub-envs x intruders, then vx and vy")
         venv = self.venv
-        _, _, terminated, truncated, infos = venv.step(self._robots, actions.reshape(E, K, 2))
+        _, _, terminated, truncated, infos = venv.step(self._robots, actions)
         obs = venv.intruder_obs
         term, trunc = venv.intruder_terminated, venv.intruder_truncated
         ended = term | trunc

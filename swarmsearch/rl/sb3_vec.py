@@ -22,7 +22,14 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from ..errors import SwarmsearchError
 
-__all__ = ["SB3VecEnv"]
+__all__ = ["SB3VecEnv", "need_autoreset"]
+
+
+def need_autoreset(venv) -> None:
+    """Refuse a vector env that does not reset its finished sub-envs itself (SB3's convention)."""
+    if not getattr(venv, "autoreset", False):
+        raise SwarmsearchError("to_sb3 needs a vector env that resets finished sub-envs itself "
+                               "(vector_env(..., autoreset=True), the default)")
 
 
 class SB3VecEnv(VecEnv):
@@ -36,25 +43,41 @@ class SB3VecEnv(VecEnv):
     """
 
     def __init__(self, venv):
-        if not getattr(venv, "autoreset", False):
-            raise SwarmsearchError("to_sb3 needs a vector env that resets finished sub-envs itself "
-                                   "(vector_env(..., autoreset=True), the default)")
+        need_autoreset(venv)
+        self.n_agents = int(venv.n_agents)
+        self._open(venv, self.n_agents, venv.agent_observation_space, venv.agent_action_space)
+
+    def _open(self, venv, per_env: int, observation_space, action_space) -> None:
+        """Set up the ``VecEnv`` of the ``per_env`` agents of each sub-env of ``venv``, with their spaces."""
         self.venv = venv
-        self.n_sub_envs, self.n_agents = int(venv.num_envs), int(venv.n_agents)
+        self.n_sub_envs = int(venv.num_envs)
         self.render_mode = None
-        super().__init__(self.n_sub_envs * self.n_agents, venv.agent_observation_space, venv.agent_action_space)
+        VecEnv.__init__(self, self.n_sub_envs * per_env, observation_space, action_space)
         self._actions: np.ndarray | None = None
-        self._dim = int(venv.agent_observation_space.shape[0])
+        self._dim = int(observation_space.shape[0])
+
+    def _reset_venv(self):
+        """Reset the vector env at the seed and options SB3 set (then forgotten); returns its ``reset()``."""
+        out = self.venv.reset(seed=self._seeds[0], options=self._options[0] or None)
+        self._reset_seeds()
+        self._reset_options()
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return out
+
+    def _taken(self, per_env: int, meaning: str) -> np.ndarray:
+        """The actions of the last ``step_async`` as ``(E, per_env, 2)``; ``meaning`` says what they are in
+        the error a wrong size raises."""
+        E = self.n_sub_envs
+        actions = np.asarray(self._actions)
+        if actions.size != E * per_env * 2:
+            raise SwarmsearchError(f"actions must hold {E * per_env} x 2 numbers ({meaning}), got shape "
+                                   f"{actions.shape}")
+        return actions.reshape(E, per_env, 2)
 
     # ------------------------------------------------------------------ the VecEnv protocol
     def reset(self) -> np.ndarray:
         """Reset every sub-env: ``(E·N, D)`` observations."""
-        seed = self._seeds[0]
-        options = self._options[0] or None
-        obs, _ = self.venv.reset(seed=seed, options=options)
-        self._reset_seeds()
-        self._reset_options()
-        self.reset_infos = [{} for _ in range(self.num_envs)]
+        obs, _ = self._reset_venv()
         return obs.reshape(self.num_envs, self._dim)
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -63,11 +86,7 @@ class SB3VecEnv(VecEnv):
     def step_wait(self):
         """``(obs (E·N, D), rewards (E·N,) float32, dones (E·N,) bool, infos)``."""
         E, N = self.n_sub_envs, self.n_agents
-        actions = np.asarray(self._actions)
-        if actions.size != E * N * 2:
-            raise SwarmsearchError(f"actions must hold {E * N} x 2 numbers (sub-envs x robots, then speed scale "
-                                   f"and turn), got shape {actions.shape}")
-        actions = actions.reshape(E, N, 2)
+        actions = self._taken(N, "sub-envs x robots, then speed scale and turn")
         obs, rewards, terminated, truncated, infos = self.venv.step(actions)
         done = terminated | truncated
         dones = np.repeat(done, N)

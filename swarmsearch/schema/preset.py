@@ -18,7 +18,7 @@ with the same types and ranges.
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Optional
+from typing import Any, Optional
 
 from typing import Annotated
 
@@ -48,6 +48,19 @@ def _increasing(sizes: tuple[int, ...]) -> tuple[int, ...]:
         raise PydanticCustomError("increasing", "team sizes must be distinct and increasing, got {sizes}",
                                   {"sizes": list(sizes)})
     return sizes
+
+
+class _OfPlanner:
+    """A read-only attribute of a :class:`Preset`: its planner's attribute of the same name."""
+
+    def __init__(self, doc: str) -> None:
+        self.__doc__ = doc
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, preset: Any, owner: type | None = None) -> Any:
+        return self if preset is None else getattr(preset.planner, self.name)
 
 
 #: The team sizes a preset was tuned for.
@@ -118,37 +131,10 @@ class Preset:
             return f"{s[0]} robot{'s' if s[0] > 1 else ''}"
         return f"{s[0]}-{s[-1]} robots ({', '.join(map(str, s))})"
 
-    @property
-    def oscillator(self) -> str:
-        """The driving system."""
-        return self.planner.oscillator
-
-    @property
-    def params(self) -> Mapping[str, Any]:
-        """Its parameters."""
-        return self.planner.params
-
-    @property
-    def heading(self) -> HeadingSpec:
-        """The embedding."""
-        return self.planner.heading
-
-    @property
-    def state_jitter(self) -> float:
-        """Per-robot perturbation of the default start."""
-        return self.planner.state_jitter
-
-    @property
-    def coverage_bias(self) -> float:
-        """Turn rate of the coverage bias."""
-        return self.planner.coverage_bias
-
-    @property
-    def bias_lookahead(self) -> float:
-        """Probe distance of the coverage bias."""
-        return self.planner.bias_lookahead
-
-    @property
-    def bias_angle(self) -> float:
-        """Probe half-angle of the coverage bias."""
-        return self.planner.bias_angle
+    oscillator = _OfPlanner("The driving system (str).")
+    params = _OfPlanner("Its parameters (a mapping by name).")
+    heading = _OfPlanner("The embedding (a :class:`~swarmsearch.schema.spec.HeadingSpec`).")
+    state_jitter = _OfPlanner("Per-robot perturbation of the default start (float).")
+    coverage_bias = _OfPlanner("Turn rate of the coverage bias [rad/s].")
+    bias_lookahead = _OfPlanner("Probe distance of the coverage bias [m].")
+    bias_angle = _OfPlanner("Probe half-angle of the coverage bias [rad].")

@@ -245,6 +245,11 @@ class DriveSpec:
                                               json_schema_extra={"unit": "m/s", "doc_default": "none"})
 
 
+def _gain(description: str):
+    """The field of a strategy's gain: a turn rate [rad/s], at least 0, by default 0 (the rule off)."""
+    return Field(0.0, ge=0.0, description=description, json_schema_extra=_unit("rad/s"))
+
+
 @spec
 class StrategySpec:
     """Team search strategies of a robot group (:mod:`swarmsearch.team.strategies`); every gain 0 (off) by
@@ -270,25 +275,19 @@ class StrategySpec:
             plus half a cell's diagonal, else the robot's own trail counts as searched ground ahead.
     """
 
-    dispersion: Number = Field(0.0, ge=0.0, description="turn rate away from the robots in radio range "
-                                                         "(weight `1 - d / range`); needs `[comms] range > 0`",
-                               json_schema_extra=_unit("rad/s"))
-    territory: Number = Field(0.0, ge=0.0, description="turn rate that keeps the robot in its Voronoi cell among "
-                                                        "the known team positions",
-                              json_schema_extra=_unit("rad/s"))
+    dispersion: Number = _gain("turn rate away from the robots in radio range (weight `1 - d / range`); needs "
+                               "`[comms] range > 0`")
+    territory: Number = _gain("turn rate that keeps the robot in its Voronoi cell among the known team positions")
     territory_lookahead: Number = Field(2.0, gt=0.0, description="probe distance of the territory rule",
                                         json_schema_extra=_unit("m"))
-    frontier: Number = Field(0.0, ge=0.0, description="turn rate toward the nearest uncovered cell of the robot's "
-                                                       "map when its coverage probes see none",
-                             json_schema_extra=_unit("rad/s"))
+    frontier: Number = _gain("turn rate toward the nearest uncovered cell of the robot's map when its coverage "
+                             "probes see none")
     frontier_radius: Number = Field(5.0, gt=0.0, description="how far the frontier (and the sweep's unsearched "
                                                                  "ground) is looked for",
                                     json_schema_extra=_unit("m"))
-    sweep: Number = Field(0.0, ge=0.0, description="coverage-bias turn rate toward unsearched ground (no covered "
-                                                    "cell within `sweep_radius` of a probe), else toward the "
-                                                    "nearest unsearched cell within `frontier_radius`, else "
-                                                    "toward uncovered cells; in place of `coverage_bias`",
-                          json_schema_extra=_unit("rad/s"))
+    sweep: Number = _gain("coverage-bias turn rate toward unsearched ground (no covered cell within "
+                          "`sweep_radius` of a probe), else toward the nearest unsearched cell within "
+                          "`frontier_radius`, else toward uncovered cells; in place of `coverage_bias`")
     sweep_radius: Number = Field(0.5, ge=0.0, description="search radius of the sweep's probes",
                                  json_schema_extra=_unit("m"))
     sweep_lookahead: Number = Field(1.0, gt=0.0, description="how far ahead the sweep probes for unsearched "

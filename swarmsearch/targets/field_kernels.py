@@ -18,6 +18,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ..dynamics.fields import vanderpol
+
 __all__ = [
     "AMPLITUDE_PRINTED",
     "AMPLITUDE_STANDARD",
@@ -52,7 +54,9 @@ def vdp_field_at(rx, ry, radius, mu, stable, form):
         radius: object radius ``R`` (> 0); the field is scaled by ``s = R / A``.
         mu: VDP damping.
         stable: True for a target (stable cycle), False for an obstacle (time reversed).
-        form: 0 ``standard`` ``f(u) = (u_y, mu (1 - u_x²) u_y - u_x)``, 1 ``printed`` (``1 - u_y²``).
+        form: 0 ``standard`` ``f(u) = (u_y, mu (1 - u_x²) u_y - u_x)``, the oscillator's own law
+            (:func:`swarmsearch.dynamics.fields.vanderpol`); 1 ``printed`` (``1 - u_y²``, the damping as
+            the paper prints it).
 
     Returns:
         ``(fx, fy)``, the field vector ``± s f(rel / s)``.
@@ -60,9 +64,12 @@ def vdp_field_at(rx, ry, radius, mu, stable, form):
     s = radius / (AMPLITUDE_STANDARD if form == 0 else AMPLITUDE_PRINTED)
     ux = rx / s
     uy = ry / s
-    damp = 1.0 - (ux * ux if form == 0 else uy * uy)
+    if form == 0:
+        gx, gy, _, _ = vanderpol((mu,), ux, uy, 0.0, 0.0)
+    else:
+        gx, gy = uy, mu * (1.0 - uy * uy) * uy - ux
     sign = 1.0 if stable else -1.0
-    return sign * s * uy, sign * s * (mu * damp * uy - ux)
+    return sign * s * gx, sign * s * gy
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -34,6 +34,7 @@ import numpy as np
 from numba import njit
 
 from ..schema.spec import MOTION_KINDS, TargetSpec
+from ..world.angles import wrap
 from ..world.inside import inside_at
 from ..world.mirror import bounce
 
@@ -280,7 +281,7 @@ def _step_kernel(code, speed, noise, mu, flight_min, flee, loop_start, loop, wal
             if inside_at(edges, params, ex, ey) == 0:  # refused: stay, and turn back
                 ex, ey, trav, par, off, nb = px, py, 0.0, 1.0, math.pi, 0
             th = par * th + off
-            heading[e, m] = (th + math.pi) % (2.0 * math.pi) - math.pi
+            heading[e, m] = wrap(th)
             pos[e, m, 0], pos[e, m, 1] = ex, ey
             travelled[e, m] += trav
             bounces[e, m] += nb

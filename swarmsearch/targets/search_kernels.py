@@ -14,6 +14,9 @@ import math
 import numpy as np
 from numba import njit
 
+from ..world.angles import flip, wrap
+from ..world.disk import within
+
 __all__ = ["INSIDE_TOL", "detect_at", "detect_many", "reflect_in_disk_at", "reflect_in_disk_many"]
 
 #: Relative tolerance on "inside the disk" (a start on the circle counts as inside).
@@ -26,9 +29,7 @@ _PULL = 1.0 - 1e-12
 @njit(cache=True, error_model="numpy", inline="always")
 def detect_at(px, py, cx, cy, radius):
     """True when the robot at ``(px, py)`` is within ``radius`` of ``(cx, cy)`` (distance <= radius)."""
-    dx = px - cx
-    dy = py - cy
-    return dx * dx + dy * dy <= radius * radius
+    return within(px - cx, py - cy, radius * radius)
 
 
 @njit(cache=True, error_model="numpy")
@@ -39,12 +40,6 @@ def detect_many(positions, centres, radii):
         for k in range(centres.shape[0]):
             out[i, k] = detect_at(positions[i, 0], positions[i, 1], centres[k, 0], centres[k, 1], radii[k])
     return out
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _wrap(angle):
-    """Angle wrapped to [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -99,8 +94,8 @@ def reflect_in_disk_at(sx, sy, ex, ey, cx, cy, radius, max_bounces):
             ux = ux - 2.0 * un * nx
             uy = uy - 2.0 * un * ny
             alpha = math.atan2(ny, nx) + 0.5 * math.pi  # tangent direction
-            offset = _wrap(2.0 * alpha - offset)
-            parity = -parity
+            parity, offset = flip(parity, offset, 2.0 * alpha)
+            offset = wrap(offset)
             bounced = True
             remaining = remaining - t_exit
             qx = nx * radius  # exactly on the circle

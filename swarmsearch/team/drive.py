@@ -18,11 +18,12 @@ limited robot. :class:`DriveTable` holds the per-robot bounds, :class:`DriveStat
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple, Sequence
 
 import numpy as np
 from numba import njit
+
+from ..world.angles import wrap
 
 __all__ = ["DriveState", "DriveTable", "build_drive", "follow", "new_drive_state"]
 
@@ -71,7 +72,7 @@ def follow(ref, psi, v_ref, dt, turn, speed, half_base, wheel):
         exactly), the forward speed (``v + |omega| half_base <= wheel`` up to rounding) and whether the
         turn rate was bounded this step.
     """
-    err = (ref - psi + math.pi) % (2.0 * math.pi) - math.pi
+    err = wrap(ref - psi)
     want = err / dt
     omega = min(max(want, -turn), turn)
     v = min(v_ref, speed)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import SwarmsearchError
+from ..world.disk import within
 from .radio import BRUTE_FORCE_MAX_ROBOTS, pairs_kernel
 
 __all__ = ["neighbor_pairs", "neighbor_counts", "disk_pairs", "brute_force_pairs", "BRUTE_FORCE_MAX_ROBOTS"]
@@ -144,7 +145,7 @@ def brute_force_pairs(positions: np.ndarray, comm_range: float) -> tuple[np.ndar
     if not r > 0.0:
         return _empty()
     d = pos[:, :, None, :] - pos[:, None, :, :]
-    near = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] <= r * r
+    near = within(d[..., 0], d[..., 1], r * r)
     near &= np.triu(np.ones(near.shape[1:], dtype=bool), k=1)
     e, i, j = np.nonzero(near)
     return e.astype(np.int64), i.astype(np.int64), j.astype(np.int64)

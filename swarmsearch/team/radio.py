@@ -19,9 +19,9 @@ input and call these):
   step from Python unboxes a handful of arguments instead of thirteen.
 
 A pair (i, j) is within range when ``dx * dx + dy * dy <= r * r`` in float64 with
-``(dx, dy) = p_i - p_j``, exactly the test of the plain reference. Component labels are
-canonical: ``0 .. C - 1`` numbered in order of each component's smallest flat robot index
-``e * N + n``, so they are unique across environments.
+``(dx, dy) = p_i - p_j`` (:func:`swarmsearch.world.disk.within`), exactly the test of the plain
+reference. Component labels are canonical: ``0 .. C - 1`` numbered in order of each component's
+smallest flat robot index ``e * N + n``, so they are unique across environments.
 
 Nothing is compiled at import; each kernel compiles on its first call and is cached on disk.
 """
@@ -34,6 +34,9 @@ import numpy as np
 from numba import njit, types
 from numba.core.extending import overload
 from numba.experimental import structref
+
+from ..world.cells import cell_coord
+from ..world.disk import within
 
 __all__ = ["BRUTE_FORCE_MAX_ROBOTS", "DONE", "GROW", "NEED_DRAWS", "NOT_FINITE", "RadioPack", "block_size",
            "components_kernel", "deliver_kernel", "pairs_kernel", "radio_kernel", "radio_pack", "radio_resume",
@@ -135,9 +138,7 @@ def pairs_kernel(pos, r, pairs, counts):
             for i in range(n_robots):
                 xi, yi = pos[e, i, 0], pos[e, i, 1]
                 for j in range(i + 1, n_robots):
-                    dx = xi - pos[e, j, 0]
-                    dy = yi - pos[e, j, 1]
-                    if dx * dx + dy * dy <= r2:
+                    if within(xi - pos[e, j, 0], yi - pos[e, j, 1], r2):
                         n_out = _emit(pairs, n_out, cap, e, i, j, counts)
         return n_out
     side = _cell_side(pos, r)
@@ -158,8 +159,8 @@ def pairs_kernel(pos, r, pairs, counts):
             if math.isinf(side):
                 cx[n], cy[n] = 0, 0
             else:
-                cx[n] = np.int64(math.floor(pos[e, n, 0] / side))
-                cy[n] = np.int64(math.floor(pos[e, n, 1] / side))
+                cx[n] = np.int64(cell_coord(pos[e, n, 0], 0.0, side))
+                cy[n] = np.int64(cell_coord(pos[e, n, 1], 0.0, side))
         x0, x1, y0, y1 = cx.min(), cx.max(), cy.min(), cy.max()
         if float(x1 - x0 + 1) * float(y1 - y0 + 1) <= 4.0 * n_robots + 64.0:
             n_out = _dense_cells(pos, e, r2, cx, cy, x0, y0, x1 - x0 + 1, y1 - y0 + 1, members, found, pairs,
@@ -209,9 +210,7 @@ def _scan_cell(pos, e, i, xi, yi, r2, members, lo, hi, found, k):
         j = members[q]
         if j <= i:
             continue
-        dx = xi - pos[e, j, 0]
-        dy = yi - pos[e, j, 1]
-        if dx * dx + dy * dy <= r2:
+        if within(xi - pos[e, j, 0], yi - pos[e, j, 1], r2):
             found[k] = j
             k += 1
     return k

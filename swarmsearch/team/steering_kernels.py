@@ -4,7 +4,7 @@ A robot at ``p`` with heading ``theta`` probes its own coverage map at ``p + loo
 for ``t = theta + angle`` (left), ``theta`` (ahead) and ``theta - angle`` (right). A probe is
 *uncovered* (1) when it falls in a cell of the grid whose centre is free space and the robot does not
 know it covered; walls, obstacles and points off the grid are covered (0). The turn rate is
-``gain (u_left - u_right) (1 - u_ahead)``.
+``gain (u_left - u_right) (1 - u_ahead)`` (the three-probe turn, :mod:`swarmsearch.team.probes`).
 
 :func:`coverage_bias_one` can be called from other compiled code (it reads robot ``n`` of env ``e``
 of the ``(E, N, n_cells)`` maps in place); :func:`coverage_bias_batch` loops it over ``(E, N)`` robots,
@@ -13,10 +13,11 @@ skipping robots whose gain is 0.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
+
+from ..world.cells import cell_flat
+from .probes import probe_point, probe_turn
 
 __all__ = ["coverage_bias_batch", "coverage_bias_one", "probe_uncovered"]
 
@@ -35,12 +36,8 @@ def probe_uncovered(qx: float, qy: float, maps: np.ndarray, e: int, n: int, free
         cell_size: side of a cell [m].
         nx, ny: cells along x and y (flat index ``iy * nx + ix``).
     """
-    fx = np.floor((qx - ox) / cell_size)  # a float: nan and huge values fail the test below
-    fy = np.floor((qy - oy) / cell_size)
-    if not (fx >= 0.0 and fx < nx and fy >= 0.0 and fy < ny):
-        return 0.0
-    flat = int(fy) * nx + int(fx)
-    if free_mask[flat] and not maps[e, n, flat]:
+    flat = cell_flat(qx, qy, ox, oy, cell_size, nx, ny)
+    if flat >= 0 and free_mask[flat] and not maps[e, n, flat]:
         return 1.0
     return 0.0
 
@@ -66,16 +63,13 @@ def coverage_bias_one(px: float, py: float, heading: float, gain: float, lookahe
     """
     if gain == 0.0:
         return 0.0
-    th = heading + 1.0 * angle
-    left = probe_uncovered(px + lookahead * math.cos(th), py + lookahead * math.sin(th), maps, e, n, free_mask,
-                           ox, oy, cell_size, nx, ny)
-    th = heading + 0.0 * angle
-    ahead = probe_uncovered(px + lookahead * math.cos(th), py + lookahead * math.sin(th), maps, e, n, free_mask,
-                            ox, oy, cell_size, nx, ny)
-    th = heading + -1.0 * angle
-    right = probe_uncovered(px + lookahead * math.cos(th), py + lookahead * math.sin(th), maps, e, n, free_mask,
-                            ox, oy, cell_size, nx, ny)
-    return gain * (left - right) * (1.0 - ahead)
+    qx, qy = probe_point(px, py, heading, lookahead, angle, 0)
+    left = probe_uncovered(qx, qy, maps, e, n, free_mask, ox, oy, cell_size, nx, ny)
+    qx, qy = probe_point(px, py, heading, lookahead, angle, 1)
+    ahead = probe_uncovered(qx, qy, maps, e, n, free_mask, ox, oy, cell_size, nx, ny)
+    qx, qy = probe_point(px, py, heading, lookahead, angle, 2)
+    right = probe_uncovered(qx, qy, maps, e, n, free_mask, ox, oy, cell_size, nx, ny)
+    return probe_turn(gain, left, ahead, right)
 
 
 @njit(cache=True, error_model="numpy")

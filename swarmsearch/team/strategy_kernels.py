@@ -14,7 +14,9 @@ here touches an oscillator.
   radius apart; where none of its probes sees such ground, the rule on uncovered cells fills the gaps.
 
 Turning toward a bearing ``b`` from a heading ``theta`` uses :func:`toward`: ``sin(b - theta)`` while
-the bearing is ahead, the full rate (``+-1``) while it is behind.
+the bearing is ahead, the full rate (``+-1``) while it is behind. The probes and the turn of the territory
+and sweep rules are the three-probe turn (:mod:`swarmsearch.team.probes`); grid cells, centres and search
+radii are :mod:`swarmsearch.world.cells` and :mod:`swarmsearch.world.disk`.
 """
 
 from __future__ import annotations
@@ -24,7 +26,10 @@ import math
 import numpy as np
 from numba import njit
 
+from ..world.cells import cell_centre, cell_coord, cell_flat, flat_centre
+from ..world.disk import dist2, within
 from ..world.mirror import _hits
+from .probes import PROBES, probe_point, probe_turn
 from .steering_kernels import coverage_bias_one, probe_uncovered
 
 __all__ = ["dispersion_add", "frontier_add", "probe_unsearched", "sweep_add", "territory_add", "toward"]
@@ -107,26 +112,23 @@ def dispersion_add(env: np.ndarray, i: np.ndarray, j: np.ndarray, positions: np.
 def _mine(qx: float, qy: float, known: np.ndarray, e: int, n: int, px: float, py: float) -> bool:
     """Whether ``(qx, qy)`` is strictly closer to robot ``n`` (at ``(px, py)``) than to every other
     position it knows of (``known[e, n, m]``; NaN rows are unknown)."""
-    d0 = (qx - px) ** 2 + (qy - py) ** 2
+    d0 = dist2(qx - px, qy - py)
     for m in range(known.shape[2]):
         if m == n:
             continue
-        d = (qx - known[e, n, m, 0]) ** 2 + (qy - known[e, n, m, 1]) ** 2
+        d = dist2(qx - known[e, n, m, 0], qy - known[e, n, m, 1])
         if d <= d0:  # False for NaN
             return False
     return True
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _probe_mine(px: float, py: float, t: float, L: float, known: np.ndarray, e: int, n: int, free_mask: np.ndarray,
+def _probe_mine(qx: float, qy: float, px: float, py: float, known: np.ndarray, e: int, n: int, free_mask: np.ndarray,
                 ox: float, oy: float, cell_size: float, nx: int, ny: int) -> float:
-    """1.0 where the probe ``p + L (cos t, sin t)`` is in a free grid cell and in robot ``n``'s cell."""
-    qx, qy = px + L * math.cos(t), py + L * math.sin(t)
-    fx = np.floor((qx - ox) / cell_size)
-    fy = np.floor((qy - oy) / cell_size)
-    if not (fx >= 0.0 and fx < nx and fy >= 0.0 and fy < ny):
-        return 0.0
-    if free_mask[int(fy) * nx + int(fx)] and _mine(qx, qy, known, e, n, px, py):
+    """1.0 where the probe ``(qx, qy)`` of robot ``n`` at ``(px, py)`` is in a free grid cell and in the
+    robot's Voronoi cell."""
+    flat = cell_flat(qx, qy, ox, oy, cell_size, nx, ny)
+    if flat >= 0 and free_mask[flat] and _mine(qx, qy, known, e, n, px, py):
         return 1.0
     return 0.0
 
@@ -156,26 +158,24 @@ def territory_add(labels: np.ndarray, positions: np.ndarray, reported: np.ndarra
     have = labels.shape[0] == E
     for e in range(E):
         for n in range(N):
-            if gain[n] == 0.0:
-                continue
-            known[e, n, n, 0] = positions[e, n, 0]
-            known[e, n, n, 1] = positions[e, n, 1]
-            if not have:
-                continue
-            for m in range(N):
-                if m != n and labels[e, m] == labels[e, n]:
-                    known[e, n, m, 0] = reported[e, m, 0]
-                    known[e, n, m, 1] = reported[e, m, 1]
-    for e in range(E):
-        for n in range(N):
             g = gain[n]
             if g == 0.0:
                 continue
+            known[e, n, n, 0] = positions[e, n, 0]
+            known[e, n, n, 1] = positions[e, n, 1]
+            if have:  # robot n's own row of ``known`` is all its probes read
+                for m in range(N):
+                    if m != n and labels[e, m] == labels[e, n]:
+                        known[e, n, m, 0] = reported[e, m, 0]
+                        known[e, n, m, 1] = reported[e, m, 1]
             px, py, th, L, a = positions[e, n, 0], positions[e, n, 1], headings[e, n], lookahead[n], angle[n]
-            left = _probe_mine(px, py, th + a, L, known, e, n, free_mask, ox, oy, cell_size, nx, ny)
-            ahead = _probe_mine(px, py, th, L, known, e, n, free_mask, ox, oy, cell_size, nx, ny)
-            right = _probe_mine(px, py, th - a, L, known, e, n, free_mask, ox, oy, cell_size, nx, ny)
-            out[e, n] += g * (left - right) * (1.0 - ahead)
+            qx, qy = probe_point(px, py, th, L, a, 0)
+            left = _probe_mine(qx, qy, px, py, known, e, n, free_mask, ox, oy, cell_size, nx, ny)
+            qx, qy = probe_point(px, py, th, L, a, 1)
+            ahead = _probe_mine(qx, qy, px, py, known, e, n, free_mask, ox, oy, cell_size, nx, ny)
+            qx, qy = probe_point(px, py, th, L, a, 2)
+            right = _probe_mine(qx, qy, px, py, known, e, n, free_mask, ox, oy, cell_size, nx, ny)
+            out[e, n] += probe_turn(g, left, ahead, right)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -192,16 +192,16 @@ def probe_unsearched(qx: float, qy: float, radius: float, maps: np.ndarray, e: i
     """
     if probe_uncovered(qx, qy, maps, e, n, free_mask, ox, oy, cell_size, nx, ny) == 0.0:
         return 0.0
-    x0 = max(0, int(np.floor((qx - radius - ox) / cell_size)))
-    x1 = min(nx - 1, int(np.floor((qx + radius - ox) / cell_size)))
-    y0 = max(0, int(np.floor((qy - radius - oy) / cell_size)))
-    y1 = min(ny - 1, int(np.floor((qy + radius - oy) / cell_size)))
+    x0 = max(0, int(cell_coord(qx - radius, ox, cell_size)))
+    x1 = min(nx - 1, int(cell_coord(qx + radius, ox, cell_size)))
+    y0 = max(0, int(cell_coord(qy - radius, oy, cell_size)))
+    y1 = min(ny - 1, int(cell_coord(qy + radius, oy, cell_size)))
     r2 = radius * radius
     for iy in range(y0, y1 + 1):
-        dy = oy + (iy + 0.5) * cell_size - qy
+        dy = cell_centre(iy, oy, cell_size) - qy
         for ix in range(x0, x1 + 1):
-            dx = ox + (ix + 0.5) * cell_size - qx
-            if dx * dx + dy * dy <= r2:
+            dx = cell_centre(ix, ox, cell_size) - qx
+            if within(dx, dy, r2):
                 flat = iy * nx + ix
                 if free_mask[flat] and maps[e, n, flat]:
                     return 0.0
@@ -225,8 +225,8 @@ def _nearest_uncovered(px: float, py: float, radius: float, clear: float, maps: 
     ``radius`` and in sight (no wall between), or -1; searched ring by ring (Chebyshev) outward from the
     robot's cell. With ``clear > 0`` only cells whose centre is unsearched (:func:`probe_unsearched`: no
     covered cell within ``clear``) count."""
-    cx = int(np.floor((px - ox) / cell_size))
-    cy = int(np.floor((py - oy) / cell_size))
+    cx = int(cell_coord(px, ox, cell_size))
+    cy = int(cell_coord(py, oy, cell_size))
     rings = int(math.ceil(radius / cell_size)) + 1
     best, best_d2 = -1, radius * radius
     for k in range(rings + 1):
@@ -243,9 +243,9 @@ def _nearest_uncovered(px: float, py: float, radius: float, clear: float, maps: 
                 if 0 <= ix < nx:
                     flat = iy * nx + ix
                     if free_mask[flat] and not maps[e, n, flat]:
-                        qx = ox + (ix + 0.5) * cell_size
-                        qy = oy + (iy + 0.5) * cell_size
-                        d2 = (qx - px) ** 2 + (qy - py) ** 2
+                        qx = cell_centre(ix, ox, cell_size)
+                        qy = cell_centre(iy, oy, cell_size)
+                        d2 = dist2(qx - px, qy - py)
                         if d2 <= best_d2 and (clear <= 0.0 or probe_unsearched(
                                 qx, qy, clear, maps, e, n, free_mask, ox, oy, cell_size, nx, ny) > 0.0) and \
                                 _visible(walls, px, py, qx, qy):
@@ -283,21 +283,19 @@ def frontier_add(positions: np.ndarray, headings: np.ndarray, gain: np.ndarray, 
             g = gain[n]
             if g == 0.0:
                 continue
-            px, py, th, L = positions[e, n, 0], positions[e, n, 1], headings[e, n], lookahead[n]
+            px, py, th = positions[e, n, 0], positions[e, n, 1], headings[e, n]
             seen = 0.0
-            for k in range(3):
-                t = th + (1.0 - k) * angle[n]
-                seen += probe_uncovered(px + L * math.cos(t), py + L * math.sin(t), maps, e, n, free_mask, ox, oy,
-                                        cell_size, nx, ny)
+            for k in range(PROBES):
+                qx, qy = probe_point(px, py, th, lookahead[n], angle[n], k)
+                seen += probe_uncovered(qx, qy, maps, e, n, free_mask, ox, oy, cell_size, nx, ny)
             if seen > 0.0:  # the coverage bias (or the chaotic heading) has uncovered ground at hand
                 target[e, n] = -1
                 continue
             c = target[e, n]
             r = radius[n]
             if c >= 0:
-                qx = ox + (c % nx + 0.5) * cell_size
-                qy = oy + (c // nx + 0.5) * cell_size
-                if maps[e, n, c] or (qx - px) ** 2 + (qy - py) ** 2 > r * r or not _visible(walls, px, py, qx, qy):
+                qx, qy = flat_centre(c, ox, oy, cell_size, nx)
+                if maps[e, n, c] or dist2(qx - px, qy - py) > r * r or not _visible(walls, px, py, qx, qy):
                     c = -1
             if c < 0:
                 if wait[e, n] > 0:
@@ -310,8 +308,7 @@ def frontier_add(positions: np.ndarray, headings: np.ndarray, gain: np.ndarray, 
             target[e, n] = c
             if c < 0:
                 continue
-            qx = ox + (c % nx + 0.5) * cell_size
-            qy = oy + (c // nx + 0.5) * cell_size
+            qx, qy = flat_centre(c, ox, oy, cell_size, nx)
             out[e, n] += g * toward(math.atan2(qy - py, qx - px), th)
 
 
@@ -347,26 +344,24 @@ def sweep_add(positions: np.ndarray, headings: np.ndarray, gain: np.ndarray, rad
         out: ``(E, N)`` turn rates, added to.
     """
     E, N = headings.shape
-    u = np.empty(3)
+    u = np.empty(PROBES)
     for e in range(E):
         for n in range(N):
             g = gain[n]
             if g == 0.0:
                 continue
             px, py, th, a, r = positions[e, n, 0], positions[e, n, 1], headings[e, n], angle[n], radius[n]
-            for k in range(3):
-                t = th + (1.0 - k) * a
-                u[k] = probe_unsearched(px + reach[n] * math.cos(t), py + reach[n] * math.sin(t), r, maps, e, n,
-                                        free_mask, ox, oy, cell_size, nx, ny)
+            for k in range(PROBES):
+                qx, qy = probe_point(px, py, th, reach[n], a, k)
+                u[k] = probe_unsearched(qx, qy, r, maps, e, n, free_mask, ox, oy, cell_size, nx, ny)
             if u[0] + u[1] + u[2] > 0.0:
                 target[e, n] = -1
-                out[e, n] += g * (u[0] - u[2]) * (1.0 - u[1])
+                out[e, n] += probe_turn(g, u[0], u[1], u[2])
                 continue
             c = target[e, n]
             if c >= 0:
-                qx = ox + (c % nx + 0.5) * cell_size
-                qy = oy + (c // nx + 0.5) * cell_size
-                if (qx - px) ** 2 + (qy - py) ** 2 > far[n] * far[n] or \
+                qx, qy = flat_centre(c, ox, oy, cell_size, nx)
+                if dist2(qx - px, qy - py) > far[n] * far[n] or \
                         probe_unsearched(qx, qy, r, maps, e, n, free_mask, ox, oy, cell_size, nx, ny) == 0.0 or \
                         not _visible(walls, px, py, qx, qy):
                     c = -1
@@ -378,8 +373,7 @@ def sweep_add(positions: np.ndarray, headings: np.ndarray, gain: np.ndarray, rad
                     wait[e, n] = retry[n]
             target[e, n] = c
             if c >= 0:
-                qx = ox + (c % nx + 0.5) * cell_size
-                qy = oy + (c // nx + 0.5) * cell_size
+                qx, qy = flat_centre(c, ox, oy, cell_size, nx)
                 out[e, n] += g * toward(math.atan2(qy - py, qx - px), th)
                 continue
             # no unsearched ground in view or in reach: fill the gaps cell by cell (the coverage bias)

@@ -11,8 +11,8 @@ never by an all-pairs loop) with unit normal ``n = (p_j - p_i) / |p_j - p_i|``:
    again) along the new normal;
 2. every robot moving toward the other (its heading has a positive component along the normal
    toward it) is mirror-mapped off the contact line, direction ``a = atan2(n) + pi / 2``: exactly the
-   wall law, ``theta -> 2a - theta``, ``(sigma, phi) -> (-sigma, 2a - phi)`` (and a limited robot's own
-   heading ``psi -> 2a - psi``), so the chaotic controllers go on.
+   wall law (:mod:`swarmsearch.world.angles`), ``theta -> 2a - theta``, ``(sigma, phi) -> (-sigma, 2a - phi)``
+   (and a limited robot's own heading ``psi -> 2a - psi``), so the chaotic controllers go on.
 
 Pairs are taken in the order given (sorted by env, i, j); a robot may touch several others in one
 step. The caller repeats the pass (new pairs) until no pair overlaps beyond the tolerance or the passes
@@ -26,6 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .angles import flip, mirror_angle, wrap
 from .mirror import bounce_walls
 
 __all__ = ["GAP", "TOLERANCE", "resolve_contacts"]
@@ -53,12 +54,13 @@ def _push(walls, wi, wf, cell_start, cell_walls, pos, e, n, dx, dy, trace):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _reflect(e, n, a2, mirror, sigma, phi, theta, psi, has_psi):
+    """Mirror-map robot ``(e, n)`` off a line of direction ``a`` (``a2 = 2a``): its heading, its own
+    heading ``psi`` where it has one, and its heading map ``(sigma, phi)`` where ``mirror[n]``."""
     if mirror[n]:
-        sigma[e, n] = -sigma[e, n]
-        phi[e, n] = a2 - phi[e, n]
-    theta[e, n] = a2 - theta[e, n]
+        sigma[e, n], phi[e, n] = flip(sigma[e, n], phi[e, n], a2)
+    theta[e, n] = mirror_angle(theta[e, n], a2)
     if has_psi:
-        psi[e, n] = a2 - psi[e, n]
+        psi[e, n] = mirror_angle(psi[e, n], a2)
 
 
 @njit(cache=True, error_model="numpy")
@@ -109,7 +111,7 @@ def resolve_contacts(walls, wi, wf, cell_start, cell_walls, radius, pairs, n_pai
             m = j if who == 0 else i
             _push(walls, wi, wf, cell_start, cell_walls, pos, e, m, s_ * qx / dq, s_ * qy / dq, trace)
         a2 = 2.0 * math.atan2(ny, nx) + math.pi  # twice the direction of the contact line
-        a2 = (a2 + math.pi) % (2.0 * math.pi) - math.pi
+        a2 = wrap(a2)
         hi = psi[e, i] if has_psi and limited[i] else theta[e, i]
         hj = psi[e, j] if has_psi and limited[j] else theta[e, j]
         if math.cos(hi) * nx + math.sin(hi) * ny > 0.0:

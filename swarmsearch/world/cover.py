@@ -20,6 +20,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .cells import grid_coord
+from .disk import dist2
+
 __all__ = ["PackedGrid", "SLACK_MARGIN", "cover_robot", "footprint_into", "footprints", "mark_batch", "mark_new",
            "refresh", "unchanged"]
 
@@ -57,7 +60,7 @@ def footprint_into(px, py, r2, gf, gi, padded, offsets, prev, e, n, out):
     ox, oy, cs = gf[0], gf[1], gf[2]
     nx, ny, pnx, pad, reach = gi[0], gi[1], gi[2], gi[3], gi[4]
     w = offsets.shape[0]
-    relx, rely = (px - ox) / cs, (py - oy) / cs
+    relx, rely = grid_coord(px, ox, cs), grid_coord(py, oy, cs)
     bx0, by0 = math.floor(relx), math.floor(rely)
     lo = -(reach + 1)
     cbx, cby = min(max(bx0, lo), nx - 1 - lo), min(max(by0, lo), ny - 1 - lo)
@@ -82,7 +85,7 @@ def footprint_into(px, py, r2, gf, gi, padded, offsets, prev, e, n, out):
             dx = ((bx0 + offsets[ix]) + 0.5 - relx) * cs
             a = iy * w + ix
             c = -1
-            d2 = dy * dy + dx * dx
+            d2 = dist2(dx, dy)
             if d2 <= r2:
                 c = padded[origin + offsets[iy] * pnx + offsets[ix]]
                 far_in = max(far_in, d2)

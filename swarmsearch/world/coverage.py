@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from .cells import cell_centre
 from .cover import PackedGrid, footprints, mark_batch
 
 __all__ = ["CoverageGrid", "koopman", "sweep_limit"]
@@ -43,7 +44,8 @@ class CoverageGrid:
         self.ny = max(1, int(np.ceil((y1 - y0) / cell_size - 1e-9)))
         self.n_cells = self.nx * self.ny
         ix, iy = np.meshgrid(np.arange(self.nx), np.arange(self.ny))
-        self.centres = self.origin + (np.stack([ix.ravel(), iy.ravel()], axis=1) + 0.5) * cell_size
+        self.centres = np.stack([cell_centre(ix.ravel(), self.origin[0], self.cell_size),
+                                 cell_centre(iy.ravel(), self.origin[1], self.cell_size)], axis=1)
         self.free_mask = shapely.contains_xy(free, self.centres[:, 0], self.centres[:, 1])
         self.n_free = int(self.free_mask.sum())
         # a cell centre within r of a point of cell (0, 0) is at most floor(r / cell + 1/2) cells away

@@ -7,7 +7,7 @@ matrix of the wall's line (eq. 12 written with ``cos 2a``, ``sin 2a``, so the ve
 eq. 11 needs no branch), and the test repeats from ``h`` until the step is used up or
 ``max_bounces`` reflections are spent (then the robot stops ``min(eta, d/2)`` short of the next
 crossing). Every bounce maps the heading ``theta -> 2a - theta``, accumulated over the step as
-``phi_out = parity * phi + offset``.
+``phi_out = parity * phi + offset`` (:func:`swarmsearch.world.angles.flip`).
 
 Candidate walls come from all ``M`` walls (few walls) or from a uniform grid (broad phase). A step
 that starts and ends in one cell of the clear-space grid (no wall within reach) is not tested.
@@ -25,6 +25,9 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+
+from .angles import flip, wrap
+from .cells import cell_coord, cell_flat, clamped_cell, grid_coord
 
 __all__ = ["W_COLS", "PackedWalls", "bounce", "bounce_walls", "clear_step", "free_length", "in_box", "move_batch",
            "take_box"]
@@ -106,14 +109,12 @@ def _hits(walls, wi, wf, cell_start, cell_walls, px, py, rx, ry, last):
     nx, ny = wi[1], wi[2]
     ox, oy, cell = wf[1], wf[2], wf[3]
     qx, qy = px + rx, py + ry
-    lox, hix = (min(px, qx) - ox) / cell, (max(px, qx) - ox) / cell
-    loy, hiy = (min(py, qy) - oy) / cell, (max(py, qy) - oy) / cell
+    lox, hix = grid_coord(min(px, qx), ox, cell), grid_coord(max(px, qx), ox, cell)
+    loy, hiy = grid_coord(min(py, qy), oy, cell), grid_coord(max(py, qy), oy, cell)
     if not (hix >= 0 and lox < nx and hiy >= 0 and loy < ny):
         return np.inf, -1
-    ilox = int(min(max(math.floor(min(max(lox, -1.0), nx)), 0), nx - 1))
-    iloy = int(min(max(math.floor(min(max(loy, -1.0), ny)), 0), ny - 1))
-    ihix = int(min(max(math.floor(min(max(hix, -1.0), nx)), 0), nx - 1))
-    ihiy = int(min(max(math.floor(min(max(hiy, -1.0), ny)), 0), ny - 1))
+    ilox, iloy = clamped_cell(lox, nx), clamped_cell(loy, ny)
+    ihix, ihiy = clamped_cell(hix, nx), clamped_cell(hiy, ny)
     spx, spy = ihix - ilox, ihiy - iloy
     if spx > 1 or spy > 1:
         t, w = _brute(walls, px, py, rx, ry, last, wf[0])
@@ -151,8 +152,8 @@ def clear_step(wi, wf, clear, sx, sy, ex, ey):
     diagonal neighbours: the block of those cells (1, 2 or 4) is a rectangle, which holds the whole
     segment, so the step is clear when every cell of the block is."""
     cnx, cny = wi[3], wi[4]
-    ax, ay = math.floor((sx - wf[4]) / wf[6]), math.floor((sy - wf[5]) / wf[6])
-    bx, by = math.floor((ex - wf[4]) / wf[6]), math.floor((ey - wf[5]) / wf[6])
+    ax, ay = int(cell_coord(sx, wf[4], wf[6])), int(cell_coord(sy, wf[5], wf[6]))
+    bx, by = int(cell_coord(ex, wf[4], wf[6])), int(cell_coord(ey, wf[5], wf[6]))
     x0, x1, y0, y1 = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
     if x0 < 0 or y0 < 0 or x1 >= cnx or y1 >= cny or x1 - x0 > 1 or y1 - y0 > 1:
         return False
@@ -175,10 +176,8 @@ def in_box(box, e, n, sx, sy, ex, ey):
 @njit(cache=True, error_model="numpy", inline="always")
 def take_box(wi, wf, boxes, box, e, n, x, y):
     """Give robot ``(e, n)`` the clear rectangle of the clear-grid cell of ``(x, y)`` (empty off the grid)."""
-    cnx, cny = wi[3], wi[4]
-    ix, iy = math.floor((x - wf[4]) / wf[6]), math.floor((y - wf[5]) / wf[6])
-    if 0 <= ix < cnx and 0 <= iy < cny:
-        c = int(iy) * cnx + int(ix)
+    c = cell_flat(x, y, wf[4], wf[5], wf[6], wi[3], wi[4])
+    if c >= 0:
         box[e, n, 0], box[e, n, 1], box[e, n, 2], box[e, n, 3] = boxes[c, 0], boxes[c, 1], boxes[c, 2], boxes[c, 3]
     else:
         box[e, n, 0], box[e, n, 1], box[e, n, 2], box[e, n, 3] = math.inf, -math.inf, math.inf, -math.inf
@@ -251,11 +250,9 @@ def bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, rx, ry, max_boun
         last = wall
         if nb < keep:
             trace[5 + nb] = wall
-        par = -par
-        off = walls[wall, 6] - off
+        par, off = flip(par, off, walls[wall, 6])
         nb += 1
-    off = (off + math.pi) % (2.0 * math.pi) - math.pi
-    return ex, ey, trav, par, off, nb
+    return ex, ey, trav, par, wrap(off), nb
 
 
 @njit(cache=True, error_model="numpy")

@@ -23,6 +23,7 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
+from .cells import cell_edge
 from .mirror import W_COLS, PackedWalls, move_batch
 
 __all__ = [
@@ -285,10 +286,10 @@ def clear_boxes(clear: np.ndarray, nx: int, ny: int, origin: np.ndarray, cell: f
             stop[k[ok]] = False
             grow[side] &= ~stop
     out = np.empty((nx * ny, 4))
-    out[:, 0] = origin[0] + i0 * cell
-    out[:, 1] = origin[0] + (i1 + 1) * cell
-    out[:, 2] = origin[1] + j0 * cell
-    out[:, 3] = origin[1] + (j1 + 1) * cell
+    out[:, 0] = cell_edge(i0, origin[0], cell)
+    out[:, 1] = cell_edge(i1 + 1, origin[0], cell)
+    out[:, 2] = cell_edge(j0, origin[1], cell)
+    out[:, 3] = cell_edge(j1 + 1, origin[1], cell)
     out[~live] = (np.inf, -np.inf, np.inf, -np.inf)
     return out
 
@@ -299,8 +300,8 @@ def _cells_near_walls(edges: np.ndarray, lo: np.ndarray, cell: float, nx: int, n
     import shapely
 
     ix, iy = np.meshgrid(np.arange(nx), np.arange(ny))
-    x0 = lo[0] + ix.ravel() * cell
-    y0 = lo[1] + iy.ravel() * cell
+    x0 = cell_edge(ix.ravel(), lo[0], cell)
+    y0 = cell_edge(iy.ravel(), lo[1], cell)
     boxes = shapely.box(x0 - pad, y0 - pad, x0 + cell + pad, y0 + cell + pad)
     tree = shapely.STRtree(shapely.linestrings(edges))
     return tree.query(boxes, predicate="intersects")
