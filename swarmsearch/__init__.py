@@ -10,8 +10,37 @@
 
 from __future__ import annotations
 
+import os as _os
 from importlib import metadata as _metadata
 from typing import TYPE_CHECKING
+
+
+def _numba_cache_dir(package: str, environ) -> str | None:
+    """Where numba's disk cache must go for the package folder ``package``: ``None`` (numba's own
+    choice, ``__pycache__`` beside each module) when ``NUMBA_CACHE_DIR`` is set or ``package`` is
+    writable, else ``$XDG_CACHE_HOME/swarmsearch/numba`` (``~/.cache/swarmsearch/numba``)."""
+    if environ.get("NUMBA_CACHE_DIR") or _os.access(package, _os.W_OK):
+        return None
+    base = environ.get("XDG_CACHE_HOME", "")
+    if not _os.path.isabs(base):  # unset, empty or relative: the XDG default
+        base = _os.path.join(_os.path.expanduser("~"), ".cache")
+    return _os.path.join(base, "swarmsearch", "numba")
+
+
+def _place_numba_cache() -> None:
+    """A read-only install (a system site-packages) caches its compiled kernels in the user's cache:
+    set before numba is imported (numba reads ``NUMBA_CACHE_DIR`` then), inherited by worker processes."""
+    where = _numba_cache_dir(_os.path.dirname(_os.path.abspath(__file__)), _os.environ)
+    if where is not None:
+        _os.environ["NUMBA_CACHE_DIR"] = where
+        import sys
+
+        numba = sys.modules.get("numba")  # imported before swarmsearch: told too
+        if numba is not None:
+            numba.config.CACHE_DIR = where
+
+
+_place_numba_cache()
 
 if TYPE_CHECKING:  # the real names and signatures, for type checkers (resolved lazily below)
     from .environment.parallel import env, parallel_env

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import sys
 import textwrap
@@ -17,6 +18,7 @@ import numpy as np
 
 from .errors import SwarmsearchError, error_line, printable, slug
 from .files import replacing
+from .flags import number_type
 
 __all__ = ["build_parser", "main"]
 
@@ -30,24 +32,9 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not np.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive finite number: {text!r}")
-    return value
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1: {text!r}")
-    return value
+_positive_float = number_type(float, positive=True)
+_positive_int = number_type(int, positive=True)
+_nonneg_int = number_type(int, positive=False)
 
 
 def _team_sizes(text: str) -> int | list[int]:
@@ -55,16 +42,6 @@ def _team_sizes(text: str) -> int | list[int]:
     if "," not in text:
         return _positive_int(text)
     return [_positive_int(part.strip()) for part in text.split(",") if part.strip()] or _positive_int("")
-
-
-def _nonneg_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be non-negative: {text!r}")
-    return value
 
 
 #: Figure formats of ``run --plot``.
@@ -158,7 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--seed", type=_nonneg_int, default=0, help="seed of the candidate draws")
     t.add_argument("--param", type=_param, action="append", default=[], metavar="k=v",
                    help="oscillator parameter (repeatable)")
-    from .bench.executors import EXECUTORS
+    from .bench.defaults import EXECUTORS
 
     t.add_argument("--executor", choices=EXECUTORS, default="process")
     t.add_argument("--workers", type=_positive_int, default=None)
@@ -174,13 +151,13 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_list(args) -> int:
     from .dynamics import oscillators as osc
     from .team.planners import planner_names
-    from .config.scenario import list_scenarios, load_scenario
+    from .config.scenario import list_scenarios, scenario_description
 
     width = shutil.get_terminal_size().columns
     print("scenarios:")  # names and descriptions come from files: printed through printable, as elsewhere
     for name in list_scenarios():
-        try:
-            desc = load_scenario(name).description.strip().splitlines()
+        try:  # the description only: `validate` checks the scenarios
+            desc = scenario_description(name).strip().splitlines()
         except SwarmsearchError as exc:  # a broken file on SWARMSEARCH_SCENARIO_PATH: said, the rest listed
             desc = [f"(invalid: {_one_line(exc)})"]
         print(_wrapped(f"  {name:34s} ", " ".join(" ".join(desc).split()), width))
@@ -494,7 +471,9 @@ def cmd_view(args) -> int:
     from .replay import write_page
 
     run_dir = args.run_dir if args.run_dir.name else args.run_dir.resolve()  # "." has no name
-    out = args.out or run_dir.with_name(f"{run_dir.name or 'run'}.html")
+    if args.out is None and not run_dir.name:  # "/": no page can go beside it
+        raise UsageError(f"view: RUN_DIR: {printable(run_dir)} has no name to name the page after; give --out")
+    out = args.out or run_dir.with_name(f"{run_dir.name}.html")
     _folder("--out", out.parent)
     print(printable(str(write_page(run_dir, out))))
     return 0
@@ -513,6 +492,9 @@ def main(argv: list[str] | None = None) -> int:
     except SwarmsearchError as exc:
         print(error_line(f"swarmsearch: error: {_one_line(exc)}"), file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader left (`swarmsearch list | head`): stop quietly, as a killed pipe does
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # nothing more is flushed into the pipe
+        return 128 + 13
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
         print(error_line(f"swarmsearch: error: {where}{exc.strerror or _one_line(exc)}"), file=sys.stderr)
@@ -520,9 +502,9 @@ def main(argv: list[str] | None = None) -> int:
     except (MemoryError, RecursionError, OverflowError) as exc:  # a last guard: budgets are checked before
         print(error_line(f"swarmsearch: error: {type(exc).__name__}: {_one_line(exc)}"), file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("swarmsearch: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:  # Ctrl-C; bench's Stopped (SIGTERM or SIGINT) carries 128 + its signal
+        print(f"swarmsearch: {exc or 'interrupted'}", file=sys.stderr)
+        return getattr(exc, "exit_code", 130)
 
 
 def _one_line(exc: Exception) -> str:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 import pathlib
 import sys
@@ -14,20 +15,23 @@ def step_cache_is_cold() -> bool:
     run then compiles for a minute or so before it moves. Reads the cache folder only; compiles nothing.
 
     The step's bodies are cached as ``kernels._core_<family>-<line>.py<ver>.nbi`` beside
-    ``swarmsearch/sim/kernels.py`` (under ``NUMBA_CACHE_DIR`` when that is set)."""
-    here = pathlib.Path(__file__).resolve().parent / "sim"
+    ``swarmsearch/sim/kernels.py``, or, under ``NUMBA_CACHE_DIR`` when that is set (by the user, or by
+    ``import swarmsearch`` for a read-only install), in numba's folder for that source folder,
+    ``<NUMBA_CACHE_DIR>/sim_<sha1 of the folder's path>``."""
     tag = f"py{sys.version_info.major}{sys.version_info.minor}"
-    places = [here / "__pycache__"]
+    try:
+        return not any(_step_cache_place().glob(f"kernels._core_*.{tag}.nbi"))
+    except OSError:
+        return True
+
+
+def _step_cache_place() -> pathlib.Path:
+    """The folder numba caches ``swarmsearch/sim/kernels.py``'s kernels in."""
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "sim")
     root = os.environ.get("NUMBA_CACHE_DIR")
-    if root:
-        places = [p for p in pathlib.Path(root).rglob("*") if p.is_dir() and p.name in ("sim", "__pycache__")] or []
-    for place in places:
-        try:
-            if any(place.glob(f"kernels._core_*.{tag}.nbi")):
-                return False
-        except OSError:
-            continue
-    return True
+    if root:  # numba's UserProvidedCacheLocator: the folder's name, then the sha1 of its absolute path
+        return pathlib.Path(root) / f"sim_{hashlib.sha1(here.encode()).hexdigest()}"
+    return pathlib.Path(here) / "__pycache__"
 
 
 class BoundKernel:

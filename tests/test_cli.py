@@ -210,6 +210,7 @@ def test_a_cold_step_cache_is_told_from_a_warm_one(tmp_path):
     an empty ``NUMBA_CACHE_DIR`` is cold, one holding a step body's index is warm, and this suite's
     own cache is warm."""
     import os
+    import pathlib
     import subprocess
     import sys
 
@@ -221,9 +222,12 @@ def test_a_cold_step_cache_is_told_from_a_warm_one(tmp_path):
     code = ("import os, sys; from swarmsearch.compiled import step_cache_is_cold as c; print(c())")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "True"
-    (tmp_path / "cache" / "x" / "sim").mkdir(parents=True)
+    place = subprocess.run([sys.executable, "-c", "from swarmsearch.compiled import _step_cache_place as p; print(p())"],
+                           env=env, capture_output=True, text=True, check=True).stdout.strip()
+    assert place.startswith(str(tmp_path / "cache" / "sim_"))  # numba's folder for sim/ under NUMBA_CACHE_DIR
+    pathlib.Path(place).mkdir(parents=True)
     tag = f"py{sys.version_info.major}{sys.version_info.minor}"
-    (tmp_path / "cache" / "x" / "sim" / f"kernels._core_0-1.{tag}.nbi").write_bytes(b"")
+    (pathlib.Path(place) / f"kernels._core_lorenz-1.{tag}.nbi").write_bytes(b"")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
     assert not step_cache_is_cold()  # this suite's own cache holds the step (other tests ran it)

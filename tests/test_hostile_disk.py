@@ -98,6 +98,9 @@ def _looks_whole(path: Path) -> str:
 
         with np.load(path) as z:
             [z[k] for k in z.files]
+    elif kind == ".html":
+        if not blob.rstrip().endswith(b"</html>"):
+            return "torn page"
     elif kind not in (".md", "") and path.name != ".lock":
         return f"unexpected file {path.name}"
     return "ok"

@@ -234,10 +234,10 @@ def _stepped(env, actions):
 
 
 API = [
-    ("vector_env 1e9 envs", lambda sc: ss.vector_env(sc, 10**9), "n_envs: 1000000000 envs of h would need about"),
+    ("vector_env 1e9 envs", lambda sc: ss.vector_env(sc, 10**9), "n_envs=1000000000: the arrays would need about"),
     ("Simulator 1e9 envs", lambda sc: ss.Simulator(sc, n_envs=10**9), "n_envs=1000000000: the arrays would need about"),
     ("run 1e12 steps recorded", lambda sc: ss.Simulator(sc).run(10**12),
-     "n_steps=1000000000000: the arrays would need about"),
+     "n_steps = 1000000000000, over the limit of 1e+08 (SWARMSEARCH_MAX_STEPS)"),
     ("parallel step a list", lambda sc: _stepped(ss.parallel_env(sc), [1, 2]),
      "actions must be a dict of agent name -> action, got list"),
     ("load_scenario(None)", lambda sc: ss.load_scenario(None), "scenario: expected a file path or a packaged"),

@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from _cluster import env
@@ -74,8 +75,15 @@ def bench(work, *args: str, timeout: float = 60) -> tuple[int, dict, str, float]
 
 
 def test_exits_interrupts_and_hangs_in_act_are_failed_rows_on_the_serial_executor(work):
+    import swarmsearch as ss
+
+    # the time limit counts a job's first compile too: compiled here first (the bench loads it from the
+    # cache), so that the policy that acts well finishes within the limit on a fresh install
+    venv = ss.vector_env(str(work / "room.toml"), 1, seed=0)
+    venv.reset()
+    venv.step(np.tile(venv.single_action_space.sample(), (1, 1, 1)))
     p = work / "p.py"
-    rc, rows, err, took = bench(work, "--executor", "serial", "--job-timeout", "2", "--planners",
+    rc, rows, err, took = bench(work, "--executor", "serial", "--job-timeout", "5", "--planners",
                                 f"policy:{p}:act,policy:{p}:exits,policy:{p}:interrupts,policy:{p}:sleeps")
     assert rc == 1, err
     assert rows["act"]["status"] == "ok"

@@ -1,14 +1,29 @@
 """Benchmark harness: suites, jobs, metrics, executors, the results journal, reports and figures.
 
 ``swarmsearch bench`` is :func:`swarmsearch.bench.cli.cmd_bench`; :func:`run_bench` does the same from
-Python. Submodules import their heavy dependencies (matplotlib, dask, ray) only when used.
+Python. The names below are imported when first used (so that building the command line, or
+``swarmsearch list``, loads no simulator); submodules import their heavy dependencies (matplotlib,
+dask, ray) only when used.
 """
 
 from __future__ import annotations
 
-from .cli import run_bench
-from .jobs import COLUMNS, Job, derive_seed, run_job, with_planner, with_robots
-from .suite import Suite, build_jobs, list_suites, load_suite
+import importlib
 
-__all__ = ["run_bench", "COLUMNS", "Job", "derive_seed", "run_job", "with_planner", "with_robots", "Suite",
-           "build_jobs", "list_suites", "load_suite"]
+#: where each public name lives
+_NAMES = {"run_bench": "cli", "COLUMNS": "jobs", "Job": "jobs", "derive_seed": "jobs", "run_job": "jobs",
+          "with_planner": "jobs", "with_robots": "jobs", "Suite": "suite", "build_jobs": "suite",
+          "list_suites": "suite", "load_suite": "suite"}
+
+__all__ = list(_NAMES)
+
+
+def __getattr__(name: str):
+    module = _NAMES.get(name)
+    if module is None:
+        raise AttributeError(f"module 'swarmsearch.bench' has no attribute {name!r}")
+    return getattr(importlib.import_module(f".{module}", __name__), name)
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_NAMES))

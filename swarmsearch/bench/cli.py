@@ -14,11 +14,14 @@ import time
 from pathlib import Path
 
 from ..errors import SwarmsearchError, error_line, printable, slug
-from .executors import DEFAULT_POLICY_TIMEOUT, DEFAULT_RETRIES, EXECUTORS, execute
-from .jobs import Job
-from .progress import Progress
-from .store import Journal, atomic_write, row_key, write_csv
-from .suite import SuiteError, build_jobs
+from ..flags import number_type
+from typing import TYPE_CHECKING
+
+from .defaults import DEFAULT_POLICY_TIMEOUT, DEFAULT_RETRIES, EXECUTORS
+
+if TYPE_CHECKING:
+    from .jobs import Job
+    from .store import Journal
 
 __all__ = ["add_arguments", "cmd_bench", "run_bench", "CSV_PERIOD"]
 
@@ -43,25 +46,10 @@ def _csv_of(kind, name: str):
 
 
 def _pos(kind):
-    def parse(text: str):
-        try:
-            v = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-        if not v > 0 or v != v or v == float("inf"):
-            raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
-        return v
-    return parse
+    return number_type(kind, positive=True)
 
 
-def _count(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be 0 or more: {text!r}")
-    return v
+_count = number_type(int, positive=False)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -84,8 +72,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         f"distributed.scheduler.allowed-failures rules)")
     p.add_argument("--job-timeout", type=_pos(float), default=None, metavar="SECONDS",
                    help=f"stop a job still running after SECONDS and record it as failed (default: "
-                        f"{DEFAULT_POLICY_TIMEOUT:g} s for policy: planners, no limit for the others; enforced by "
-                        f"the serial and process executors)")
+                        f"{DEFAULT_POLICY_TIMEOUT:g} s for policy: planners, no limit for the others), on every executor")
     p.add_argument("--allow-code", action="store_true",
                    help="let a suite file name policy: planners, which run code (a policy given with --planners "
                         "is always allowed)")
@@ -102,6 +89,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def cmd_bench(args) -> int:
     """The command function (see :func:`run_bench`)."""
+    from .suite import SuiteError
+
     if args.scheduler and args.executor not in ("dask", "ray"):
         raise SuiteError("--scheduler: needs --executor dask or ray")
     return run_bench(args.targets, planners=args.planners, robots=args.robots, seeds=args.seeds,
@@ -137,6 +126,9 @@ def run_bench(targets: list[str], *, planners=None, robots=None, seeds=None, dur
     Returns:
         0 when every job is ok, 1 when some job failed or left no row.
     """
+    from .store import Journal
+    from .suite import SuiteError, build_jobs
+
     jobs, suites = build_jobs(list(targets), planners, robots, seeds, duration, allow_code=allow_code,
                               import_timeout=job_timeout)
     if not jobs:
@@ -154,6 +146,10 @@ def run_bench(targets: list[str], *, planners=None, robots=None, seeds=None, dur
 
 def _run(journal: Journal, out: Path, jobs: list[Job], suites, *, executor, scheduler, workers, retries, max_jobs,
          plots: bool, progress: bool, argv, job_timeout=None, replays: bool = False) -> int:
+    from .executors import execute
+    from .progress import Progress
+    from .store import write_csv
+
     _check_resumable(jobs, journal.rows, out)
     todo = [j for j in jobs if journal.rows.get(j.key, {}).get("status") != "ok"]
     if max_jobs is not None:
@@ -175,6 +171,11 @@ def _run(journal: Journal, out: Path, jobs: list[Job], suites, *, executor, sche
     try:
         execute(todo, finished, executor=executor, workers=workers, scheduler=scheduler, retries=retries,
                 job_timeout=job_timeout)
+    except KeyboardInterrupt:  # SIGTERM, SIGINT: the workers are stopped; the finished rows are kept
+        write_csv(out / "results.csv", [journal.rows[k] for k in wanted if k in journal.rows])
+        print(printable(f"bench: stopped with {sum(k in journal.rows for k in wanted)}/{len(wanted)} rows in "
+                        f"{out / journal.NAME}; the same command with --resume runs the rest"), file=sys.stderr)
+        raise
     finally:
         if shown is not None:
             shown.close()
@@ -219,6 +220,8 @@ def _versions() -> dict:
 
 def _write_json(path: Path, rows: list[dict], jobs: list[Job], suites, executor: str, retries: int,
                 argv) -> None:
+    from .store import atomic_write, row_key
+
     scen = {}
     for j in jobs:
         scen.setdefault(j.name, {"hash": j.scenario.hash, "source": j.scenario.source,

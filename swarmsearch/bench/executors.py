@@ -25,33 +25,38 @@ would fail the same way (its row says why).
 
 A job past its time limit (``job_timeout`` seconds, ``bench --job-timeout``; by default
 :data:`DEFAULT_POLICY_TIMEOUT` for ``policy:`` jobs and none for the others) is stopped and its row is
-``failed`` with the reason; it is not run again. The ``process`` and ``serial`` executors enforce it
-(they kill its worker process); ``dask`` and ``ray`` do not yet (they queue every task at once).
+``failed`` with the reason; it is not run again. Every executor enforces it, the clock starting when the
+job starts on its worker (not while it waits in a queue): ``serial`` and ``process`` kill its worker
+process; ``dask`` cancels its task and restarts its worker through the worker's nanny; ``ray`` cancels
+its task with ``force=True``, which ends the worker process running it.
+
+While jobs run, SIGTERM and SIGINT stop the bench in order (:class:`Stopped`, :func:`stop_on_signals`):
+the executor's workers, and the dask or Ray cluster it started itself, are shut down before the
+signal's exception leaves :func:`execute`; every row that came back is already in the caller's hands.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import sys
+import threading
 import time
 from collections import deque
+from contextlib import contextmanager
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from typing import Callable, Iterable
+from typing import Callable, Iterable, Iterator
 
-from ..errors import SwarmsearchError
+from ..errors import SwarmsearchError, error_line
+from .defaults import DEFAULT_POLICY_TIMEOUT, DEFAULT_RETRIES, EXECUTORS
 from .jobs import COLUMNS, Job, run_job
 from .policy import is_policy
 
-__all__ = ["EXECUTORS", "DEFAULT_RETRIES", "DEFAULT_POLICY_TIMEOUT", "ExecutorError", "execute", "failed_row",
-           "job_limit", "lost_row", "timeout_row"]
+__all__ = ["EXECUTORS", "DEFAULT_RETRIES", "DEFAULT_POLICY_TIMEOUT", "ExecutorError", "Stopped", "execute",
+           "failed_row", "job_limit", "lost_row", "stop_on_signals", "timeout_row"]
 
-EXECUTORS = ("serial", "process", "dask", "ray")
-#: How many times a job whose worker died is run again, unless ``--retries`` says.
-DEFAULT_RETRIES = 2
-#: Seconds a ``policy:`` job may run, unless ``--job-timeout`` says.
-DEFAULT_POLICY_TIMEOUT = 600.0
 
 
 def job_limit(job: Job, job_timeout: float | None) -> float | None:
@@ -64,6 +69,71 @@ def job_limit(job: Job, job_timeout: float | None) -> float | None:
 
 class ExecutorError(SwarmsearchError):
     """An executor cannot be used (not installed, scheduler unreachable)."""
+
+
+class Stopped(KeyboardInterrupt):
+    """SIGTERM or SIGINT reached the bench while its jobs ran; raised once the executor's workers and the
+    cluster it started are shut down.
+
+    Attributes:
+        signum: the signal's number.
+        exit_code: the conventional exit status, ``128 + signum`` (130 for SIGINT, 143 for SIGTERM).
+    """
+
+    def __init__(self, signum: int):
+        super().__init__(f"stopped by {signal.Signals(signum).name}")
+        self.signum = int(signum)
+        self.exit_code = 128 + self.signum
+
+
+#: The signals that stop a bench in order.
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT)
+
+
+class _SignalStop:
+    """The handlers of :func:`stop_on_signals`: the first signal raises :class:`Stopped` in the main
+    thread; later ones, which arrive while the workers are being shut down, are ignored (the shutdown is
+    not cut short)."""
+
+    def __init__(self) -> None:
+        self.saved: dict = {}
+        self.caught: int | None = None
+
+    def arm(self) -> None:
+        """Install (or install again, after a library such as Ray put its own) the handlers."""
+        if threading.current_thread() is not threading.main_thread():
+            return  # signals reach the main thread only: a bench driven from a thread keeps Python's
+        for sig in STOP_SIGNALS:
+            previous = signal.signal(sig, self._handle)
+            self.saved.setdefault(sig, previous)
+
+    def _handle(self, signum: int, frame) -> None:
+        if self.caught is not None:
+            return
+        self.caught = signum
+        raise Stopped(signum)
+
+    def disarm(self) -> None:
+        for sig, previous in self.saved.items():
+            signal.signal(sig, previous if previous is not None else signal.SIG_DFL)
+        self.saved.clear()
+
+
+@contextmanager
+def stop_on_signals() -> Iterator[_SignalStop]:
+    """While inside, SIGTERM and SIGINT raise :class:`Stopped` (a ``KeyboardInterrupt``) in the main
+    thread, so that the ``finally`` blocks that shut workers and clusters down run; the previous handlers
+    are put back on leaving. Yields the handlers (``.arm()`` installs them again)."""
+    stop = _SignalStop()
+    stop.arm()
+    try:
+        yield stop
+    except KeyboardInterrupt as exc:  # a library's own (Ray's wait turns any into a bare one): ours again
+        if stop.caught is not None and not isinstance(exc, Stopped):
+            raise Stopped(stop.caught) from None
+        raise
+    finally:
+        stop.disarm()
 
 
 def failed_row(job: Job, error: str, attempts: int = 1) -> dict:
@@ -116,28 +186,26 @@ def execute(jobs: Iterable[Job], on_result: Callable[[dict], None], executor: st
     if not jobs:
         return
     limits = [job_limit(j, job_timeout) for j in jobs]
-    if executor == "serial":
-        for j, lim in zip(jobs, limits):
-            if lim is None:  # in this process: as fast as it ever was
-                on_result({**run_job(j), "attempts": 1})
-        watched = [(j, lim) for j, lim in zip(jobs, limits) if lim is not None]
-        if watched:  # in one supervised worker process
-            _process([j for j, _ in watched], on_result, 1, retries, [lim for _, lim in watched])
-    elif executor == "process":
-        _process(jobs, on_result, workers or os.cpu_count() or 1, retries, limits)
-    elif executor == "dask":
-        _dask(jobs, on_result, workers, scheduler, retries, limits)
-    else:
-        _ray(jobs, on_result, workers, scheduler, retries, limits)
+    with stop_on_signals() as stop:
+        if executor == "serial":
+            for j, lim in zip(jobs, limits):
+                if lim is None:  # in this process: as fast as it ever was
+                    on_result({**run_job(j), "attempts": 1})
+            watched = [(j, lim) for j, lim in zip(jobs, limits) if lim is not None]
+            if watched:  # in one supervised worker process
+                _process([j for j, _ in watched], on_result, 1, retries, [lim for _, lim in watched])
+        elif executor == "process":
+            _process(jobs, on_result, workers or os.cpu_count() or 1, retries, limits)
+        elif executor == "dask":
+            _dask(jobs, on_result, workers, scheduler, retries, limits)
+        else:
+            _ray(jobs, on_result, workers, scheduler, retries, limits, stop.arm)
 
 
 def _watch_parent(parent: int, period: float = 0.5) -> None:
     """Pool-worker initializer: a daemon thread that ends this process when its parent ``parent``
     is gone (the driver killed with SIGKILL cannot shut its pool down, and the workers would wait on
     their queue for ever)."""
-    import threading
-    import time
-
     def watch() -> None:
         while True:
             time.sleep(period)
@@ -145,6 +213,8 @@ def _watch_parent(parent: int, period: float = 0.5) -> None:
                 os._exit(1)
 
     threading.Thread(target=watch, name="swarmsearch-parent-watch", daemon=True).start()
+    # Ctrl-C reaches the whole process group: the driver stops its workers, a job is not failed by it
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _pool(workers: int) -> ProcessPoolExecutor:
@@ -233,9 +303,10 @@ def _process(jobs: list[Job], on_result, workers: int, retries: int, limits: lis
                 if row is not None:
                     on_result(row)
                 feed(slot)  # a job put back is taken at once when the queue was empty: no slot idles
-    except BaseException:
+    except BaseException:  # Stopped (SIGTERM, SIGINT) and the like: no worker outlives the bench
         for p in pools:
             if p is not None:
+                _kill(p)
                 p.shutdown(wait=False, cancel_futures=True)
         raise
     for p in pools:
@@ -252,66 +323,167 @@ def _allowed_failures(dask_scheduler=None) -> int:
     return int(dask_scheduler.allowed_failures)
 
 
+def _executing(dask_worker=None) -> list:
+    """Run on a dask worker: the keys of the tasks it is running now (not those waiting in its queue)."""
+    return [k for k, ts in list(dask_worker.state.tasks.items()) if ts.state in ("executing", "long-running")]
+
+
+def _poll_period(limits: list) -> float:
+    """Seconds between two looks at what the workers run: a tenth of the shortest limit, 0.1 to 1 s."""
+    return min(1.0, max(0.1, min(lim for lim in limits if lim is not None) / 10))
+
+
 def _dask(jobs: list[Job], on_result, workers: int | None, scheduler: str | None, retries: int,
-          limits: list | None = None) -> None:  # limits: not enforced on dask (every task is queued at once)
+          limits: list | None = None) -> None:
+    """Every job queued at once; a job with a time limit is clocked from when a worker is seen running it
+    (every :func:`_poll_period` seconds), and past it its task is cancelled and its worker process ended
+    (:func:`_dask_restart`; a thread cannot be stopped otherwise)."""
     try:
         import dask
         from distributed import Client, LocalCluster
         from distributed import as_completed as dask_completed
     except ImportError:
         raise ExecutorError("dask executor: dask[distributed] is not installed (pip install 'dask[distributed]')") from None
-    cluster = None
+    limits = limits or [None] * len(jobs)
+    cluster = client = None
     try:
-        if scheduler:
-            client = Client(scheduler, timeout="20s")
-        else:
-            with dask.config.set({"distributed.scheduler.allowed-failures": retries}):
-                cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                       dashboard_address=None)
-            client = Client(cluster)
-    except OSError as exc:
-        raise ExecutorError(f"dask executor: cannot reach scheduler {scheduler!r} ({exc})") from None
-    try:
+        try:
+            if scheduler:
+                _probe(scheduler, "dask executor: cannot reach scheduler")
+                client = Client(scheduler, timeout="20s")
+            else:
+                # one task at a time on each one-thread worker: a task it holds is one it runs (so that a
+                # worker ended at a job's time limit takes no other job down with it)
+                with dask.config.set({"distributed.scheduler.allowed-failures": retries,
+                                      "distributed.scheduler.worker-saturation": 1.0}):
+                    cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                           dashboard_address=None)
+                client = Client(cluster)
+        except (OSError, ValueError, TypeError) as exc:  # refused, timed out; not an address ("missing port")
+            raise ExecutorError(f"dask executor: cannot reach scheduler {scheduler!r} ({exc})") from None
         if scheduler:
             allowed = client.run_on_scheduler(_allowed_failures)
             if allowed != retries:
                 print(f"swarmsearch: note: the dask scheduler at {scheduler} runs a job again at most {allowed} "
                       f"times after its worker died (distributed.scheduler.allowed-failures), not --retries "
                       f"{retries}", file=sys.stderr)
+        if any(lim is not None for lim in limits):
+            client.register_plugin(_dask_importer())
         futures = client.map(run_job, jobs, pure=False)
-        index = {f.key: j for f, j in zip(futures, jobs)}
-        for batch in dask_completed(futures).batches():
-            deaths = client.run_on_scheduler(_suspicious, [f.key for f in batch])
-            for f in batch:
-                died = int(deaths.get(f.key, 0))
-                try:
-                    row = {**f.result(), "attempts": died + 1}
-                except Exception as exc:  # KilledWorker (its workers kept dying), lost connection
-                    job = index[f.key]
-                    if type(exc).__name__ == "KilledWorker":
-                        row = lost_row(job, died, type(exc).__name__)
-                    else:
-                        row = failed_row(job, f"{type(exc).__name__}: {exc}", died + 1)
-                on_result(row)
-                f.release()
+        index = {f.key: i for i, f in enumerate(futures)}
+        by_key = {f.key: f for f in futures}
+        watched = {f.key for f, lim in zip(futures, limits) if lim is not None}  # limited and not yet back
+        started: dict = {}  # key -> (time.monotonic() when first seen running, worker address)
+        stopped: set = set()  # keys cancelled at their limit (reported already)
+        period = _poll_period(limits) if watched else None
+        pending = dask_completed(futures)
+        while not pending.is_empty():
+            batch = pending.next_batch(block=not watched)
+            batch = [f for f in batch if f.key not in stopped]
+            if batch:
+                deaths = client.run_on_scheduler(_suspicious, [f.key for f in batch])
+                for f in batch:
+                    died = int(deaths.get(f.key, 0))
+                    job = jobs[index[f.key]]
+                    watched.discard(f.key)
+                    try:
+                        row = {**f.result(), "attempts": died + 1}
+                    except Exception as exc:  # KilledWorker (its workers kept dying), lost connection
+                        if type(exc).__name__ == "KilledWorker":
+                            row = lost_row(job, died, type(exc).__name__)
+                        else:
+                            row = failed_row(job, f"{type(exc).__name__}: {exc}", died + 1)
+                    on_result(row)
+                    f.release()
+            elif watched:
+                time.sleep(period)
+            if watched:
+                for key in _dask_expired(client, watched, started, {k: limits[index[k]] for k in watched}):
+                    f, (_, address) = by_key[key], started[key]
+                    stopped.add(key)
+                    watched.discard(key)
+                    client.run_on_scheduler(_hold_worker, address)  # not given the next job at the cancel
+                    f.cancel()
+                    _dask_restart(client, address)
+                    deaths = client.run_on_scheduler(_suspicious, [key])
+                    on_result(timeout_row(jobs[index[key]], limits[index[key]], int(deaths.get(key, 0)) + 1))
     finally:
-        client.close()
+        if client is not None:
+            client.close(timeout=10)
         if cluster is not None:
-            cluster.close()
+            cluster.close(timeout=20)
+
+
+def _dask_expired(client, watched: set, started: dict, limits: dict) -> list:
+    """The keys of ``watched`` past their limit: ``started`` gets the keys seen running for the first time."""
+    now = time.monotonic()
+    running = client.run(_executing, on_error="return")
+    for address, keys in running.items():
+        if isinstance(keys, BaseException):
+            continue
+        for key in keys:
+            if key in watched and key not in started:
+                started[key] = (now, address)
+            elif key in started and started[key][1] != address:  # run again elsewhere (its worker died)
+                started[key] = (now, address)
+    return [k for k in watched if k in started and now - started[k][0] >= limits[k]]
+
+
+def _hold_worker(address: str, dask_scheduler=None) -> None:
+    """Run on a dask scheduler: take the worker at ``address`` off the workers it sends tasks to, as for a
+    paused worker (the worker itself is not told: its memory monitor would resume it)."""
+    dask_scheduler.handle_worker_status_change("paused", address, stimulus_id=f"swarmsearch-timeout-{time.time()}")
+
+
+def _dask_importer():
+    """A dask worker plugin that imports the jobs' modules as each worker starts, a restarted one too:
+    a job's clock then counts the job, not the imports."""
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class ImportJobs(WorkerPlugin):
+        name = "swarmsearch-import-jobs"
+
+        def setup(self, worker) -> None:
+            import importlib
+
+            importlib.import_module("swarmsearch.bench.jobs")
+
+    return ImportJobs()
+
+
+async def _end_worker() -> None:
+    """Run on a dask worker's event loop: end its process at once (a thread running a task cannot be
+    stopped). A coroutine, so that ``Client.run(..., wait=False)`` takes it."""
+    os._exit(1)
+
+
+def _dask_restart(client, address: str) -> None:
+    """End the dask worker process at ``address``, whose thread still runs a cancelled task; its nanny
+    starts a new one (a worker started without a nanny is gone for good)."""
+    try:
+        client.run(_end_worker, workers=[address], wait=False)
+    except Exception as exc:  # the worker gone meanwhile
+        print(error_line(f"swarmsearch: note: dask worker {address} could not be stopped ({type(exc).__name__}: "
+                         f"{exc}); it may still run a job past its --job-timeout"), file=sys.stderr)
+
+
+def _probe(address: str, what: str, timeout: float = 5.0) -> None:
+    """Fail at once, ``what`` and the address in one line, on a ``host:port`` (after any ``scheme://``)
+    nobody listens on: ``ray.init`` would retry for minutes, a dask ``Client`` for its whole timeout."""
+    import socket
+
+    host, sep, port = address.partition("://")[2 if "://" in address else 0].rpartition(":")
+    if not sep or not port.isdigit():
+        return  # "auto", a scheduler file and other forms: left to the library
+    try:
+        socket.create_connection((host.strip("[]") or "127.0.0.1", int(port)), timeout=timeout).close()
+    except (OSError, ValueError, OverflowError) as exc:
+        raise ExecutorError(f"{what} {address!r} ({getattr(exc, 'strerror', None) or exc})") from None
 
 
 def _probe_ray(address: str, timeout: float = 5.0) -> None:
-    """Fail at once on a ``host:port`` (or ``ray://host:port``) nobody listens on: ``ray.init`` would
-    retry for minutes."""
-    import socket
-
-    host, sep, port = address.removeprefix("ray://").rpartition(":")
-    if not sep or not port.isdigit():
-        return  # "auto" and other forms: left to ray
-    try:
-        socket.create_connection((host.strip("[]") or "127.0.0.1", int(port)), timeout=timeout).close()
-    except (OSError, ValueError) as exc:
-        raise ExecutorError(f"ray executor: cannot reach cluster {address!r} ({exc.strerror or exc})") from None
+    """:func:`_probe` for a Ray address (``host:port`` or ``ray://host:port``)."""
+    _probe(address, "ray executor: cannot reach cluster", timeout)
 
 
 #: Ray reads it at import: "0" puts a local Ray's node on 127.0.0.1 (and refuses other nodes).
@@ -350,62 +522,104 @@ def _ray_token_error(scheduler: str | None, exc: Exception) -> str:
             f"or a file named by RAY_AUTH_TOKEN_PATH")
 
 
+def _streamed(job: Job):
+    """A job as a Ray generator task: ``None`` the moment it starts on its worker (its time limit's
+    clock starts then), then its row."""
+    yield None
+    yield run_job(job)
+
+
 def _ray(jobs: list[Job], on_result, workers: int | None, scheduler: str | None, retries: int,
-         limits: list | None = None) -> None:  # limits: not enforced on ray (every task is queued at once)
+         limits: list | None = None, arm: Callable[[], None] | None = None) -> None:
+    """Every job submitted at once, as a generator task (:func:`_streamed`) whose first item says it
+    started; past its limit, a job's task is cancelled with ``force=True`` (its worker process ends).
+    ``arm`` installs the bench's signal handlers again once ``ray.init`` has put Ray's own."""
+    limits = limits or [None] * len(jobs)
     loopback = not scheduler and "ray" not in sys.modules
     saved = os.environ.get(_RAY_LOOPBACK)
     if loopback:  # a Ray of its own is one machine's: on loopback (Ray gives a node its network address otherwise)
         os.environ[_RAY_LOOPBACK] = "0"
+    started = False
     try:
         try:
-            import ray
-        except ImportError:
-            raise ExecutorError("ray executor: ray is not installed (pip install ray)") from None
-        started = not ray.is_initialized()
-        if started:
             try:
-                if scheduler:
-                    _probe_ray(scheduler)
-                    ray.init(address=scheduler, log_to_driver=False)
-                else:
-                    ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
-            except ray.exceptions.AuthenticationError as exc:  # a ConnectionError too: caught first
-                raise ExecutorError(_ray_token_error(scheduler, exc)) from None
-            except ConnectionError as exc:
-                raise ExecutorError(f"ray executor: cannot reach cluster {scheduler!r} ({exc})") from None
-    finally:
-        if loopback:  # read by ray at its import and by the processes ray.init started: not kept
-            if saved is None:
-                os.environ.pop(_RAY_LOOPBACK, None)
-            else:
-                os.environ[_RAY_LOOPBACK] = saved
-    lost = _ray_lost()
-    try:
-        remote = ray.remote(max_retries=0, num_cpus=1)(run_job)  # the bench retries: it counts attempts
-        tries = [0] * len(jobs)
-
-        def submit(i: int):
-            tries[i] += 1
-            return remote.remote(jobs[i])
-
-        refs = {submit(i): i for i in range(len(jobs))}
-        while refs:
-            done, _ = ray.wait(list(refs), num_returns=1)
-            if len(refs) > 1:  # and all the others already finished
-                more, _ = ray.wait([r for r in refs if r not in done], num_returns=len(refs) - 1, timeout=0)
-                done = done + more
-            for ref in done:
-                i = refs.pop(ref)
+                import ray
+            except ImportError:
+                raise ExecutorError("ray executor: ray is not installed (pip install ray)") from None
+            started = not ray.is_initialized()
+            if started:
                 try:
-                    row = {**ray.get(ref), "attempts": tries[i]}
-                except lost as exc:
-                    if tries[i] <= retries:
-                        refs[submit(i)] = i
-                        continue
-                    row = lost_row(jobs[i], tries[i], type(exc).__name__)
-                except Exception as exc:
-                    row = failed_row(jobs[i], f"{type(exc).__name__}: {exc}", tries[i])
-                on_result(row)
+                    if scheduler:
+                        _probe_ray(scheduler)
+                        ray.init(address=scheduler, log_to_driver=False)
+                    else:
+                        ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+                except ray.exceptions.AuthenticationError as exc:  # a ConnectionError too: caught first
+                    raise ExecutorError(_ray_token_error(scheduler, exc)) from None
+                except (ConnectionError, ValueError) as exc:  # refused; not an address ("Invalid address format")
+                    raise ExecutorError(f"ray executor: cannot reach cluster {scheduler!r} ({exc})") from None
+                if arm is not None:  # ray.init put a SIGTERM handler of its own (sys.exit(15)): ours again
+                    arm()
+        finally:
+            if loopback:  # read by ray at its import and by the processes ray.init started: not kept
+                if saved is None:
+                    os.environ.pop(_RAY_LOOPBACK, None)
+                else:
+                    os.environ[_RAY_LOOPBACK] = saved
+        _ray_run(ray, jobs, on_result, retries, limits)
     finally:
         if started:
             ray.shutdown()
+
+
+def _ray_run(ray, jobs: list[Job], on_result, retries: int, limits: list) -> None:
+    """The jobs on an initialised Ray: rows as they come, dead workers' jobs again, limits enforced."""
+    lost = _ray_lost()
+    remote = ray.remote(max_retries=0, num_cpus=1)(_streamed)  # the bench retries: it counts attempts
+    tries = [0] * len(jobs)
+
+    def submit(i: int):
+        tries[i] += 1
+        return remote.remote(jobs[i])
+
+    refs = {submit(i): i for i in range(len(jobs))}
+    deadline: dict = {}  # a started job's generator -> time.monotonic() past which it is stopped
+    begun: set = set()  # the generators whose start was seen
+    while refs:
+        soon = min(deadline.values(), default=None)
+        wait = None if soon is None else max(0.0, soon - time.monotonic())
+        done, _ = ray.wait(list(refs), num_returns=1, timeout=wait)
+        if done and len(refs) > 1:  # and all the others already finished
+            more, _ = ray.wait([r for r in refs if r not in done], num_returns=len(refs) - 1, timeout=0)
+            done = done + more
+        now = time.monotonic()
+        for ref in done:
+            i = refs[ref]
+            try:
+                value = ray.get(next(ref))
+            except lost as exc:
+                del refs[ref]
+                deadline.pop(ref, None)
+                if tries[i] <= retries:
+                    refs[submit(i)] = i
+                    continue
+                row = lost_row(jobs[i], tries[i], type(exc).__name__)
+            except Exception as exc:  # the job's own error, or an unpicklable result
+                del refs[ref]
+                deadline.pop(ref, None)
+                row = failed_row(jobs[i], f"{type(exc).__name__}: {exc}", tries[i])
+            else:
+                if ref not in begun:  # it started now: its clock too
+                    begun.add(ref)
+                    if limits[i] is not None:
+                        deadline[ref] = now + limits[i]
+                    continue
+                del refs[ref]
+                deadline.pop(ref, None)
+                row = {**value, "attempts": tries[i]}
+            on_result(row)
+        for ref in [r for r, end in deadline.items() if end <= now and r in refs]:
+            i = refs.pop(ref)
+            del deadline[ref]
+            ray.cancel(ref, force=True)  # ends the worker process running it
+            on_result(timeout_row(jobs[i], limits[i], tries[i]))

@@ -235,8 +235,16 @@ def _build(data: Any, file: str, default_name: str, source: str | None) -> Scena
 # ------------------------------------------------------------------------------ overrides
 
 
+#: The types :func:`_plain` copies as they are (immutable).
+_ATOMS = (bool, int, float, str, type(None))
+
+
 def _plain(value: Any) -> Any:
     """Deep copy with tuples as lists, numpy scalars as Python numbers and schema tables as dicts."""
+    if type(value) in _ATOMS:  # the bulk of a large file (a polygon's coordinates): no further test
+        return value
+    if type(value) in (list, tuple):
+        return [v if type(v) in _ATOMS else _plain(v) for v in value]
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         from ..schema.spec import table_dict
 
@@ -253,13 +261,10 @@ def _plain(value: Any) -> Any:
 
 
 def _merge(dst: dict, src: Mapping) -> dict:
+    """Merge ``src`` into ``dst`` key by key (:func:`_set`: ``None`` removes a key, tables merge) and
+    return ``dst``."""
     for k, v in src.items():
-        if v is None:
-            dst.pop(k, None)
-        elif isinstance(v, dict) and isinstance(dst.get(k), dict):
-            _merge(dst[k], v)
-        else:
-            dst[k] = v
+        _set(dst, k, v)
     return dst
 
 
@@ -314,6 +319,8 @@ def apply_overrides(data: Mapping[str, Any], overrides: Mapping[str, Any], file:
 
 
 def _set(container: Any, key: Any, value: Any) -> None:
+    """Set ``container[key]`` (a dict's key, or a list's index up to its length, which appends) to
+    ``value``: ``None`` removes the entry, and a table merges into a table already there."""
     if isinstance(container, list):
         if value is None:
             if key < len(container):
@@ -330,3 +337,24 @@ def _set(container: Any, key: Any, value: Any) -> None:
         _merge(container[key], value)
     else:
         container[key] = value
+
+
+def scenario_description(name: str) -> str:
+    """The ``description`` of a scenario file or packaged name, for ``swarmsearch list``: the file is
+    read and checked against the schema (types, keys, ranges), not by the rules that need geometry or
+    integration (``swarmsearch validate`` checks those too), so listing loads no simulator.
+
+    Raises:
+        ScenarioError: the file cannot be read, or does not follow the schema.
+    """
+    from ..schema.problems import validate
+
+    path, file = _resolve(name)
+    data = _read(path, file)
+    if isinstance(data, Mapping) and "name" not in data:
+        data = {**data, "name": path.stem}
+    scenario, problems = validate(Scenario, data, file)
+    if problems or scenario is None:
+        problems = problems or [f"{file}: not a scenario"]
+        raise ScenarioError(problems[0], problems)
+    return scenario.description

@@ -51,7 +51,7 @@ class TeamCore:
         n_free: free cells (at least 1); body_infos: the infos carry each robot's body counts.
     """
 
-    def __init__(self, scenario: Scenario | str | os.PathLike, n_envs: int, roots: Sequence[int], sim_seed, *,
+    def __init__(self, scenario: Scenario | str | os.PathLike, n_envs: int, roots: Sequence[int], sim_seed, /, *,
                  max_cycles: int | None, substeps: int, max_turn_rate: float, reward_credit: str,
                  area_reward: float, find_reward: float, time_cost: float, state_scale: float, patch: int,
                  backend: str | None, intruder_reward: IntruderRewardSpec | dict | None, **overrides: Any):

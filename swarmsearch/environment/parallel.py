@@ -230,15 +230,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
                 continue
             if act is None:
                 continue
-            v = np.asarray(act)
-            if v.dtype.kind not in "biuf":
-                raise SwarmsearchError(f"action of {agent} must be real numbers, got dtype {v.dtype}")
-            v = v.astype(float).reshape(-1)
-            if v.shape != (2,):
-                raise SwarmsearchError(f"action of {agent} must have 2 entries (vx, vy), got {v.size}")
-            if not np.isfinite(v).all():
-                raise SwarmsearchError(f"action of {agent} is not finite: {v.tolist()}")
-            out[0, k] = v
+            out[0, k] = _action_vector(agent, act, "(vx, vy)")
         return robots, out
 
     def _check_agent(self, agent: str) -> str:
@@ -392,16 +384,7 @@ class SwarmSearchParallelEnv(ParallelEnv):
         for agent, act in actions.items():
             if act is None:
                 continue
-            i = self._index[self._check_agent(agent)]
-            v = np.asarray(act)
-            if v.dtype.kind not in "biuf":
-                raise SwarmsearchError(f"action of {agent} must be real numbers, got dtype {v.dtype}")
-            v = v.astype(float).reshape(-1)
-            if v.shape != (2,):
-                raise SwarmsearchError(f"action of {agent} must have 2 entries (speed scale, turn), got {v.size}")
-            if not np.isfinite(v).all():
-                raise SwarmsearchError(f"action of {agent} is not finite: {v.tolist()}")
-            a[i] = v
+            a[self._index[self._check_agent(agent)]] = _action_vector(agent, act, "(speed scale, turn)")
         clip_actions(a, self._act_low, self._act_high, self.max_turn_rate, self._speed_view, self._turn_buf)
         return self._speed_view, self._turn_buf
 
@@ -532,6 +515,19 @@ class SwarmSearchParallelEnv(ParallelEnv):
 
             plt.close(self._figure)
             self._figure = None
+
+
+def _action_vector(agent: str, act: Any, entries: str) -> np.ndarray:
+    """One agent's action as a finite float ``(2,)`` array, or a one-line error naming the agent."""
+    v = np.asarray(act)
+    if v.dtype.kind not in "biuf":
+        raise SwarmsearchError(f"action of {agent} must be real numbers, got dtype {v.dtype}")
+    v = v.astype(float).reshape(-1)
+    if v.shape != (2,):
+        raise SwarmsearchError(f"action of {agent} must have 2 entries {entries}, got {v.size}")
+    if not np.isfinite(v).all():
+        raise SwarmsearchError(f"action of {agent} is not finite: {v.tolist()}")
+    return v
 
 
 def parallel_env(scenario: Scenario | str | os.PathLike = "fig6-lorenz-walls", *,

@@ -48,7 +48,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 
 from ..errors import SwarmsearchError
 from ..schema.spec import Scenario
-from ..sim.arguments import whole
+from ..sim.arguments import fits_in_memory, whole
 from ..sim.summary import agent_counts
 from .action_kernel import clip_actions
 from .core import TeamCore
@@ -69,16 +69,9 @@ class SwarmSearchVectorEnv(VectorEnv):
         n_envs: E, the number of sub-envs.
         seed: root seeds of the sub-envs: an int ``s`` (sub-env ``i`` gets ``s + i``), a list of E ints,
             or ``None`` (fresh entropy).
-        max_cycles: episode length in env steps (``None``: the scenario's duration).
-        substeps: simulator steps of ``dt`` per env step (the action is held over them).
-        max_turn_rate: heading-offset rate at ``turn = ±1`` [rad/s].
-        reward_credit: ``"team"`` (every robot gets the team's reward) or ``"own"`` (each robot its
-            share of the new area and the targets it found), see :mod:`swarmsearch.environment.rewards`.
-        area_reward: reward per m² of newly covered free area.
-        find_reward: reward per newly found target.
-        time_cost: cost paid by every robot at every env step.
-        state_scale: divisor inside ``tanh`` for the oscillator entries of the observation.
-        patch: side of the local coverage patch in the observation (odd).
+        max_cycles, substeps, max_turn_rate, reward_credit, area_reward, find_reward, time_cost,
+        state_scale, patch: as for :class:`~swarmsearch.environment.parallel.SwarmSearchParallelEnv`
+            (episode length, sub-steps per env step, turn rate, the reward's terms, the observation).
         autoreset: ``True``: finished sub-envs restart in the same step (``SAME_STEP``); ``False``
             (``DISABLED``): they are reported terminated or truncated and go on stepping as they are
             (the simulator does not stop), until the caller resets — for evaluations over a fixed time.
@@ -111,6 +104,7 @@ class SwarmSearchVectorEnv(VectorEnv):
                  backend: str | None = None, intruder_reward: IntruderRewardSpec | dict | None = None,
                  **overrides: Any):
         whole("n_envs", n_envs, 1)
+        fits_in_memory("n_envs", n_envs, 512.0 * n_envs)  # before a seed per env is drawn
         self.num_envs = E = int(n_envs)
         self.seeds = [EpisodeSeeds(r) for r in _roots(seed, E)]
         #: whether roots were ever given (construction or reset): copies of an env never seeded draw

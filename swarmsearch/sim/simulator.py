@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import SwarmsearchError
 from ..schema.spec import Scenario
-from .arguments import checked_already, real_array, whole
+from .arguments import bounded_whole, checked_already, fits_in_memory, real_array, whole
 from .backend import BACKENDS, resolve_backend
 from .contacts import CONTACT_PASSES, START_PASSES
 from .init import init
@@ -70,6 +70,7 @@ class Simulator(SimulatorViews):
                                    f"got {type(scenario).__name__} {scenario!r:.60}")
         self.backend = resolve_backend(backend)
         self.n_envs = whole("n_envs", n_envs, 1)
+        fits_in_memory("n_envs", self.n_envs, 512.0 * self.n_envs * max(1, sum(g.count for g in scenario.robots)))
         check_seed(seed, self.n_envs)
         self.setup = build_setup(scenario)
         self.state = None
@@ -159,7 +160,7 @@ class Simulator(SimulatorViews):
             SwarmsearchError: ``n`` not a whole number >= 0; ``speed_scale`` or ``turn`` not a real,
                 finite array of shape ``(E, N)`` (or broadcast to it), ``speed_scale`` outside [0, 1].
         """
-        n = whole("n", n, 0)
+        n = bounded_whole("n", n, 0, "steps")
         shape = (self.n_envs, self.n_robots)
         if speed_scale is not None:
             speed_scale = real_array("speed_scale", speed_scale, shape, 0.0, 1.0)
@@ -197,4 +198,4 @@ class Simulator(SimulatorViews):
         Returns:
             The :class:`~swarmsearch.sim.recording.Trajectory` of the samples.
         """
-        return record(self, whole("n_steps", n_steps, 0), whole("record_every", record_every, 1), progress)
+        return record(self, bounded_whole("n_steps", n_steps, 0, "steps"), whole("record_every", record_every, 1), progress)
