@@ -89,8 +89,11 @@ def journal(out: Path) -> list[dict]:
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip().endswith("}")]
 
 
-@pytest.mark.parametrize("executor", ["dask", "ray"])
-def test_timeouts_then_sigterm_stop_a_local_cluster_and_keep_the_journal(tmp_path, executor):
+def test_timeouts_then_sigterm_stop_a_local_dask_cluster_and_keep_the_journal(tmp_path):
+    stop_a_local_cluster(tmp_path, "dask")  # Ray's case: tests/test_cluster_signals_ray.py (run beside this one)
+
+
+def stop_a_local_cluster(tmp_path: Path, executor: str) -> None:
     """Five jobs that never end, two workers: each is stopped at its limit (the third and fourth on the
     workers started in place of the first two's); SIGTERM while the fifth runs or waits."""
     pytest.importorskip("distributed" if executor == "dask" else "ray")

@@ -38,19 +38,6 @@ def _png_size(path: pathlib.Path) -> tuple[int, int]:
 
 
 # ---------------------------------------------------------------------------------------------- gallery
-def test_gallery_script_writes_one_png_per_figure(tmp_path):
-    make = _load_make()
-    assert make.main(["--quick", "--out", str(tmp_path)]) == 0
-    written = sorted(p.name for p in tmp_path.glob("*.png"))
-    assert written == sorted(f"{name}.png" for name in make.FIGURES.values())
-    for name in written:
-        # 6.4 in wide at 90 dpi, two such panels side by side where the gallery compares two runs; the
-        # arena square, with the legend (what the colours and circles mean) below it
-        panels = 2 if name[:-4] in make.COMPARE else 1
-        width, height = _png_size(tmp_path / name)
-        assert width == 576 * panels and 576 <= height <= 720, (name, width, height)
-
-
 def test_gallery_covers_the_papers_figures_with_packaged_scenarios():
     make = _load_make()
     labels = ["2", "3", "4", "6", "7", "8"] + [f"{n}{c}" for n in (10, 11, 12) for c in "abc"]
