@@ -50,7 +50,9 @@ class Work:
         ``(scale, turn, delta)``; plain: the actions of a step without any; last: the last step's
         actions, reused while the caller passes the same arrays;
         contact: the contact solver (``None`` without collisions);
-        has_field: some target or obstacle has a VDP field; can_search: found targets are searched.
+        has_field: some target or obstacle has a VDP field; can_search: found targets are searched;
+        steers: coverage bias or team strategies add turn rates; shares_maps: coverage maps spread
+        over the radio.
     """
 
     scratch: Scratch
@@ -64,6 +66,8 @@ class Work:
     contact: ContactSolver | None
     has_field: bool
     can_search: bool
+    steers: bool
+    shares_maps: bool
 
 
 def new_work(setup: Setup, state: State) -> Work:
@@ -78,7 +82,8 @@ def new_work(setup: Setup, state: State) -> Work:
                 flags=flags, plain=StepActions(flags=flags[0, 0, 0], scale=ones, turn=zeros, delta=no_delta,
                                                cpar=ones, coff=zeros),
                 last=None, contact=contact, has_field=bool(disc.has_field.any()),
-                can_search=disc.n_targets > 0 and setup.scenario.search.on_found != "release")
+                can_search=disc.n_targets > 0 and setup.scenario.search.on_found != "release",
+                steers=setup.biased or setup.strategies.on, shares_maps=bool(setup.scenario.comms.share_coverage))
 
 
 def headings(setup: Setup, state: State) -> np.ndarray:
@@ -101,7 +106,8 @@ def step(setup: Setup, state: State, work: Work, speed_scale: np.ndarray | None,
         SwarmsearchError: a non-finite step; IntegrationError: an oscillator state became non-finite.
     """
     state.pack_oscillators()
-    turn = _steer(setup, state, turn)
+    if work.steers:
+        turn = _steer(setup, state, turn)
     actions = _bend(setup, state, work, speed_scale, turn)
     out = move(setup.model, state, actions, work.scratch, setup.arena.contains_fast, setup.kernel,
                work.pack or _pack(setup, work))
@@ -113,7 +119,7 @@ def step(setup: Setup, state: State, work: Work, speed_scale: np.ndarray | None,
     state.discovery.observe(state)
     if state.patrol is not None:
         state.patrol.update(state.positions, state.clock.env_time)
-    if setup.scenario.comms.share_coverage and state.comms.last_labels is not None:
+    if work.shares_maps and state.comms.last_labels is not None:
         state.robot_maps = np.ascontiguousarray(spread(state.robot_maps, state.comms.last_labels), dtype=bool)
     state.adopt(out.x)
     if not setup.model.all_compiled or work.scratch.flags[2]:
