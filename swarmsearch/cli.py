@@ -6,6 +6,7 @@ Every command turns bad input into one line on stderr and exit status 2, never a
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import os
 import shutil
@@ -235,10 +236,16 @@ def cmd_run(args) -> int:
             _folder(flag, path.parent)
     from .compiled import step_cache_is_cold
 
-    if step_cache_is_cold() and not args.quiet:  # a fresh install: say why nothing moves for a while
-        print("swarmsearch: compiling the step for this machine (first run only, about a minute on two cores; "
-              "later runs load it from numba's cache)", file=sys.stderr, flush=True)
+    cold = step_cache_is_cold() and not args.quiet  # a fresh install: say why nothing moves for a while
+    if cold:
+        kinds = " + ".join(dict.fromkeys(g.oscillator for g in scenario.robots))
+        print(printable(f"swarmsearch: compiling the step for {kinds} (first run only; later runs load it from "
+                        f"numba's cache) ..."), end="", file=sys.stderr, flush=True)
+        t_compile = time.perf_counter()
     sim = Simulator(scenario, n_envs=args.envs, seed=args.seed)
+    if cold:  # one step of a copy compiles what the run steps with (the run itself is not touched)
+        copy.deepcopy(sim, {id(sim.setup): sim.setup}).step(1)
+        print(f" {time.perf_counter() - t_compile:.0f} s", file=sys.stderr, flush=True)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     traj = sim.run(steps, record_every=every, progress=not args.quiet and sys.stderr.isatty())

@@ -231,3 +231,19 @@ def test_a_cold_step_cache_is_told_from_a_warm_one(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
     assert not step_cache_is_cold()  # this suite's own cache holds the step (other tests ran it)
+
+
+def test_a_cold_first_run_says_what_it_compiles_and_how_long_it_took(tmp_path, capsys, monkeypatch):
+    """On a cold cache ``run`` names the oscillators it compiles the step for, then the seconds it took,
+    and the run is the one a warm cache gives (the compile steps a copy, not the run)."""
+    import swarmsearch.compiled as compiled
+
+    args = ["run", "fig6-lorenz-walls", "--duration", "2", "--seed", "3"]
+    assert main(args + ["--out", str(tmp_path / "warm")]) == 0
+    monkeypatch.setattr(compiled, "step_cache_is_cold", lambda: True)
+    capsys.readouterr()
+    assert main(args + ["--out", str(tmp_path / "cold")]) == 0
+    err = capsys.readouterr().err
+    assert re.search(r"compiling the step for lorenz \(first run only; .*\) \.\.\. \d+ s\n", err), err
+    warm, cold = np.load(tmp_path / "warm" / "trajectory.npz"), np.load(tmp_path / "cold" / "trajectory.npz")
+    assert all(np.array_equal(warm[k], cold[k]) for k in warm.files if k != "scenario")
