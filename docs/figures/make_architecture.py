@@ -59,11 +59,14 @@ def _is_package(graph, name: str) -> bool:
 DESCRIPTIONS = {
     "cli": "command line", "tune": "knob tuning", "bench": "benchmark harness", "testing": "shipped checks",
     "rl": "SB3 and TorchRL adapters",
-    "environment": "PettingZoo and vector envs, rewards, observations, render", "sim": "model · state · one compiled step",
-    "config": "loading, checks, presets", "team": "planners, heading, steering, radio",
-    "targets": "VDP fields, detection, search", "world": "arena, mirror mapping, coverage",
-    "dynamics": "oscillators, Runge–Kutta, Lyapunov", "schema": "scenario data types (pydantic)",
-    "errors": "exception types",
+    "rerun_log": "Rerun recordings", "replay": "replay page",
+    "environment": "TeamCore: PettingZoo, vector env, rewards",
+    "sim": "setup · state · step phases · compiled move · threads",
+    "config": "loading, checks, presets", "team": "planners, probes, steering, strategies, radio",
+    "targets": "VDP fields, detection, search, motion", "world": "arena, mirror, angles, cells, disks, coverage",
+    "dynamics": "oscillator families table, fields, Runge–Kutta, heading map, Lyapunov",
+    "schema": "scenario data types (pydantic)", "limits": "limits table",
+    "errors": "exception types", "compiled": "bound kernels", "files": "checked reader", "flags": "CLI numbers",
 }
 
 
