@@ -8,15 +8,13 @@ missing.
 from __future__ import annotations
 
 import json
-import os
-from pathlib import Path
 
 import numpy as np
 import pytest
+from _browser import chromium, open_offline
 
 from swarmsearch.cli import main
 
-CHROMIUM = os.environ.get("SWARMSEARCH_CHROMIUM", "/usr/bin/chromium")
 
 TINY = """\
 name = "tiny-replay"
@@ -105,43 +103,16 @@ def test_bad_input_is_one_line_and_exit_2(argv, run, tmp_path, capsys):
 
 
 # ---------------------------------------------------------------------- in the browser
-def _browser():
-    if not Path(CHROMIUM).is_file():
-        pytest.skip(f"no Chromium at {CHROMIUM} (apt-get install chromium; .ci/run installs it)")
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        pytest.skip("playwright is not installed (pip install playwright; it is in the dev extra)")
-    return sync_playwright
-
-
 @pytest.fixture(scope="module")
 def browser():
-    sync_playwright = _browser()
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
-        yield b
-        b.close()
+    yield from chromium()
 
 
 @pytest.fixture
 def page(browser, run):
     """The run's page, opened with every request but the page's own file refused and recorded."""
-    url = run[1].resolve().as_uri()
-    p = browser.new_page(viewport={"width": 1280, "height": 900})
-    p.requests, p.errors = [], []
-
-    def route(r):
-        if r.request.url == url or r.request.url.startswith("data:"):
-            return r.continue_()
-        p.requests.append(r.request.url)
-        return r.abort()
-
-    p.route("**/*", route)
-    p.on("console", lambda m: p.errors.append(m.text) if m.type == "error" else None)
-    p.on("pageerror", lambda e: p.errors.append(str(e)))
-    p.goto(url)
-    p.wait_for_function("window.swarmsearch && window.swarmsearch.ready === true")
+    p = open_offline(browser, run[1], run[1].resolve().as_uri(),
+                     "window.swarmsearch && window.swarmsearch.ready === true")
     yield p
     p.close()
 

@@ -5,38 +5,13 @@ tests skip, saying why, only where either is missing)."""
 from __future__ import annotations
 
 import json
-import os
 import re
-from pathlib import Path
 
 import pytest
 
+from _browser import chromium, open_offline
+from test_bench import SCENARIO
 from swarmsearch.cli import main
-
-CHROMIUM = os.environ.get("SWARMSEARCH_CHROMIUM", "/usr/bin/chromium")
-
-SCENARIO = """
-name = "{name}"
-description = "a 6 m square with one target"
-[arena]
-boundary = [[0, 0], [6, 0], [6, 6], [0, 6]]
-obstacles = [[[2.5, 4.0], [3.5, 4.0], [3.5, 5.0], [2.5, 5.0]]]
-[sim]
-dt = {dt}
-duration = 20.0
-cell_size = 0.25
-[[robots]]
-count = 1
-oscillator = "random_walk"
-sensor_radius = 0.3
-start = "random"
-[[targets]]
-position = [3.0, 2.0]
-radius = 0.4
-influence = 1.0
-[search]
-on_found = "release"
-"""
 
 PLANNERS = ["random_walk", "lawnmower"]
 
@@ -45,8 +20,8 @@ PLANNERS = ["random_walk", "lawnmower"]
 def bench(tmp_path_factory):
     """A two-scenario bench with replays: its output folder."""
     d = tmp_path_factory.mktemp("report")
-    (d / "tiny.toml").write_text(SCENARIO.format(name="tiny", dt=0.05))
-    (d / "coarse.toml").write_text(SCENARIO.format(name="coarse", dt=0.2))
+    (d / "tiny.toml").write_text(SCENARIO.format(dt=0.05, osc="random_walk"))  # the bench tests' square room
+    (d / "coarse.toml").write_text(SCENARIO.format(dt=0.2, osc="random_walk").replace('"tiny"', '"coarse"'))
     (d / "small.toml").write_text(f'name = "small"\nscenarios = ["tiny.toml", "coarse.toml"]\nplanners = {PLANNERS}\n'
                                   'robots = [1, 2]\nseeds = 2\nduration = 20.0\n'.replace("'", '"'))
     out = d / "out"
@@ -92,37 +67,14 @@ def test_the_replays_are_the_rows_own_runs(bench):
 # ---------------------------------------------------------------------- in the browser
 @pytest.fixture(scope="module")
 def browser():
-    if not Path(CHROMIUM).is_file():
-        pytest.skip(f"no Chromium at {CHROMIUM} (apt-get install chromium; .ci/run installs it)")
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        pytest.skip("playwright is not installed (pip install playwright; it is in the dev extra)")
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
-        yield b
-        b.close()
+    yield from chromium()
 
 
 @pytest.fixture
 def page(browser, bench):
     """report.html, opened with every request but the bench folder's own files refused and recorded."""
-    url = (bench / "report.html").resolve().as_uri()
-    folder = bench.resolve().as_uri() + "/"
-    p = browser.new_page(viewport={"width": 1280, "height": 900})
-    p.requests, p.errors = [], []
-
-    def route(r):
-        if r.request.url.startswith(folder) or r.request.url.startswith("data:"):
-            return r.continue_()
-        p.requests.append(r.request.url)
-        return r.abort()
-
-    p.route("**/*", route)
-    p.on("console", lambda m: p.errors.append(m.text) if m.type == "error" else None)
-    p.on("pageerror", lambda e: p.errors.append(str(e)))
-    p.goto(url)
-    p.wait_for_function("window.swarmsearchReport && window.swarmsearchReport.ready === true")
+    p = open_offline(browser, bench / "report.html", bench.resolve().as_uri() + "/",
+                     "window.swarmsearchReport && window.swarmsearchReport.ready === true")
     yield p
     assert p.requests == [] and p.errors == []
     p.close()

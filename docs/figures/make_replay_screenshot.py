@@ -11,7 +11,9 @@ file refused, as tests/test_replay.py does.
 from __future__ import annotations
 
 import argparse
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Iterator
 
 
 def main() -> None:
@@ -23,21 +25,32 @@ def main() -> None:
     p.add_argument("--width", type=int, default=1280)
     p.add_argument("--height", type=int, default=860)
     args = p.parse_args()
-    from playwright.sync_api import sync_playwright
-
-    url = args.page.resolve().as_uri()
-    with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=args.chromium, args=["--no-sandbox"])
-        page = browser.new_page(viewport={"width": args.width, "height": args.height})
-        page.route("**/*", lambda route: route.continue_() if route.request.url in (url,) or
-                   route.request.url.startswith("data:") else route.abort())
-        page.goto(url)
-        page.wait_for_function("window.swarmsearch && window.swarmsearch.ready")
+    with offline_page(args.page, args.chromium, args.width, args.height,
+                      "window.swarmsearch && window.swarmsearch.ready") as page:
         if args.at is not None:
             page.evaluate(f"window.swarmsearch.seek({args.at})")
         page.screenshot(path=str(args.png), full_page=True)
-        browser.close()
     print(args.png)
+
+
+@contextmanager
+def offline_page(path: Path, chromium: str, width: int, height: int, ready: str) -> Iterator:
+    """The page ``path`` in headless Chromium, every request but its own file refused, once the
+    JavaScript expression ``ready`` is true (also used by make_report_screenshot.py)."""
+    from playwright.sync_api import sync_playwright
+
+    url = path.resolve().as_uri()
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": width, "height": height})
+        page.route("**/*", lambda route: route.continue_() if route.request.url == url or
+                   route.request.url.startswith("data:") else route.abort())
+        page.goto(url)
+        page.wait_for_function(ready)
+        try:
+            yield page
+        finally:
+            browser.close()
 
 
 if __name__ == "__main__":

@@ -16,6 +16,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from make_replay_screenshot import offline_page  # this folder's script: run as written beside it
+
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -32,16 +34,8 @@ def main() -> None:
     p.add_argument("--width", type=int, default=1280)
     p.add_argument("--height", type=int, default=900)
     args = p.parse_args()
-    from playwright.sync_api import sync_playwright
-
-    url = args.page.resolve().as_uri()
-    with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=args.chromium, args=["--no-sandbox"])
-        page = browser.new_page(viewport={"width": args.width, "height": args.height})
-        page.route("**/*", lambda route: route.continue_() if route.request.url == url or
-                   route.request.url.startswith("data:") else route.abort())
-        page.goto(url)
-        page.wait_for_function("window.swarmsearchReport && window.swarmsearchReport.ready")
+    with offline_page(args.page, args.chromium, args.width, args.height,
+                      "window.swarmsearchReport && window.swarmsearchReport.ready") as page:
         if args.sort:
             header = page.locator("table").first.locator("th", has_text=args.sort).first
             header.click()
@@ -53,7 +47,6 @@ def main() -> None:
         if args.filter:
             page.fill("#filter", args.filter)
         page.screenshot(path=str(args.png), full_page=args.full)
-        browser.close()
     print(args.png)
 
 
