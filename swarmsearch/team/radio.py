@@ -91,13 +91,31 @@ def _emit(pairs, n_out, cap, e, i, j, counts):
     return n_out + 1
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _sift(a, root, end):
+    """Sift ``a[root]`` down the max-heap ``a[:end]``."""
+    v = a[root]
+    while 2 * root + 1 < end:
+        child = 2 * root + 1
+        if child + 1 < end and a[child + 1] > a[child]:
+            child += 1
+        if a[child] <= v:
+            break
+        a[root] = a[child]
+        root = child
+    a[root] = v
+
+
 @njit(cache=True, error_model="numpy")
 def _sort_small(a, k):
-    """Sort ``a[:k]`` in place (insertion sort; the runs gathered from cells are short)."""
+    """Sort ``a[:k]`` in place: insertion sort for the short runs gathered from cells, heapsort past 64
+    (numba's ``np.sort`` would compile a quicksort into the radio step: some 3 s of its first compile)."""
     if k > 64:
-        s = np.sort(a[:k])
-        for q in range(k):  # a loop, not a[:k] = s: a broadcast assignment compiles numba's shape-error text
-            a[q] = s[q]
+        for root in range(k // 2 - 1, -1, -1):
+            _sift(a, root, k)
+        for end in range(k - 1, 0, -1):
+            a[0], a[end] = a[end], a[0]
+            _sift(a, 0, end)
         return
     for p in range(1, k):
         v = a[p]
@@ -130,7 +148,7 @@ def pairs_kernel(pos, r, pairs, counts):
                 return -1
     cap = pairs.shape[1]
     r2 = r * r
-    n_out = 0
+    n_out = np.int64(0)  # not the literal 0: a literal argument compiles a callee twice
     if n_robots < 2:
         return 0
     if n_robots <= BRUTE_FORCE_MAX_ROBOTS:
@@ -188,7 +206,7 @@ def pairs_kernel(pos, r, pairs, counts):
             fill[cell_of[n]] += 1
         for i in range(n_robots):
             xi, yi = pos[e, i, 0], pos[e, i, 1]
-            k = 0
+            k = np.int64(0)
             for ddx in range(-1, 2):
                 for ddy in range(-1, 2):
                     h = _slot(table, cx[i] + ddx, cy[i] + ddy, mask)
@@ -233,7 +251,7 @@ def _dense_cells(pos, e, r2, cx, cy, x0, y0, nx, ny, members, found, pairs, n_ou
         fill[c] += 1
     for i in range(n_robots):
         xi, yi = pos[e, i, 0], pos[e, i, 1]
-        k = 0
+        k = np.int64(0)
         for ddy in range(-1, 2):
             row = cy[i] - y0 + ddy
             if row < 0 or row >= ny:
@@ -517,11 +535,11 @@ def radio_step(pack, pos, known, block, counts, out):
     """Stage 0 of :func:`radio_kernel` with the arguments of ``pack`` and the outputs ``pairs``,
     ``labels`` and ``n_components`` laid out in ``block`` (see :func:`block_size`); ``counts``
     ``(E, N)`` int64 and ``out`` ``(E, N, K)`` bool as there. Returns its status."""
-    return _run(pack, pos, known, block, counts, out, np.empty(0, dtype=np.float64), 0)
+    return _run(pack, pos, known, block, counts, out, np.empty(0, dtype=np.float64), np.int64(0))
 
 
 @njit(cache=True, error_model="numpy")
 def radio_resume(pack, pos, known, block, counts, out, draws):
     """Stage 1 of :func:`radio_kernel` (after ``NEED_DRAWS``): the same arguments as the
     :func:`radio_step` that asked, and the uniforms ``draws``."""
-    return _run(pack, pos, known, block, counts, out, draws, 1)
+    return _run(pack, pos, known, block, counts, out, draws, np.int64(1))  # not literals: one radio_kernel for both

@@ -214,7 +214,7 @@ def _visible(walls, px: float, py: float, qx: float, qy: float) -> bool:
     :class:`~swarmsearch.world.mirror.PackedWalls` ``walls, wi, wf, cell_start, cell_walls``)."""
     if walls[0].shape[0] == 0:
         return True
-    t, _ = _hits(walls[0], walls[1], walls[2], walls[3], walls[4], px, py, qx - px, qy - py, -1)
+    t, _ = _hits(walls[0], walls[1], walls[2], walls[3], walls[4], px, py, qx - px, qy - py, np.int64(-1))  # a literal -1 would compile _hits twice
     return not t <= 1.0
 
 

@@ -223,7 +223,7 @@ def bounce_walls(walls, wi, wf, cell_start, cell_walls, sx, sy, rx, ry, max_boun
     par, off, nb = 1.0, 0.0, 0
     eta = wf[0]
     ppx, ppy = sx, sy
-    last = -1
+    last = np.int64(-1)  # not the literal -1: a literal argument compiles _hits twice
     done = 0.0
     for kk in range(max_bounces + 1):
         t, wall = _hits(walls, wi, wf, cell_start, cell_walls, ppx, ppy, rx, ry, last)
