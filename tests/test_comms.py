@@ -44,6 +44,7 @@ def _same(a, b):
     (2, 200, 0.3, 4.0, 1e4),
     (4, 30, 100.0, 1.0, 0.0),      # range spans everything
     (2, 60, 1e-3, 0.01, -3.0),     # tiny range
+    (1, 300, 50.0, 1.0, 0.0),      # one cell: runs of over 64 neighbours, sorted by the heapsort
 ])
 def test_pairs_match_brute_force_random(n_envs, n_robots, comm_range, scale, offset):
     rng = np.random.default_rng(n_robots)
