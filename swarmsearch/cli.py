@@ -6,7 +6,6 @@ Every command turns bad input into one line on stderr and exit status 2, never a
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import os
 import shutil
@@ -242,9 +241,11 @@ def cmd_run(args) -> int:
         print(printable(f"swarmsearch: compiling the step for {kinds} (first run only; later runs load it from "
                         f"numba's cache) ..."), end="", file=sys.stderr, flush=True)
         t_compile = time.perf_counter()
+        from .sim.warm import warm
+
+        warm(scenario, args.envs, args.seed)  # the build and a step compile what the run calls, on two cores
     sim = Simulator(scenario, n_envs=args.envs, seed=args.seed)
-    if cold:  # one step of a copy compiles what the run steps with (the run itself is not touched)
-        copy.deepcopy(sim, {id(sim.setup): sim.setup}).step(1)
+    if cold:
         print(f" {time.perf_counter() - t_compile:.0f} s", file=sys.stderr, flush=True)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

@@ -27,8 +27,11 @@ from .state import Clock, State
 __all__ = ["init"]
 
 
-def init(setup: Setup, seeds: Seeds, n_envs: int) -> State:
+def init(setup: Setup, seeds: Seeds, n_envs: int, observe: bool = True) -> State:
     """The state of ``n_envs`` envs at t = 0 (``seeds`` per env: one env per seed).
+
+    ``observe=False`` leaves out the first observation of the targets (and so the radio's first
+    exchange): not a start to run from, but one to compile the move on (:mod:`swarmsearch.sim.warm`).
 
     Raises:
         SwarmsearchError: the batch would not fit in memory.
@@ -79,7 +82,8 @@ def init(setup: Setup, seeds: Seeds, n_envs: int) -> State:
         state.targets = setup.motion.start(motion_keys(children, seq, E))
     c = scenario.comms
     state.comms = CommsState(E, N, state.discovery.n_shared, c.range, c.latency, c.drop, comms_rng)
-    state.discovery.observe(state)
+    if observe:
+        state.discovery.observe(state)
     from .step import headings  # the step's own heading law
 
     state.theta = headings(setup, state)

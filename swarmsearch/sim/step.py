@@ -36,7 +36,7 @@ from .pack import StepPack, step_pack
 from .setup import Setup
 from .state import State
 
-__all__ = ["Work", "headings", "new_work", "step"]
+__all__ = ["Work", "after_move", "before_move", "headings", "new_work", "step"]
 
 
 @dataclass(eq=False)
@@ -105,12 +105,23 @@ def step(setup: Setup, state: State, work: Work, speed_scale: np.ndarray | None,
     Raises:
         SwarmsearchError: a non-finite step; IntegrationError: an oscillator state became non-finite.
     """
+    actions = before_move(setup, state, work, speed_scale, turn)
+    out = move(setup.model, state, actions, work.scratch, setup.arena.contains_fast, setup.kernel,
+               work.pack or _pack(setup, work))
+    after_move(setup, state, work, out.x)
+
+
+def before_move(setup: Setup, state: State, work: Work, speed_scale: np.ndarray | None,
+                turn: np.ndarray | None) -> StepActions:
+    """The phases before the move (steer, bend): the move's actions."""
     state.pack_oscillators()
     if work.steers:
         turn = _steer(setup, state, turn)
-    actions = _bend(setup, state, work, speed_scale, turn)
-    out = move(setup.model, state, actions, work.scratch, setup.arena.contains_fast, setup.kernel,
-               work.pack or _pack(setup, work))
+    return _bend(setup, state, work, speed_scale, turn)
+
+
+def after_move(setup: Setup, state: State, work: Work, x: np.ndarray) -> None:
+    """The phases after the move (clock to reports), ``x`` ``(E, N, 4)`` the oscillator states it wrote."""
     state.odometry.update(state.path_length)
     state.clock.steps_done += 1
     if setup.motion is not None:
@@ -121,7 +132,7 @@ def step(setup: Setup, state: State, work: Work, speed_scale: np.ndarray | None,
         state.patrol.update(state.positions, state.clock.env_time)
     if work.shares_maps and state.comms.last_labels is not None:
         state.robot_maps = np.ascontiguousarray(spread(state.robot_maps, state.comms.last_labels), dtype=bool)
-    state.adopt(out.x)
+    state.adopt(x)
     if not setup.model.all_compiled or work.scratch.flags[2]:
         _controllers(setup, state, work)
     if work.contact is not None:
