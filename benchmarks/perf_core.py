@@ -10,7 +10,9 @@ under each robot, the least a coverage step can do), and the ratios ``ratio_yard
 :mod:`swarmsearch.sim.threads`; default every core), measured in interleaved rounds (one block of each
 count per round, best block kept), with ``speedup`` over one thread; ``spin_speedup`` is the same for a
 compiled loop that shares nothing (what the machine gives T threads at that moment: on a shared machine,
-less than T).
+less than T); ``simd_speedup`` the same for a SIMD multiply-add loop (near 1 where the logical cores share
+one core's vector units); ``independent_speedup`` that of T simulators that share nothing, each stepped on a
+thread of its own (the ceiling of the chunked step on this machine).
 
 Usage: ``python benchmarks/perf_core.py [--envs 64] [--robots 64] [--steps 50] [--max-threads T]``
 """
@@ -81,6 +83,56 @@ def spin_scaling(counts: list[int], rounds: int = 5) -> dict:
     return {t: round(best[t] / best[counts[0]], 3) for t in counts}
 
 
+def independent_speedup(n_envs: int, n_robots: int, steps: int, counts: list[int], rounds: int = 5) -> dict:
+    """Speedup of T simulators that share nothing (``n_envs / T`` envs each, one thread each, stepped at once)
+    over one simulator of ``n_envs`` envs on one thread: the same work, not cut by swarmsearch at all.
+    What the machine gives T threads for this step's own work (its memory traffic and SIMD arithmetic), the
+    ceiling of the chunked step."""
+    import threading
+
+    work = n_envs * n_robots * steps
+    best = {t: 0.0 for t in counts}
+    sims = {t: [ss.Simulator(pc.square_scenario(n_robots), max(1, n_envs // t), seed=i) for i in range(t)]
+            for t in counts}
+    for t in counts:
+        for s in sims[t]:
+            s.step(5)
+    with threads.threads(1):  # each simulator's step in one call
+        for _ in range(rounds):
+            for t in counts:
+                workers = [threading.Thread(target=s.step, args=(steps,)) for s in sims[t]]
+                t0 = time.perf_counter()
+                for w in workers:
+                    w.start()
+                for w in workers:
+                    w.join()
+                best[t] = max(best[t], work / (time.perf_counter() - t0))
+    return {t: round(best[t] / best[counts[0]], 3) for t in counts}
+
+
+def simd_speedup(counts: list[int], rounds: int = 5) -> dict:
+    """Speedup of T threads each running a SIMD multiply-add loop over an array in L1 of its own: where two
+    logical cores share one core's vector units (a virtual machine's vCPUs on one physical core's two
+    hardware threads), this stays near 1 while :func:`spin_scaling` (a latency-bound loop) nears T."""
+    from numba import njit
+
+    @njit(nogil=True, cache=False)
+    def fma(a, n):
+        for _ in range(n):
+            for i in range(a.shape[0]):
+                a[i] = a[i] * 0.999999 + 1e-7
+
+    bufs = [np.ones(2048) for _ in range(max(counts))]
+    fma(bufs[0], 1)
+    best = {t: 0.0 for t in counts}
+    for _ in range(rounds):
+        for t in counts:
+            t0 = time.perf_counter()
+            threads.run(fma, [(bufs[i], 20_000) for i in range(t)])
+            best[t] = max(best[t], t / (time.perf_counter() - t0))
+    return {t: round(best[t] / best[counts[0]], 3) for t in counts}
+
+
 def thread_counts(limit: int | None) -> list[int]:
     """1, 2, ..., ``limit`` (default: numba's thread count, ``NUMBA_NUM_THREADS``)."""
     import numba
@@ -103,6 +155,8 @@ def main() -> None:
     sim.step(5)
     out["thread_scaling"] = thread_scaling(lambda: sim.step(a.steps), a.steps * a.envs * a.robots, counts)
     out["spin_speedup"] = spin_scaling(counts)
+    out["simd_speedup"] = simd_speedup(counts)
+    out["independent_speedup"] = independent_speedup(a.envs, a.robots, a.steps, counts)
     if not a.no_yardstick:
         import yardstick_numba
 
