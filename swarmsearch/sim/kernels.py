@@ -1,6 +1,6 @@
 """The compiled step: one call moves every robot of every env (numba).
 
-For each robot, one call of ``KERNELS[kind](pack, dt, max_bounces, state, actions, out, drive_state)``
+For each robot, one call of ``kernel_for(kind, rk4)(pack, dt, max_bounces, state, actions, out, drive_state)``
 (``pack``: the static arguments in one struct, :mod:`swarmsearch.sim.pack`) does:
 
 1. (with actions) ``phi += turn dt`` and the heading ``theta = sigma gain raw + phi`` (eqs. 7–10);
@@ -18,7 +18,9 @@ A robot that bounced has its end point checked by the compiled free-space test
 margin of a wall) is left to the caller, who settles it exactly with shapely, applies the safety rule
 and marks it with :func:`cover_bounced`. The kernel is specialised (compiled once, cached on disk) per oscillator
 family of :data:`~swarmsearch.dynamics.oscillators.families.FAMILIES` (``_step_<name>``, generated
-from the table); ``-1`` (``_step_mixed``) reads the family per group. Its body (``_core_<name>``)
+from the table); ``-1`` (``_step_mixed``) reads the family per group; and per tableau path, the classical
+RK4 (``KERNELS``) or any other explicit tableau (``TABLEAU_KERNELS``, ``_step_<name>_tableau``; both
+through :func:`kernel_for`). Its body (``_core_<name>``)
 compiles without numba's reference counting: it allocates nothing (its work arrays are the reused
 :class:`Scratch`) and every array it reads outlives the call, while counting the references to the
 twenty-odd arrays a robot's laws take from the model's tuples cost more than the laws.
@@ -42,7 +44,7 @@ from ..world.cover import cover_robot, refresh, unchanged
 from ..world.inside import inside_at
 from ..world.mirror import bounce_walls, clear_step, free_length, in_box, take_box
 
-__all__ = ["KERNELS", "STATE_DIM", "Scratch", "StepActions", "StepOut", "cover_bounced"]
+__all__ = ["KERNELS", "STATE_DIM", "TABLEAU_KERNELS", "Scratch", "StepActions", "StepOut", "cover_bounced", "kernel_for"]
 
 #: Width of the packed oscillator state of every robot.
 STATE_DIM = 4
@@ -174,9 +176,13 @@ class Scratch(NamedTuple):
     box: np.ndarray
 
 
-def _make_core(klit: int, name: str = "", key: str = ""):
+def _make_core(klit: int, name: str = "", key: str = "", rk4: bool = True):
     """The body of the step for family ``klit`` (``-1``: the family read per group), compiled without
-    reference counting.
+    reference counting, for the classical RK4 tableau (``rk4``) or for any other explicit one.
+
+    ``rk4`` is a constant of the closure as well, so the path of the other tableaux is pruned before
+    typing: a run with RK4 does not compile the general Runge–Kutta loop (about 2 s of the first compile),
+    nor a run with another tableau the unrolled RK4 and its SIMD lanes.
 
     ``klit`` is a constant of the closure, so that the family's field folds into the unrolled RK4 and
     the run-time branch is pruned before typing. One function per family, not one body inlined into
@@ -187,6 +193,7 @@ def _make_core(klit: int, name: str = "", key: str = ""):
     table for ``-1``) is a closure variable too, which numba hashes into the cache entry's key.
     """
     fixed = klit >= 0
+    RK4 = bool(rk4)
 
     def core(walls, free, grid, robots, groups, dt, max_bounces, state, act, out, scr, dv, dst):
         """One step of every robot (see the module docstring)."""
@@ -297,7 +304,7 @@ def _make_core(klit: int, name: str = "", key: str = ""):
                 p = gpar[g]
                 lo, hi = gtab[g, 6], gtab[g, 7]
                 kg = klit if fixed else gtab[g, 0]
-                ok = _advance(kg, p, gh[g], A, b, gr.rk4, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], gtab[g, 1], x_in,
+                ok = _advance(kg, p, gh[g], A, b, RK4, gtab[g, 2], gtab[g, 3], gtab[g, 4], gtab[g, 5], gtab[g, 1], x_in,
                               x_out, e, lo, hi, sigma_out, phi_out, rb.gain, theta_out, k, scr.lanes)
                 if not ok:
                     flags_out[3 + g] = 0
@@ -330,10 +337,18 @@ def _make_step(name: str, key: str):
 
 
 def _generate(klit: int, name: str, key: str) -> None:
-    """The body and the step of one family, kept under their names in this module (``_core_<name>``,
-    ``_step_<name>``: a kernel pickles by its import path, :class:`swarmsearch.compiled.BoundKernel`)."""
-    globals()[f"_core_{name}"] = _make_core(klit, name, key)
-    KERNELS[klit] = globals()[f"_step_{name}"] = _make_step(name, key)
+    """The bodies and the steps of one family, kept under their names in this module (``_core_<name>``,
+    ``_step_<name>`` for RK4, ``_core_<name>_tableau``, ``_step_<name>_tableau`` for the other tableaux: a
+    kernel pickles by its import path, :class:`swarmsearch.compiled.BoundKernel`)."""
+    for rk4, label, table in ((True, name, KERNELS), (False, f"{name}_tableau", TABLEAU_KERNELS)):
+        globals()[f"_core_{label}"] = _make_core(klit, label, key, rk4)
+        table[klit] = globals()[f"_step_{label}"] = _make_step(label, key)
+
+
+def kernel_for(kind: int, rk4: int):
+    """The step kernel of oscillator family ``kind`` (``-1``: a mix) and a tableau (``rk4``: 1 for the
+    classical RK4, :attr:`swarmsearch.sim.model.GroupTable.rk4`)."""
+    return (KERNELS if rk4 else TABLEAU_KERNELS)[kind]
 
 
 #: The step kernel compiled for each oscillator family (``-1``: any mix, read per group), called as
@@ -341,6 +356,8 @@ def _generate(klit: int, name: str, key: str) -> None:
 #: :class:`~swarmsearch.sim.pack.StepPack` of the model's walls, free space, grid, robot and group
 #: tables, drive limits and the scratch arrays. Generated from the family table.
 KERNELS: dict = {}
+#: The same for the other explicit tableaux (euler, heun, ...: ``GroupTable.rk4 == 0``), :func:`kernel_for`.
+TABLEAU_KERNELS: dict = {}
 _generate(-1, "mixed", table_key())
 for _fam in FAMILIES:
     _generate(_fam.code, _fam.name, law_key(_fam))

@@ -21,7 +21,7 @@ import numpy as np
 from ..compiled import BoundKernel
 from ..errors import SwarmsearchError
 from ..world.reflect import repair
-from .kernels import KERNELS, Scratch, StepActions, StepOut, cover_bounced
+from .kernels import Scratch, StepActions, StepOut, cover_bounced, kernel_for
 from .model import Model
 from .pack import StepPack, step_pack
 from .state import State
@@ -153,7 +153,7 @@ def move(model: Model, state: State, actions: StepActions, scratch: Scratch,
     out = new_out(state)
     if pack is None:
         pack = step_pack(model, scratch)
-    call = KERNELS[model.kind] if kernel is None else kernel.call
+    call = kernel_for(model.kind, model.groups.rk4) if kernel is None else kernel.call
     # a small batch in one call; a large one in chunks once the kernel is bound (its first call compiles
     # or loads it, on this thread)
     parts = None if scratch.nbs.size < 2 * threads.MIN_ROBOTS or (kernel is not None and call == kernel.__call__) \

@@ -25,7 +25,7 @@ from ..world.arena import Arena
 from ..world.coverage import CoverageGrid
 from ..world.idleness import PatrolTable, patrol_table
 from .coupling import LiveCoupling, compiled_network, coupled_system
-from .kernels import KERNELS
+from .kernels import kernel_for
 from .model import Model, build_model
 
 __all__ = ["RobotParams", "Setup", "build_setup"]
@@ -145,6 +145,6 @@ def build_setup(scenario: Scenario) -> Setup:
     return Setup(scenario=scenario, dt=dt, tableau=tableau, arena=arena, body_radius=body_radius,
                  group_slices=tuple(slices), n_robots=start, robots=robots, grid=grid, controllers=tuple(controllers),
                  live_coupling=tuple(live), networks=tuple(compiled_network(c) for c in controllers), model=model,
-                 kernel=BoundKernel(KERNELS[model.kind]), strategies=strategies, motion=motion,
+                 kernel=BoundKernel(kernel_for(model.kind, model.groups.rk4)), strategies=strategies, motion=motion,
                  patrol=patrol_table(scenario, grid, robots.sensor_radius), collide=scenario.sim.collisions == "reflect",
                  keep_maps=bool(scenario.comms.share_coverage or biased or strategies.needs_maps), biased=biased)
