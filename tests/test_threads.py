@@ -163,3 +163,30 @@ def test_vector_env_observations_are_the_same_on_every_thread_count(chunked):
         chunked.clear()
         for a, b in zip(one, got):
             assert a.dtype == b.dtype and a.tobytes() == b.tobytes()
+
+
+def test_maps_spread_in_chunks_are_the_bits_of_one_spread(chunked):
+    """The maps phase cuts the envs into chunks (the radio's labels index each chunk's rows from its first
+    label on); labels numbered otherwise (shared across envs, or not from 0) fall back to one spread."""
+    from swarmsearch.sim.maps import spread_maps
+    from swarmsearch.team.comms import neighbor_pairs, spread
+    from swarmsearch.team.radio import components_kernel
+
+    rng = np.random.default_rng(7)
+    E, N, C = 5, 9, 40
+    pos = rng.uniform(0, 4, size=(E, N, 2))
+    e, i, j = neighbor_pairs(pos, 1.2)
+    pairs = np.ascontiguousarray(np.stack([e, i, j]), dtype=np.int64)
+    labels = np.empty(E * N, dtype=np.int64)
+    components_kernel(N, pairs, pairs.shape[1], np.empty(E * N, dtype=np.int64), labels, np.empty(E, dtype=np.int64))
+    labels = labels.reshape(E, N)
+    assert len(np.unique(labels)) < E * N  # some robots hear each other
+    maps = rng.random((E, N, C)) < 0.1
+    want = spread(maps, labels)
+    for count in (1, 2, 3, 5):
+        with threads.threads(count):
+            np.testing.assert_array_equal(spread_maps(maps, labels), want)
+    shared = labels % 4 + 100  # components across envs, labels from 100
+    with threads.threads(3):
+        np.testing.assert_array_equal(spread_maps(maps, shared), spread(maps, shared))
+    assert max(chunked) >= 3  # the maps were cut into chunks

@@ -25,12 +25,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import IntegrationError
-from ..team.comms import spread
 from ..dynamics.heading import embed
 from ..team.steering import coverage_bias_turn
 from .contacts import ContactSolver
 from .coupling import advance_network, coupling_term
 from .kernels import StepActions
+from .maps import spread_maps
 from .move import Scratch, move, new_scratch
 from .pack import StepPack, step_pack
 from .setup import Setup
@@ -131,7 +131,7 @@ def after_move(setup: Setup, state: State, work: Work, x: np.ndarray) -> None:
     if state.patrol is not None:
         state.patrol.update(state.positions, state.clock.env_time)
     if work.shares_maps and state.comms.last_labels is not None:
-        state.robot_maps = np.ascontiguousarray(spread(state.robot_maps, state.comms.last_labels), dtype=bool)
+        state.robot_maps = spread_maps(state.robot_maps, state.comms.last_labels)
     state.adopt(x)
     if not setup.model.all_compiled or work.scratch.flags[2]:
         _controllers(setup, state, work)

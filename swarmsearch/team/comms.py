@@ -97,9 +97,9 @@ def spread(known: np.ndarray, labels: np.ndarray) -> np.ndarray:
     lab = labels if labels.dtype == np.int64 and labels.flags.c_contiguous else \
         np.ascontiguousarray(labels, dtype=np.int64)
     out = np.empty(flat.shape, dtype=bool)
-    if not spread_kernel(flat, lab, out):  # labels outside 0 .. E*N-1: compress them first
+    if not spread_kernel(flat, lab, out, 0, labels.size):  # labels outside 0 .. E*N-1: compress them first
         _, lab = np.unique(lab, return_inverse=True)
-        spread_kernel(flat, np.ascontiguousarray(lab, dtype=np.int64).reshape(n_envs, n_robots), out)
+        spread_kernel(flat, np.ascontiguousarray(lab, dtype=np.int64).reshape(n_envs, n_robots), out, 0, labels.size)
     return out if out.shape == known.shape else out.reshape(known.shape)
 
 

@@ -330,26 +330,34 @@ def _or_over_labels(known, labels, n_labels, acc, out):
             out[a, k] = acc[la, k]
 
 
-@njit(cache=True, error_model="numpy")
-def spread_kernel(known, labels, out):
+@njit(cache=True, error_model="numpy", nogil=True)
+def spread_kernel(known, labels, out, base, top):
     """The OR of the rows of ``known`` over equal labels.
 
     Args:
         known: (E, N, F) bool, C-contiguous.
         labels: (E, N) int64 labels, C-contiguous.
         out: (E, N, F) bool output, C-contiguous.
+        base, top: the labels lie in ``base .. top - 1``, ``top - base <= E * N`` (``0, E * N`` for a whole
+            batch; the radio's canonical labels number the components in env order, so those of env
+            rows ``lo:hi`` lie in ``labels[lo, 0] .. labels[hi, 0] - 1``).
 
     Returns:
-        True when done; False (nothing written) when a label lies outside ``0 .. E*N - 1``, so
-        the caller must compress the labels first.
+        True when done; False (nothing written) when a label lies outside ``base .. top - 1`` or the span
+        is wider than ``E * N``, so the caller must compress the labels first.
     """
     m, f = labels.size, known.shape[2]
+    if top - base > m:
+        return False
     lab = labels.reshape(m)
     for a in range(m):
-        if lab[a] < 0 or lab[a] >= m:
+        if lab[a] < base or lab[a] >= top:
             return False
-    acc = np.empty((m, f), dtype=np.bool_)
-    _or_over_labels(known.reshape(m, f), lab, m, acc, out.reshape(m, f))
+    shifted = np.empty(m, dtype=np.int64)
+    for a in range(m):
+        shifted[a] = lab[a] - base
+    acc = np.empty((top - base, f), dtype=np.bool_)
+    _or_over_labels(known.reshape(m, f), shifted, top - base, acc, out.reshape(m, f))
     return True
 
 
