@@ -29,6 +29,7 @@ from numba.core.extending import overload
 from numba.experimental import structref
 
 from ..sim import threads
+from ..world.cells import grid_coord
 
 __all__ = ["ObsPack", "obs_pack", "observation_kernel", "observe", "rounds_alike"]
 
@@ -140,8 +141,8 @@ def observation_kernel(pack, pos, theta, covered, counts, searching, x, out):
                 ux, uy = min(max(ux, -1.0), 1.0), min(max(uy, -1.0), 1.0)
             out[e, n, p0], out[e, n, p0 + 1] = ux, uy
             out[e, n, p0 + 2], out[e, n, p0 + 3] = math.cos(theta[e, n]), math.sin(theta[e, n])
-            bx = min(max(math.floor((px - gf[0]) / gf[2]), clip_lo[0]), clip_hi[0])
-            by = min(max(math.floor((py - gf[1]) / gf[2]), clip_lo[1]), clip_hi[1])
+            bx = min(max(math.floor(grid_coord(px, gf[0], gf[2])), clip_lo[0]), clip_hi[0])
+            by = min(max(math.floor(grid_coord(py, gf[1], gf[2])), clip_lo[1]), clip_hi[1])
             origin = (by + pad) * pnx + bx + pad
             for a in range(S):
                 c = padded[origin + stencil[a]]
