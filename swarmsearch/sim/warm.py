@@ -94,14 +94,19 @@ def _start_helper(job: tuple) -> subprocess.Popen | None:
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
     for threads in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
         env[threads] = "1"  # one core: idle BLAS threads that spin would take this process's core
-    try:
+    try:  # a scenario with a user's oscillator class may not pickle: then no helper
         blob = pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL)
         proc = subprocess.Popen([sys.executable, "-c", "from swarmsearch.sim.warm import _helper; _helper()"],
                                 stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 env=env)
+    except (OSError, pickle.PicklingError, TypeError, AttributeError):
+        return None
+    try:
         proc.stdin.write(blob)
         proc.stdin.close()
-    except (OSError, pickle.PicklingError, TypeError, AttributeError):
+    except OSError:  # it died before it read the job (a broken interpreter, no memory)
+        proc.kill()
+        proc.wait()
         return None
     return proc
 
