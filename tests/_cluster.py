@@ -193,6 +193,11 @@ def python() -> str:
     return sys.executable
 
 
+#: :meth:`Group.stop`'s grace for a Ray node: its processes (``gcs_server``, ``raylet``, the agents) are
+#: still there 5 s after SIGTERM (measured), so a longer grace only waits for the SIGKILL that ends them.
+RAY_GRACE = 0.5
+
+
 #: What a Ray process reads to find its token or to turn tokens off: not inherited by the tests' clusters.
 RAY_AUTH_VARS = ("RAY_AUTH_TOKEN", "RAY_AUTH_TOKEN_PATH", "RAY_AUTH_MODE")
 

@@ -13,12 +13,11 @@ import pytest
 from _cluster import Group, Killer, env, journal_lines, python, rows, runs, sweep_args
 from swarmsearch.cli import main
 
-distributed = pytest.importorskip("distributed")
-
 
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory, cluster_sweep):
     """``(scheduler address, sweep files, serial table)``; the processes are ended afterwards."""
+    distributed = pytest.importorskip("distributed")  # here, not at collection: it takes a while to import
     folder = tmp_path_factory.mktemp("dask")
     scenario, policy, marks, reference = cluster_sweep
     group = Group(str(folder))

@@ -17,10 +17,9 @@ from pathlib import Path
 
 import pytest
 
-from _cluster import Group, Killer, env, journal_lines, python, ray_token, release, rows, runs, sweep_args, wait_held
+from _cluster import (RAY_GRACE, Group, Killer, env, journal_lines, python, ray_token, release, rows, runs,
+                      sweep_args, wait_held)
 from swarmsearch.cli import main
-
-pytest.importorskip("ray")
 
 ADDRESS = "127.0.0.1:6379"  # in the cluster's own network namespace: nothing else listens there
 #: The cluster's token (Ray 2.61 starts no head without one), for its nodes and the bench: set by ``cluster``.
@@ -34,6 +33,7 @@ def _ray(*args: str) -> list[str]:
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory, cluster_sweep):
     """``(netns prefix, sweep files, serial table)``; the cluster is ended afterwards, whatever happened."""
+    pytest.importorskip("ray")  # here, not at collection: it takes a while to import
     folder = tmp_path_factory.mktemp("ray")
     scenario, policy, marks, reference = cluster_sweep
     ns = f"swarmsearch-ray-{os.getpid()}"
@@ -54,7 +54,7 @@ def cluster(tmp_path_factory, cluster_sweep):
             assert p.wait(timeout=90) == 0, (folder / "ray.log").read_text()[-3000:]
         yield prefix, (scenario, policy, marks), reference
     finally:
-        left = group.stop()
+        left = group.stop(RAY_GRACE)
         subprocess.run(["ip", "netns", "delete", ns], capture_output=True)
         subprocess.run(["rm", "-rf", temp])
         assert not left, f"cluster processes left: {left}"

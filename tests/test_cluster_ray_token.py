@@ -14,9 +14,7 @@ import tempfile
 
 import pytest
 
-from _cluster import Group, python, ray_env, ray_token, rows, sweep_args
-
-pytest.importorskip("ray")
+from _cluster import RAY_GRACE, Group, python, ray_env, ray_token, rows, sweep_args
 
 
 def _ray(*args: str) -> list[str]:
@@ -30,6 +28,7 @@ def _free_port() -> int:
 
 
 def test_a_token_cluster_runs_the_bench_with_the_token_and_refuses_it_without(tmp_path, cluster_sweep):
+    pytest.importorskip("ray")  # here, not at collection: it takes a while to import
     scenario, policy, _, reference = cluster_sweep
     head, node, driver = (tmp_path / name for name in ("head", "node", "driver"))
     for home in (head, node, driver):
@@ -55,12 +54,21 @@ def test_a_token_cluster_runs_the_bench_with_the_token_and_refuses_it_without(tm
             shutil.copy(token, node / ".ray" / "auth_token")  # the token, distributed
             joining = group.start(_ray("start", f"--address={address}", *common), log, env=ray_env(node))
 
-        def bench(out, **extra):
+        def bench(out, **extra) -> subprocess.Popen:
             cmd = [python(), "-m", "swarmsearch.cli", *sweep_args(scenario, policy, out, seeds=1), "--executor",
                    "ray", "--scheduler", address]
-            return subprocess.run(cmd, env=ray_env(driver, **extra), capture_output=True, text=True, timeout=180)
+            p = subprocess.Popen(cmd, env=ray_env(driver, **extra), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                 stdin=subprocess.DEVNULL, text=True, start_new_session=True)
+            group.procs.append(p)  # ended with the cluster if the test fails first
+            return p
 
-        refused = bench(tmp_path / "refused")  # while the second node joins
+        def done(p: subprocess.Popen) -> subprocess.CompletedProcess:
+            stdout, stderr = p.communicate(timeout=180)
+            return subprocess.CompletedProcess(p.args, p.returncode, stdout, stderr)
+
+        # the two drivers at once (they do not wait for each other), while the second node joins
+        refusing, running = bench(tmp_path / "refused"), bench(tmp_path / "ran", RAY_AUTH_TOKEN_PATH=str(token))
+        refused = done(refusing)
         assert joining is None or joining.wait(timeout=90) == 0, log.read_text()[-3000:]
         err = [line for line in refused.stderr.splitlines() if line.startswith("swarmsearch: error:")]
         assert refused.returncode == 2 and len(err) == 1 and "Traceback" not in refused.stderr, refused.stderr[-3000:]
@@ -68,12 +76,12 @@ def test_a_token_cluster_runs_the_bench_with_the_token_and_refuses_it_without(tm
                           "the cluster has token authentication disabled; token looked for in ~/.ray/auth_token): "
                           "put the head's token (`ray get-auth-token` there) in ~/.ray/auth_token or a file named "
                           "by RAY_AUTH_TOKEN_PATH")
-        res = bench(tmp_path / "ran", RAY_AUTH_TOKEN_PATH=str(token))
+        res = done(running)
         assert res.returncode == 0, res.stderr[-3000:]
         assert "2/2 rows" in res.stdout
         ran = rows(tmp_path / "ran")
         assert len(ran) == 2 and all(row in reference for row in ran)  # bit for bit: seed 0 of the serial sweep
     finally:
-        left = group.stop()
+        left = group.stop(RAY_GRACE)
         subprocess.run(["rm", "-rf", temp])
         assert not left, f"cluster processes left: {left}"

@@ -9,6 +9,7 @@ a 1 m box with several reflections per step and the max_bounces stop.
 
 from __future__ import annotations
 
+import functools
 import pathlib
 import subprocess
 import sys
@@ -130,14 +131,42 @@ def test_backend_argument_is_kept_for_old_callers(monkeypatch):
         Simulator(ss.load_scenario("fig6-lorenz-walls"))
 
 
-def test_loading_a_scenario_compiles_nothing():
+@pytest.fixture(scope="module")
+def fresh_process(tmp_path_factory):
+    """One fresh Python process for the two tests below, in their order (one start-up, not two): it
+    loads a scenario and counts the compiled signatures (line 1), then unpickles a simulator made and
+    stepped here and steps it (line 2). ``(the finished process, that simulator)``."""
+    import pickle
+
+    sim = Simulator(ss.load_scenario("office"), 1, seed=2)
+    sim.step(3)  # compiled (or loaded) and filed in the cache here
+    blob = tmp_path_factory.mktemp("fresh") / "sim.pkl"
+    blob.write_bytes(pickle.dumps(sim))
+    code = (
+        # nothing compiled yet: loading a scenario and importing the kernels compiles nothing
+        "import sys, swarmsearch as ss; ss.load_scenario('fig6-lorenz-walls')\n"
+        "from swarmsearch.sim import kernels; from swarmsearch.world import mirror, cover\n"
+        "fns = [kernels.KERNELS[0], kernels.cover_bounced, mirror.bounce, mirror.move_batch, cover.footprints]\n"
+        "print(sum(len(f.signatures) for f in fns), flush=True)\n"
+        # then the unpickled simulator steps with the kernels from the disk cache
+        "import pickle\n"
+        "from swarmsearch.sim.kernels import KERNELS\n"
+        f"sim = pickle.loads(open({str(blob)!r}, 'rb').read())\n"
+        "sim.step(3)\n"
+        "k = sim._kernel.dispatcher\n"
+        "assert k is KERNELS[sim.model.kind], k\n"
+        "radio = sim.comms._radio.dispatcher\n"
+        "misses = sum(sum(d.stats.cache_misses.values()) for d in (k, radio))\n"
+        "hits = sum(sum(d.stats.cache_hits.values()) for d in (k, radio))\n"
+        "print(misses, hits, sim.positions.tobytes().hex())\n"
+    )
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600), sim
+
+
+def test_loading_a_scenario_compiles_nothing(fresh_process):
     """Kernels compile on a simulator's first step (then come from numba's disk cache), not on import."""
-    code = ("import sys, swarmsearch as ss; ss.load_scenario('fig6-lorenz-walls'); "
-            "from swarmsearch.sim import kernels; from swarmsearch.world import mirror, cover; "
-            "fns = [kernels.KERNELS[0], kernels.cover_bounced, mirror.bounce, mirror.move_batch, cover.footprints]; "
-            "print(sum(len(f.signatures) for f in fns))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "0"
+    res, _ = fresh_process
+    assert res.stdout.splitlines()[:1] == ["0"], res.stderr
 
 
 def test_arrays_set_from_outside_keep_the_compiled_types():
@@ -161,30 +190,12 @@ def test_arrays_set_from_outside_keep_the_compiled_types():
     np.testing.assert_array_equal(a.visits, b.visits)
 
 
-def test_an_unpickled_simulator_steps_with_the_cached_kernels_in_a_fresh_process(tmp_path):
+def test_an_unpickled_simulator_steps_with_the_cached_kernels_in_a_fresh_process(fresh_process):
     """The kernels travel by name: another process imports them and loads them from the disk cache,
     it does not rebuild and compile them again (as numba's own pickling of a dispatcher would)."""
-    import pickle
-
-    sim = Simulator(ss.load_scenario("office"), 1, seed=2)
-    sim.step(3)  # compiled (or loaded) and filed in the cache here
-    blob = tmp_path / "sim.pkl"
-    blob.write_bytes(pickle.dumps(sim))
-    code = (
-        "import pickle, sys\n"
-        "from swarmsearch.sim.kernels import KERNELS\n"
-        f"sim = pickle.loads(open({str(blob)!r}, 'rb').read())\n"
-        "sim.step(3)\n"
-        "k = sim._kernel.dispatcher\n"
-        "assert k is KERNELS[sim.model.kind], k\n"
-        "radio = sim.comms._radio.dispatcher\n"
-        "misses = sum(sum(d.stats.cache_misses.values()) for d in (k, radio))\n"
-        "hits = sum(sum(d.stats.cache_hits.values()) for d in (k, radio))\n"
-        "print(misses, hits, sim.positions.tobytes().hex())\n"
-    )
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    res, sim = fresh_process
     assert res.returncode == 0, res.stderr
-    misses, hits, positions = res.stdout.split()
+    misses, hits, positions = res.stdout.splitlines()[1].split()
     assert (int(misses), int(hits)) == (0, 2)
     sim.step(3)
     assert positions == sim.positions.tobytes().hex()
@@ -220,19 +231,28 @@ def test_a_simulator_pickles_and_copies_with_its_bound_kernels():
         np.testing.assert_array_equal(twin.known, sim.known)
 
 
-@pytest.mark.parametrize("family", ["lorenz", "arnold", "rossler", "chua", "nscroll", "hamilton"])
-def test_a_group_stepped_several_robots_at_once_has_the_bits_of_one_robot_stepped_alone(family):
-    """A group of at least ``LANES_MIN`` robots takes the SIMD Runge-Kutta step; each robot's new state
-    is that of the scalar classical-RK4 step of it alone, bit for bit."""
+@functools.lru_cache(maxsize=None)
+def _rk4_alone():
+    """The scalar classical-RK4 step of one robot, compiled once for every family (``kind`` is an
+    argument; a fresh wrapper per test would compile the inlined step again each time)."""
     from numba import njit
 
     from swarmsearch.dynamics.rk import rk4_step4
-    from swarmsearch.sim.kernels import LANES_MIN
 
     @njit
     def alone(kind, p, h, A, b, x):
         return rk4_step4(kind, p, h, A, b, x[0], x[1], x[2], x[3])
 
+    return alone
+
+
+@pytest.mark.parametrize("family", ["lorenz", "arnold", "rossler", "chua", "nscroll", "hamilton"])
+def test_a_group_stepped_several_robots_at_once_has_the_bits_of_one_robot_stepped_alone(family):
+    """A group of at least ``LANES_MIN`` robots takes the SIMD Runge-Kutta step; each robot's new state
+    is that of the scalar classical-RK4 step of it alone, bit for bit."""
+    from swarmsearch.sim.kernels import LANES_MIN
+
+    alone = _rk4_alone()
     count = LANES_MIN + 3  # and a remainder past a multiple of the vector width
     scenario = ss.load_scenario("open-square", robots__0__count=count, robots__0__oscillator=family,
                                 robots__0__params=None, robots__0__state=None, robots__0__state_jitter=0.3)

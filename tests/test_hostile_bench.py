@@ -32,10 +32,37 @@ def rows(out: Path) -> list[dict]:
         return list(csv.DictReader(fh))
 
 
-def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+#: Runs the command lines of ``argv[1]`` (JSON) one after the other with ``swarmsearch.cli.main``, as
+#: ``python -m swarmsearch.cli`` would, ending each one's output on stdout and stderr with ``SEP``.
+_COMMANDS = """
+import json, sys
+from swarmsearch.cli import main
+codes = []
+for args in json.loads(sys.argv[1]):
+    try:
+        codes.append(main(args))
+    except SystemExit as exc:
+        codes.append(exc.code)
+    for stream in (sys.stdout, sys.stderr):
+        stream.write({sep!r})
+        stream.flush()
+print(json.dumps(codes))
+"""
+SEP = "\0-- end of command --\n"
+
+
+def cli(*commands: list[str], cwd: Path) -> list[subprocess.CompletedProcess]:
+    """Each command line's exit status, stdout and stderr, the commands run in turn in one Python
+    process in ``cwd`` (one start-up for all of them)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run([sys.executable, "-m", "swarmsearch.cli", *args], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=120)
+    p = subprocess.run([sys.executable, "-c", _COMMANDS.format(sep=SEP), json.dumps(list(commands))], cwd=cwd,
+                       env=env, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr[-3000:]
+    *outs, codes = p.stdout.split(SEP)
+    errs = p.stderr.split(SEP)[:-1]
+    assert len(outs) == len(errs) == len(commands), (p.stdout[-3000:], p.stderr[-3000:])
+    return [subprocess.CompletedProcess(args, code, out, err)
+            for args, code, out, err in zip(commands, json.loads(codes), outs, errs)]
 
 
 def test_two_scenarios_with_one_name_both_run_and_are_told_apart(tmp_path, capsys):
@@ -161,12 +188,10 @@ def test_a_scenario_name_never_chooses_where_files_go(tmp_path, name):
     work.mkdir()
     f = scenario(tmp_path / "evil.toml", name=name, duration=1.0)
     before = set(tmp_path.rglob("*"))
-    res = cli("run", str(f), "--quiet", cwd=work)
-    assert res.returncode == 0, res.stderr
-    assert "\x1b" not in res.stdout + res.stderr
-    res = cli("bench", str(f), "--executor", "serial", "--seeds", "1", "--quiet", "--no-plots", cwd=work)
-    assert res.returncode == 0, res.stderr
-    assert "\x1b" not in res.stdout + res.stderr
+    for res in cli(["run", str(f), "--quiet"],
+                   ["bench", str(f), "--executor", "serial", "--seeds", "1", "--quiet", "--no-plots"], cwd=work):
+        assert res.returncode == 0, (res.args, res.stderr)
+        assert "\x1b" not in res.stdout + res.stderr
     new = set(tmp_path.rglob("*")) - before
     assert new and all(p.is_relative_to(work / "runs") for p in new if p != work / "runs"), new
     assert not Path("/tmp/swarmsearch-hostile-abs").exists()

@@ -43,10 +43,18 @@ def test_env_counts_beyond_memory_are_refused_before_any_work(scenario, n):
         assert time.perf_counter() - t0 < 2.0
 
 
+@pytest.fixture(scope="module")
+def unstepped(scenario):
+    """One simulator for every example below (building one takes longer than the example): a refused
+    count must leave it unstepped, which each example checks before and after its refusals."""
+    return ss.Simulator(scenario, n_envs=1, seed=0)
+
+
 @settings(max_examples=25, deadline=None)
 @given(st.integers(min_value=10**8 + 1, max_value=2**80))
-def test_step_counts_are_bounded_like_a_scenarios(scenario, n):
-    sim = ss.Simulator(scenario, n_envs=1, seed=0)
+def test_step_counts_are_bounded_like_a_scenarios(unstepped, n):
+    sim = unstepped
+    assert sim.time == 0.0
     with pytest.raises(SwarmsearchError, match=r"^n = \d+, over the limit .*SWARMSEARCH_MAX_STEPS"):
         sim.step(n)
     with pytest.raises(SwarmsearchError, match=r"^n_steps = \d+, over the limit .*SWARMSEARCH_MAX_STEPS"):

@@ -11,18 +11,23 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("stable_baselines3")
-
-from swarmsearch.bench.jobs import run_job  # noqa: E402
-from swarmsearch.bench.policy import load_policy  # noqa: E402
-from swarmsearch.bench.suite import build_jobs  # noqa: E402
+from swarmsearch.bench.jobs import run_job
+from swarmsearch.bench.policy import load_policy
+from swarmsearch.bench.suite import build_jobs
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results" / "learned"
 POLICY = "policy:docs/results/learned/ppo.zip:PPO"
 
 
-def test_the_committed_model_acts_on_the_vector_env_and_modulates_the_robots(monkeypatch):
+@pytest.fixture
+def sb3():
+    """The model's library (and torch), imported by the tests that load the model, not at collection
+    (it takes seconds, in every worker that collects this file)."""
+    return pytest.importorskip("stable_baselines3")
+
+
+def test_the_committed_model_acts_on_the_vector_env_and_modulates_the_robots(sb3, monkeypatch):
     import swarmsearch as ss
 
     monkeypatch.chdir(ROOT)
@@ -42,7 +47,7 @@ def _committed_rows() -> list[dict]:
     return json.loads((RESULTS / "bench" / "results.json").read_text())["runs"]
 
 
-def test_one_seed_of_the_committed_report_reruns_to_the_committed_curve(monkeypatch):
+def test_one_seed_of_the_committed_report_reruns_to_the_committed_curve(sb3, monkeypatch):
     """Seed 0 of the learned row rerun for its first 50 s (1,000 policy steps; the whole 1000 s run
     takes 40-90 s): the coverage curve is the committed one, point for point."""
     monkeypatch.chdir(ROOT)  # the report names the model relative to the repository root
