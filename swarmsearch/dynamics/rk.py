@@ -15,7 +15,7 @@ from numba import njit
 from .fields import field, law_key, load4, load_row4, store4, store_row4
 from .oscillators.families import FAMILIES, Family
 
-__all__ = ["combine", "is_classical_rk4", "rk_step4", "rk4_step4", "rk4_step4w", "rk4_weights", "rk_general4", "rk_step", "rk_rows", "RK_ROWS"]
+__all__ = ["combine", "is_classical_rk4", "rk_step4", "rk4_step4", "rk4_step4w", "rk4_weights", "rk_general4", "rk_step", "rk_rows", "RK_ROWS", "RK_ROWS_TABLEAU"]
 
 
 def is_classical_rk4(a: np.ndarray, b: np.ndarray) -> bool:
@@ -222,20 +222,24 @@ def _rk_rows(kind, p, h, A, b, rk4, x, n_steps, every, out):
         store_row4(x, r, y0, y1, y2, y3)
 
 
-def _make_rk_rows(family: Family):
-    """The compiled loop of :func:`rk_rows` for one family, named ``_rk_rows_<name>`` (its own cache file)."""
-    klit, key = family.code, law_key(family)
+def _make_rk_rows(family: Family, rk4: bool = True):
+    """The compiled loop of :func:`rk_rows` for one family and tableau path, named ``_rk_rows_<name>``
+    (classical RK4) or ``_rk_rows_<name>_tableau`` (any other tableau), each its own cache file. The path
+    is a constant of the closure, so the other one is pruned before typing (it is never compiled)."""
+    klit, key, RK4 = family.code, law_key(family), bool(rk4)
 
     def rk_rows(p, h, A, b, rk4, x, n_steps, every, out):
         key  # the laws' fingerprint, a closure variable: numba's cache entry is keyed by it
-        _rk_rows(klit, p, h, A, b, rk4, x, n_steps, every, out)
+        _rk_rows(klit, p, h, A, b, RK4, x, n_steps, every, out)
 
-    rk_rows.__name__ = rk_rows.__qualname__ = f"_rk_rows_{family.name}"
+    rk_rows.__name__ = rk_rows.__qualname__ = f"_rk_rows_{family.name}" + ("" if rk4 else "_tableau")
     return njit(cache=True, error_model="numpy")(rk_rows)
 
 
-#: ``RK_ROWS[kind](p, h, A, b, rk4, x, n_steps, every, out)``: one compiled loop per family.
+#: ``RK_ROWS[kind](p, h, A, b, rk4, x, n_steps, every, out)``: one compiled loop per family, for the
+#: classical RK4 tableau (``rk4`` true); ``RK_ROWS_TABLEAU`` the same for the other tableaux.
 RK_ROWS = {f.code: _make_rk_rows(f) for f in FAMILIES}
+RK_ROWS_TABLEAU = {f.code: _make_rk_rows(f, rk4=False) for f in FAMILIES}
 
 
 def rk_rows(kind: int, p: np.ndarray, h: float, A: np.ndarray, b: np.ndarray, rk4: bool, x: np.ndarray,
@@ -248,4 +252,4 @@ def rk_rows(kind: int, p: np.ndarray, h: float, A: np.ndarray, b: np.ndarray, rk
         n_steps: number of steps; every: record stride.
         out: ``(n_steps // every + 1, R, d)`` float64; row 0 is the start.
     """
-    RK_ROWS[kind](p, float(h), A, b, bool(rk4), x, int(n_steps), int(every), out)
+    (RK_ROWS if rk4 else RK_ROWS_TABLEAU)[kind](p, float(h), A, b, bool(rk4), x, int(n_steps), int(every), out)
