@@ -12,7 +12,8 @@ count per round, best block kept), with ``speedup`` over one thread; ``spin_spee
 compiled loop that shares nothing (what the machine gives T threads at that moment: on a shared machine,
 less than T); ``simd_speedup`` the same for a SIMD multiply-add loop (near 1 where the logical cores share
 one core's vector units); ``independent_speedup`` that of T simulators that share nothing, each stepped on a
-thread of its own (the ceiling of the chunked step on this machine).
+thread of its own (the ceiling of the chunked step on this machine); ``handoff_us`` the median time of
+handing an empty call to the pool's thread and waiting for it, against one call alone.
 
 Usage: ``python benchmarks/perf_core.py [--envs 64] [--robots 64] [--steps 50] [--max-threads T]``
 """
@@ -133,6 +134,31 @@ def simd_speedup(counts: list[int], rounds: int = 5) -> dict:
     return {t: round(best[t] / best[counts[0]], 3) for t in counts}
 
 
+def handoff_us(rounds: int = 2000) -> dict:
+    """Median microseconds of :func:`swarmsearch.sim.threads.run` of two empty compiled calls (one on the
+    pool's thread) and of one such call alone: what handing a chunk to another thread and waiting for it
+    costs, the floor under a chunked step's time."""
+    import statistics
+
+    from numba import njit
+
+    @njit(nogil=True, cache=False)
+    def nothing(a):
+        a[0] += 1.0
+
+    bufs = [np.zeros(1), np.zeros(1)]
+    nothing(bufs[0])
+    out = {}
+    for name, calls in (("one_call", [(bufs[0],)]), ("two_threads", [(bufs[0],), (bufs[1],)])):
+        times = []
+        for _ in range(rounds):
+            t0 = time.perf_counter()
+            threads.run(nothing, calls)
+            times.append(time.perf_counter() - t0)
+        out[name] = round(statistics.median(times) * 1e6, 1)
+    return out
+
+
 def thread_counts(limit: int | None) -> list[int]:
     """1, 2, ..., ``limit`` (default: numba's thread count, ``NUMBA_NUM_THREADS``)."""
     import numba
@@ -156,6 +182,7 @@ def main() -> None:
     out["thread_scaling"] = thread_scaling(lambda: sim.step(a.steps), a.steps * a.envs * a.robots, counts)
     out["spin_speedup"] = spin_scaling(counts)
     out["simd_speedup"] = simd_speedup(counts)
+    out["handoff_us"] = handoff_us()
     out["independent_speedup"] = independent_speedup(a.envs, a.robots, a.steps, counts)
     if not a.no_yardstick:
         import yardstick_numba
