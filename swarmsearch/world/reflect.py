@@ -171,9 +171,24 @@ class WallSet:
             labels: ``(M,)`` int, the object each segment belongs to (``None``: all 0).
 
         Returns:
-            The wall set.
+            The wall set: the same object for the same walls and arguments, built once per process (its
+            grids take shapely some 0.1-0.2 s, paid by every simulator and env of the same arena
+            otherwise); its arrays are read by the step and never written.
         """
-        edges = np.asarray(edges, dtype=float).reshape(-1, 2, 2)
+        edges = np.ascontiguousarray(edges, dtype=float).reshape(-1, 2, 2)
+        labels = None if labels is None else np.ascontiguousarray(labels, dtype=np.int64)
+        key = (edges.tobytes(), float(scale), broad_phase, float(cells_per_edge),
+               None if labels is None else labels.tobytes())
+        built = _BUILT.get(key)
+        if built is None:
+            built = _BUILT[key] = cls._build(edges, scale, broad_phase, cells_per_edge, labels)
+            while len(_BUILT) > _BUILT_MAX:  # the oldest first
+                del _BUILT[next(iter(_BUILT))]
+        return built
+
+    @classmethod
+    def _build(cls, edges: np.ndarray, scale: float, broad_phase: bool | None, cells_per_edge: float,
+               labels: np.ndarray | None) -> "WallSet":
         s = edges[:, 1] - edges[:, 0]
         length = np.hypot(s[:, 0], s[:, 1])
         keep = length > 1e-12 * scale
@@ -217,6 +232,11 @@ class WallSet:
 
 #: Cells of the clear-space grid along its longer side.
 CLEAR_CELLS = 128
+
+#: The wall sets built in this process, by walls and arguments (:meth:`WallSet.build`), at most
+#: ``_BUILT_MAX``: a sweep builds the same few arenas again and again.
+_BUILT: dict = {}
+_BUILT_MAX = 32
 
 
 def _build_clear(edges: np.ndarray, pad: float):
