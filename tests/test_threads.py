@@ -190,3 +190,42 @@ def test_maps_spread_in_chunks_are_the_bits_of_one_spread(chunked):
     with threads.threads(3):
         np.testing.assert_array_equal(spread_maps(maps, shared), spread(maps, shared))
     assert max(chunked) >= 3  # the maps were cut into chunks
+
+
+def test_run_raises_after_every_chunk_and_serves_callers_on_several_threads():
+    """``threads.run`` hands chunks to its workers: an exception of one chunk is raised once every chunk
+    has finished, and callers on several threads at once each get their own results."""
+    import threading
+
+    import numba
+
+    @numba.njit(nogil=True)
+    def fill(out, value):
+        for i in range(out.shape[0]):
+            out[i] = value
+        return value
+
+    def fails(out, value):
+        if value == 1:
+            raise ValueError("chunk 1")
+        return fill(out, value)
+
+    bufs = [np.zeros(1000) for _ in range(3)]
+    with pytest.raises(ValueError, match="chunk 1"):
+        threads.run(fails, [(bufs[i], float(i)) for i in range(3)])
+    assert bufs[0][0] == 0.0 and bufs[2][-1] == 2.0  # the other chunks ran to the end
+    results: dict[int, list] = {}
+
+    def caller(k: int) -> None:
+        own = [np.zeros(1000) for _ in range(3)]
+        got = [threads.run(fill, [(own[i], float(10 * k + i)) for i in range(3)]) for _ in range(200)]
+        results[k] = [got[-1], [float(b[-1]) for b in own]]
+
+    workers = [threading.Thread(target=caller, args=(k,)) for k in range(4)]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join(timeout=60)
+    assert sorted(results) == [0, 1, 2, 3]
+    for k, (got, last) in results.items():
+        assert got == last == [10.0 * k, 10.0 * k + 1, 10.0 * k + 2]

@@ -16,7 +16,7 @@ thread: below :data:`MIN_ROBOTS` robot-steps per chunk, handing a chunk to a thr
 from __future__ import annotations
 
 import threading
-from concurrent.futures import ThreadPoolExecutor, wait
+import os
 from typing import Callable, Sequence
 
 __all__ = ["MIN_ROBOTS", "bounds", "n_threads", "run", "set_threads", "threads"]
@@ -26,8 +26,12 @@ __all__ = ["MIN_ROBOTS", "bounds", "n_threads", "run", "set_threads", "threads"]
 MIN_ROBOTS = 512
 
 _fixed: int | None = None
-_pool: ThreadPoolExecutor | None = None
-_pool_size = 0
+#: Iterations (about a millisecond) a thread spins for the other side of a hand-off before it sleeps.
+SPIN = 2_000_000
+
+_workers: list["_Worker"] = []
+_workers_pid = -1
+_busy = threading.Lock()  # held by the caller whose chunks the workers run
 _lock = threading.Lock()
 _bounds: dict[tuple[int, int, int, int], tuple[tuple[int, int], ...]] = {}
 
@@ -99,20 +103,98 @@ def bounds(n_envs: int, robots_per_env: int, count: int | None = None) -> tuple[
     return cut
 
 
-def _executor(workers: int) -> ThreadPoolExecutor:
-    """The persistent pool, with at least ``workers`` threads (grown by replacing it)."""
-    global _pool, _pool_size
+class _Worker:
+    """A persistent thread that runs one posted call at a time (see the module docstring)."""
+
+    def __init__(self, index: int) -> None:
+        import numpy as np
+
+        self.posted = np.zeros(1, dtype=np.int64)  # calls posted so far, set by the caller
+        self.finished = np.zeros(1, dtype=np.int64)  # calls finished so far, set by this thread
+        self.go, self.done = threading.Semaphore(0), threading.Semaphore(0)
+        self.count = 0
+        self.job: tuple | None = None
+        self.outcome: tuple = (None, None)
+        threading.Thread(target=self._loop, name=f"swarmsearch-env-{index}", daemon=True).start()
+
+    def _loop(self) -> None:
+        spin = _spin_kernel()
+        seen = 0
+        while True:
+            spin(self.posted, seen + 1, SPIN)  # a hint only: the semaphore is the hand-off
+            self.go.acquire()
+            seen += 1
+            fn, args = self.job
+            try:
+                self.outcome = (fn(*args), None)
+            except BaseException as e:  # handed to the caller, which raises it
+                self.outcome = (None, e)
+            self.job = None
+            self.done.release()  # before the counter: a caller that sees it finds the semaphore released
+            self.finished[0] = seen
+
+    def post(self, fn: Callable, args: tuple) -> None:
+        self.job = (fn, args)
+        self.count += 1
+        self.go.release()  # before the counter, as above
+        self.posted[0] = self.count
+
+    def wait(self) -> tuple:
+        """``(result, exception)`` of the call posted last."""
+        _spin_kernel()(self.finished, self.count, SPIN)
+        self.done.acquire()
+        return self.outcome
+
+
+def _spin_kernel():
+    """The compiled spin: ``spin(counter, value, limit)`` waits (at most ``limit`` iterations, without the
+    interpreter lock) until ``counter[0] == value``; returns whether it saw it."""
+    global _SPIN_KERNEL
+    if _SPIN_KERNEL is None:
+        from numba import njit, types
+        from numba.extending import intrinsic
+
+        @intrinsic
+        def barrier(typingctx):
+            """A compiler barrier (an empty instruction that may touch memory): the counter is read anew
+            on each iteration, not once before the loop."""
+            from llvmlite import ir
+
+            def codegen(context, builder, signature, args):
+                builder.call(ir.InlineAsm(ir.FunctionType(ir.VoidType(), []), "", "~{memory}", side_effect=True), [])
+                return context.get_dummy_value()
+
+            return types.void(), codegen
+
+        @njit(cache=True, nogil=True)
+        def spin(counter, value, limit):
+            for _ in range(limit):
+                if counter[0] == value:
+                    return True
+                barrier()
+            return counter[0] == value
+
+        _SPIN_KERNEL = spin
+    return _SPIN_KERNEL
+
+
+_SPIN_KERNEL = None
+
+
+def _pool(workers: int) -> list[_Worker]:
+    """The persistent workers, at least ``workers`` of them (made anew in a forked child, which has none
+    of its parent's threads)."""
+    global _workers, _workers_pid
     with _lock:
-        if _pool is None or _pool_size < workers:
-            old = _pool
-            _pool, _pool_size = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="swarmsearch-env"), workers
-            if old is not None:
-                old.shutdown(wait=False)
-        return _pool
+        if _workers_pid != os.getpid():
+            _workers, _workers_pid = [], os.getpid()
+        while len(_workers) < workers:
+            _workers.append(_Worker(len(_workers)))
+        return _workers
 
 
 def run(fn: Callable, calls: Sequence[tuple]) -> list:
-    """``fn(*calls[i])`` for every chunk ``i``, the first on this thread, the others on the pool, and wait
+    """``fn(*calls[i])`` for every chunk ``i``, the first on this thread, the others on the workers, and wait
     for all of them (an exception of any is raised after every chunk has finished).
 
     ``fn`` should release the interpreter lock (a numba function compiled with ``nogil=True``) and the
@@ -123,11 +205,28 @@ def run(fn: Callable, calls: Sequence[tuple]) -> list:
     """
     if len(calls) == 1:
         return [fn(*calls[0])]
-    pool = _executor(len(calls) - 1)
-    futures = [pool.submit(fn, *args) for args in calls[1:]]
+    if not _busy.acquire(blocking=False):  # the workers serve another caller now: these chunks in turn, here
+        return [fn(*args) for args in calls]
+    try:
+        return _run_on_workers(fn, calls)
+    finally:
+        _busy.release()
+
+
+def _run_on_workers(fn: Callable, calls: Sequence[tuple]) -> list:
+    workers = _pool(len(calls) - 1)
+    for w, args in zip(workers, calls[1:]):
+        w.post(fn, args)
+    error = None
     try:
         first = fn(*calls[0])
-    except BaseException:
-        wait(futures)
-        raise
-    return [first] + [f.result() for f in futures]
+    except BaseException as e:
+        first, error = None, e
+    results = [first]
+    for w in workers[:len(calls) - 1]:
+        value, failed = w.wait()
+        results.append(value)
+        error = error or failed
+    if error is not None:
+        raise error
+    return results
