@@ -2,8 +2,12 @@
 
 The batched step's kernels are compiled with ``nogil=True``: a call releases the interpreter lock for as
 long as it runs, so T Python threads calling the same kernel on T disjoint env ranges run on T cores. The
-caller's thread runs the first chunk and a small persistent pool (:class:`concurrent.futures.ThreadPoolExecutor`,
-``T - 1`` workers, made on first use) the others. Each env's laws read and write only that env's rows and
+caller's thread runs the first chunk and ``T - 1`` persistent worker threads (made on first use) the
+others. A hand-off is a pair of semaphores; around it each side spins for a while (about a millisecond, in
+compiled code without the interpreter lock) on a counter the other side sets, so that a thread which had
+only just finished is not put to sleep and woken again between two steps: waking a sleeping thread costs
+some 50 µs on a virtual machine, a spinning one about 14 µs. A second caller, on another thread, while the
+workers serve one, runs its chunks in turn on its own thread. Each env's laws read and write only that env's rows and
 its own random streams, so a chunked run gives the same bits as one call over every env, for any count
 of threads; what the chunks report (counts, flags) is combined after they have all finished (sums and
 minima, in no particular order and with the same result in any).
@@ -22,7 +26,7 @@ from typing import Callable, Sequence
 __all__ = ["MIN_ROBOTS", "bounds", "n_threads", "run", "set_threads", "threads"]
 
 #: The least robots (envs times robots per env) a chunk holds: a smaller batch is cut into fewer chunks,
-#: down to a single call on the caller's thread (handing a chunk to a thread costs some 10-20 µs).
+#: down to a single call on the caller's thread (handing a chunk to a thread costs some 15 µs).
 MIN_ROBOTS = 512
 
 _fixed: int | None = None
